@@ -1,0 +1,36 @@
+# The set-up is a stamp file: it is redone only when pyproject.toml changes.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test test-fast lint format figures bench clean
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/wosmanip bench engine --json out/engine.json
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow"
+
+lint: $(STAMP)
+	$(BIN)/ruff check wosmanip tests demos
+	$(BIN)/ruff format --check wosmanip tests demos
+
+format: $(STAMP)
+	$(BIN)/ruff format wosmanip tests demos
+	$(BIN)/ruff check --fix wosmanip tests demos
+
+bench: $(STAMP)
+	$(BIN)/wosmanip bench engine --json out/engine.json
+
+clean:
+	rm -rf out .pytest_cache

@@ -1,0 +1,89 @@
+"""The domain interface: a certified lower bound on the distance to the obstacles.
+
+A domain answers one question: "what lower bound on the clearance holds at these points?". The
+walk engine never needs more, so it never imports Pinocchio, Coal or meshcat. A domain may also
+carry a ``CompiledDistance``, a numba-compiled point function that the engine calls inside its
+loop with no Python call per step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
+
+import numba
+import numpy as np
+from numba import types
+from numpy.typing import NDArray
+
+from ..errors import InvalidInputError
+
+__all__ = ["DISTANCE_SIGNATURE", "CompiledDistance", "Domain", "batched", "distance_function"]
+
+#: Signature of every compiled distance: (point (n,), packed data) -> lower bound on the distance.
+#: A fixed signature makes the function a first-class value, so the engine compiled against it is
+#: cached on disk once for every domain instead of being recompiled per distance function.
+DISTANCE_SIGNATURE = types.float64(types.float64[::1], types.float64[::1])
+_DISTANCE_TYPE = types.FunctionType(DISTANCE_SIGNATURE)
+
+
+def distance_function(fn):
+    """Decorator: compile ``fn(x, data) -> float`` with ``DISTANCE_SIGNATURE`` (disk-cached)."""
+    return numba.njit(DISTANCE_SIGNATURE, cache=True)(fn)
+
+
+@dataclass(frozen=True)
+class CompiledDistance:
+    """A numba-compiled distance: ``fn(x, data) -> float``.
+
+    Attributes:
+        fn: function made by ``distance_function``: of a point x (float64, shape (n,)) and
+            ``data``, it returns a lower bound on the distance from x to the obstacles (≤ 0 inside).
+        data: packed parameters, float64 array of shape (k,), passed to every call.
+    """
+
+    fn: Any
+    data: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        if DISTANCE_SIGNATURE.args not in getattr(self.fn, "signatures", []):
+            raise InvalidInputError(
+                "CompiledDistance.fn must be compiled with wosmanip.domains.distance_function "
+                f"(signature {DISTANCE_SIGNATURE}), got {self.fn!r}", name="fn", value=self.fn)
+        data = np.ascontiguousarray(self.data, dtype=np.float64).reshape(-1)
+        object.__setattr__(self, "data", data)
+
+
+@runtime_checkable
+class Domain(Protocol):
+    """A region given by a distance-to-boundary function that never overestimates."""
+
+    @property
+    def dim(self) -> int:
+        """Dimension n of the configuration space."""
+        ...
+
+    def clearance(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Lower bounds on the distance to the obstacles; points (m, n) -> (m,), [length]."""
+        ...
+
+
+@numba.njit(types.float64[::1](_DISTANCE_TYPE, types.float64[::1], types.float64[:, ::1]),
+            cache=True, parallel=True)  # fmt: skip
+def _batched(fn, data, points):
+    m = points.shape[0]
+    out = np.empty(m)
+    for i in numba.prange(m):
+        out[i] = fn(points[i], data)
+    return out
+
+
+def batched(compiled: CompiledDistance) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+    """Vectorized clearance from a compiled point distance; points (m, n) -> (m,)."""
+
+    def clearance(points: NDArray[np.float64]) -> NDArray[np.float64]:
+        pts = np.ascontiguousarray(np.atleast_2d(points), dtype=float)
+        return _batched(compiled.fn, compiled.data, pts)
+
+    return clearance

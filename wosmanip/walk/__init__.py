@@ -1,0 +1,8 @@
+"""The walk engine: settings, outcomes and mergeable statistics, and the estimator."""
+
+from .engine import Estimate, estimate, safe_radius
+from .settings import WalkSettings
+from .stats import WalkBatch, WalkOutcome, WalkStats
+
+__all__ = ["Estimate", "WalkBatch", "WalkOutcome", "WalkSettings", "WalkStats", "estimate",
+           "safe_radius"]  # fmt: skip

@@ -1,0 +1,526 @@
+"""The hot loop: compiled walk-on-spheres steps for the screened Poisson equation.
+
+Everything here is numba-compiled and works on flat arrays; ``wosmanip.walk.engine`` is the typed
+Python front. One function, ``_advance``, takes one sphere step of one walk. Two drivers call it:
+
+- ``run_compiled``: the distance function is itself compiled; each block of walks runs to completion
+  inside one parallel loop iteration, with no Python call per step;
+- ``advance_batch``: called once per lockstep step by the Python driver, after a batched Python
+  distance function (Coal, say) has answered for all active walks.
+
+Both give bit-identical results for the same distances, because every walk draws from its own
+counter-based random stream (splitmix64 seeded by ``seed`` and the walk's global index) and block
+sums are accumulated in walk order.
+
+Walk model (see ``wosmanip.kernels`` for the sign convention): at x_k with safe radius R_k,
+- a point source z contributes w_k · G_B(|x_k - z|, R_k) when z lies in the ball (step 0 excluded:
+  the driver adds that deterministic term);
+- without importance sampling the weight is multiplied by C(R_k) and the next point is uniform on
+  the sphere;
+- with importance sampling toward goal balls the next point is drawn with density ∝ H(y), the sum
+  of free-space Green's functions of the goal centres, and the weight is multiplied by
+  H(x_k)/H(y) (the factors C cancel exactly);
+- reflecting box axes fold the sampled point back into the box.
+"""
+
+from __future__ import annotations
+
+import math
+
+import llvmlite.binding as llvm
+import numba
+import numpy as np
+from numba.extending import get_cython_function_address
+
+from ..domains.base import DISTANCE_SIGNATURE
+from ._tables import log_mass, log_psi
+
+# Walk outcomes (codes shared with wosmanip.walk.stats.WalkOutcome).
+ACTIVE, BOUNDARY, GOAL, TRUNCATED, ESCAPED, KILLED = 0, 1, 2, 3, 4, 5
+N_OUTCOMES = 6
+
+# Box axis kinds.
+AXIS_FREE, AXIS_ABSORBING, AXIS_REFLECTING = 0, 1, 2
+
+# Goal models.
+GOAL_POINT_SOURCE, GOAL_BALLS = 0, 1
+
+# Layout of the float parameters ``fp``.
+FP_EPS, FP_MU, FP_MAX_RADIUS, FP_GOAL_RADIUS, FP_REFLECT_CAP, FP_GOAL_VALUE, FP_SOURCE = range(7)
+N_FP = 7
+# Layout of the integer parameters ``ip``.
+IP_DIM, IP_MAX_STEPS, IP_GOAL_KIND, IP_IMPORTANCE = range(4)
+N_IP = 4
+
+# Rejection tries of the screened importance sampler before the exact fallback correction.
+_IS_TRIES = 64
+_LOG_UNDERFLOW = -700.0
+
+
+def _external_bessel(name: str):
+    """scipy's scaled Bessel function ``name`` as a symbol that cached numba code can link to."""
+    symbol = f"wosmanip_{name}"
+    llvm.add_symbol(symbol, get_cython_function_address("scipy.special.cython_special",
+                                                        f"__pyx_fuse_1{name}"))  # fmt: skip
+    return numba.types.ExternalFunction(symbol, numba.types.double(numba.types.double,
+                                                                   numba.types.double))  # fmt: skip
+
+
+# Only the rare source-in-ball event calls these (about 300 ns each); the per-step factors are tabled.
+_ive = _external_bessel("ive")
+_kve = _external_bessel("kve")
+
+_U64_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_U64_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_U64_M2 = np.uint64(0x94D049BB133111EB)
+_S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
+_INV_2_53 = 1.0 / 9007199254740992.0
+
+
+# --------------------------------------------------------------------------- random streams
+@numba.njit(cache=True, inline="always")
+def _mix(z):
+    z = (z ^ (z >> _S30)) * _U64_M1
+    z = (z ^ (z >> _S27)) * _U64_M2
+    return z ^ (z >> _S31)
+
+
+@numba.njit(cache=True)
+def stream_seed(seed, walk_index):
+    """Initial state of walk ``walk_index``'s random stream: independent of threads and batches."""
+    return _mix(_mix(np.uint64(seed) + _U64_GOLDEN) + np.uint64(walk_index) * _U64_GOLDEN)
+
+
+@numba.njit(cache=True, inline="always")
+def _uniform(state):
+    state = state + _U64_GOLDEN
+    return state, np.float64(_mix(state) >> _S11) * _INV_2_53
+
+
+@numba.njit(cache=True)
+def _uniform_direction(state, out):
+    """Fill ``out`` (shape (n,)) with a uniform unit vector; returns the new stream state."""
+    n = out.shape[0]
+    if n == 2:
+        state, u = _uniform(state)
+        th = 2.0 * np.pi * u
+        out[0] = np.cos(th)
+        out[1] = np.sin(th)
+        return state
+    if n == 3:
+        state, u1 = _uniform(state)
+        state, u2 = _uniform(state)
+        zc = 2.0 * u1 - 1.0
+        s = np.sqrt(max(0.0, 1.0 - zc * zc))
+        th = 2.0 * np.pi * u2
+        out[0] = s * np.cos(th)
+        out[1] = s * np.sin(th)
+        out[2] = zc
+        return state
+    norm2 = 0.0
+    k = 0
+    while k < n:
+        state, u1 = _uniform(state)
+        state, u2 = _uniform(state)
+        r = np.sqrt(-2.0 * np.log(1.0 - u1))
+        th = 2.0 * np.pi * u2
+        out[k] = r * np.cos(th)
+        norm2 += out[k] * out[k]
+        if k + 1 < n:
+            out[k + 1] = r * np.sin(th)
+            norm2 += out[k + 1] * out[k + 1]
+        k += 2
+    inv = 1.0 / np.sqrt(norm2)
+    for k in range(n):
+        out[k] *= inv
+    return state
+
+
+# --------------------------------------------------------------------------- kernels (scalar)
+@numba.njit(cache=True)
+def green_ball_scalar(r, radius, n, mu):
+    """G_B at distance r from the centre of a ball of radius ``radius`` (see kernels.green_ball)."""
+    if r >= radius:
+        return 0.0
+    nu = 0.5 * n - 1.0
+    if mu * radius <= 1e-7:
+        if n == 2:
+            return np.log(radius / r) / (2.0 * np.pi)
+        area = 2.0 * np.pi ** (0.5 * n) / math.gamma(0.5 * n)
+        return (r ** (2.0 - n) - radius ** (2.0 - n)) / ((n - 2.0) * area)
+    zr = mu * r
+    zb = mu * radius
+    ratio = _ive(nu, zr) * _kve(nu, zb) / _ive(nu, zb) * np.exp(zr - 2.0 * zb)
+    return (2.0 * np.pi) ** (-0.5 * n) * (mu / r) ** nu * (_kve(nu, zr) * np.exp(-zr) - ratio)
+
+
+@numba.njit(cache=True)
+def _point_source_term(x, z, radius, lo, hi, kind, n, mu, near):
+    """Σ G_B(|x - z'|, R) over z and its mirror images across reflecting faces within the ball."""
+    m = 0
+    for a in range(n):
+        if kind[a] == AXIS_REFLECTING and (x[a] - lo[a] < radius or hi[a] - x[a] < radius):
+            near[m] = a
+            m += 1
+    total = 0.0
+    n_comb = 3**m
+    for comb in range(n_comb):
+        d2 = 0.0
+        code = comb
+        for a in range(n):
+            za = z[a]
+            for b in range(m):
+                if near[b] == a:
+                    choice = (code // 3**b) % 3
+                    if choice == 1:
+                        za = 2.0 * lo[a] - z[a]
+                    elif choice == 2:
+                        za = 2.0 * hi[a] - z[a]
+            diff = x[a] - za
+            d2 += diff * diff
+        r = np.sqrt(d2)
+        if r < radius:
+            total += green_ball_scalar(r, radius, n, mu)
+    return total
+
+
+@numba.njit(cache=True, inline="always")
+def _log_green_free(r, mu, nu, tab_psi):
+    """ln Φ(r) up to an additive constant: -2ν ln r at c = 0, -2ν ln(μr) + ln[(μr)^ν K_ν(μr)]."""
+    if mu == 0.0:
+        return -2.0 * nu * np.log(r)
+    z = mu * r
+    return -2.0 * nu * np.log(z) + log_psi(tab_psi, z)
+
+
+@numba.njit(cache=True)
+def _log_h(x, goals, mu, nu, tab_psi):
+    """ln H(x) = ln Σ_j Φ(|x - z_j|) (log-sum-exp), up to the same constant as _log_green_free."""
+    k, n = goals.shape
+    best = -np.inf
+    vals = np.empty(k)
+    for j in range(k):
+        d2 = 0.0
+        for a in range(n):
+            diff = x[a] - goals[j, a]
+            d2 += diff * diff
+        vals[j] = _log_green_free(np.sqrt(d2), mu, nu, tab_psi)
+        if vals[j] > best:
+            best = vals[j]
+    s = 0.0
+    for j in range(k):
+        s += np.exp(vals[j] - best)
+    return best + np.log(s)
+
+
+@numba.njit(cache=True)
+def _sample_toward(state, x, zc, radius, n, out, udir):
+    """Point y on the sphere |y - x| = R with density ∝ |y - zc|^{2-n}, for |x - zc| > R, n ≥ 3.
+
+    With a = R/D and κ² = (1 - a²)/a², the variable σ has density ∝ (1-σ²)^{(n-3)/2}(1 + σ/√(κ²+σ²))
+    on [-1, 1]: its symmetric part is the first coordinate of a uniform direction, and the odd part
+    is drawn exactly by choosing the sign (no rejection). Then |y - zc|/D = aσ + √(1 - a²(1-σ²)) and
+    the cosine to the goal direction is s = a(1-σ²) - σ√(1 - a²(1-σ²)).
+    Returns the new stream state; writes y into ``out``.
+    """
+    d2 = 0.0
+    for k in range(n):
+        diff = zc[k] - x[k]
+        d2 += diff * diff
+    dist = np.sqrt(d2)
+    a = radius / dist
+    state = _uniform_direction(state, udir)
+    sig = 0.0
+    for k in range(n):
+        sig += udir[k] * (zc[k] - x[k]) / dist
+    # perpendicular unit vector w = (u - σ ẑ)/√(1 - σ²)
+    perp = np.sqrt(max(0.0, 1.0 - sig * sig))
+    m = abs(sig)
+    q = np.sqrt(1.0 - a * a * (1.0 - m * m))
+    state, u = _uniform(state)
+    sgn = 1.0 if u < 0.5 * (1.0 + a * m / q) else -1.0
+    s_sig = sgn * m
+    tau = 1.0 - m * m
+    if s_sig >= 0.0:
+        t = a * s_sig + q
+    else:
+        t = (1.0 - a * a) / (q - a * s_sig)
+    s = a * tau - s_sig * q
+    lateral = t * np.sqrt(tau)
+    for k in range(n):
+        zhat = (zc[k] - x[k]) / dist
+        w = (udir[k] - sig * zhat) / perp if perp > 1e-300 else 0.0
+        out[k] = x[k] + radius * (s * zhat + lateral * w)
+    return state
+
+
+@numba.njit(cache=True)
+def _fold(y, lo, hi, kind, n):
+    """Mirror-fold reflecting axes of y back into [lo, hi]; returns True if anything moved."""
+    moved = False
+    for a in range(n):
+        if kind[a] == AXIS_REFLECTING:
+            width = hi[a] - lo[a]
+            t = (y[a] - lo[a]) % (2.0 * width)
+            if t > width:
+                t = 2.0 * width - t
+            nv = lo[a] + t
+            if nv != y[a]:
+                moved = True
+                y[a] = nv
+    return moved
+
+
+# --------------------------------------------------------------------------- one step
+@numba.njit(cache=True)
+def boundary_distances(x, r_obs, fp, ip, lo, hi, kind, goals):
+    """(distance to the zero-value boundary, distance to the goal set) at x.
+
+    The zero-value boundary is the obstacles (``r_obs``) and the absorbing box faces; reflecting
+    faces are not a boundary. The goal distance is +inf for a point source.
+    """
+    n = ip[IP_DIM]
+    radius = r_obs
+    for a in range(n):
+        if kind[a] == AXIS_ABSORBING:
+            radius = min(radius, x[a] - lo[a], hi[a] - x[a])
+    d_goal = np.inf
+    if ip[IP_GOAL_KIND] == GOAL_BALLS:
+        for j in range(goals.shape[0]):
+            d2 = 0.0
+            for a in range(n):
+                diff = x[a] - goals[j, a]
+                d2 += diff * diff
+            d_goal = min(d_goal, np.sqrt(d2) - fp[FP_GOAL_RADIUS])
+    return radius, d_goal
+
+
+@numba.njit(cache=True)
+def _advance(
+    i, r_obs, pos, lw, hx, acc, steps, status, rng, first_dir, omega, ybuf, udir, near,
+    fp, ip, lo, hi, kind, goals, tab_mass, tab_psi,
+):  # fmt: skip
+    n = ip[IP_DIM]
+    eps = fp[FP_EPS]
+    mu = fp[FP_MU]
+    nu = 0.5 * n - 1.0
+    goal_kind = ip[IP_GOAL_KIND]
+    x = pos[i]
+    radius, d_goal = boundary_distances(x, r_obs, fp, ip, lo, hi, kind, goals)
+    full = min(radius, d_goal)
+
+    if full <= eps:
+        if goal_kind == GOAL_BALLS and d_goal <= radius:
+            acc[i] += fp[FP_GOAL_VALUE] * np.exp(lw[i])
+            status[i] = GOAL
+        else:
+            status[i] = BOUNDARY
+        return
+    if steps[i] >= ip[IP_MAX_STEPS]:
+        status[i] = TRUNCATED
+        return
+    if full > fp[FP_MAX_RADIUS]:
+        status[i] = ESCAPED
+        return
+    full = min(full, fp[FP_REFLECT_CAP])
+
+    if goal_kind == GOAL_POINT_SOURCE and steps[i] > 0:
+        term = _point_source_term(x, goals[0], full, lo, hi, kind, n, mu, near)
+        if term != 0.0:
+            acc[i] += fp[FP_SOURCE] * np.exp(lw[i]) * term
+
+    if ip[IP_IMPORTANCE] == 1:
+        # Choose a goal centre with probability h_j(x)/H(x), then draw y ∝ h_j on the sphere.
+        k_goals = goals.shape[0]
+        j = 0
+        if k_goals > 1:
+            state, u = _uniform(rng[i])
+            rng[i] = state
+            target = u
+            cum = 0.0
+            for jj in range(k_goals):
+                d2 = 0.0
+                for a in range(n):
+                    diff = x[a] - goals[jj, a]
+                    d2 += diff * diff
+                cum += np.exp(_log_green_free(np.sqrt(d2), mu, nu, tab_psi) - hx[i])
+                if target < cum:
+                    j = jj
+                    break
+                j = jj
+        zc = goals[j]
+        correction = 0.0
+        if mu == 0.0:
+            rng[i] = _sample_toward(rng[i], x, zc, full, n, ybuf, udir)
+        else:
+            d2 = 0.0
+            for a in range(n):
+                diff = x[a] - zc[a]
+                d2 += diff * diff
+            dist = np.sqrt(d2)
+            psi_max = log_psi(tab_psi, mu * (dist - full))
+            accepted = False
+            rho = 0.0
+            for _ in range(_IS_TRIES):
+                rng[i] = _sample_toward(rng[i], x, zc, full, n, ybuf, udir)
+                d2 = 0.0
+                for a in range(n):
+                    diff = ybuf[a] - zc[a]
+                    d2 += diff * diff
+                rho = np.exp(log_psi(tab_psi, mu * np.sqrt(d2)) - psi_max)
+                state, u = _uniform(rng[i])
+                rng[i] = state
+                if u < rho:
+                    accepted = True
+                    break
+            # The output law is q = p0[ρ S + (1-A)^{K-1}(1-ρ)], not p0 ρ/A: weight by p/q exactly.
+            log_acc = log_psi(tab_psi, mu * dist) - log_mass(tab_mass, mu * full) - psi_max
+            acc_rate = min(1.0, np.exp(log_acc))
+            miss = (1.0 - acc_rate) ** (_IS_TRIES - 1)
+            if miss * (1.0 - acc_rate) > 1e-16 or not accepted:
+                series = (1.0 - (1.0 - acc_rate) ** _IS_TRIES) / acc_rate
+                correction = np.log((rho / acc_rate) / (rho * series + miss * (1.0 - rho)))
+        log_hy = _log_h(ybuf, goals, mu, nu, tab_psi)
+        lw[i] += hx[i] - log_hy + correction
+    else:
+        rng[i] = _uniform_direction(rng[i], udir)
+        for a in range(n):
+            ybuf[a] = x[a] + full * udir[a]
+        if mu > 0.0:
+            lw[i] += log_mass(tab_mass, mu * full)
+        log_hy = 0.0
+
+    if steps[i] == 0:
+        for a in range(n):
+            first_dir[i, a] = (ybuf[a] - x[a]) / full
+        omega[i] = np.exp(lw[i])
+
+    if _fold(ybuf, lo, hi, kind, n) and ip[IP_IMPORTANCE] == 1:
+        log_hy = _log_h(ybuf, goals, mu, nu, tab_psi)
+    hx[i] = log_hy
+    for a in range(n):
+        x[a] = ybuf[a]
+    steps[i] += 1
+    if lw[i] < _LOG_UNDERFLOW:
+        status[i] = KILLED
+
+
+# --------------------------------------------------------------------------- block statistics
+# Row layout of the per-block sums: scalars first, then 5 vectors of length n.
+S_COUNT, S_SUM_U, S_SUM_U2, S_STEPS, S_MAX_STEPS, S_CONTRIB, S_MAX_ABS_U = range(7)
+S_OUTCOMES = 7
+S_VEC = S_OUTCOMES + N_OUTCOMES  # then Σa, Σa², Σc, Σc², Σac, each of length n
+
+
+@numba.njit(cache=True)
+def block_width(n):
+    return S_VEC + 5 * n
+
+
+@numba.njit(cache=True)
+def _accumulate(row, i0, i1, acc, steps, status, first_dir, omega, n):
+    for i in range(i0, i1):
+        u = acc[i]
+        row[S_COUNT] += 1.0
+        row[S_SUM_U] += u
+        row[S_SUM_U2] += u * u
+        row[S_STEPS] += steps[i]
+        row[S_MAX_STEPS] = max(row[S_MAX_STEPS], steps[i])
+        if u != 0.0:
+            row[S_CONTRIB] += 1.0
+        row[S_MAX_ABS_U] = max(row[S_MAX_ABS_U], abs(u))
+        row[S_OUTCOMES + status[i]] += 1.0
+        for a in range(n):
+            av = u * first_dir[i, a]
+            cv = omega[i] * first_dir[i, a]
+            row[S_VEC + a] += av
+            row[S_VEC + n + a] += av * av
+            row[S_VEC + 2 * n + a] += cv
+            row[S_VEC + 3 * n + a] += cv * cv
+            row[S_VEC + 4 * n + a] += av * cv
+
+
+@numba.njit(cache=True)
+def _init_walks(i0, i1, x0, seed, walk_offset, pos, lw, hx, acc, steps, status, rng, log_h0):
+    for i in range(i0, i1):
+        pos[i, :] = x0
+        lw[i] = 0.0
+        hx[i] = log_h0
+        acc[i] = 0.0
+        steps[i] = 0
+        status[i] = ACTIVE
+        rng[i] = stream_seed(seed, walk_offset + i)
+
+
+_F8 = numba.types.float64[::1]
+_RUN_SIGNATURE = numba.types.float64[:, ::1](
+    numba.types.FunctionType(DISTANCE_SIGNATURE), _F8, _F8, numba.types.int64, numba.types.int64,
+    numba.types.uint64, numba.types.int64, numba.types.float64, _F8, numba.types.int64[::1], _F8,
+    _F8, numba.types.int8[::1], numba.types.float64[:, ::1], _F8, _F8,
+)  # fmt: skip
+
+
+@numba.njit(_RUN_SIGNATURE, cache=True, parallel=True)
+def run_compiled(
+    dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, log_h0,
+    fp, ip, lo, hi, kind, goals, tab_mass, tab_psi,
+):  # fmt: skip
+    """Run ``n_walks`` walks from x0 with a compiled distance; returns per-block sums."""
+    n = x0.shape[0]
+    n_blocks = (n_walks + block - 1) // block
+    out = np.zeros((n_blocks, block_width(n)))
+    for b in numba.prange(n_blocks):
+        m = min(block, n_walks - b * block)
+        pos = np.empty((m, n))
+        lw = np.empty(m)
+        hx = np.empty(m)
+        acc = np.empty(m)
+        steps = np.empty(m, dtype=np.int64)
+        status = np.empty(m, dtype=np.int8)
+        rng = np.empty(m, dtype=np.uint64)
+        first_dir = np.zeros((m, n))
+        omega = np.zeros(m)
+        ybuf = np.empty(n)
+        udir = np.empty(n)
+        near = np.empty(n, dtype=np.int64)
+        _init_walks(0, m, x0, seed, walk_offset + b * block, pos, lw, hx, acc, steps, status, rng,
+                    log_h0)  # fmt: skip
+        for i in range(m):
+            while status[i] == ACTIVE:
+                r_obs = dist_fn(pos[i], dist_data)
+                _advance(i, r_obs, pos, lw, hx, acc, steps, status, rng, first_dir, omega, ybuf,
+                         udir, near, fp, ip, lo, hi, kind, goals, tab_mass, tab_psi)  # fmt: skip
+        _accumulate(out[b], 0, m, acc, steps, status, first_dir, omega, n)
+    return out
+
+
+@numba.njit(cache=True)
+def init_batch(x0, seed, walk_offset, pos, lw, hx, acc, steps, status, rng, log_h0):
+    _init_walks(0, pos.shape[0], x0, seed, walk_offset, pos, lw, hx, acc, steps, status, rng,
+                log_h0)  # fmt: skip
+
+
+@numba.njit(cache=True)
+def advance_batch(
+    active, radii, pos, lw, hx, acc, steps, status, rng, first_dir, omega,
+    fp, ip, lo, hi, kind, goals, tab_mass, tab_psi,
+):  # fmt: skip
+    """One lockstep step for the walks ``active`` (indices), given their obstacle clearances."""
+    n = pos.shape[1]
+    ybuf = np.empty(n)
+    udir = np.empty(n)
+    near = np.empty(n, dtype=np.int64)
+    for k in range(active.shape[0]):
+        _advance(active[k], radii[k], pos, lw, hx, acc, steps, status, rng, first_dir, omega, ybuf,
+                 udir, near, fp, ip, lo, hi, kind, goals, tab_mass, tab_psi)  # fmt: skip
+
+
+@numba.njit(cache=True)
+def accumulate_blocks(acc, steps, status, first_dir, omega, block):
+    m, n = first_dir.shape
+    n_blocks = (m + block - 1) // block
+    out = np.zeros((n_blocks, block_width(n)))
+    for b in range(n_blocks):
+        _accumulate(out[b], b * block, min(m, (b + 1) * block), acc, steps, status, first_dir,
+                    omega, n)  # fmt: skip
+    return out

@@ -1,0 +1,123 @@
+"""Tabulated radial Bessel factors for the walk loop.
+
+A call to scipy's Bessel routines costs about 300 ns, more than a whole walk step, so the two factors
+that the loop needs at every step are tabulated once per order ν on a uniform grid in t = ln(1 + z)
+and evaluated by 4-point Lagrange interpolation (relative error below 1e-10, checked in the tests).
+Beyond the table (z > 1e4) the two-term Hankel asymptotics are exact to about 1e-8.
+
+- ``log_mass``: ln C_ν(z) = ln[(z/2)^ν / (Γ(ν+1) I_ν(z))], the log survival weight at z = μR.
+- ``log_psi``: ln[z^ν K_ν(z)] for ν > 0, the screened-to-Laplace ratio of free-space Green's
+  functions, used by importance sampling.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+from scipy import special
+
+_Z_MAX = 1.0e4
+_N_NODES = 8192
+_T_MAX = float(np.log1p(_Z_MAX))
+_DT = _T_MAX / (_N_NODES - 1)
+# Header layout of every table: [nu, ln Γ(ν+1), dt, t_max]; node values follow (with 2 guard nodes).
+_HEADER = 4
+
+
+def _grid() -> NDArray[np.float64]:
+    t = np.arange(-1, _N_NODES + 2) * _DT
+    return np.expm1(t)
+
+
+def _exact_log_mass(nu: float, z: NDArray[np.float64]) -> NDArray[np.float64]:
+    z = np.asarray(z, dtype=float)
+    out = np.zeros_like(z)
+    pos = z > 1e-8
+    zp = z[pos]
+    out[pos] = nu * np.log(zp / 2) - special.gammaln(nu + 1) - np.log(special.ive(nu, zp)) - zp
+    # Series ln C ≈ -z²/(4(ν+1)) for tiny z.
+    out[~pos] = -(z[~pos] ** 2) / (4 * (nu + 1))
+    return out
+
+
+def _exact_log_psi(nu: float, z: NDArray[np.float64]) -> NDArray[np.float64]:
+    z = np.asarray(z, dtype=float)
+    out = np.empty_like(z)
+    pos = z > 1e-12
+    zp = z[pos]
+    out[pos] = nu * np.log(zp) + np.log(special.kve(nu, zp)) - zp
+    out[~pos] = special.gammaln(nu) + (nu - 1) * np.log(2.0)  # z^ν K_ν(z) → Γ(ν) 2^{ν-1}
+    return out
+
+
+def _build(values: NDArray[np.float64], nu: float) -> NDArray[np.float64]:
+    header = np.array([nu, special.gammaln(nu + 1), _DT, _T_MAX])
+    return np.concatenate([header, values])
+
+
+@lru_cache(maxsize=32)
+def log_mass_table(nu: float) -> NDArray[np.float64]:
+    """Table of ln C_ν(z) for the walk loop. ν = n/2 - 1 (or n/2 for the gradient weight)."""
+    # C_ν is even in z, so the guard node at t = -dt (z < 0) is exact with |z|.
+    values = _exact_log_mass(nu, np.abs(_grid()))
+    tab = _build(values, nu)
+    tab.flags.writeable = False
+    return tab
+
+
+@lru_cache(maxsize=32)
+def log_psi_table(nu: float) -> NDArray[np.float64]:
+    """Table of ln[z^ν K_ν(z)] for ν > 0 (dimension n ≥ 3)."""
+    if nu <= 0:
+        raise ValueError(f"log_psi_table needs nu > 0 (dimension >= 3), got nu={nu}")
+    # The guard node mirrors t = +dt; it only shapes the first interval, where the error stays < 1e-9.
+    values = _exact_log_psi(nu, np.abs(_grid()))
+    tab = _build(values, nu)
+    tab.flags.writeable = False
+    return tab
+
+
+@numba.njit(cache=True, inline="always")
+def _interp(tab, t):
+    dt = tab[2]
+    s = t / dt + 1.0  # +1 for the guard node at index 0
+    i = int(s)
+    if i < 1:
+        i = 1
+    f = s - i
+    base = _HEADER + i - 1
+    y0, y1, y2, y3 = tab[base], tab[base + 1], tab[base + 2], tab[base + 3]
+    # 4-point Lagrange on nodes -1, 0, 1, 2 at offset f.
+    return (
+        -f * (f - 1.0) * (f - 2.0) / 6.0 * y0
+        + (f + 1.0) * (f - 1.0) * (f - 2.0) / 2.0 * y1
+        - (f + 1.0) * f * (f - 2.0) / 2.0 * y2
+        + (f + 1.0) * f * (f - 1.0) / 6.0 * y3
+    )
+
+
+@numba.njit(cache=True)
+def log_mass(tab, z):
+    """ln C_ν(z) for z ≥ 0, from a ``log_mass_table``."""
+    t = np.log1p(z)
+    if t < tab[3]:
+        return _interp(tab, t)
+    nu = tab[0]
+    mu4 = 4.0 * nu * nu
+    log_i = z - 0.5 * np.log(2.0 * np.pi * z) + np.log1p(-(mu4 - 1.0) / (8.0 * z))
+    return nu * np.log(0.5 * z) - tab[1] - log_i
+
+
+@numba.njit(cache=True)
+def log_psi(tab, z):
+    """ln[z^ν K_ν(z)] for z ≥ 0, from a ``log_psi_table``."""
+    t = np.log1p(z)
+    if t < tab[3]:
+        return _interp(tab, t)
+    nu = tab[0]
+    mu4 = 4.0 * nu * nu
+    log_k = 0.5 * np.log(np.pi / (2.0 * z)) - z + np.log1p((mu4 - 1.0) / (8.0 * z))
+    return nu * np.log(z) + log_k

@@ -1,0 +1,55 @@
+"""Walk settings: how many walks, how they end, and how they sample."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .._validate import positive, positive_int
+from ..errors import InvalidInputError
+
+__all__ = ["WalkSettings"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class WalkSettings:
+    """Settings of one WoS estimate.
+
+    Attributes:
+        n_walks: number of walks N (the standard error falls like 1/√N).
+        eps: width of the ε-shell: a walk ends when its safe radius drops below eps, [length].
+        max_steps: steps after which a walk is truncated (its boundary term counts as 0).
+        screening: c ≥ 0 of -Δu + c·u = f, [1/length²]. 0 gives the harmonic potential.
+        seed: seed of the counter-based streams; walk i always draws the same numbers.
+        importance: draw sphere points ∝ the goal's free-space Green's function (Doob h-transform).
+            Needs a ``GoalBall`` goal and n ≥ 3.
+        control_variate: subtract the optimal multiple of the zero-mean first-step direction term
+            from the gradient; lowers its variance at an O(1/N) bias.
+        max_radius: a walk whose safe radius exceeds this has escaped to infinity, where u = 0,
+            [length]. Only unbounded domains need it.
+        n_threads: worker threads for the compiled engine; None uses every core.
+        batch_size: walks advanced in lockstep per call of a Python distance function.
+    """
+
+    n_walks: int = 10_000
+    eps: float = 1e-3
+    max_steps: int = 10_000
+    screening: float = 0.0
+    seed: int = 0
+    importance: bool = False
+    control_variate: bool = True
+    max_radius: float = float("inf")
+    n_threads: int | None = None
+    batch_size: int = 16_384
+
+    def __post_init__(self) -> None:
+        positive_int(self.n_walks, "n_walks")
+        positive(self.eps, "eps")
+        positive_int(self.max_steps, "max_steps")
+        positive(self.screening, "screening", allow_zero=True)
+        positive(self.max_radius, "max_radius", allow_inf=True)
+        if isinstance(self.seed, bool) or int(self.seed) != self.seed or self.seed < 0:
+            raise InvalidInputError(f"seed must be an integer >= 0, got {self.seed!r}",
+                                    name="seed", value=self.seed)  # fmt: skip
+        if self.n_threads is not None:
+            positive_int(self.n_threads, "n_threads")
+        positive_int(self.batch_size, "batch_size")
