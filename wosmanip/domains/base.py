@@ -84,6 +84,8 @@ def batched(compiled: CompiledDistance) -> Callable[[NDArray[np.float64]], NDArr
 
     def clearance(points: NDArray[np.float64]) -> NDArray[np.float64]:
         pts = np.ascontiguousarray(np.atleast_2d(points), dtype=float)
+        if not pts.flags.writeable:  # the compiled signature takes writeable arrays
+            pts = pts.copy()
         return _batched(compiled.fn, compiled.data, pts)
 
     return clearance

@@ -97,7 +97,7 @@ def _uniform(state):
     return state, np.float64(_mix(state) >> _S11) * _INV_2_53
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _uniform_direction(state, out):
     """Fill ``out`` (shape (n,)) with a uniform unit vector; returns the new stream state."""
     n = out.shape[0]
@@ -154,7 +154,7 @@ def green_ball_scalar(r, radius, n, mu):
     return (2.0 * np.pi) ** (-0.5 * n) * (mu / r) ** nu * (_kve(nu, zr) * np.exp(-zr) - ratio)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _point_source_term(x, z, radius, lo, hi, kind, n, mu, near):
     """Σ G_B(|x - z'|, R) over z and its mirror images across reflecting faces within the ball."""
     m = 0
@@ -162,25 +162,40 @@ def _point_source_term(x, z, radius, lo, hi, kind, n, mu, near):
         if kind[a] == AXIS_REFLECTING and (x[a] - lo[a] < radius or hi[a] - x[a] < radius):
             near[m] = a
             m += 1
+    if m > 0:
+        return _mirrored_source_term(x, z, radius, lo, hi, n, mu, near, m)
+    d2 = 0.0
+    for a in range(n):
+        diff = x[a] - z[a]
+        d2 += diff * diff
+    if d2 >= radius * radius:
+        return 0.0
+    return green_ball_scalar(np.sqrt(d2), radius, n, mu)
+
+
+@numba.njit(cache=True)
+def _mirrored_source_term(x, z, radius, lo, hi, n, mu, near, m):
+    # Each near axis a offers z_a, 2 lo_a - z_a or 2 hi_a - z_a: enumerate the 3^m images.
+    # The ball is capped at the narrowest reflecting width, so no image needs two reflections.
     total = 0.0
-    n_comb = 3**m
-    for comb in range(n_comb):
-        d2 = 0.0
+    img = np.empty(n)
+    for comb in range(3**m):
+        img[:] = z
         code = comb
+        for b in range(m):
+            a = near[b]
+            choice = code % 3
+            code //= 3
+            if choice == 1:
+                img[a] = 2.0 * lo[a] - z[a]
+            elif choice == 2:
+                img[a] = 2.0 * hi[a] - z[a]
+        d2 = 0.0
         for a in range(n):
-            za = z[a]
-            for b in range(m):
-                if near[b] == a:
-                    choice = (code // 3**b) % 3
-                    if choice == 1:
-                        za = 2.0 * lo[a] - z[a]
-                    elif choice == 2:
-                        za = 2.0 * hi[a] - z[a]
-            diff = x[a] - za
+            diff = x[a] - img[a]
             d2 += diff * diff
-        r = np.sqrt(d2)
-        if r < radius:
-            total += green_ball_scalar(r, radius, n, mu)
+        if d2 < radius * radius:
+            total += green_ball_scalar(np.sqrt(d2), radius, n, mu)
     return total
 
 
@@ -193,7 +208,7 @@ def _log_green_free(r, mu, nu, tab_psi):
     return -2.0 * nu * np.log(z) + log_psi(tab_psi, z)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _log_h(x, goals, mu, nu, tab_psi):
     """ln H(x) = ln Σ_j Φ(|x - z_j|) (log-sum-exp), up to the same constant as _log_green_free."""
     k, n = goals.shape
@@ -213,7 +228,7 @@ def _log_h(x, goals, mu, nu, tab_psi):
     return best + np.log(s)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _sample_toward(state, x, zc, radius, n, out, udir):
     """Point y on the sphere |y - x| = R with density ∝ |y - zc|^{2-n}, for |x - zc| > R, n ≥ 3.
 
@@ -254,7 +269,7 @@ def _sample_toward(state, x, zc, radius, n, out, udir):
     return state
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _fold(y, lo, hi, kind, n):
     """Mirror-fold reflecting axes of y back into [lo, hi]; returns True if anything moved."""
     moved = False
@@ -272,7 +287,7 @@ def _fold(y, lo, hi, kind, n):
 
 
 # --------------------------------------------------------------------------- one step
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def boundary_distances(x, r_obs, fp, ip, lo, hi, kind, goals):
     """(distance to the zero-value boundary, distance to the goal set) at x.
 
@@ -295,7 +310,7 @@ def boundary_distances(x, r_obs, fp, ip, lo, hi, kind, goals):
     return radius, d_goal
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _advance(
     i, r_obs, pos, lw, hx, acc, steps, status, rng, first_dir, omega, ybuf, udir, near,
     fp, ip, lo, hi, kind, goals, tab_mass, tab_psi,

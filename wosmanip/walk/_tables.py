@@ -99,7 +99,7 @@ def _interp(tab, t):
     )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def log_mass(tab, z):
     """ln C_ν(z) for z ≥ 0, from a ``log_mass_table``."""
     t = np.log1p(z)
@@ -111,7 +111,7 @@ def log_mass(tab, z):
     return nu * np.log(0.5 * z) - tab[1] - log_i
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def log_psi(tab, z):
     """ln[z^ν K_ν(z)] for z ≥ 0, from a ``log_psi_table``."""
     t = np.log1p(z)
