@@ -1,0 +1,118 @@
+"""The ``wosmanip`` command line: ``bench engine``, exit codes and error messages."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from wosmanip.bench import engine as bench
+from wosmanip.cli import main
+
+ROW_KEYS = {
+    "implementation": str,
+    "threads": int,
+    "n_walks": int,
+    "seconds": float,
+    "walks_per_s": float,
+    "steps_per_s": float,
+}
+
+
+def _assert_one_line_error(err: str) -> None:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("wosmanip: error: ")
+    assert "Traceback" not in err
+
+
+def test_bench_engine_quick_writes_json(tmp_path, capsys):
+    path = tmp_path / "new" / "dir" / "engine.json"
+    assert main(["bench", "engine", "--quick", "--json", str(path)]) == 0
+    doc = json.loads(path.read_text())
+    rows = doc["rows"]
+    assert rows
+    for row in rows:
+        for key, kind in ROW_KEYS.items():
+            assert isinstance(row[key], kind), (key, row)
+        assert row["implementation"] in {"engine", "numpy"}
+        assert row["seconds"] > 0 and row["walks_per_s"] > 0 and row["steps_per_s"] > 0
+    assert {r["implementation"] for r in rows} == {"engine", "numpy"}
+    assert {r["n_walks"] for r in rows} == set(bench.QUICK_WALKS)
+    assert 1 in {r["threads"] for r in rows if r["implementation"] == "engine"}
+    assert doc["machine"]["cpu_count"] >= 1
+    assert {t["name"] for t in doc["targets"]} == {"speedup_vs_numpy", "walks_per_s"}
+    out = capsys.readouterr().out
+    assert "targets:" in out and "walks/s" in out
+
+
+def test_bench_engine_walks_option(tmp_path, capsys):
+    path = tmp_path / "engine.json"
+    assert main(["bench", "engine", "--walks", "300", "1e3", "--quiet", "--json", str(path)]) == 0
+    doc = json.loads(path.read_text())
+    assert {r["n_walks"] for r in doc["rows"]} == {300, 1000}
+    assert capsys.readouterr().err == ""  # --quiet: no progress bar
+
+
+def test_numpy_case_over_the_limit_is_skipped(tmp_path, capsys):
+    path = tmp_path / "engine.json"
+    args = ["bench", "engine", "--walks", "200", "20000", "--quick", "--quiet"]
+    assert main([*args, "--numpy-limit", "1e-6", "--json", str(path)]) == 0
+    doc = json.loads(path.read_text())
+    assert [r["n_walks"] for r in doc["rows"] if r["implementation"] == "numpy"] == [200]
+    assert [s["n_walks"] for s in doc["skipped"]] == [20000]
+    assert "skipped" in capsys.readouterr().out
+
+
+def test_unwritable_json_path_is_a_one_line_error(tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    assert main(["bench", "engine", "--quick", "--json", str(blocker / "engine.json")]) == 2
+    _assert_one_line_error(capsys.readouterr().err)
+    assert main(["bench", "engine", "--quick", "--json", str(tmp_path)]) == 2  # a directory
+    _assert_one_line_error(capsys.readouterr().err)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        [],
+        ["frobnicate"],
+        ["bench"],
+        ["bench", "engine", "--walks", "0"],
+        ["bench", "engine", "--walks", "lots"],
+        ["bench", "engine", "--no-such-option"],
+        ["bench", "engine", "--quick", "--seed", "-1"],
+    ],
+)
+def test_bad_input_is_a_one_line_error(argv, capsys):
+    assert main(argv) == 2
+    _assert_one_line_error(capsys.readouterr().err)
+
+
+def test_failed_run_returns_1(monkeypatch, capsys):
+    def broken(*args, **kwargs):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(bench, "run_benchmark", broken)
+    assert main(["bench", "engine", "--quick", "--quiet"]) == 1
+    assert "boom" in capsys.readouterr().err
+
+
+def test_help_lists_subcommands(capsys):
+    assert main(["--help"]) == 0
+    assert "bench" in capsys.readouterr().out
+    assert main(["bench", "--help"]) == 0
+    assert "engine" in capsys.readouterr().out
+    assert main(["bench", "engine", "--help"]) == 0
+    out = capsys.readouterr().out
+    assert "--json" in out and "--quick" in out and "--walks" in out
+
+
+def test_python_dash_m_entry_point():
+    proc = subprocess.run([sys.executable, "-m", "wosmanip", "--help"], capture_output=True,
+                          text=True, timeout=120, check=False)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "bench" in proc.stdout

@@ -1,0 +1,267 @@
+"""The ``wosmanip`` command line.
+
+Every subcommand is a ``Command``: a function that adds its arguments and a function that runs it
+and returns the exit code. ``COMMANDS`` maps names to commands, or to a ``Group`` of them for
+two-word commands such as ``bench engine``; ``main`` builds the parser from it. Adding ``plan``,
+``replay``, ``verify``, ``robots``, ``figures`` or ``bench plan`` is one entry and two functions.
+
+Exit codes: 0 success; 1 a run failed (with a traceback: it is a bug or an environment problem);
+2 bad input (bad options, invalid values, an output path that cannot be written: OSErrors there are
+turned into ``UsageError``), reported as one line ``wosmanip: error: ...`` on stderr; 130
+interrupted.
+
+Library code never prints; this module does.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import traceback
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .errors import WosmanipError
+
+__all__ = ["COMMANDS", "Command", "Group", "main"]
+
+PROG = "wosmanip"
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+class UsageError(Exception):
+    """Bad command-line input; ``main`` reports it in one line and returns 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser that raises ``UsageError`` instead of printing usage and exiting."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+@dataclass(frozen=True)
+class Command:
+    """A subcommand.
+
+    Attributes:
+        help: one-line summary shown in the parent's ``--help``.
+        add_arguments: adds the subcommand's options to its parser.
+        run: runs it on the parsed arguments; returns the exit code.
+        description: longer text for the subcommand's own ``--help``.
+    """
+
+    help: str
+    add_arguments: Callable[[argparse.ArgumentParser], None]
+    run: Callable[[argparse.Namespace], int]
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Group:
+    """A command with subcommands (``bench engine``, later ``bench plan``)."""
+
+    help: str
+    commands: dict[str, Command | Group] = field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------- bench engine
+def _walk_count(text: str) -> int:
+    """argparse type: a walk count written as 1000, 1e5 or 10**5."""
+    try:
+        value = _parse_number(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a walk count: {text!r}") from None
+    if not value.is_integer() or value < 1:
+        raise argparse.ArgumentTypeError(f"a walk count must be an integer >= 1, got {text!r}")
+    return int(value)
+
+
+def _parse_number(text: str) -> float:
+    """Parse "1000", "1e5" or "10**5" / "10^5" as a number (no eval)."""
+    for op in ("**", "^"):
+        if op in text:
+            base, _, exp = text.partition(op)
+            return float(base) ** float(exp)
+    return float(text)
+
+
+def _positive_seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return value
+
+
+def _bench_engine_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--json",
+        metavar="PATH",
+        type=Path,
+        default=None,
+        help="also write the results as JSON to PATH (parent folders are created)",
+    )
+    p.add_argument(
+        "--walks",
+        metavar="N",
+        type=_walk_count,
+        nargs="+",
+        default=None,
+        help="walk counts to time (default 1e3 1e4 1e5 1e6; --quick: 1e3 5e3)",
+    )
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="a smoke run: small walk counts, one timed run per case",
+    )
+    p.add_argument(
+        "--numpy-limit",
+        metavar="SECONDS",
+        type=_positive_seconds,
+        default=60.0,
+        help="skip numpy cases estimated to take longer than this (default 60)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+
+
+def _run_bench_engine(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from .bench import engine as bench
+
+    walks = args.walks or (bench.QUICK_WALKS if args.quick else bench.DEFAULT_WALKS)
+    config = bench.BenchConfig(walks=tuple(walks), repeats=1 if args.quick else None,
+                               numpy_limit_s=args.numpy_limit, seed=args.seed)  # fmt: skip
+    if args.json is not None:
+        _check_writable(args.json)
+
+    bar = tqdm(total=bench.n_cases(config), file=sys.stderr, disable=args.quiet, unit="case",
+               leave=False)  # fmt: skip
+
+    def progress(index: int, total: int, label: str) -> None:
+        bar.update(index - bar.n)
+        bar.set_description_str(label)
+
+    try:
+        result = bench.run_benchmark(config, progress=progress)
+    finally:
+        bar.close()
+
+    print(bench.format_report(result))
+    if args.json is not None:
+        _write_json(args.json, result.to_json())
+        print(f"wrote {args.json}")
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------- the command table
+COMMANDS: dict[str, Command | Group] = {
+    "bench": Group(
+        help="benchmarks",
+        commands={
+            "engine": Command(
+                help="time the walk engine against the plain-numpy reference",
+                description="Time value-and-gradient estimates on the paper's planar problem "
+                "(k_r=0.3, eps=0.01, c=1, source (8,0), query (-8,0)) for the engine on 1 and "
+                "all threads and for the plain-numpy reference, and check the speed targets.",
+                add_arguments=_bench_engine_arguments,
+                run=_run_bench_engine,
+            ),
+        },
+    ),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser for ``COMMANDS``."""
+    parser = _Parser(prog=PROG, description="Walk-on-Spheres path planning for robot manipulators.")
+    _add_commands(parser, COMMANDS, depth=0)
+    return parser
+
+
+def _add_commands(parser: argparse.ArgumentParser, commands: dict[str, Command | Group],
+                  depth: int) -> None:  # fmt: skip
+    sub = parser.add_subparsers(dest=f"command_{depth}", metavar="COMMAND", required=True,
+                                title="commands")  # fmt: skip
+    for name, cmd in commands.items():
+        if isinstance(cmd, Group):
+            child = sub.add_parser(name, help=cmd.help, description=cmd.help)
+            _add_commands(child, cmd.commands, depth + 1)
+        else:
+            child = sub.add_parser(name, help=cmd.help, description=cmd.description or cmd.help)
+            cmd.add_arguments(child)
+            child.set_defaults(run=cmd.run)
+
+
+# --------------------------------------------------------------------------- output files
+def _check_writable(path: Path) -> None:
+    """Create the parent folders of ``path`` and check that it can be written, before a long run.
+
+    Raises:
+        UsageError: if it cannot (the OSError's message included).
+    """
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        existed = path.exists()
+        with path.open("a"):  # opens for writing without truncating an existing file
+            pass
+        if not existed:
+            path.unlink()
+    except OSError as exc:
+        raise UsageError(f"cannot write {path}: {exc}") from exc
+
+
+def _write_json(path: Path, doc: dict) -> None:
+    """Write ``doc`` as strict JSON; raises UsageError if the file cannot be written."""
+    text = json.dumps(doc, indent=2, allow_nan=False) + "\n"
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+    except OSError as exc:
+        raise UsageError(f"cannot write {path}: {exc}") from exc
+
+
+# --------------------------------------------------------------------------- entry point
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``wosmanip`` command line.
+
+    Args:
+        argv: arguments without the program name; None reads ``sys.argv[1:]``.
+
+    Returns:
+        The exit code: 0 success, 1 a run failed, 2 bad input, 130 interrupted.
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except UsageError as exc:
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except SystemExit as exc:  # --help and --version exit through argparse
+        return int(exc.code or 0)
+    try:
+        return int(args.run(args))
+    except (WosmanipError, ValueError, UsageError) as exc:
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception:
+        traceback.print_exc()
+        print(f"{PROG}: error: the run failed (traceback above)", file=sys.stderr)
+        return EXIT_FAILED
+
+
+if __name__ == "__main__":
+    sys.exit(main())
