@@ -98,36 +98,50 @@ def _uniform(state):
 
 
 @numba.njit(cache=True, inline="always")
+def _polar_pair(state):
+    """A point uniform in the unit disk by rejection from the square (π/4 acceptance), no trig.
+
+    Returns (state, x, y, r²). After 64 rejections (probability 1e-43) it falls back to (1, 0).
+    """
+    for _ in range(64):
+        state, u1 = _uniform(state)
+        state, u2 = _uniform(state)
+        a = 2.0 * u1 - 1.0
+        b = 2.0 * u2 - 1.0
+        r2 = a * a + b * b
+        if 0.0 < r2 <= 1.0:
+            return state, a, b, r2
+    return state, 1.0, 0.0, 1.0
+
+
+@numba.njit(cache=True, inline="always")
 def _uniform_direction(state, out):
     """Fill ``out`` (shape (n,)) with a uniform unit vector; returns the new stream state."""
     n = out.shape[0]
     if n == 2:
-        state, u = _uniform(state)
-        th = 2.0 * np.pi * u
-        out[0] = np.cos(th)
-        out[1] = np.sin(th)
+        state, a, b, r2 = _polar_pair(state)
+        inv = 1.0 / np.sqrt(r2)
+        out[0] = a * inv
+        out[1] = b * inv
         return state
     if n == 3:
-        state, u1 = _uniform(state)
-        state, u2 = _uniform(state)
-        zc = 2.0 * u1 - 1.0
-        s = np.sqrt(max(0.0, 1.0 - zc * zc))
-        th = 2.0 * np.pi * u2
-        out[0] = s * np.cos(th)
-        out[1] = s * np.sin(th)
-        out[2] = zc
+        # Marsaglia (1972): (2a√(1-r²), 2b√(1-r²), 1-2r²) is uniform on the sphere.
+        state, a, b, r2 = _polar_pair(state)
+        f = 2.0 * np.sqrt(1.0 - r2)
+        out[0] = a * f
+        out[1] = b * f
+        out[2] = 1.0 - 2.0 * r2
         return state
+    # Normal pairs by Marsaglia's polar method, then normalise.
     norm2 = 0.0
     k = 0
     while k < n:
-        state, u1 = _uniform(state)
-        state, u2 = _uniform(state)
-        r = np.sqrt(-2.0 * np.log(1.0 - u1))
-        th = 2.0 * np.pi * u2
-        out[k] = r * np.cos(th)
+        state, a, b, r2 = _polar_pair(state)
+        f = np.sqrt(-2.0 * np.log(r2) / r2)
+        out[k] = a * f
         norm2 += out[k] * out[k]
         if k + 1 < n:
-            out[k + 1] = r * np.sin(th)
+            out[k + 1] = b * f
             norm2 += out[k + 1] * out[k + 1]
         k += 2
     inv = 1.0 / np.sqrt(norm2)
