@@ -1,8 +1,35 @@
-"""Domains: certified lower bounds on the distance to the obstacles."""
+"""Domains: certified lower bounds on the distance to the obstacles.
+
+``LipschitzDomain`` is imported lazily: it needs Pinocchio and Coal, and the walk engine must not.
+"""
+
+from __future__ import annotations
+
+from typing import Any
 
 from .analytic import BallDomain, PlanarEnvironment, SlabDomain
-from .base import CompiledDistance, Domain, batched
+from .base import CompiledDistance, Domain, batched, distance_function
 from .box import Box
+from .ik_points import IKPointsDomain, rr_collision_curve
 
-__all__ = ["BallDomain", "Box", "CompiledDistance", "Domain", "PlanarEnvironment", "SlabDomain",
-           "batched"]  # fmt: skip
+__all__ = [
+    "BallDomain",
+    "Box",
+    "CompiledDistance",
+    "Domain",
+    "IKPointsDomain",
+    "LipschitzDomain",
+    "PlanarEnvironment",
+    "SlabDomain",
+    "batched",
+    "distance_function",
+    "rr_collision_curve",
+]
+
+
+def __getattr__(name: str) -> Any:
+    if name == "LipschitzDomain":
+        from .lipschitz import LipschitzDomain
+
+        return LipschitzDomain
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

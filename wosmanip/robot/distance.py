@@ -1,0 +1,84 @@
+"""Task-space distance between a robot's collision geometry and a static scene, with Coal.
+
+d_τ(q) = min over (robot geometry, obstacle) pairs of Coal's signed distance [m] (negative when
+penetrating). For primitive pairs with a closed-form Coal routine (sphere-cylinder, sphere-capsule,
+sphere-sphere, ...) it is exact to rounding; pairs that go through GJK/EPA (meshes, boxes) are exact
+up to Coal's GJK tolerance (1e-6 m by default). Coal measures a mesh (BVH) as a triangle soup, not a
+solid, so an obstacle entirely inside a mesh link reads as a positive distance.
+"""
+
+from __future__ import annotations
+
+import coal
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import InvalidInputError
+from ..scene.scene import Scene
+from .model import Robot
+
+__all__ = ["task_distance", "task_distances"]
+
+
+class _Pairs:
+    """Coal objects for one (robot, scene): built once, reused over many configurations."""
+
+    def __init__(self, robot: Robot, scene: Scene) -> None:
+        self.robot = robot
+        self.geoms = [g.geometry for g in robot.collision_model.geometryObjects]
+        self.obstacles = scene.geometries()
+        self.request = coal.DistanceRequest()
+        self.request.enable_signed_distance = True
+        self.result = coal.DistanceResult()
+
+    def distance(self, q: NDArray[np.float64]) -> float:
+        if not self.obstacles or not self.geoms:
+            return float("inf")  # nothing to hit: the joint limits alone bound the walk
+        gdata = self.robot.geometry_data(q)
+        best = float("inf")
+        for i, geom in enumerate(self.geoms):
+            om = gdata.oMg[i]
+            tf = coal.Transform3s(om.rotation, om.translation)
+            for obs, obs_tf in self.obstacles:
+                self.result.clear()
+                d = coal.distance(geom, tf, obs, obs_tf, self.request, self.result)
+                best = min(best, d)
+        return best
+
+
+def task_distance(robot: Robot, scene: Scene, q: ArrayLike) -> float:
+    """Task-space distance d_τ(q) between the robot and the obstacles.
+
+    Args:
+        robot: the robot (its collision geometry is placed with ``pin.updateGeometryPlacements``).
+        scene: the obstacles.
+        q: (n,) planning joint values [rad].
+
+    Returns:
+        The smallest signed Coal distance over all (link geometry, obstacle) pairs [m]; +inf for an
+        empty scene.
+    """
+    arr = np.asarray(q, dtype=float)
+    if arr.shape != (robot.dim,):
+        raise InvalidInputError(f"q must have shape ({robot.dim},), got {arr.shape}", name="q",
+                                value=q)  # fmt: skip
+    return _Pairs(robot, scene).distance(arr)
+
+
+def task_distances(robot: Robot, scene: Scene, q: ArrayLike) -> NDArray[np.float64]:
+    """Batched ``task_distance``: one Coal query per (configuration, geometry, obstacle).
+
+    Args:
+        robot: the robot.
+        scene: the obstacles.
+        q: (m, n) planning joint values [rad].
+
+    Returns:
+        (m,) task-space distances [m].
+    """
+    arr = np.atleast_2d(np.asarray(q, dtype=float))
+    if arr.ndim != 2 or arr.shape[1] != robot.dim:
+        raise InvalidInputError(f"q must have shape (m, {robot.dim}), got {np.shape(q)}", name="q",
+                                value=q)  # fmt: skip
+    pairs = _Pairs(robot, scene)
+    return np.array([pairs.distance(row) for row in arr], dtype=float)

@@ -1,0 +1,440 @@
+"""Robot models: a Pinocchio kinematic model plus Coal collision geometry and planning joints.
+
+``load_robot("rr")`` reads ``robots/rr.urdf`` of this repository; ``"panda"`` and ``"xarm7"`` are
+read from the files of the installed ``example-robot-data`` package (only its data files are used:
+its Python loader is not needed). Any other ``.urdf`` path works as well.
+
+The planning configuration ``q`` (shape (n,)) holds the planning joints only; ``configuration``
+expands it to Pinocchio's full configuration (shape (nq,)) by filling the locked joints (e.g.
+Panda's fingers) with their fixed values.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import site
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import InvalidInputError, WosmanipError
+
+__all__ = ["ROBOTS_DIR", "Robot", "RobotSpec", "available_robots", "example_robot_data_dir",
+           "load_robot"]  # fmt: skip
+
+#: The repository's robot files (URDF, scenes).
+ROBOTS_DIR = Path(__file__).resolve().parents[2] / "robots"
+
+_ERD_SUBDIR = Path("cmeel.prefix") / "share" / "example-robot-data" / "robots"
+
+
+def example_robot_data_dir() -> Path:
+    """The ``robots`` folder of the installed example-robot-data package.
+
+    The package is located through its distribution metadata first, then by scanning the
+    site-packages folders, because the cmeel wheel installs data only (no importable module).
+
+    Raises:
+        WosmanipError: if example-robot-data is not installed.
+    """
+    candidates: list[Path] = []
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+        candidates.append(Path(str(dist.locate_file(_ERD_SUBDIR))))
+    except importlib.metadata.PackageNotFoundError:
+        pass
+    roots = [*site.getsitepackages(), site.getusersitepackages(), *sys.path]
+    candidates += [Path(p) / _ERD_SUBDIR for p in roots if p]
+    for c in candidates:
+        if c.is_dir():
+            return c
+    raise WosmanipError("example-robot-data is not installed (no "
+                        f"'{_ERD_SUBDIR.as_posix()}' under site-packages); install it with "
+                        "`pip install example-robot-data`")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """A named robot of the registry.
+
+    Attributes:
+        urdf: path of the URDF relative to ``root`` ("repo" or "erd").
+        root: "repo" for ``ROBOTS_DIR``, "erd" for example-robot-data's robots folder.
+        srdf: SRDF path relative to ``root``, or None.
+        locked: joints held fixed during planning, name -> value ([rad] or [m]).
+        ee_frame: name of the end-effector frame.
+    """
+
+    urdf: str
+    root: str
+    srdf: str | None = None
+    locked: Mapping[str, float] = field(default_factory=dict)
+    ee_frame: str | None = None
+
+    def base(self) -> Path:
+        return ROBOTS_DIR if self.root == "repo" else example_robot_data_dir()
+
+    def package_dirs(self) -> list[Path]:
+        # URDFs of example-robot-data refer to meshes as package://example-robot-data/robots/...,
+        # so the folder that contains "example-robot-data" must be a package dir.
+        return [] if self.root == "repo" else [example_robot_data_dir().parents[1]]
+
+
+#: Registry of the named robots; adding an arm is one more entry.
+_REGISTRY: dict[str, RobotSpec] = {
+    "rr": RobotSpec("rr.urdf", "repo", ee_frame="tip"),
+    # Fingers are locked closed (0 m); they stay in the model, with their collision boxes.
+    "panda": RobotSpec(
+        "panda_description/urdf/panda.urdf",
+        "erd",
+        srdf="panda_description/srdf/panda.srdf",
+        locked={"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0},
+        ee_frame="panda_hand_tcp",
+    ),
+    "xarm7": RobotSpec(
+        "xarm_description/urdf/xarm7.urdf",
+        "erd",
+        srdf="xarm_description/srdf/xarm7.srdf",
+        ee_frame="link_eef",
+    ),
+}
+
+
+def available_robots() -> list[str]:
+    """Names accepted by ``load_robot`` (besides a path to a URDF file)."""
+    return sorted(_REGISTRY)
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """A kinematic model with collision geometry and a set of planning joints.
+
+    The cached Pinocchio/Coal data objects make the methods allocation-free but not thread-safe:
+    use one ``Robot`` per thread (``load_robot`` is cheap for the RR arm).
+
+    Attributes:
+        name: robot name.
+        model: the Pinocchio model.
+        collision_model: collision geometry (Coal shapes attached to joints).
+        visual_model: visual geometry, or None if it was not loaded.
+        urdf_path: the URDF file.
+        srdf_path: the SRDF whose disabled collision pairs were applied, or None.
+        planning_joints: names of the n planning joints, in model order.
+        lower: (n,) lower joint limits of the planning joints [rad] (or [m], prismatic).
+        upper: (n,) upper joint limits of the planning joints.
+        q_neutral: (nq,) full configuration; locked joints keep their values from it.
+        locked: the locked joints, name -> value.
+        ee_frame: name of the end-effector frame, or None.
+    """
+
+    name: str
+    model: pin.Model
+    collision_model: pin.GeometryModel
+    visual_model: pin.GeometryModel | None
+    urdf_path: Path
+    srdf_path: Path | None
+    planning_joints: tuple[str, ...]
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+    q_neutral: NDArray[np.float64]
+    locked: Mapping[str, float]
+    ee_frame: str | None = None
+    _data: Any = field(init=False, repr=False)
+    _geom_data: Any = field(init=False, repr=False)
+    _q_index: NDArray[np.intp] = field(init=False, repr=False)
+    _v_index: NDArray[np.intp] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        ids = [self.model.getJointId(n) for n in self.planning_joints]
+        object.__setattr__(self, "_q_index", np.array([self.model.idx_qs[i] for i in ids],
+                                                      dtype=np.intp))  # fmt: skip
+        object.__setattr__(self, "_v_index", np.array([self.model.idx_vs[i] for i in ids],
+                                                      dtype=np.intp))  # fmt: skip
+        object.__setattr__(self, "_data", self.model.createData())
+        object.__setattr__(self, "_geom_data", pin.GeometryData(self.collision_model))
+        for arr in (self.lower, self.upper, self.q_neutral):
+            arr.flags.writeable = False
+
+    # ----------------------------------------------------------------------------- dimensions
+    @property
+    def dim(self) -> int:
+        """Number n of planning joints."""
+        return len(self.planning_joints)
+
+    @property
+    def q_index(self) -> NDArray[np.intp]:
+        """(n,) indices of the planning joints in the full configuration q (nq,)."""
+        return self._q_index
+
+    @property
+    def v_index(self) -> NDArray[np.intp]:
+        """(n,) indices of the planning joints in the velocity vector v (nv,)."""
+        return self._v_index
+
+    @property
+    def joint_ids(self) -> tuple[int, ...]:
+        """Pinocchio joint ids of the planning joints."""
+        return tuple(int(self.model.getJointId(n)) for n in self.planning_joints)
+
+    def joint_box(self, reflecting: bool | ArrayLike = False):
+        """The planning joint limits as a ``wosmanip.Box`` (absorbing faces by default)."""
+        from ..domains.box import Box  # local: keeps robot <-> domains imports one-way
+
+        return Box(self.lower, self.upper, reflecting=reflecting)
+
+    # ---------------------------------------------------------------------------- kinematics
+    def configuration(self, q: ArrayLike) -> NDArray[np.float64]:
+        """Full Pinocchio configuration(s) from planning configuration(s).
+
+        Args:
+            q: (n,) or (m, n) planning joint values [rad].
+
+        Returns:
+            (nq,) or (m, nq): ``q_neutral`` with the planning joints replaced.
+        """
+        arr = np.asarray(q, dtype=float)
+        if arr.ndim not in (1, 2) or arr.shape[-1] != self.dim:
+            raise InvalidInputError(f"q must have shape ({self.dim},) or (m, {self.dim}) for robot "
+                                    f"{self.name!r} (planning joints {list(self.planning_joints)})"
+                                    f", got shape {arr.shape}", name="q", value=q)  # fmt: skip
+        full = np.broadcast_to(self.q_neutral, (*arr.shape[:-1], self.model.nq)).copy()
+        full[..., self._q_index] = arr
+        return full
+
+    def forward(self, q: ArrayLike) -> pin.Data:
+        """Forward kinematics (joints and frames) at one planning configuration.
+
+        Args:
+            q: (n,) planning joint values [rad].
+
+        Returns:
+            The robot's cached ``pin.Data`` (overwritten by the next call): ``oMi``, ``oMf``.
+        """
+        qf = self.configuration(q)
+        if qf.ndim != 1:
+            raise InvalidInputError(f"forward takes one configuration of shape ({self.dim},), got "
+                                    f"shape {np.shape(q)}", name="q", value=q)  # fmt: skip
+        pin.forwardKinematics(self.model, self._data, qf)
+        pin.updateFramePlacements(self.model, self._data)
+        return self._data
+
+    def frame_id(self, frame: str) -> int:
+        """Id of a named frame; raises InvalidInputError listing the frames if unknown."""
+        if not self.model.existFrame(frame):
+            names = [f.name for f in self.model.frames]
+            raise InvalidInputError(f"robot {self.name!r} has no frame {frame!r}; frames are "
+                                    f"{names}", name="frame", value=frame)  # fmt: skip
+        return int(self.model.getFrameId(frame))
+
+    def fk_frames(self, q: ArrayLike, frames: Sequence[str]) -> NDArray[np.float64]:
+        """World placements of named frames.
+
+        Args:
+            q: (n,) planning joint values [rad].
+            frames: frame names.
+
+        Returns:
+            (len(frames), 4, 4) homogeneous transforms, translations in [m].
+        """
+        ids = [self.frame_id(f) for f in frames]
+        data = self.forward(q)
+        return np.array([data.oMf[i].homogeneous for i in ids]).reshape(len(ids), 4, 4)
+
+    def frame_positions(self, q: ArrayLike, frame: str) -> NDArray[np.float64]:
+        """World position of one frame at each configuration.
+
+        Args:
+            q: (n,) or (m, n) planning joint values [rad].
+            frame: frame name.
+
+        Returns:
+            (3,) or (m, 3) positions [m].
+        """
+        fid = self.frame_id(frame)
+        qs = self.configuration(q)
+        flat = np.atleast_2d(qs)
+        out = np.empty((flat.shape[0], 3))
+        for k, qf in enumerate(flat):
+            pin.forwardKinematics(self.model, self._data, qf)
+            out[k] = pin.updateFramePlacement(self.model, self._data, fid).translation
+        return out[0] if qs.ndim == 1 else out
+
+    def joint_positions(self, q: ArrayLike) -> NDArray[np.float64]:
+        """World positions of every joint origin (universe excluded) at one configuration.
+
+        Args:
+            q: (n,) planning joint values [rad].
+
+        Returns:
+            (njoints - 1, 3) positions [m], in model order.
+        """
+        data = self.forward(q)
+        return np.array([data.oMi[j].translation for j in range(1, self.model.njoints)])
+
+    def geometry_data(self, q: ArrayLike) -> pin.GeometryData:
+        """Collision geometry placements at one configuration.
+
+        Args:
+            q: (n,) planning joint values [rad].
+
+        Returns:
+            The cached ``pin.GeometryData`` (overwritten by the next call); ``oMg[i]`` is the world
+            placement of ``collision_model.geometryObjects[i]``.
+        """
+        qf = self.configuration(q)
+        pin.updateGeometryPlacements(self.model, self._data, self.collision_model,
+                                     self._geom_data, qf)  # fmt: skip
+        return self._geom_data
+
+    def point_jacobian(self, q: ArrayLike, joint_id: int, point: ArrayLike) -> NDArray[np.float64]:
+        """Jacobian of a point rigidly attached to a joint, w.r.t. the planning joints.
+
+        Args:
+            q: (n,) planning joint values [rad].
+            joint_id: Pinocchio id of the joint the point moves with.
+            point: (3,) the point in that joint's frame [m].
+
+        Returns:
+            (3, n) d(world position)/dq [m/rad].
+        """
+        qf = self.configuration(q)
+        pin.computeJointJacobians(self.model, self._data, qf)
+        jac = pin.getJointJacobian(self.model, self._data, joint_id, pin.LOCAL_WORLD_ALIGNED)
+        om = self._data.oMi[joint_id]
+        r = om.rotation @ np.asarray(point, dtype=float)  # point minus joint origin, world axes
+        # v_p = v_o + w x r = v_o - [r]x w
+        lin = jac[:3] - np.cross(r[:, None], jac[3:], axis=0)
+        return lin[:, self._v_index]
+
+    def within_limits(self, q: ArrayLike) -> NDArray[np.bool_]:
+        """Whether planning configurations lie in the closed joint box; q (..., n) -> (...)."""
+        arr = np.asarray(q, dtype=float)
+        return np.all((arr >= self.lower) & (arr <= self.upper), axis=-1)
+
+
+def _resolve(name_or_path: str | Path) -> tuple[str, Path, RobotSpec | None]:
+    key = str(name_or_path)
+    if key.lower() in _REGISTRY and not Path(key).suffix:
+        spec = _REGISTRY[key.lower()]
+        return key.lower(), spec.base() / spec.urdf, spec
+    path = Path(name_or_path)
+    if path.suffix.lower() == ".urdf":
+        if not path.is_file():
+            raise InvalidInputError(f"URDF file {str(path)!r} does not exist", name="name_or_path",
+                                    value=str(path))  # fmt: skip
+        return path.stem, path, None
+    raise InvalidInputError(f"unknown robot {key!r}; available robots are {available_robots()}, "
+                            "or give a path to a .urdf file", name="name_or_path",
+                            value=name_or_path)  # fmt: skip
+
+
+def _build(urdf: Path, package_dirs: Sequence[Path], visual: bool):
+    types = [pin.GeometryType.COLLISION] + ([pin.GeometryType.VISUAL] if visual else [])
+    try:
+        out = pin.buildModelsFromUrdf(str(urdf), package_dirs=[str(p) for p in package_dirs],
+                                      geometry_types=types)  # fmt: skip
+    except (ValueError, RuntimeError, OSError) as exc:
+        raise InvalidInputError(f"cannot load URDF {str(urdf)!r}: {exc}", name="urdf",
+                                value=str(urdf)) from exc  # fmt: skip
+    model, collision = out[0], out[1]
+    return model, collision, (out[2] if visual else None)
+
+
+def _locked_values(model: pin.Model, locked: Mapping[str, float] | Sequence[str],
+                   q0: NDArray[np.float64]) -> dict[str, float]:  # fmt: skip
+    names = list(model.names)[1:]
+    items = locked.items() if isinstance(locked, Mapping) else ((n, None) for n in locked)
+    out: dict[str, float] = {}
+    for jname, value in items:
+        if not model.existJointName(jname):
+            raise InvalidInputError(f"locked joint {jname!r} is not a joint of the model; joints "
+                                    f"are {names}", name="locked", value=jname)  # fmt: skip
+        jid = model.getJointId(jname)
+        if model.nqs[jid] != 1:
+            raise InvalidInputError(f"locked joint {jname!r} has {model.nqs[jid]} configuration "
+                                    "variables; only 1-DoF joints can be locked by value",
+                                    name="locked", value=jname)  # fmt: skip
+        iq = model.idx_qs[jid]
+        v = float(q0[iq] if value is None else value)
+        lo, hi = model.lowerPositionLimit[iq], model.upperPositionLimit[iq]
+        if not lo <= v <= hi:
+            raise InvalidInputError(f"locked joint {jname!r}: value {v} is outside its limits "
+                                    f"[{lo}, {hi}]", name="locked", value=value)  # fmt: skip
+        out[jname] = v
+    return out
+
+
+def load_robot(name_or_path: str | Path, *, package_dirs: Sequence[str | Path] | None = None,
+               srdf: str | Path | bool | None = None,
+               locked: Mapping[str, float] | Sequence[str] | None = None,
+               visual: bool = False) -> Robot:  # fmt: skip
+    """Load a robot by name ("rr", "panda", "xarm7") or from a URDF file.
+
+    Args:
+        name_or_path: a name of ``available_robots()`` or a path to a ``.urdf`` file.
+        package_dirs: folders searched for ``package://`` meshes, added to the registry's own.
+        srdf: an SRDF file whose disabled collision pairs are removed from the (then fully paired)
+            collision model; True uses the registry's SRDF of a named robot; None/False: no pairs.
+        locked: joints held fixed: name -> value, or names (held at the neutral value). None
+            uses the registry's default (Panda: both fingers at 0 m); {} locks nothing.
+        visual: also load the visual geometry (slower for mesh robots).
+
+    Returns:
+        The robot; every 1-DoF joint that is not locked is a planning joint.
+
+    Raises:
+        InvalidInputError: unknown name (the message lists the available names), missing file,
+            unparsable URDF, an unknown or out-of-range locked joint, or a joint with more than
+            one configuration variable (e.g. continuous) that is not locked.
+    """
+    name, urdf, spec = _resolve(name_or_path)
+    dirs = ([] if spec is None else spec.package_dirs()) + [Path(p) for p in package_dirs or []]
+    model, collision, visual_model = _build(urdf, dirs, visual)
+
+    srdf_path: Path | None = None
+    if srdf is True:
+        if spec is None or spec.srdf is None:
+            raise InvalidInputError(f"robot {name!r} has no registered SRDF; pass a path",
+                                    name="srdf", value=srdf)  # fmt: skip
+        srdf_path = spec.base() / spec.srdf
+    elif srdf not in (None, False):
+        srdf_path = Path(srdf)  # type: ignore[arg-type]
+    if srdf_path is not None:
+        if not srdf_path.is_file():
+            raise InvalidInputError(f"SRDF file {str(srdf_path)!r} does not exist", name="srdf",
+                                    value=str(srdf_path))  # fmt: skip
+        collision.addAllCollisionPairs()
+        pin.removeCollisionPairs(model, collision, str(srdf_path))
+
+    # Neutral: Pinocchio's neutral clipped into the limits (Panda's joint 4 has 0 outside them).
+    q0 = np.clip(pin.neutral(model), model.lowerPositionLimit, model.upperPositionLimit)
+    lock = _locked_values(model, (spec.locked if spec is not None else {}) if locked is None
+                          else locked, q0)  # fmt: skip
+    for jname, v in lock.items():
+        q0[model.idx_qs[model.getJointId(jname)]] = v
+
+    planning: list[str] = []
+    for jid in range(1, model.njoints):
+        jname = model.names[jid]
+        if jname in lock:
+            continue
+        if model.nqs[jid] != 1 or model.nvs[jid] != 1:
+            raise InvalidInputError(f"joint {jname!r} ({model.joints[jid].shortname()}) has "
+                                    f"nq={model.nqs[jid]}; planning joints must have one "
+                                    "configuration variable, lock it with locked=",
+                                    name="locked", value=locked)  # fmt: skip
+        planning.append(jname)
+    iq = np.array([model.idx_qs[model.getJointId(n)] for n in planning], dtype=np.intp)
+    lower = np.array(model.lowerPositionLimit[iq], dtype=float)
+    upper = np.array(model.upperPositionLimit[iq], dtype=float)
+    ee = spec.ee_frame if spec is not None else None
+    return Robot(name=name, model=model, collision_model=collision, visual_model=visual_model,
+                 urdf_path=urdf, srdf_path=srdf_path, planning_joints=tuple(planning),
+                 lower=lower, upper=upper, q_neutral=q0, locked=dict(lock),
+                 ee_frame=ee)  # fmt: skip
