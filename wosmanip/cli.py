@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import WosmanipError
+from .walk import WalkSettings
 
 __all__ = ["COMMANDS", "Command", "Group", "main"]
 
@@ -160,8 +161,109 @@ def _run_bench_engine(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# --------------------------------------------------------------------------- plan
+def _plan_arguments(p: argparse.ArgumentParser) -> None:
+    from .planning import DISTANCES, GOAL_MODELS
+
+    p.add_argument("--robot", required=True,
+                   help="robot name (see 'wosmanip robots') or a URDF path")  # fmt: skip
+    p.add_argument("--scene", type=Path, default=None,
+                   help="scene YAML (ours or MoveIt's); the RR arm defaults to "
+                   "robots/rr_scene.yaml")  # fmt: skip
+    p.add_argument("--start", type=float, nargs="+", metavar="Q", help="start joint values [rad]")
+    p.add_argument("--goal", type=float, nargs="+", metavar="Q", help="goal joint values [rad]")
+    p.add_argument("--request", type=Path, default=None,
+                   help="MoveIt motion-plan request YAML, in place of --start and --goal")
+    p.add_argument("--distance", choices=sorted(DISTANCES), default=None,
+                   help="C-space distance backend (default: ik for rr, spheres otherwise)")
+    p.add_argument("--goal-model", choices=GOAL_MODELS, default=None,
+                   help="point source (the paper's; default for 2-D) or goal ball "
+                   "(default in higher dimension)")  # fmt: skip
+    p.add_argument("--goal-radius", type=float, default=0.1, help="goal-ball radius [rad]")
+    p.add_argument("--screening", type=float, default=0.0, help="screening c >= 0 (default 0)")
+    p.add_argument("--walks", type=_walk_count, default=100_000, help="walks per estimate")
+    p.add_argument("--eps", type=float, default=0.02, help="epsilon-shell width [rad]")
+    p.add_argument("--importance", action=argparse.BooleanOptionalAction, default=None,
+                   help="importance sampling toward the goal (default: on with a goal ball)")
+    p.add_argument("--reflecting", action="store_true", help="reflecting (Neumann) joint limits")
+    p.add_argument("--step-max", type=float, default=0.1, help="nominal step s_ub [rad]")
+    p.add_argument("--step-fraction", type=float, default=0.5,
+                   help="largest step as a fraction of the safe radius, in (0, 1)")
+    p.add_argument("--max-steps", type=int, default=2000, help="planner step budget")
+    p.add_argument("--time-budget", type=_positive_seconds, default=float("inf"),
+                   help="planner time budget [s]")  # fmt: skip
+    p.add_argument("--threads", type=int, default=None, help="walk threads (default: all)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--out", type=Path, default=Path("out/plan"),
+                   help="output folder for path.json (default out/plan)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _run_plan(args: argparse.Namespace) -> int:
+    from .planner import PlannerSettings
+    from .planning import RobotProblem, configuration_vector, plan_robot
+    from .robot import load_robot
+    from .robot.model import ROBOTS_DIR
+    from .scene import load_scene
+
+    robot = load_robot(args.robot)
+    scene_path = args.scene
+    if scene_path is None:
+        if robot.name != "rr":
+            raise UsageError(f"--scene is required for robot {robot.name!r}")
+        scene_path = ROBOTS_DIR / "rr_scene.yaml"
+    scene = load_scene(scene_path)
+    if args.request is not None:
+        if args.start is not None or args.goal is not None:
+            raise UsageError("give either --request or --start and --goal, not both")
+        from .scene import load_motion_request
+
+        start, goals = load_motion_request(args.request).to_vectors(robot.planning_joints)
+    else:
+        if args.start is None or args.goal is None:
+            raise UsageError("--start and --goal are required (or --request)")
+        start = configuration_vector(args.start, "start")
+        goals = configuration_vector(args.goal, "goal")[None, :]
+    problem = RobotProblem(robot=robot, scene=scene, scene_path=scene_path, start=start,
+                           goals=goals)  # fmt: skip
+    goal_model = args.goal_model or ("source" if robot.dim == 2 else "ball")
+    importance = args.importance if args.importance is not None else goal_model == "ball"
+    walk = WalkSettings(n_walks=args.walks, eps=args.eps, screening=args.screening,
+                        seed=args.seed, importance=importance, n_threads=args.threads)  # fmt: skip
+    planner = PlannerSettings(step_max=args.step_max, step_fraction=args.step_fraction,
+                              max_steps=args.max_steps, time_budget=args.time_budget,
+                              progress=not args.quiet)  # fmt: skip
+    out = args.out / "path.json"
+    _check_writable(out)
+    result = plan_robot(problem, distance=args.distance, goal_model=goal_model,
+                        goal_radius=args.goal_radius, reflecting=args.reflecting, walk=walk,
+                        planner=planner,
+                        metadata={"command": " ".join(sys.argv)})  # fmt: skip
+    try:
+        result.to_json(out)
+    except OSError as exc:
+        raise UsageError(f"cannot write {out}: {exc}") from exc
+    t = result.timings
+    print(f"status     {result.status}: {result.reason}")
+    print(f"length     {result.length:.4f} rad over {len(result.waypoints) - 1} segments "
+          f"(certified: {result.certified})")  # fmt: skip
+    print(f"time       {t['total_s']:.2f} s ({t['walks_s']:.2f} s in walks, "
+          f"{t['per_step_s'] * 1e3:.1f} ms per step)")  # fmt: skip
+    print(f"cost       {result.n_walks} walks, {result.n_distance_queries} distance queries")
+    print(f"wrote      {out}")
+    return EXIT_OK if result.success else EXIT_FAILED
+
+
 # --------------------------------------------------------------------------- the command table
 COMMANDS: dict[str, Command | Group] = {
+    "plan": Command(
+        help="plan a path for a robot and write path.json",
+        description="Plan from --start to --goal by gradient ascent on the WoS potential and "
+        "write OUT/path.json. Exit 0 when the goal is reached, 1 when planning failed (with the "
+        "reason), 2 on bad input.",
+        add_arguments=_plan_arguments,
+        run=_run_plan,
+    ),
     "bench": Group(
         help="benchmarks",
         commands={
