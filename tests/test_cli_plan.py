@@ -30,7 +30,7 @@ def test_plan_writes_path_json_with_the_documented_fields(tmp_path, capsys):
     ("argv", "message"),
     [
         (["--start", "0.785", "--goal", "2.042", "0.2"], "start has 1 joint values"),
-        (["--start", "5.0", "0.8", "--goal", "2.042", "0.2"], "outside the joint limits"),
+        (["--start", "5.0", "0.8", "--goal", "2.042", "0.2"], "is outside its limits"),
         (["--start", "0.707584", "1.726424", "--goal", "2.042", "0.2"], "in collision"),
         (["--start", "0.785", "0.8"], "--start and --goal are required"),
     ],

@@ -150,6 +150,7 @@ def plan_robot(
         The plan; its metadata holds the robot, the scene file and the distance backend.
     """
     robot = problem.robot
+    check_free(problem)
     distance = default_distance(robot) if distance is None else distance
     if distance not in DISTANCES:
         raise InvalidInputError(f"unknown distance {distance!r}; choose one of {sorted(DISTANCES)}",
@@ -167,6 +168,37 @@ def plan_robot(
     meta.update(metadata or {})
     return plan(domain, problem.start, goal, walk=walk, planner=planner,
                 box=robot.joint_box(reflecting=reflecting), metadata=meta)  # fmt: skip
+
+
+#: Task-space clearance below which a configuration counts as in collision, [m].
+COLLISION_TOLERANCE = 1e-6
+
+
+def check_free(problem: RobotProblem) -> None:
+    """Reject a start or goal outside the joint limits or in collision, with the exact numbers.
+
+    Raises:
+        InvalidInputError: naming the configuration, the violated limits or the clearance [m] and
+            the closest (link geometry, obstacle) pair by the exact Coal distance.
+    """
+    from .robot.distance import closest_pair
+
+    robot = problem.robot
+    named = [("start", problem.start)] + [
+        (f"goal[{k}]" if len(problem.goals) > 1 else "goal", g) for k, g in enumerate(problem.goals)
+    ]
+    for name, q in named:
+        bad = np.flatnonzero((q < robot.lower) | (q > robot.upper))
+        if bad.size:
+            j = int(bad[0])
+            raise InvalidInputError(
+                f"{name} joint {robot.planning_joints[j]!r} = {q[j]:.4f} is outside its limits "
+                f"[{robot.lower[j]:.4f}, {robot.upper[j]:.4f}]", name=name, value=q)
+        d, link, obstacle = closest_pair(robot, problem.scene, q)
+        if d <= COLLISION_TOLERANCE:
+            raise InvalidInputError(
+                f"{name} {np.round(q, 4).tolist()} is in collision: clearance {d:.4g} m between "
+                f"{link!r} and obstacle {obstacle!r}", name=name, value=q)
 
 
 def _registry_names() -> list[str]:

@@ -17,7 +17,7 @@ from ..errors import InvalidInputError
 from ..scene.scene import Scene
 from .model import Robot
 
-__all__ = ["task_distance", "task_distances"]
+__all__ = ["closest_pair", "task_distance", "task_distances"]
 
 
 class _Pairs:
@@ -26,24 +26,31 @@ class _Pairs:
     def __init__(self, robot: Robot, scene: Scene) -> None:
         self.robot = robot
         self.geoms = [g.geometry for g in robot.collision_model.geometryObjects]
+        self.geom_names = [g.name for g in robot.collision_model.geometryObjects]
         self.obstacles = scene.geometries()
+        self.obstacle_names = [o.name for o in scene.obstacles]
         self.request = coal.DistanceRequest()
         self.request.enable_signed_distance = True
         self.result = coal.DistanceResult()
 
     def distance(self, q: NDArray[np.float64]) -> float:
+        return self.closest(q)[0]
+
+    def closest(self, q: NDArray[np.float64]) -> tuple[float, int, int]:
+        """(distance [m], robot geometry index, obstacle index) of the closest pair."""
         if not self.obstacles or not self.geoms:
-            return float("inf")  # nothing to hit: the joint limits alone bound the walk
+            return float("inf"), -1, -1  # nothing to hit: the joint limits alone bound the walk
         gdata = self.robot.geometry_data(q)
-        best = float("inf")
+        best, bi, bj = float("inf"), -1, -1
         for i, geom in enumerate(self.geoms):
             om = gdata.oMg[i]
             tf = coal.Transform3s(om.rotation, om.translation)
-            for obs, obs_tf in self.obstacles:
+            for j, (obs, obs_tf) in enumerate(self.obstacles):
                 self.result.clear()
                 d = coal.distance(geom, tf, obs, obs_tf, self.request, self.result)
-                best = min(best, d)
-        return best
+                if d < best:
+                    best, bi, bj = d, i, j
+        return best, bi, bj
 
 
 def task_distance(robot: Robot, scene: Scene, q: ArrayLike) -> float:
@@ -63,6 +70,28 @@ def task_distance(robot: Robot, scene: Scene, q: ArrayLike) -> float:
         raise InvalidInputError(f"q must have shape ({robot.dim},), got {arr.shape}", name="q",
                                 value=q)  # fmt: skip
     return _Pairs(robot, scene).distance(arr)
+
+
+def closest_pair(robot: Robot, scene: Scene, q: ArrayLike) -> tuple[float, str, str]:
+    """The closest (robot geometry, obstacle) pair at q.
+
+    Args:
+        robot: the robot.
+        scene: the obstacles.
+        q: (n,) planning joint values [rad].
+
+    Returns:
+        (signed distance [m], robot geometry name, obstacle name); names are "" for an empty scene.
+    """
+    arr = np.asarray(q, dtype=float)
+    if arr.shape != (robot.dim,):
+        raise InvalidInputError(f"q must have shape ({robot.dim},), got {arr.shape}", name="q",
+                                value=q)  # fmt: skip
+    pairs = _Pairs(robot, scene)
+    d, i, j = pairs.closest(arr)
+    if i < 0:
+        return d, "", ""
+    return d, pairs.geom_names[i], pairs.obstacle_names[j]
 
 
 def task_distances(robot: Robot, scene: Scene, q: ArrayLike) -> NDArray[np.float64]:
