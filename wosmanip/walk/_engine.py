@@ -36,8 +36,8 @@ from ..domains.base import DISTANCE_SIGNATURE
 from ._tables import log_mass, log_psi
 
 # Walk outcomes (codes shared with wosmanip.walk.stats.WalkOutcome).
-ACTIVE, BOUNDARY, GOAL, TRUNCATED, ESCAPED, KILLED = 0, 1, 2, 3, 4, 5
-N_OUTCOMES = 6
+ACTIVE, BOUNDARY, GOAL, TRUNCATED, ESCAPED, KILLED, BAD_DISTANCE = 0, 1, 2, 3, 4, 5, 6
+N_OUTCOMES = 7
 
 # Box axis kinds.
 AXIS_FREE, AXIS_ABSORBING, AXIS_REFLECTING = 0, 1, 2
@@ -335,6 +335,9 @@ def _advance(
     nu = 0.5 * n - 1.0
     goal_kind = ip[IP_GOAL_KIND]
     x = pos[i]
+    if np.isnan(r_obs):  # reported by the driver as an error, never averaged in
+        status[i] = BAD_DISTANCE
+        return
     radius, d_goal = boundary_distances(x, r_obs, fp, ip, lo, hi, kind, goals)
     full = min(radius, d_goal)
 

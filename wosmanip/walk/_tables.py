@@ -3,7 +3,7 @@
 A call to scipy's Bessel routines costs about 300 ns, more than a whole walk step, so the two factors
 that the loop needs at every step are tabulated once per order ν on a uniform grid in t = ln(1 + z)
 and evaluated by 4-point Lagrange interpolation (relative error below 1e-10, checked in the tests).
-Beyond the table (z > 1e4) the two-term Hankel asymptotics are exact to about 1e-8.
+Beyond the table (z > 1e4) the four-term Hankel asymptotics are exact to rounding.
 
 - ``log_mass``: ln C_ν(z) = ln[(z/2)^ν / (Γ(ν+1) I_ν(z))], the log survival weight at z = μR.
 - ``log_psi``: ln[z^ν K_ν(z)] for ν > 0, the screened-to-Laplace ratio of free-space Green's
@@ -73,8 +73,10 @@ def log_psi_table(nu: float) -> NDArray[np.float64]:
     """Table of ln[z^ν K_ν(z)] for ν > 0 (dimension n ≥ 3)."""
     if nu <= 0:
         raise ValueError(f"log_psi_table needs nu > 0 (dimension >= 3), got nu={nu}")
-    # The guard node mirrors t = +dt; it only shapes the first interval, where the error stays < 1e-9.
+    # ln ψ is not even in z (ν = 1/2 gives const - z), so the guard node at t = -dt is the cubic
+    # extrapolation of the next four nodes rather than a mirror image.
     values = _exact_log_psi(nu, np.abs(_grid()))
+    values[0] = 4 * values[1] - 6 * values[2] + 4 * values[3] - values[4]
     tab = _build(values, nu)
     tab.flags.writeable = False
     return tab
@@ -100,15 +102,28 @@ def _interp(tab, t):
 
 
 @numba.njit(cache=True, inline="always")
+def _hankel_series(nu, z, sign):
+    """1 + Σ_k sign^k a_k(ν)/z^k, the large-z series of K_ν (sign +1) or I_ν (sign -1), 4 terms.
+
+    a_k = Π_{j=1..k} (4ν² - (2j-1)²) / (k! 8^k); at z ≥ 1e4 the next term is below 1e-16.
+    """
+    mu4 = 4.0 * nu * nu
+    term = 1.0
+    total = 1.0
+    for k in range(1, 5):
+        term *= sign * (mu4 - (2.0 * k - 1.0) ** 2) / (k * 8.0 * z)
+        total += term
+    return total
+
+
+@numba.njit(cache=True, inline="always")
 def log_mass(tab, z):
     """ln C_ν(z) for z ≥ 0, from a ``log_mass_table``."""
     t = np.log1p(z)
     if t < tab[3]:
         return _interp(tab, t)
-    nu = tab[0]
-    mu4 = 4.0 * nu * nu
-    log_i = z - 0.5 * np.log(2.0 * np.pi * z) + np.log1p(-(mu4 - 1.0) / (8.0 * z))
-    return nu * np.log(0.5 * z) - tab[1] - log_i
+    log_i = z - 0.5 * np.log(2.0 * np.pi * z) + np.log(_hankel_series(tab[0], z, -1.0))
+    return tab[0] * np.log(0.5 * z) - tab[1] - log_i
 
 
 @numba.njit(cache=True, inline="always")
@@ -117,7 +132,5 @@ def log_psi(tab, z):
     t = np.log1p(z)
     if t < tab[3]:
         return _interp(tab, t)
-    nu = tab[0]
-    mu4 = 4.0 * nu * nu
-    log_k = 0.5 * np.log(np.pi / (2.0 * z)) - z + np.log1p((mu4 - 1.0) / (8.0 * z))
-    return nu * np.log(z) + log_k
+    log_k = 0.5 * np.log(np.pi / (2.0 * z)) - z + np.log(_hankel_series(tab[0], z, 1.0))
+    return tab[0] * np.log(z) + log_k

@@ -317,12 +317,38 @@ def estimate(
         else:
             sums = _run_python(clearance, x, settings, prob, walk_offset, log_h0)
     batch = WalkBatch(sums, n)
-    return _finish(batch, x, goal, settings, r0)
+    bad = int(batch.total()[E.S_OUTCOMES + E.BAD_DISTANCE])
+    if bad:
+        raise InvalidInputError(f"the distance function returned NaN for {bad} of "
+                                f"{settings.n_walks} walks started at x0 = {x.tolist()}",
+                                name="domain", value=domain)  # fmt: skip
+    return _finish(batch, x, goal, settings, r0, box)
+
+
+def _source_images(
+    z: NDArray[np.float64], x: NDArray[np.float64], radius: float, box: Box | None
+) -> list[NDArray[np.float64]]:
+    """z and its mirror images across the reflecting faces that lie within ``radius`` of x."""
+    images = [z]
+    if box is None:
+        return images
+    for a in np.flatnonzero(box.reflecting):
+        lo, hi = box.lower[a], box.upper[a]
+        new = []
+        for face in (lo, hi):
+            if abs(x[a] - face) < radius:
+                for img in images:
+                    mirrored = img.copy()
+                    mirrored[a] = 2.0 * face - img[a]
+                    new.append(mirrored)
+        images += new
+    return [img for img in images if np.linalg.norm(img - x) < radius]
 
 
 def _finish(
-    batch: WalkBatch, x: NDArray[np.float64], goal: GoalModel, settings: WalkSettings, r0: float
-) -> Estimate:
+    batch: WalkBatch, x: NDArray[np.float64], goal: GoalModel, settings: WalkSettings, r0: float,
+    box: Box | None,
+) -> Estimate:  # fmt: skip
     n = x.shape[0]
     c = settings.screening
     t = batch.total()
@@ -332,11 +358,12 @@ def _finish(
 
     src_value, src_grad = 0.0, np.zeros(n)
     if isinstance(goal, PointSource):
-        offset = goal.position - x
-        r = float(np.linalg.norm(offset))
-        if r < r0:
-            src_value = goal.strength * float(kernels.green_ball(r, r0, n, c))
-            src_grad = goal.strength * kernels.green_ball_gradient(offset, r0, n, c)
+        # The first ball's source term is deterministic: every image of z inside it contributes.
+        for img in _source_images(goal.position, x, r0, box):
+            offset = img - x
+            r = float(np.linalg.norm(offset))
+            src_value += goal.strength * float(kernels.green_ball(r, r0, n, c))
+            src_grad = src_grad + goal.strength * kernels.green_ball_gradient(offset, r0, n, c)
 
     ratio = float(kernels.gradient_weight(r0, n, c) / kernels.poisson_kernel_mass(r0, n, c))
     v = E.S_VEC

@@ -21,6 +21,7 @@ class WalkOutcome(enum.IntEnum):
     TRUNCATED = E.TRUNCATED  #: reached max_steps; its boundary term is dropped
     ESCAPED = E.ESCAPED  #: safe radius exceeded max_radius (u = 0 at infinity)
     KILLED = E.KILLED  #: weight underflowed below e^-700 (exact to double precision)
+    BAD_DISTANCE = E.BAD_DISTANCE  #: the distance function returned NaN (an error is raised)
 
 
 @dataclass(frozen=True)
