@@ -254,6 +254,51 @@ def _run_plan(args: argparse.Namespace) -> int:
     return EXIT_OK if result.success else EXIT_FAILED
 
 
+# --------------------------------------------------------------------------- verify, robots
+def _verify_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("path", type=Path, help="path.json written by 'wosmanip plan'")
+    p.add_argument("--resolution", type=float, default=0.005,
+                   help="largest joint-space spacing between checks [rad] (default 0.005)")
+    p.add_argument("--json", type=Path, default=None, help="also write the report as JSON")
+
+
+def _run_verify(args: argparse.Namespace) -> int:
+    from .verify import verify_path
+
+    if args.json is not None:
+        _check_writable(args.json)
+    report = verify_path(args.path, resolution=args.resolution)
+    verdict = "collision-free" if report.collision_free else "IN COLLISION"
+    print(f"verdict        {verdict} ({report.n_checked} configurations, spacing <= "
+          f"{report.resolution:g} rad)")  # fmt: skip
+    print(f"min clearance  {report.min_clearance:.6f} m on segment {report.segment} "
+          f"between {report.pair[0]!r} and {report.pair[1]!r}")  # fmt: skip
+    if report.collisions:
+        print(f"collisions     segments {list(report.collisions)}")
+    if args.json is not None:
+        _write_json(args.json, report.to_dict())
+    return EXIT_OK if report.collision_free else EXIT_FAILED
+
+
+def _robots_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("name", nargs="?", default=None, help="show one robot in detail")
+
+
+def _run_robots(args: argparse.Namespace) -> int:
+    from .robot import available_robots, load_robot
+
+    names = [args.name] if args.name else available_robots()
+    for name in names:
+        robot = load_robot(name)
+        print(f"{robot.name}: {robot.dim} planning joints, {len(robot.collision_model.geometryObjects)}"
+              f" collision geometries ({robot.urdf_path.name})")  # fmt: skip
+        for j, joint in enumerate(robot.planning_joints):
+            print(f"  {joint:28s} [{robot.lower[j]: .4f}, {robot.upper[j]: .4f}]")
+        for joint, value in robot.locked.items():
+            print(f"  {joint:28s} locked at {value:g}")
+    return EXIT_OK
+
+
 # --------------------------------------------------------------------------- the command table
 COMMANDS: dict[str, Command | Group] = {
     "plan": Command(
@@ -263,6 +308,18 @@ COMMANDS: dict[str, Command | Group] = {
         "reason), 2 on bad input.",
         add_arguments=_plan_arguments,
         run=_run_plan,
+    ),
+    "verify": Command(
+        help="re-check a path.json densely with exact Coal distances",
+        description="Rebuild the robot and scene named in path.json and check configurations at "
+        "most --resolution apart along every segment. Exit 0 if collision-free, 1 otherwise.",
+        add_arguments=_verify_arguments,
+        run=_run_verify,
+    ),
+    "robots": Command(
+        help="list the available robots and their joints",
+        add_arguments=_robots_arguments,
+        run=_run_robots,
     ),
     "bench": Group(
         help="benchmarks",

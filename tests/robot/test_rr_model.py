@@ -128,7 +128,7 @@ def test_panda_loads_with_seven_planning_joints_and_locked_fingers(panda):
         fingers[name] = (panda.model.joints[jid].shortname(),
                          float(panda.model.lowerPositionLimit[iq]),
                          float(panda.model.upperPositionLimit[iq]))  # fmt: skip
-        assert panda.q_neutral[iq] == panda.locked[name] == 0.0
+        assert panda.q_neutral[iq] == panda.locked[name] == 0.04  # open, the default
     print(f"Panda fingers (type, lower [m], upper [m]): {fingers}")
     assert all(lim[1:] == (0.0, 0.04) for lim in fingers.values())
     assert panda.collision_model.ngeoms == 17
@@ -149,7 +149,7 @@ def test_configuration_fills_locked_joints(panda):
     full = panda.configuration(q)
     assert full.shape == (9,)
     np.testing.assert_array_equal(full[panda.q_index], q)
-    np.testing.assert_array_equal(full[7:], [0.0, 0.0])
+    np.testing.assert_array_equal(full[7:], [0.04, 0.04])
     assert panda.configuration(np.tile(q, (4, 1))).shape == (4, 9)
     with pytest.raises(InvalidInputError, match="shape"):
         panda.configuration(np.zeros(9))

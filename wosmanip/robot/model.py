@@ -89,12 +89,13 @@ class RobotSpec:
 #: Registry of the named robots; adding an arm is one more entry.
 _REGISTRY: dict[str, RobotSpec] = {
     "rr": RobotSpec("rr.urdf", "repo", ee_frame="tip"),
-    # Fingers are locked closed (0 m); they stay in the model, with their collision boxes.
+    # Fingers are locked open (0.04 m, their upper limit); they stay in the model with their
+    # collision geometry, so the open gripper is what the planner keeps clear.
     "panda": RobotSpec(
         "panda_description/urdf/panda.urdf",
         "erd",
         srdf="panda_description/srdf/panda.srdf",
-        locked={"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0},
+        locked={"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.04},
         ee_frame="panda_hand_tcp",
     ),
     "xarm7": RobotSpec(
