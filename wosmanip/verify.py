@@ -4,6 +4,13 @@ The planner certifies its path against the distance function it planned with. ``
 does not trust that function: it rebuilds the robot and scene named in the path's metadata and
 checks configurations spaced at most ``resolution`` apart along every segment with the exact Coal
 distance (obstacles and, when available, allowed self-collision pairs).
+
+Discrete checks alone can miss a thin obstacle (a point obstacle is never hit exactly by a
+sample). So between neighbouring checks q, q' the verifier also asks the Lipschitz question: with
+K the global Lipschitz constant of the forward kinematics, no point of the robot moves more than
+K·|q' - q| along the segment, so d(q) + d(q') > K·|q' - q| proves the whole piece free. Where that
+fails the piece is bisected (to a bounded depth); a piece that can be neither proved free nor
+refined further counts as a collision.
 """
 
 from __future__ import annotations
@@ -26,7 +33,8 @@ class VerifyReport:
     """What the dense check found.
 
     Attributes:
-        collision_free: no checked configuration is closer than ``tolerance`` to collision.
+        collision_free: no checked configuration is within ``tolerance`` of collision, and every
+            piece between neighbouring checks is proved free by the Lipschitz bound.
         min_clearance: smallest exact task-space clearance along the path, [m].
         where: configuration of the smallest clearance, shape (n,), [rad].
         segment: index of the segment holding it.
@@ -105,27 +113,41 @@ def verify_path(
         raise InvalidInputError(f"resolution must be > 0, got {resolution!r}", name="resolution",
                                 value=resolution)  # fmt: skip
     robot, scene = _robot_and_scene(result)
+    from .robot.lipschitz import fk_lipschitz_constant
+
+    lipschitz = fk_lipschitz_constant(robot)
     self_distance = _self_distance_fn(robot)
-    best = (np.inf, np.zeros(result.dim), -1, ("", ""))
+    state = {"best": (np.inf, np.zeros(result.dim), -1, ("", "")), "n": 0}
+
+    def check(q: NDArray[np.float64], k: int) -> float:
+        d, link, other = closest_pair(robot, scene, q)
+        d_c = d / lipschitz
+        if self_distance is not None:
+            ds, la, lb = self_distance(q)
+            # Both links of a self pair move: their distance changes at most twice as fast.
+            if ds / (2 * lipschitz) < d_c:
+                d, link, other, d_c = ds, la, lb, ds / (2 * lipschitz)
+        state["n"] += 1
+        if d < state["best"][0]:
+            state["best"] = (d, q.copy(), k, (link, other))
+        return -1.0 if d <= tolerance else d_c
+
     collisions: list[int] = []
-    n_checked = 0
     w = result.waypoints
     segments = [(w[0], w[0])] if len(w) == 1 else list(zip(w[:-1], w[1:], strict=True))
     for k, (a, b) in enumerate(segments):
         m = max(2, int(np.ceil(np.linalg.norm(b - a) / resolution)) + 1)
-        hit = False
-        for q in np.linspace(a, b, m):
-            d, link, other = closest_pair(robot, scene, q)
-            if self_distance is not None:
-                ds, la, lb = self_distance(q)
-                if ds < d:
-                    d, link, other = ds, la, lb
-            n_checked += 1
-            if d < best[0]:
-                best = (d, q.copy(), k, (link, other))
-            hit |= d <= tolerance
+        qs = np.linspace(a, b, m)
+        ds = [check(q, k) for q in qs]
+        hit = any(d < 0 for d in ds)
+        for j in range(m - 1):
+            if hit:
+                break
+            hit = not _certify(qs[j], ds[j], qs[j + 1], ds[j + 1], check, k)
         if hit:
             collisions.append(k)
+    best = state["best"]
+    n_checked = state["n"]
     return VerifyReport(
         collision_free=not collisions,
         min_clearance=float(best[0]),
@@ -137,6 +159,26 @@ def verify_path(
         tolerance=tolerance,
         collisions=tuple(collisions),
     )
+
+
+_MAX_DEPTH = 24  # bisections of one piece: 2^-24 of 0.005 rad is below 1e-9 rad
+
+
+def _certify(qa, da, qb, db, check, k: int) -> bool:
+    """Prove the piece [qa, qb] free from the C-space clearances da, db at its ends (bisecting)."""
+    stack = [(qa, da, qb, db, 0)]
+    while stack:
+        qa, da, qb, db, depth = stack.pop()
+        if da < 0 or db < 0:
+            return False
+        if da + db > np.linalg.norm(qb - qa):
+            continue
+        if depth >= _MAX_DEPTH:
+            return False
+        qm = 0.5 * (qa + qb)
+        dm = check(qm, k)
+        stack += [(qa, da, qm, dm, depth + 1), (qm, dm, qb, db, depth + 1)]
+    return True
 
 
 def _self_distance_fn(robot):

@@ -1,0 +1,75 @@
+"""`wosmanip verify`: the independent dense re-check of a path."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from wosmanip.cli import main
+from wosmanip.errors import InvalidInputError
+from wosmanip.robot.model import ROBOTS_DIR
+from wosmanip.verify import verify_path
+
+
+def _path_json(tmp_path, waypoints, robot="rr"):
+    w = np.asarray(waypoints, dtype=float)
+    n = w.shape[1]
+    doc = {
+        "status": "reached", "reason": "test", "waypoints": w.tolist(),
+        "safe_radii": [0.1] * len(w), "gradients": np.zeros((len(w) - 1, n)).tolist(),
+        "gradient_se": np.zeros((len(w) - 1, n)).tolist(), "direction_se": [0.0] * (len(w) - 1),
+        "start": w[0].tolist(), "goal": [w[-1].tolist()], "goal_index": 0, "timings": {},
+        "n_walks": 0, "n_distance_queries": 0, "settings": {},
+        "metadata": {"robot": robot, "scene": str(ROBOTS_DIR / "rr_scene.yaml")},
+    }  # fmt: skip
+    path = tmp_path / "path.json"
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def test_a_path_around_the_obstacle_verifies_free_with_its_clearance(tmp_path):
+    """A path that stays clear is accepted and its minimum clearance is the exact one."""
+    path = _path_json(tmp_path, [[0.2, 0.3], [0.3, 0.3]])
+    report = verify_path(path)
+    assert report.collision_free
+    # At q = (0.3, 0.3), the end nearest the obstacle, compare with the closed form (both links).
+    q1, q2 = 0.3, 0.3
+    elbow = np.array([np.cos(q1), np.sin(q1)])
+    tip = elbow + [np.cos(q1 + q2), np.sin(q1 + q2)]
+    obstacle = np.array([0.0, 1.3])
+
+    def seg(a, b):
+        t = np.clip(np.dot(obstacle - a, b - a) / np.dot(b - a, b - a), 0, 1)
+        return np.linalg.norm(a + t * (b - a) - obstacle)
+
+    exact = min(seg(np.zeros(2), elbow), seg(elbow, tip))
+    assert report.min_clearance == pytest.approx(exact, abs=1e-9)
+
+
+def test_a_segment_through_the_collision_curve_is_caught(tmp_path):
+    """A segment crossing the collision curve is caught although no sample touches the point."""
+    # (1.2, 0.2) -> (1.2, 1.2) sweeps link 2 across the point (0, 1.3) at q1 = 1.2.
+    path = _path_json(tmp_path, [[1.0, 0.2], [1.2, 0.2], [1.2, 1.2]])
+    report = verify_path(path, resolution=0.002)
+    assert not report.collision_free
+    assert report.collisions == (1,)
+    assert report.pair == ("link2_0", "point")
+    assert main(["verify", str(path)]) == 1
+
+
+def test_verify_rejects_a_path_for_another_robot(tmp_path):
+    """Joint counts must match the robot named in the path."""
+    path = _path_json(tmp_path, [[0.1, 0.2, 0.3], [0.2, 0.2, 0.3]])
+    with pytest.raises(InvalidInputError, match="3 joints but robot 'rr' plans 2"):
+        verify_path(path)
+
+
+def test_verify_cli_errors_are_one_line_with_exit_2(tmp_path, capsys):
+    """Missing and corrupt path.json give one line and exit code 2."""
+    assert main(["verify", str(tmp_path / "missing.json")]) == 2
+    (tmp_path / "bad.json").write_text("{not json")
+    assert main(["verify", str(tmp_path / "bad.json")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all(line.startswith("wosmanip: error:") for line in err)
