@@ -29,6 +29,9 @@ format: $(STAMP)
 	$(BIN)/ruff format wosmanip tests demos
 	$(BIN)/ruff check --fix wosmanip tests demos
 
+figures: $(STAMP)
+	$(BIN)/wosmanip figures
+
 bench: $(STAMP)
 	$(BIN)/wosmanip bench engine --json out/engine.json
 

@@ -299,6 +299,50 @@ def _run_robots(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# --------------------------------------------------------------------------- figures
+def _demos_dir() -> Path:
+    return Path(__file__).resolve().parents[1] / "demos"
+
+
+def _figures_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--only", nargs="+", metavar="NAME", default=None,
+                   help="run only these scripts (e.g. fig06 fig12); default all")
+    size = p.add_mutually_exclusive_group()
+    size.add_argument("--quick", action="store_true", help="tiny runs (seconds each)")
+    size.add_argument("--full", action="store_true", help="paper-sized runs (slow)")
+    p.add_argument("--out", type=Path, default=Path("out/figures"), help="output folder")
+
+
+def _run_figures(args: argparse.Namespace) -> int:
+    import runpy
+
+    demos = _demos_dir()
+    scripts = sorted(demos.glob("fig*.py"))
+    if not scripts:
+        raise UsageError(f"no figure scripts found in {demos} (run from a source checkout)")
+    if args.only:
+        scripts = [s for s in scripts if any(s.stem.startswith(o) for o in args.only)]
+        if not scripts:
+            names = sorted(s.stem for s in demos.glob("fig*.py"))
+            raise UsageError(f"no figure matches {args.only}; figures are {names}")
+    flags = ["--out", str(args.out)] + (["--quick"] if args.quick else []) + (
+        ["--full"] if args.full else [])  # fmt: skip
+    sys.path.insert(0, str(demos))
+    failed = []
+    for script in scripts:
+        print(f"== {script.stem}", flush=True)
+        module = runpy.run_path(str(script), run_name=f"wosmanip_figure_{script.stem}")
+        try:
+            module["main"](flags)
+        except Exception as exc:  # one broken figure must not hide the others
+            failed.append(script.stem)
+            print(f"{script.stem} failed: {exc.__class__.__name__}: {exc}", file=sys.stderr)
+    if failed:
+        print(f"failed figures: {failed}", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
 # --------------------------------------------------------------------------- the command table
 COMMANDS: dict[str, Command | Group] = {
     "plan": Command(
@@ -320,6 +364,12 @@ COMMANDS: dict[str, Command | Group] = {
         help="list the available robots and their joints",
         add_arguments=_robots_arguments,
         run=_run_robots,
+    ),
+    "figures": Command(
+        help="reproduce the paper's figures (PNG + JSON under out/figures)",
+        description="Run the figure scripts in demos/ (see demos/README.md).",
+        add_arguments=_figures_arguments,
+        run=_run_figures,
     ),
     "bench": Group(
         help="benchmarks",
