@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from .errors import InvalidInputError
 from .planner.result import PlanResult
 
-__all__ = ["VerifyReport", "verify_path"]
+__all__ = ["VerifyReport", "verify_path", "verify_waypoints"]
 
 
 @dataclass(frozen=True)
@@ -106,18 +106,38 @@ def verify_path(
     Raises:
         InvalidInputError: unreadable path, no robot/scene metadata, or a joint-count mismatch.
     """
-    from .robot.distance import closest_pair
-
     result = path if isinstance(path, PlanResult) else PlanResult.from_json(path)
+    robot, scene = _robot_and_scene(result)
+    return verify_waypoints(robot, scene, result.waypoints, resolution=resolution,
+                            tolerance=tolerance)  # fmt: skip
+
+
+def verify_waypoints(
+    robot, scene, waypoints: NDArray[np.float64], *, resolution: float = 0.005,
+    tolerance: float = 1e-6,
+) -> VerifyReport:  # fmt: skip
+    """The dense, Lipschitz-certified check of ``verify_path`` on a bare polyline.
+
+    Args:
+        robot: the robot (``wosmanip.robot.Robot``).
+        scene: the obstacles (``wosmanip.scene.Scene``).
+        waypoints: shape (K+1, n), [rad].
+        resolution: largest joint-space spacing between checked configurations, [rad].
+        tolerance: clearance at or below which a configuration is in collision, [m].
+    """
+    from .robot.distance import closest_pair
+    from .robot.lipschitz import fk_lipschitz_constant
+
     if not resolution > 0:
         raise InvalidInputError(f"resolution must be > 0, got {resolution!r}", name="resolution",
                                 value=resolution)  # fmt: skip
-    robot, scene = _robot_and_scene(result)
-    from .robot.lipschitz import fk_lipschitz_constant
-
+    w = np.atleast_2d(np.asarray(waypoints, dtype=float))
+    if w.shape[1] != robot.dim or w.shape[0] < 1:
+        raise InvalidInputError(f"waypoints must have shape (K+1, {robot.dim}), got {w.shape}",
+                                name="waypoints", value=w.shape)  # fmt: skip
     lipschitz = fk_lipschitz_constant(robot)
     self_distance = _self_distance_fn(robot)
-    state = {"best": (np.inf, np.zeros(result.dim), -1, ("", "")), "n": 0}
+    state = {"best": (np.inf, np.zeros(robot.dim), -1, ("", "")), "n": 0}
 
     def check(q: NDArray[np.float64], k: int) -> float:
         d, link, other = closest_pair(robot, scene, q)
@@ -133,7 +153,6 @@ def verify_path(
         return -1.0 if d <= tolerance else d_c
 
     collisions: list[int] = []
-    w = result.waypoints
     segments = [(w[0], w[0])] if len(w) == 1 else list(zip(w[:-1], w[1:], strict=True))
     for k, (a, b) in enumerate(segments):
         m = max(2, int(np.ceil(np.linalg.norm(b - a) / resolution)) + 1)
