@@ -196,6 +196,7 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--out", type=Path, default=Path("out/plan"),
                    help="output folder for path.json (default out/plan)")
+    p.add_argument("--html", action="store_true", help="also write replay.html next to path.json")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -251,6 +252,11 @@ def _run_plan(args: argparse.Namespace) -> int:
           f"{t['per_step_s'] * 1e3:.1f} ms per step)")  # fmt: skip
     print(f"cost       {result.n_walks} walks, {result.n_distance_queries} distance queries")
     print(f"wrote      {out}")
+    if args.html:
+        from .replay import write_replay
+
+        html = write_replay(result, out.with_name("replay.html"))
+        print(f"wrote      {html}")
     return EXIT_OK if result.success else EXIT_FAILED
 
 
@@ -296,6 +302,27 @@ def _run_robots(args: argparse.Namespace) -> int:
             print(f"  {joint:28s} [{robot.lower[j]: .4f}, {robot.upper[j]: .4f}]")
         for joint, value in robot.locked.items():
             print(f"  {joint:28s} locked at {value:g}")
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------- replay
+def _replay_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("path", type=Path, help="path.json written by 'wosmanip plan'")
+    p.add_argument("--html", type=Path, default=None,
+                   help="output HTML file (default: replay.html next to path.json)")
+    p.add_argument("--visual", action="store_true", help="draw visual meshes, not collision ones")
+    p.add_argument("--safe-balls", action="store_true",
+                   help="draw the safe balls in task space (swept arm over each ball's boundary)")
+
+
+def _run_replay(args: argparse.Namespace) -> int:
+    from .replay import write_replay
+
+    html = args.html or args.path.with_name("replay.html")
+    _check_writable(html)
+    out = write_replay(args.path, html, geometry="visual" if args.visual else "collision",
+                       safe_balls=args.safe_balls)  # fmt: skip
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB); open it in a browser, no server needed")
     return EXIT_OK
 
 
@@ -352,6 +379,13 @@ COMMANDS: dict[str, Command | Group] = {
         "reason), 2 on bad input.",
         add_arguments=_plan_arguments,
         run=_run_plan,
+    ),
+    "replay": Command(
+        help="write a standalone offline HTML replay of a path.json",
+        description="Write one HTML file with the viewer and all geometry inline: the robot, the "
+        "obstacles, the end-effector trace, start and goal ghosts, play and scrub controls.",
+        add_arguments=_replay_arguments,
+        run=_run_replay,
     ),
     "verify": Command(
         help="re-check a path.json densely with exact Coal distances",
