@@ -79,8 +79,8 @@ def _write(tmp_path, text):
 @pytest.mark.parametrize(("body", "field", "words"), [
     ("obstacles:\n  - {name: a, type: sphere, position: [0, 0, 0]}\n", "radius", ["'a'", "radius"]),
     ("obstacles:\n  - {name: a, radius: 1, position: [0, 0, 0]}\n", "type", ["obstacles[0]"]),
-    ("obstacles:\n  - {name: b, type: cone, radius: 1, position: [0, 0, 0]}\n", "type",
-     ["'cone'", "sphere", "box", "capsule", "cylinder"]),
+    ("obstacles:\n  - {name: b, type: torus, radius: 1, position: [0, 0, 0]}\n", "type",
+     ["'torus'", "sphere", "box", "capsule", "cylinder"]),
     ("obstacles:\n  - {name: a, type: sphere, radius: 1}\n", "position", ["'a'"]),
     ("obstacles:\n  - {name: a, type: sphere, radius: -1, position: [0, 0, 0]}\n", "radius",
      [">= 0"]),
@@ -315,8 +315,8 @@ def test_obstacle_built_directly_is_validated_like_a_file_entry():
         Obstacle("p", "sphere", position=(0.0, 0.0, 0.0))
     with pytest.raises(InvalidInputError, match="not allowed"):
         Obstacle("p", "sphere", radius=0.1, length=1.0)
-    with pytest.raises(InvalidInputError, match="'cone'"):
-        Obstacle("p", "cone", radius=0.1)
+    with pytest.raises(InvalidInputError, match="'torus'"):
+        Obstacle("p", "torus", radius=0.1)
     assert Obstacle("b", "box", half_extents=[1, 2, 3]).half_extents == (1.0, 2.0, 3.0)
 
 

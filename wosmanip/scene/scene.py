@@ -6,18 +6,41 @@ The format (version 1) is documented in ``robots/rr_scene.yaml``::
     description: free text       # optional
     obstacles:
       - name: point
-        type: sphere             # sphere | box | capsule | cylinder
+        type: sphere             # sphere | box | capsule | cylinder | cone | halfspace | mesh
         radius: 0.0              # size fields depend on the type, lengths in [m]
         position: [0.0, 1.3, 0.0]
         orientation: [0, 0, 0, 1]  # quaternion [x, y, z, w], optional
 
+Size fields by type (all in the obstacle's own frame, which ``position``/``orientation`` place):
+
+- ``sphere``: ``radius`` >= 0 (a point is a sphere of radius 0);
+- ``box``: ``half_extents`` [hx, hy, hz] > 0 or ``size`` [sx, sy, sz] > 0 (full sides);
+- ``capsule``: ``radius`` >= 0, ``length`` > 0 (full length of the axis segment, local z);
+- ``cylinder``: ``radius`` > 0, ``length`` > 0 (full height, local z, centred);
+- ``cone``: ``radius`` > 0 (base), ``length`` > 0 (full height, local z): the base disk lies at
+  z = -length/2 and the apex at z = +length/2 (Coal's and MoveIt's convention);
+- ``halfspace``: ``normal`` [nx, ny, nz] (nonzero) and ``offset`` d (optional, 0 by default):
+  the points x of the obstacle frame with n·x <= d are *inside* the obstacle (Coal's
+  ``Halfspace`` convention). n and d are divided by |n|, which keeps the set. A floor below
+  z = 0 is ``normal: [0, 0, 1]`` at ``position: [0, 0, 0]``;
+- ``mesh``: ``file`` (an STL, OBJ, DAE, ... file read by Coal's assimp loader; a relative path is
+  relative to the YAML file), ``scale`` [sx, sy, sz] > 0 (optional, [1, 1, 1]) applied to the
+  vertices in the mesh frame, ``convex`` (optional, false): false measures the mesh as Coal does,
+  a triangle soup (a robot link wholly inside a closed mesh reads as a positive distance); true
+  uses the convex hull of the vertices, a solid with signed distances (conservative for a concave
+  mesh).
+
 Obstacle types are dispatched through ``OBSTACLE_TYPES`` (type name -> parser and Coal builder), so
-that a new type (half-space, mesh, ...) is one more table entry rather than another branch.
+that a new type is one more table entry rather than another branch. ``load_scene`` also reads
+MoveIt planning-scene YAML files (see ``wosmanip.scene.moveit``), told apart by their top-level
+``world`` or ``collision_objects`` field.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+import functools
+import itertools
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,26 +52,61 @@ from numpy.typing import NDArray
 
 from ..errors import InvalidInputError
 
-__all__ = ["OBSTACLE_TYPES", "Obstacle", "ObstacleType", "Scene", "load_scene"]
+__all__ = ["OBSTACLE_TYPES", "QUATERNION_TOLERANCE", "Obstacle", "ObstacleType", "Scene",
+           "is_moveit_scene", "load_scene", "read_yaml", "unit_quaternion"]  # fmt: skip
 
 _POSE_FIELDS = ("name", "type", "position", "orientation")
 _TOP_LEVEL_FIELDS = ("name", "description", "obstacles")
+#: The size attributes of ``Obstacle``; each type sets some of them, the others stay None.
+_SIZE_ATTRIBUTES = ("radius", "half_extents", "length", "normal", "offset", "file", "scale",
+                    "convex")  # fmt: skip
+
+#: A quaternion whose norm is within this of 1 is normalized; any other one is an error (it is
+#: more likely a typo, or Euler angles, than a rounded unit quaternion).
+QUATERNION_TOLERANCE = 1e-2
+
+
+def unit_quaternion(value: Any, what: str) -> tuple[float, float, float, float]:
+    """A quaternion [x, y, z, w] checked to be near-unit and normalized.
+
+    Args:
+        value: four finite numbers [x, y, z, w].
+        what: names the value in error messages (file, entry, field).
+
+    Raises:
+        InvalidInputError: not four finite numbers, or a norm farther than
+            ``QUATERNION_TOLERANCE`` from 1 (a zero quaternion included).
+    """
+    q = _vector(value, 4, what)
+    norm = float(np.linalg.norm(q))
+    if not abs(norm - 1.0) <= QUATERNION_TOLERANCE:
+        raise InvalidInputError(f"{what} must be a unit quaternion [x, y, z, w] (a nonzero "
+                                f"quaternion whose norm is within {QUATERNION_TOLERANCE} of 1; it "
+                                f"is then normalized), got {list(q)} of norm {norm:.6g}",
+                                name="orientation", value=value)  # fmt: skip
+    return (q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm)
 
 
 @dataclass(frozen=True)
 class Obstacle:
-    """One static obstacle: a Coal primitive at a pose in the world frame.
+    """One static obstacle: a Coal shape at a pose in the world frame.
 
     Only the size fields of its type are set; the others stay None.
 
     Attributes:
         name: unique name within the scene.
         type: a key of ``OBSTACLE_TYPES``.
-        position: (3,) position of the shape's centre [m].
+        position: (3,) position of the shape's frame (its centre for the primitives) [m].
         orientation: (4,) unit quaternion [x, y, z, w].
-        radius: sphere, capsule or cylinder radius [m].
+        radius: sphere, capsule, cylinder or cone (base) radius [m].
         half_extents: (3,) box half side lengths [m].
-        length: full length of the capsule or cylinder axis, along its local z [m].
+        length: full length of the capsule, cylinder or cone axis, along its local z [m].
+        normal: (3,) unit normal n of a halfspace, in the obstacle frame.
+        offset: halfspace offset d [m]: the obstacle is {x : n·x <= d} in the obstacle frame.
+        file: mesh file, an absolute path (a relative one given in code is taken from the
+            working directory, one in a scene file from the file's folder).
+        scale: (3,) per-axis scale of the mesh vertices.
+        convex: mesh measured as its convex hull (a solid) rather than as its triangles.
     """
 
     name: str
@@ -58,6 +116,11 @@ class Obstacle:
     radius: float | None = None
     half_extents: tuple[float, float, float] | None = None
     length: float | None = None
+    normal: tuple[float, float, float] | None = None
+    offset: float | None = None
+    file: str | None = None
+    scale: tuple[float, float, float] | None = None
+    convex: bool | None = None
 
     def __post_init__(self) -> None:
         if self.type not in OBSTACLE_TYPES:
@@ -65,25 +128,25 @@ class Obstacle:
                 f"obstacle {self.name!r}: unknown type {self.type!r}; valid types are "
                 f"{sorted(OBSTACLE_TYPES)}", name="type", value=self.type)  # fmt: skip
         object.__setattr__(self, "position", _vector(self.position, 3, f"{self.name}.position"))
-        q = _vector(self.orientation, 4, f"{self.name}.orientation")
-        norm = float(np.linalg.norm(q))
-        if not norm > 1e-12:
-            raise InvalidInputError(f"obstacle {self.name!r}: orientation must be a nonzero "
-                                    f"quaternion [x, y, z, w], got {list(q)}",
-                                    name="orientation", value=self.orientation)  # fmt: skip
-        object.__setattr__(self, "orientation", tuple(float(v) / norm for v in q))
+        try:
+            q = unit_quaternion(self.orientation, f"{self.name}.orientation")
+        except InvalidInputError as exc:
+            raise InvalidInputError(f"obstacle {self.name!r}: {exc}", name="orientation",
+                                    value=self.orientation) from exc  # fmt: skip
+        object.__setattr__(self, "orientation", q)
         # Direct construction gets the same size checks as a file entry: one validation path.
         spec = OBSTACLE_TYPES[self.type]
         where = f"obstacle {self.name!r}"
-        sizes = ("radius", "half_extents", "length")
-        extra = [k for k in sizes if k not in spec.attributes and getattr(self, k) is not None]
-        missing = [k for k in spec.attributes if getattr(self, k) is None]
+        extra = [k for k in _SIZE_ATTRIBUTES
+                 if k not in spec.attributes and getattr(self, k) is not None]  # fmt: skip
+        missing = [k for k in spec.attributes
+                   if getattr(self, k) is None and k not in spec.optional]  # fmt: skip
         if extra or missing:
             raise InvalidInputError(f"{where}: type {self.type!r} takes the size fields "
                                     f"{list(spec.attributes)}; missing {missing}, not allowed "
                                     f"{extra}", name=(missing or extra)[0], value=None)  # fmt: skip
-        for key, value in spec.parse({k: getattr(self, k) for k in spec.attributes},
-                                     where).items():  # fmt: skip
+        given = {k: getattr(self, k) for k in spec.attributes if getattr(self, k) is not None}
+        for key, value in spec.parse(given, where).items():
             object.__setattr__(self, key, value)
 
     @property
@@ -108,6 +171,53 @@ class Obstacle:
         """A Coal collision object: the geometry placed at the pose."""
         return coal.CollisionObject(self.geometry(), self.transform())
 
+    @property
+    def bounded(self) -> bool:
+        """Whether the obstacle is bounded (every type but ``halfspace``)."""
+        return OBSTACLE_TYPES[self.type].vertices is not None
+
+    def vertices(self) -> NDArray[np.float64]:
+        """Points in the obstacle frame whose convex hull contains the obstacle, shape (k, 3) [m].
+
+        The mesh's vertices (scaled) for a mesh, the 8 corners for a box, the 8 corners of the
+        local bounding box for a sphere, capsule, cylinder or cone. Map them to the world with
+        ``vertices() @ rotation.T + position``.
+
+        Raises:
+            InvalidInputError: for a halfspace, which is unbounded.
+        """
+        fn = OBSTACLE_TYPES[self.type].vertices
+        if fn is None:
+            raise InvalidInputError(f"obstacle {self.name!r} of type {self.type!r} is unbounded "
+                                    "and has no vertices", name="type",
+                                    value=self.type)  # fmt: skip
+        return fn(self)
+
+    def triangles(self) -> NDArray[np.int64]:
+        """Triangles of a mesh obstacle as rows of 3 indices into ``vertices()``, shape (t, 3).
+
+        Raises:
+            InvalidInputError: if the obstacle is not a mesh.
+        """
+        if self.type != "mesh":
+            raise InvalidInputError(f"obstacle {self.name!r} of type {self.type!r} is not a mesh "
+                                    "and has no triangles", name="type",
+                                    value=self.type)  # fmt: skip
+        return _mesh_arrays(self.file, self.scale, f"obstacle {self.name!r}")[1]
+
+    def aabb(self) -> NDArray[np.float64]:
+        """Axis-aligned bounding box in the world frame, shape (2, 3): [[lo], [hi]] [m].
+
+        It contains the obstacle (exact for sphere, box, mesh, capsule, cylinder and cone). A
+        halfspace is unbounded: its box is infinite, except on the one axis its world normal may
+        be aligned with.
+        """
+        spec = OBSTACLE_TYPES[self.type]
+        if spec.aabb is not None:
+            return spec.aabb(self)
+        world = self.vertices() @ self.rotation.T + np.asarray(self.position)
+        return np.stack([world.min(axis=0), world.max(axis=0)])
+
 
 @dataclass(frozen=True)
 class ObstacleType:
@@ -119,8 +229,13 @@ class ObstacleType:
         required: groups of alternatives, one of each group must be present (e.g. half_extents
             or size).
         parse: (entry, where) -> keyword arguments of ``Obstacle`` for the size; ``where`` names
-            the file and entry for error messages.
+            the file and entry for error messages. It fills the defaults of optional fields.
         build: Obstacle -> Coal geometry.
+        optional: attributes that may be left out (``parse`` fills their default).
+        paths: fields holding file paths; a relative one is relative to the scene file.
+        vertices: Obstacle -> (k, 3) points in its frame whose convex hull contains it; None for
+            an unbounded type.
+        aabb: Obstacle -> (2, 3) world bounding box; None: the box of the world vertices.
     """
 
     attributes: tuple[str, ...]
@@ -128,6 +243,10 @@ class ObstacleType:
     required: tuple[tuple[str, ...], ...]
     parse: Callable[[Mapping[str, Any], str], dict[str, Any]]
     build: Callable[[Obstacle], coal.CollisionGeometry]
+    optional: tuple[str, ...] = ()
+    paths: tuple[str, ...] = ()
+    vertices: Callable[[Obstacle], NDArray[np.float64]] | None = None
+    aabb: Callable[[Obstacle], NDArray[np.float64]] | None = None
 
 
 def _number(entry: Mapping[str, Any], key: str, where: str, *, minimum: float = 0.0,
@@ -144,15 +263,31 @@ def _number(entry: Mapping[str, Any], key: str, where: str, *, minimum: float = 
     return v
 
 
-def _triple(entry: Mapping[str, Any], key: str, where: str) -> tuple[float, float, float]:
+def _finite(entry: Mapping[str, Any], key: str, where: str) -> float:
+    value = entry[key]
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = float("nan")
+    if isinstance(value, bool) or not np.isfinite(v):
+        raise InvalidInputError(f"{where}: field {key!r} must be a finite number [m], got "
+                                f"{value!r}", name=key, value=value)  # fmt: skip
+    return v
+
+
+def _triple(entry: Mapping[str, Any], key: str, where: str, *, unit: str = "[m]",
+            positive: bool = True) -> tuple[float, float, float]:  # fmt: skip
     value = entry[key]
     try:
         arr = np.array(value, dtype=float).reshape(-1)
     except (TypeError, ValueError):
         arr = np.full(0, np.nan)
-    if arr.shape != (3,) or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise InvalidInputError(f"{where}: field {key!r} must be a list of 3 finite numbers > 0 "
-                                f"[m], got {value!r}", name=key, value=value)  # fmt: skip
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)) or (
+            np.any(arr <= 0) if positive else not np.any(arr != 0)):  # fmt: skip
+        need = "> 0" if positive else "(not all zero)"
+        raise InvalidInputError(f"{where}: field {key!r} must be a list of 3 finite numbers {need}"
+                                f"{' ' + unit if unit else ''}, got {value!r}", name=key,
+                                value=value)  # fmt: skip
     return (float(arr[0]), float(arr[1]), float(arr[2]))
 
 
@@ -181,10 +316,146 @@ def _parse_cylinder(entry: Mapping[str, Any], where: str) -> dict[str, Any]:
             "length": _number(entry, "length", where, strict=True)}  # fmt: skip
 
 
+def _parse_halfspace(entry: Mapping[str, Any], where: str) -> dict[str, Any]:
+    n = np.array(_triple(entry, "normal", where, unit="", positive=False))
+    d = _finite(entry, "offset", where) if "offset" in entry else 0.0
+    norm = float(np.linalg.norm(n))
+    # Dividing both by |n| keeps the set {n·x <= d}; Coal wants a unit normal.
+    return {"normal": tuple(float(v) for v in n / norm), "offset": d / norm}
+
+
+def _parse_mesh(entry: Mapping[str, Any], where: str) -> dict[str, Any]:
+    file = entry["file"]
+    if not isinstance(file, (str, Path)) or not str(file):
+        raise InvalidInputError(f"{where}: field 'file' must be the path of a mesh file (STL, OBJ, "
+                                f"DAE, ...), got {file!r}", name="file", value=file)  # fmt: skip
+    path = str(Path(file).expanduser().absolute())
+    scale = _triple(entry, "scale", where, unit="") if "scale" in entry else (1.0, 1.0, 1.0)
+    convex = entry.get("convex", False)
+    if not isinstance(convex, (bool, np.bool_)):
+        raise InvalidInputError(f"{where}: field 'convex' must be true or false, got {convex!r}",
+                                name="convex", value=convex)  # fmt: skip
+    _mesh_arrays(path, scale, where)  # a missing or unreadable file is an error of the entry
+    return {"file": path, "scale": scale, "convex": bool(convex)}
+
+
+@functools.lru_cache(maxsize=64)
+def _load_mesh(
+    path: str, scale: tuple[float, float, float], stamp: tuple[int, int]
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    # ``stamp`` (mtime, size) is only part of the cache key: an edited file is read again.
+    del stamp
+    model = coal.MeshLoader().load(path, np.array(scale, dtype=float))
+    vertices = np.array(model.vertices(), dtype=float).reshape(-1, 3)
+    tris = (model.tri_indices(i) for i in range(model.num_tris))
+    triangles = np.array([[t[0], t[1], t[2]] for t in tris], dtype=np.int64).reshape(-1, 3)
+    vertices.flags.writeable = False
+    triangles.flags.writeable = False
+    return vertices, triangles
+
+
+def _mesh_arrays(path: str | None, scale: tuple[float, float, float] | None,
+                 where: str) -> tuple[NDArray[np.float64], NDArray[np.int64]]:  # fmt: skip
+    """Read-only (vertices (k, 3), triangles (t, 3)) of a mesh file, scaled; cached."""
+    p = Path(str(path))
+    try:
+        st = p.stat()
+    except OSError as exc:
+        raise InvalidInputError(f"{where}: field 'file': cannot read mesh file {str(p)!r}: "
+                                f"{exc.strerror or exc}", name="file",
+                                value=str(p)) from exc  # fmt: skip
+    if not p.is_file():
+        raise InvalidInputError(f"{where}: field 'file': {str(p)!r} is not a file", name="file",
+                                value=str(p))  # fmt: skip
+    try:
+        vertices, triangles = _load_mesh(str(p), tuple(scale or (1.0, 1.0, 1.0)),
+                                         (st.st_mtime_ns, st.st_size))  # fmt: skip
+    except (ValueError, RuntimeError) as exc:
+        raise InvalidInputError(f"{where}: field 'file': cannot load mesh file {str(p)!r}: "
+                                f"{_coal_message(exc)}", name="file",
+                                value=str(p)) from exc  # fmt: skip
+    if triangles.shape[0] == 0:
+        raise InvalidInputError(f"{where}: field 'file': mesh file {str(p)!r} has no triangles",
+                                name="file", value=str(p))  # fmt: skip
+    return vertices, triangles
+
+
+def _coal_message(exc: Exception) -> str:
+    # Coal's errors carry "From file: ... in function: ... message: <what>" over several lines.
+    lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+    picked = [ln for ln in lines if not ln.startswith(("From file:", "in function:", "at line:",
+                                                       "Hint:"))]  # fmt: skip
+    text = " ".join(picked) or str(exc)
+    return text.removeprefix("message: ")
+
+
+def _build_mesh(o: Obstacle) -> coal.CollisionGeometry:
+    vertices, triangles = _mesh_arrays(o.file, o.scale, f"obstacle {o.name!r}")
+    bvh = coal.BVHModelOBBRSS()
+    bvh.beginModel(int(triangles.shape[0]), int(vertices.shape[0]))
+    bvh.addVertices(np.array(vertices, dtype=float))
+    bvh.addTriangles(np.array(triangles, dtype=np.int64))
+    bvh.endModel()
+    if o.convex:
+        bvh.buildConvexRepresentation(False)
+        return bvh.convex
+    return bvh
+
+
+_CORNERS = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))
+
+
+def _corners(hx: float, hy: float, hz: float) -> NDArray[np.float64]:
+    return _CORNERS * np.array([hx, hy, hz])
+
+
+def _sphere_aabb(o: Obstacle) -> NDArray[np.float64]:
+    p = np.asarray(o.position)
+    return np.stack([p - o.radius, p + o.radius])
+
+
+def _axis_aabb(o: Obstacle) -> NDArray[np.float64]:
+    """Capsule, cylinder, cone: the box of the end disks (or end spheres) of the local z axis."""
+    axis = o.rotation[:, 2]
+    p = np.asarray(o.position)
+    h = 0.5 * o.length
+    if o.type == "capsule":
+        ext = h * np.abs(axis) + o.radius
+        return np.stack([p - ext, p + ext])
+    # A disk of radius r normal to a spans r·sqrt(1 - a_i²) along axis i.
+    disk = o.radius * np.sqrt(np.clip(1.0 - axis * axis, 0.0, None))
+    ends = [p - h * axis, p + h * axis]
+    if o.type == "cone":  # base disk at -h, apex (a point) at +h
+        lo, hi = ends[0] - disk, ends[0] + disk
+        return np.stack([np.minimum(lo, ends[1]), np.maximum(hi, ends[1])])
+    return np.stack([np.minimum(ends[0], ends[1]) - disk, np.maximum(ends[0], ends[1]) + disk])
+
+
+def _halfspace_aabb(o: Obstacle) -> NDArray[np.float64]:
+    # World set {y : m·y <= c}, m = R n, c = d + m·p: bounded on one side along an axis only when
+    # m is that axis (up to rounding); otherwise the whole space's box.
+    m = o.rotation @ np.asarray(o.normal)
+    c = o.offset + float(m @ np.asarray(o.position))
+    box = np.stack([np.full(3, -np.inf), np.full(3, np.inf)])
+    i = int(np.argmax(np.abs(m)))
+    if abs(abs(m[i]) - 1.0) <= 1e-12:
+        if m[i] > 0:
+            box[1, i] = c / m[i]
+        else:
+            box[0, i] = c / m[i]
+    return box
+
+
 #: Obstacle type name -> how to read and build it. A later format adds entries, not branches.
 OBSTACLE_TYPES: dict[str, ObstacleType] = {
     "sphere": ObstacleType(
-        ("radius",), ("radius",), (("radius",),), _parse_sphere, lambda o: coal.Sphere(o.radius)
+        ("radius",),
+        ("radius",),
+        (("radius",),),
+        _parse_sphere,
+        lambda o: coal.Sphere(o.radius),
+        vertices=lambda o: _corners(o.radius, o.radius, o.radius),
+        aabb=_sphere_aabb,
     ),
     "box": ObstacleType(
         ("half_extents",),
@@ -192,6 +463,7 @@ OBSTACLE_TYPES: dict[str, ObstacleType] = {
         (("half_extents", "size"),),
         _parse_box,
         lambda o: coal.Box(*(2.0 * h for h in o.half_extents)),
+        vertices=lambda o: _corners(*o.half_extents),
     ),
     "capsule": ObstacleType(
         ("radius", "length"),
@@ -199,6 +471,8 @@ OBSTACLE_TYPES: dict[str, ObstacleType] = {
         (("radius",), ("length",)),
         _parse_capsule,
         lambda o: coal.Capsule(o.radius, o.length),
+        vertices=lambda o: _corners(o.radius, o.radius, 0.5 * o.length + o.radius),
+        aabb=_axis_aabb,
     ),
     "cylinder": ObstacleType(
         ("radius", "length"),
@@ -206,6 +480,36 @@ OBSTACLE_TYPES: dict[str, ObstacleType] = {
         (("radius",), ("length",)),
         _parse_cylinder,
         lambda o: coal.Cylinder(o.radius, o.length),
+        vertices=lambda o: _corners(o.radius, o.radius, 0.5 * o.length),
+        aabb=_axis_aabb,
+    ),
+    "cone": ObstacleType(
+        ("radius", "length"),
+        ("radius", "length"),
+        (("radius",), ("length",)),
+        _parse_cylinder,  # same fields and checks: radius > 0, length > 0
+        lambda o: coal.Cone(o.radius, o.length),
+        vertices=lambda o: _corners(o.radius, o.radius, 0.5 * o.length),
+        aabb=_axis_aabb,
+    ),
+    "halfspace": ObstacleType(
+        ("normal", "offset"),
+        ("normal", "offset"),
+        (("normal",),),
+        _parse_halfspace,
+        lambda o: coal.Halfspace(np.array(o.normal, dtype=float), float(o.offset)),
+        optional=("offset",),
+        aabb=_halfspace_aabb,
+    ),
+    "mesh": ObstacleType(
+        ("file", "scale", "convex"),
+        ("file", "scale", "convex"),
+        (("file",),),
+        _parse_mesh,
+        _build_mesh,
+        optional=("scale", "convex"),
+        paths=("file",),
+        vertices=lambda o: _mesh_arrays(o.file, o.scale, f"obstacle {o.name!r}")[0],
     ),
 }
 
@@ -271,7 +575,7 @@ def _vector(value: Any, n: int, name: str) -> tuple[float, ...]:
     return tuple(float(v) for v in arr)
 
 
-def _parse_obstacle(entry: Any, index: int, source: str) -> Obstacle:
+def _parse_obstacle(entry: Any, index: int, source: str, base: Path | None = None) -> Obstacle:
     where = f"{source}: obstacles[{index}]"
     if not isinstance(entry, Mapping):
         raise InvalidInputError(f"{where} must be a mapping with 'name', 'type', size fields "
@@ -305,6 +609,11 @@ def _parse_obstacle(entry: Any, index: int, source: str) -> Obstacle:
     if "position" not in entry:
         raise InvalidInputError(f"{where}: missing required field 'position' ([x, y, z] in m)",
                                 name="position", value=None)  # fmt: skip
+    if base is not None and spec.paths:
+        # File paths are relative to the scene file, not to the working directory.
+        entry = {k: (str(base / v) if k in spec.paths and isinstance(v, str) and v
+                     and not Path(v).expanduser().is_absolute() else v)
+                 for k, v in entry.items()}  # fmt: skip
     size = spec.parse(entry, where)
     pose: dict[str, Any] = {}
     for key, n in (("position", 3), ("orientation", 4)):
@@ -320,11 +629,55 @@ def _parse_obstacle(entry: Any, index: int, source: str) -> Obstacle:
         raise InvalidInputError(f"{where}: {exc}", name=exc.name, value=exc.value) from exc
 
 
-def load_scene(path: str | Path) -> Scene:
-    """Read a scene file in the wosmanip YAML format (see the module docstring).
+def read_yaml(path: str | Path, what: str = "scene") -> Any:
+    """The parsed content of a YAML file, with file-naming errors.
+
+    Args:
+        path: the file.
+        what: what the file is ("scene", "motion request"), for the messages.
+
+    Raises:
+        InvalidInputError: the file cannot be read or is not valid YAML (the message names the
+            file, and the line and column of a syntax error).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidInputError(f"cannot read {what} file {str(path)!r}: {exc}", name="path",
+                                value=str(path)) from exc  # fmt: skip
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise InvalidInputError(f"{path}: invalid YAML{at}: {problem}", name="path",
+                                value=str(path)) from exc  # fmt: skip
+
+
+def is_moveit_scene(doc: Any) -> bool:
+    """Whether a parsed YAML document is a MoveIt planning scene (or a list of collision objects)
+    rather than a wosmanip scene: a mapping with ``world`` or ``collision_objects`` and no
+    ``obstacles``."""
+    return isinstance(doc, Mapping) and "obstacles" not in doc and (
+        "world" in doc or "collision_objects" in doc)  # fmt: skip
+
+
+def load_scene(path: str | Path, *, world_frames: Iterable[str] | None = None,
+               frames: Mapping[str, Any] | None = None) -> Scene:  # fmt: skip
+    """Read a scene file: the wosmanip YAML format (see the module docstring) or a MoveIt
+    planning scene.
+
+    The format is detected from the top-level fields: ``obstacles`` for the wosmanip format,
+    ``world`` (a ``moveit_msgs/PlanningScene``) or ``collision_objects`` for MoveIt, read by
+    ``wosmanip.scene.moveit.load_moveit_scene``.
 
     Args:
         path: the YAML file.
+        world_frames: MoveIt files only: the frame names taken as the world frame (None: the
+            default ``wosmanip.scene.moveit.DEFAULT_WORLD_FRAMES``).
+        frames: MoveIt files only: other frames, name -> 4x4 world <- frame transform.
 
     Returns:
         The scene; its name is the file's ``name`` field, else the file stem.
@@ -334,19 +687,15 @@ def load_scene(path: str | Path) -> Scene:
             the message names the file, the entry and the field.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InvalidInputError(f"cannot read scene file {str(path)!r}: {exc}", name="path",
-                                value=str(path)) from exc  # fmt: skip
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise InvalidInputError(f"{path}: invalid YAML{at}: {problem}", name="path",
-                                value=str(path)) from exc  # fmt: skip
+    doc = read_yaml(path, "scene")
+    if is_moveit_scene(doc):
+        from .moveit import moveit_scene_from_dict  # local: moveit imports this module
+
+        return moveit_scene_from_dict(doc, path, world_frames=world_frames, frames=frames)
+    return _scene_from_doc(doc, path)
+
+
+def _scene_from_doc(doc: Any, path: Path) -> Scene:
     if not isinstance(doc, Mapping):
         raise InvalidInputError(f"{path}: a scene file must be a mapping with an 'obstacles' "
                                 f"list, got {type(doc).__name__}", name="obstacles",
@@ -354,7 +703,8 @@ def load_scene(path: str | Path) -> Scene:
     unknown = sorted(str(k) for k in doc if k not in _TOP_LEVEL_FIELDS)
     if unknown:
         raise InvalidInputError(f"{path}: unknown top-level field(s) {unknown}; allowed fields are "
-                                f"{list(_TOP_LEVEL_FIELDS)}", name=unknown[0],
+                                f"{list(_TOP_LEVEL_FIELDS)} (a MoveIt planning scene has 'world' "
+                                "or 'collision_objects' instead)", name=unknown[0],
                                 value=doc[unknown[0]])  # fmt: skip
     if "obstacles" not in doc:
         raise InvalidInputError(f"{path}: missing required field 'obstacles' (a list, may be "
@@ -366,11 +716,17 @@ def load_scene(path: str | Path) -> Scene:
         raise InvalidInputError(f"{path}: field 'obstacles' must be a list, got "
                                 f"{type(entries).__name__}", name="obstacles",
                                 value=entries)  # fmt: skip
-    obstacles = tuple(_parse_obstacle(e, i, str(path)) for i, e in enumerate(entries))
+    base = path.parent
+    obstacles = tuple(_parse_obstacle(e, i, str(path), base) for i, e in enumerate(entries))
     name = doc.get("name", path.stem)
     if not isinstance(name, str):
         raise InvalidInputError(f"{path}: field 'name' must be a string, got {name!r}",
                                 name="name", value=name)  # fmt: skip
+    description = doc.get("description")
+    if description is not None and not isinstance(description, str):
+        raise InvalidInputError(f"{path}: field 'description' must be a string, got "
+                                f"{description!r}", name="description",
+                                value=description)  # fmt: skip
     try:
         return Scene(obstacles=obstacles, name=name, source=path)
     except InvalidInputError as exc:
