@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/wosmanip bench engine --json out/engine.json
+	$(BIN)/python demos/demo.py --out out/demo
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

@@ -383,3 +383,22 @@ def test_non_finite_waypoints(tmp_path):
     with pytest.raises(InvalidInputError) as exc:
         write_replay(result, tmp_path / "r.html")
     assert _one_line_error(exc) == "path has non-finite waypoints"
+
+
+def test_halfspace_and_mesh_obstacles_are_drawn_as_finite_geometry(tmp_path, rr_result):
+    """An unbounded plane and a mesh file must not break drawing or the camera framing."""
+    cube = tmp_path / "cube.obj"
+    cube.write_text("\n".join(
+        [f"v {x} {y} {z}" for x in (0, 0.2) for y in (0, 0.2) for z in (0, 0.2)]
+        + ["f 1 2 4", "f 1 4 3", "f 5 7 8", "f 5 8 6", "f 1 5 6", "f 1 6 2",
+           "f 3 4 8", "f 3 8 7", "f 1 3 7", "f 1 7 5", "f 2 6 8", "f 2 8 4"]) + "\n")  # fmt: skip
+    scene = Scene((Obstacle("floor", "halfspace", normal=(0.0, 0.0, 1.0), offset=-0.5),
+                   Obstacle("cube", "mesh", (0.5, 1.0, 0.0), file=str(cube))),
+                  name="plane_and_mesh")  # fmt: skip
+    path = write_replay(rr_result, tmp_path / "r.html", scene=scene)
+    cmds = commands(path.read_text(encoding="utf-8"))
+    cam = view(path.read_text(encoding="utf-8"))
+    text = json.dumps(cam)
+    assert "Infinity" not in text and "NaN" not in text and "e+30" not in text
+    names = " ".join(by_path(cmds, "set_object"))
+    assert "floor" in names and "cube" in names

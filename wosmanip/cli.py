@@ -219,7 +219,8 @@ def _run_plan(args: argparse.Namespace) -> int:
             raise UsageError("give either --request or --start and --goal, not both")
         from .scene import load_motion_request
 
-        start, goals = load_motion_request(args.request).to_vectors(robot.planning_joints)
+        request = load_motion_request(args.request)
+        start, goals = request.to_vectors(robot.planning_joints, ignore=robot.locked)
     else:
         if args.start is None or args.goal is None:
             raise UsageError("--start and --goal are required (or --request)")

@@ -723,6 +723,20 @@ class _ReplayBuilder:
         if obs.type == "capsule":
             half = np.array([r, r, length / 2 + r])
             return _mesh(*_capsule_mesh(r, length / 2)), half, zero
+        if obs.type == "mesh":
+            verts = np.asarray(obs.vertices(), dtype=float)
+            lo, hi = verts.min(axis=0), verts.max(axis=0)
+            return _mesh(verts, obs.triangles()), np.maximum((hi - lo) / 2, marker), zero
+        if obs.type == "halfspace":
+            # An unbounded plane: draw a 2 m square plate of it around the foot of the origin.
+            n = np.asarray(obs.normal, dtype=float)
+            u = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+            u /= np.linalg.norm(u)
+            v = np.cross(n, u)
+            foot = n * float(obs.offset)
+            corners = np.array([foot + a * u + b * v for a in (-1, 1) for b in (-1, 1)])
+            faces = np.array([[0, 1, 3], [0, 3, 2], [0, 3, 1], [0, 2, 3]])
+            return _mesh(corners, faces), np.full(3, marker), zero
         # A type added to the scene format later: draw its bounding box from Coal.
         g = obs.geometry()
         g.computeLocalAABB()
