@@ -14,7 +14,6 @@ import time
 
 import _common as C
 import _rr as RR
-import numpy as np
 
 import wosmanip as wm
 from wosmanip.domains import IKPointsDomain, LipschitzDomain

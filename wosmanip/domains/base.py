@@ -69,12 +69,26 @@ class Domain(Protocol):
         ...
 
 
-@numba.njit(types.float64[::1](_DISTANCE_TYPE, types.float64[::1], types.float64[:, ::1]),
-            cache=True, parallel=True)  # fmt: skip
-def _batched(fn, data, points):
+_BATCH_SIGNATURE = types.float64[::1](_DISTANCE_TYPE, types.float64[::1], types.float64[:, ::1])
+# Below this many points a parallel launch (thread wake-up, up to tens of ms on a loaded machine)
+# costs more than the queries themselves.
+_PARALLEL_MIN = 256
+
+
+@numba.njit(_BATCH_SIGNATURE, cache=True, parallel=True)
+def _batched_parallel(fn, data, points):
     m = points.shape[0]
     out = np.empty(m)
     for i in numba.prange(m):
+        out[i] = fn(points[i], data)
+    return out
+
+
+@numba.njit(_BATCH_SIGNATURE, cache=True)
+def _batched_serial(fn, data, points):
+    m = points.shape[0]
+    out = np.empty(m)
+    for i in range(m):
         out[i] = fn(points[i], data)
     return out
 
@@ -86,6 +100,7 @@ def batched(compiled: CompiledDistance) -> Callable[[NDArray[np.float64]], NDArr
         pts = np.ascontiguousarray(np.atleast_2d(points), dtype=float)
         if not pts.flags.writeable:  # the compiled signature takes writeable arrays
             pts = pts.copy()
-        return _batched(compiled.fn, compiled.data, pts)
+        run = _batched_parallel if pts.shape[0] >= _PARALLEL_MIN else _batched_serial
+        return run(compiled.fn, compiled.data, pts)
 
     return clearance
