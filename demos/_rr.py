@@ -52,8 +52,16 @@ def draw_task_space(ax: Axes) -> None:
     ax.set_ylabel("$y$ [m]")
 
 
-def draw_arm(ax: Axes, q: np.ndarray, *, color: str, alpha: float = 1.0, lw: float = 2.0,
-             label: str | None = None) -> None:  # fmt: skip
+def draw_arm(
+    ax: Axes,
+    q: np.ndarray,
+    *,
+    color: str,
+    alpha: float = 1.0,
+    lw: float = 2.0,
+    label: str | None = None,
+) -> None:
     p = arm_points(q)
-    ax.plot(p[:, 0], p[:, 1], "-", color=color, alpha=alpha, lw=lw, label=label,
-            solid_capstyle="round")  # fmt: skip
+    ax.plot(
+        p[:, 0], p[:, 1], "-", color=color, alpha=alpha, lw=lw, label=label, solid_capstyle="round"
+    )

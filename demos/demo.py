@@ -30,17 +30,26 @@ from wosmanip.verify import verify_path
 from wosmanip.walk import WalkSettings
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import _rr as RR  # noqa: E402
+import _rr as RR
 
 
 def _rr_problem(quick: bool):
     robot = load_robot("rr")
     scene_path = ROBOTS_DIR / "rr_scene.yaml"
-    problem = RobotProblem(robot=robot, scene=load_scene(scene_path), scene_path=scene_path,
-                           start=RR.START, goals=RR.GOAL[None, :])  # fmt: skip
+    problem = RobotProblem(
+        robot=robot,
+        scene=load_scene(scene_path),
+        scene_path=scene_path,
+        start=RR.START,
+        goals=RR.GOAL[None, :],
+    )
     walk = WalkSettings(n_walks=10_000 if quick else 100_000, eps=0.02, screening=0.0, seed=0)
-    kwargs = dict(distance="ik", goal_model="source", walk=walk,
-                  planner=PlannerSettings(step_max=0.1, progress=True))  # fmt: skip
+    kwargs = dict(
+        distance="ik",
+        goal_model="source",
+        walk=walk,
+        planner=PlannerSettings(step_max=0.1, progress=True),
+    )
     return problem, kwargs
 
 
@@ -49,13 +58,19 @@ def _panda_problem(quick: bool):
     scene_path = ROBOTS_DIR / "scenes" / "table.yaml"
     request = load_motion_request(ROBOTS_DIR / "scenes" / "panda_request.yaml")
     start, goals = request.to_vectors(robot.planning_joints, ignore=robot.locked)
-    problem = RobotProblem(robot=robot, scene=load_scene(scene_path), scene_path=scene_path,
-                           start=start, goals=goals)  # fmt: skip
-    walk = WalkSettings(n_walks=1_000 if quick else 2_000, eps=1e-3, screening=1.0, seed=0,
-                        importance=True)  # fmt: skip
-    kwargs = dict(distance="spheres", goal_model="ball", goal_radius=0.1, walk=walk,
-                  planner=PlannerSettings(step_max=0.5, step_fraction=0.9, time_budget=120,
-                                          progress=True))  # fmt: skip
+    problem = RobotProblem(
+        robot=robot, scene=load_scene(scene_path), scene_path=scene_path, start=start, goals=goals
+    )
+    walk = WalkSettings(
+        n_walks=1_000 if quick else 2_000, eps=1e-3, screening=1.0, seed=0, importance=True
+    )
+    kwargs = dict(
+        distance="spheres",
+        goal_model="ball",
+        goal_radius=0.1,
+        walk=walk,
+        planner=PlannerSettings(step_max=0.5, step_fraction=0.9, time_budget=120, progress=True),
+    )
     return problem, kwargs
 
 
@@ -103,14 +118,28 @@ def main(argv=None) -> int:
         (out / "verify.json").write_text(json.dumps(report.to_dict(), indent=1))
         written.append(out / "verify.json")
         files += written
-        rows.append((name, result.status, result.length, len(result.waypoints) - 1, seconds,
-                     result.n_walks, report.collision_free, report.min_clearance))  # fmt: skip
+        rows.append(
+            (
+                name,
+                result.status,
+                result.length,
+                len(result.waypoints) - 1,
+                seconds,
+                result.n_walks,
+                report.collision_free,
+                report.min_clearance,
+            )
+        )
     print()
-    print(f"{'robot':8s} {'status':9s} {'length':>8s} {'steps':>6s} {'time s':>7s} {'walks':>9s}"
-          f" {'verified':>9s} {'min clear m':>12s}")  # fmt: skip
+    print(
+        f"{'robot':8s} {'status':9s} {'length':>8s} {'steps':>6s} {'time s':>7s} {'walks':>9s}"
+        f" {'verified':>9s} {'min clear m':>12s}"
+    )
     for name, status, length, steps, sec, walks, free, clear in rows:
-        print(f"{name:8s} {status:9s} {length:8.3f} {steps:6d} {sec:7.1f} {walks:9d} "
-              f"{'free' if free else 'COLLIDES':>9s} {clear:12.4f}")  # fmt: skip
+        print(
+            f"{name:8s} {status:9s} {length:8.3f} {steps:6d} {sec:7.1f} {walks:9d} "
+            f"{'free' if free else 'COLLIDES':>9s} {clear:12.4f}"
+        )
     print()
     for f in files:
         print(f"  {f}  ({Path(f).stat().st_size / 1e6:.2f} MB)")

@@ -69,15 +69,29 @@ def main(argv=None) -> dict:
         ax.set_ylim(-2.2, 2.2)
         ax.set_aspect("equal")
         ring_d, _ = task_distance(ring, p)
-        ax.set_title(f"$d_\\tau$ = {float(d_tau):.3f} m, r = $d_\\tau/K$ = {radius:.3f} rad",
-                     fontsize=9)  # fmt: skip
-        records.append({"obstacle": obstacle, "d_tau": float(d_tau), "safe_radius": radius,
-                        "min_distance_on_boundary": float(ring_d.min()),
-                        "slack_ratio": float(ring_d.min() / d_tau)})  # fmt: skip
-        print(f"obstacle {obstacle}: d_tau {float(d_tau):.3f} m, r {radius:.3f} rad, min distance "
-              f"on the disk boundary {ring_d.min():.3f} m")  # fmt: skip
-    data = {"q": Q, "lipschitz_constant": k, "n_boundary": n_boundary, "disks": records,
-            "all_safe": all(r["min_distance_on_boundary"] > 0 for r in records)}  # fmt: skip
+        ax.set_title(
+            f"$d_\\tau$ = {float(d_tau):.3f} m, r = $d_\\tau/K$ = {radius:.3f} rad", fontsize=9
+        )
+        records.append(
+            {
+                "obstacle": obstacle,
+                "d_tau": float(d_tau),
+                "safe_radius": radius,
+                "min_distance_on_boundary": float(ring_d.min()),
+                "slack_ratio": float(ring_d.min() / d_tau),
+            }
+        )
+        print(
+            f"obstacle {obstacle}: d_tau {float(d_tau):.3f} m, r {radius:.3f} rad, min distance "
+            f"on the disk boundary {ring_d.min():.3f} m"
+        )
+    data = {
+        "q": Q,
+        "lipschitz_constant": k,
+        "n_boundary": n_boundary,
+        "disks": records,
+        "all_safe": all(r["min_distance_on_boundary"] > 0 for r in records),
+    }
     C.save_outputs(fig, data, args.out, NAME, args, t0)
     return data
 

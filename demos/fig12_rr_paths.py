@@ -39,9 +39,14 @@ def main(argv=None) -> dict:
     records = []
     for distance, c, color in CASES:
         t = time.perf_counter()
-        result = plan(domains[distance], RR.START, wm.PointSource(RR.GOAL),
-                      walk=wm.WalkSettings(n_walks=n_walks, eps=0.02, screening=c, seed=args.seed),
-                      planner=PlannerSettings(step_max=0.1), box=robot.joint_box())  # fmt: skip
+        result = plan(
+            domains[distance],
+            RR.START,
+            wm.PointSource(RR.GOAL),
+            walk=wm.WalkSettings(n_walks=n_walks, eps=0.02, screening=c, seed=args.seed),
+            planner=PlannerSettings(step_max=0.1),
+            box=robot.joint_box(),
+        )
         seconds = time.perf_counter() - t
         label = f"{distance}, c={c:g}: {result.length:.2f} (paper {PAPER_LENGTH[distance, c]})"
         C.draw_path(ax_q, result, color=color, label=label)
@@ -51,13 +56,21 @@ def main(argv=None) -> dict:
             RR.draw_arm(ax_x, q, color=color, alpha=0.35, lw=1.5)
         w = result.waypoints
         passing = w[(w[:, 0] > 0.9) & (w[:, 0] < 1.5), 1]
-        records.append({
-            "distance": distance, "screening": c, "n_walks": n_walks,
-            "paper_length": PAPER_LENGTH[distance, c], "q2_at_curve": float(passing.min())
-            if passing.size else None, "plan_seconds": seconds, **C.path_record(result),
-        })  # fmt: skip
-        print(f"{distance:9s} c={c:<4g} {result.status:8s} length {result.length:.3f} "
-              f"(paper {PAPER_LENGTH[distance, c]}) in {seconds:.1f} s")  # fmt: skip
+        records.append(
+            {
+                "distance": distance,
+                "screening": c,
+                "n_walks": n_walks,
+                "paper_length": PAPER_LENGTH[distance, c],
+                "q2_at_curve": float(passing.min()) if passing.size else None,
+                "plan_seconds": seconds,
+                **C.path_record(result),
+            }
+        )
+        print(
+            f"{distance:9s} c={c:<4g} {result.status:8s} length {result.length:.3f} "
+            f"(paper {PAPER_LENGTH[distance, c]}) in {seconds:.1f} s"
+        )
     RR.draw_arm(ax_x, RR.START, color="k", label="start")
     RR.draw_arm(ax_x, RR.GOAL, color="0.5", label="goal")
     ax_q.legend(loc="upper right", fontsize=8)
@@ -66,10 +79,15 @@ def main(argv=None) -> dict:
     ax_x.set_title("task space")
     ik0, ik5, lip = (r["length"] for r in records)
     data = {
-        "start": RR.START, "goal": RR.GOAL, "obstacle": RR.OBSTACLE, "eps": 0.02, "s_ub": 0.1,
-        "paths": records, "screened_shorter_by": ik0 - ik5,
+        "start": RR.START,
+        "goal": RR.GOAL,
+        "obstacle": RR.OBSTACLE,
+        "eps": 0.02,
+        "s_ub": 0.1,
+        "paths": records,
+        "screened_shorter_by": ik0 - ik5,
         "lipschitz_vs_ik_relative": (lip - ik0) / ik0,
-    }  # fmt: skip
+    }
     C.save_outputs(fig, data, args.out, NAME, args, t0)
     return data
 

@@ -91,59 +91,100 @@ def main(argv=None) -> dict:
             points.append(q)
     rows = []
     for p_index, q in enumerate(points):
-        ref, _ = _timed(domain, q, goal_ball, wm.WalkSettings(
-            n_walks=truth_walks, eps=1e-3, screening=1.0, importance=True,
-            seed=args.seed + 999), box)  # fmt: skip
+        ref, _ = _timed(
+            domain,
+            q,
+            goal_ball,
+            wm.WalkSettings(
+                n_walks=truth_walks, eps=1e-3, screening=1.0, importance=True, seed=args.seed + 999
+            ),
+            box,
+        )
         straight = _angle(ref.gradient, GOAL - q)
         for method in ("plain", "importance", "point_source"):
             for n in walks:
                 goal = wm.PointSource(GOAL) if method == "point_source" else goal_ball
-                settings = wm.WalkSettings(n_walks=n, eps=1e-3, screening=1.0, seed=args.seed,
-                                           importance=method == "importance")  # fmt: skip
+                settings = wm.WalkSettings(
+                    n_walks=n,
+                    eps=1e-3,
+                    screening=1.0,
+                    seed=args.seed,
+                    importance=method == "importance",
+                )
                 est, seconds = _timed(domain, q, goal, settings, box)
-                rows.append({
-                    "point": p_index, "method": method, "n_walks": n,
-                    "angle_error_deg": _angle(est.gradient, ref.gradient),
-                    "contributed_fraction": est.stats.contributed_fraction,
-                    "seconds": seconds, "reference_direction_se_deg":
-                    float(np.degrees(ref.direction_se)), "reference_vs_straight_deg": straight,
-                })  # fmt: skip
-        print(f"point {p_index}: reference SE {np.degrees(ref.direction_se):.2f} deg, "
-              f"{straight:.1f} deg from the straight line to the goal")  # fmt: skip
+                rows.append(
+                    {
+                        "point": p_index,
+                        "method": method,
+                        "n_walks": n,
+                        "angle_error_deg": _angle(est.gradient, ref.gradient),
+                        "contributed_fraction": est.stats.contributed_fraction,
+                        "seconds": seconds,
+                        "reference_direction_se_deg": float(np.degrees(ref.direction_se)),
+                        "reference_vs_straight_deg": straight,
+                    }
+                )
+        print(
+            f"point {p_index}: reference SE {np.degrees(ref.direction_se):.2f} deg, "
+            f"{straight:.1f} deg from the straight line to the goal"
+        )
     summary = []
     for method in ("plain", "importance", "point_source"):
         for n in walks:
             sel = [r for r in rows if r["method"] == method and r["n_walks"] == n]
-            summary.append({
-                "method": method, "n_walks": n,
-                "median_angle_error_deg": float(np.median([r["angle_error_deg"] for r in sel])),
-                "mean_contributed_fraction": float(np.mean([r["contributed_fraction"] for r in sel])),
-                "median_seconds": float(np.median([r["seconds"] for r in sel])),
-            })  # fmt: skip
+            summary.append(
+                {
+                    "method": method,
+                    "n_walks": n,
+                    "median_angle_error_deg": float(np.median([r["angle_error_deg"] for r in sel])),
+                    "mean_contributed_fraction": float(
+                        np.mean([r["contributed_fraction"] for r in sel])
+                    ),
+                    "median_seconds": float(np.median([r["seconds"] for r in sel])),
+                }
+            )
             s = summary[-1]
-            print(f"{method:12s} N={n:>7d}: median error {s['median_angle_error_deg']:6.1f} deg, "
-                  f"{100 * s['mean_contributed_fraction']:.3f} % of walks contribute, "
-                  f"{s['median_seconds'] * 1e3:.0f} ms")  # fmt: skip
+            print(
+                f"{method:12s} N={n:>7d}: median error {s['median_angle_error_deg']:6.1f} deg, "
+                f"{100 * s['mean_contributed_fraction']:.3f} % of walks contribute, "
+                f"{s['median_seconds'] * 1e3:.0f} ms"
+            )
     straight = float(np.median([r["reference_vs_straight_deg"] for r in rows]))
     fig = Figure(figsize=(6.5, 4.2), layout="constrained")
     ax = fig.subplots()
     for k, method in enumerate(("plain", "importance", "point_source")):
-        errs = [[r["angle_error_deg"] for r in rows if r["method"] == method and r["n_walks"] == n]
-                for n in walks]  # fmt: skip
+        errs = [
+            [r["angle_error_deg"] for r in rows if r["method"] == method and r["n_walks"] == n]
+            for n in walks
+        ]
         pos = np.arange(len(walks)) + 0.25 * (k - 1)
-        ax.boxplot(errs, positions=pos, widths=0.2, patch_artist=True,
-                   boxprops={"facecolor": ("tab:gray", "tab:green", "tab:red")[k]},
-                   label=method)  # fmt: skip
+        ax.boxplot(
+            errs,
+            positions=pos,
+            widths=0.2,
+            patch_artist=True,
+            boxprops={"facecolor": ("tab:gray", "tab:green", "tab:red")[k]},
+            label=method,
+        )
     ax.axhline(straight, ls="--", color="k", lw=1, label="straight line to the goal")
     ax.set_xticks(range(len(walks)), [f"N = {n:g}" for n in walks])
     ax.set_ylabel("gradient direction error [deg]")
     ax.set_title("7-D box, spherical obstacles, distance shrunk 0.5x, goal ball 0.3")
     ax.legend(fontsize=8)
-    data = {"dim": DIM, "goal": GOAL, "goal_radius": GOAL_RADIUS, "shrink": SHRINK,
-            "screening": 1.0, "eps": 1e-3, "reference_walks": truth_walks,
-            "obstacles": {"centers": centers, "radii": radii}, "box": [-2.0, 2.0],
-            "median_reference_vs_straight_deg": straight, "summary": summary,
-            "rows": rows}  # fmt: skip
+    data = {
+        "dim": DIM,
+        "goal": GOAL,
+        "goal_radius": GOAL_RADIUS,
+        "shrink": SHRINK,
+        "screening": 1.0,
+        "eps": 1e-3,
+        "reference_walks": truth_walks,
+        "obstacles": {"centers": centers, "radii": radii},
+        "box": [-2.0, 2.0],
+        "median_reference_vs_straight_deg": straight,
+        "summary": summary,
+        "rows": rows,
+    }
     C.save_outputs(fig, data, args.out, NAME, args, t0)
     return data
 

@@ -46,8 +46,9 @@ def _assert_close(a, a_se, b, b_se, what: str) -> None:
 
 def _assert_agree(ref: ReferenceEstimate, est, where: str) -> None:
     _assert_close(ref.value, ref.value_se, est.value, est.value_se, f"value at {where}")
-    _assert_close(ref.gradient, ref.gradient_se, est.gradient, est.gradient_se,
-                  f"gradient at {where}")  # fmt: skip
+    _assert_close(
+        ref.gradient, ref.gradient_se, est.gradient, est.gradient_se, f"gradient at {where}"
+    )
 
 
 def _ball_exact(x: np.ndarray, radius: float, c: float) -> tuple[float, np.ndarray]:
@@ -74,8 +75,9 @@ def test_ball_reference_matches_exact_solution(n, c, x0):
     x0 = np.array(x0)
     ball = BallDomain(np.zeros(n), 1.0)
     value, grad = _ball_exact(x0, 1.0, c)
-    ref = numpy_estimate(ball, x0, PointSource(np.zeros(n)), n_walks=50_000, eps=1e-4,
-                         screening=c, seed=1)  # fmt: skip
+    ref = numpy_estimate(
+        ball, x0, PointSource(np.zeros(n)), n_walks=50_000, eps=1e-4, screening=c, seed=1
+    )
     _assert_close(ref.value, ref.value_se, value, 0.0, "value")
     _assert_close(ref.gradient, ref.gradient_se, grad, 0.0, "gradient")
     # The estimate is informative: the standard errors are small against the solution.
@@ -130,8 +132,9 @@ def test_result_unpacks_and_is_reproducible():
 
 def test_query_in_eps_shell_takes_no_step():
     ball = BallDomain(np.zeros(2), 1.0)
-    ref = numpy_estimate(ball, [0.99995, 0.0], PointSource([0.0, 0.0]), n_walks=100, eps=1e-4,
-                         screening=1.0)  # fmt: skip
+    ref = numpy_estimate(
+        ball, [0.99995, 0.0], PointSource([0.0, 0.0]), n_walks=100, eps=1e-4, screening=1.0
+    )
     assert ref.total_steps == 0 and ref.value == 0.0 and np.all(ref.gradient == 0.0)
 
 
@@ -147,5 +150,6 @@ def test_rejects_bad_arguments():
     with pytest.raises(InvalidInputError):
         numpy_estimate(PLANAR, [4.0, 2.0], SOURCE, n_walks=10, eps=EPS, screening=-1.0)
     with pytest.raises(InvalidInputError):
-        numpy_estimate(PLANAR, [4.0, 2.0], PointSource([1.0, 0.0, 0.0]), n_walks=10, eps=EPS,
-                       screening=C)  # fmt: skip
+        numpy_estimate(
+            PLANAR, [4.0, 2.0], PointSource([1.0, 0.0, 0.0]), n_walks=10, eps=EPS, screening=C
+        )

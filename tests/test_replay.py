@@ -34,31 +34,48 @@ def make_result(start, goal, n: int, metadata: dict, radius: float = 0.2) -> Pla
     """A PlanResult with n straight-line waypoints from start to goal (no planner involved)."""
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     k, d = n - 1, start.size
-    return PlanResult(status="reached", reason="straight line (test)",
-                      waypoints=np.linspace(start, goal, n), safe_radii=np.full(n, radius),
-                      gradients=np.zeros((k, d)), gradient_se=np.zeros((k, d)),
-                      direction_se=np.zeros(k), start=start, goal=goal[None], goal_index=0,
-                      timings={}, n_walks=0, n_distance_queries=0, settings={},
-                      metadata=metadata)  # fmt: skip
+    return PlanResult(
+        status="reached",
+        reason="straight line (test)",
+        waypoints=np.linspace(start, goal, n),
+        safe_radii=np.full(n, radius),
+        gradients=np.zeros((k, d)),
+        gradient_se=np.zeros((k, d)),
+        direction_se=np.zeros(k),
+        start=start,
+        goal=goal[None],
+        goal_index=0,
+        timings={},
+        n_walks=0,
+        n_distance_queries=0,
+        settings={},
+        metadata=metadata,
+    )
 
 
 def table_scene() -> Scene:
-    return Scene((Obstacle("table", "box", (0.55, 0.0, -0.03), half_extents=(0.45, 0.6, 0.03)),
-                  Obstacle("ball", "sphere", (0.5, 0.15, 0.2), radius=0.08)),
-                 name="table_top")  # fmt: skip
+    return Scene(
+        (
+            Obstacle("table", "box", (0.55, 0.0, -0.03), half_extents=(0.45, 0.6, 0.03)),
+            Obstacle("ball", "sphere", (0.5, 0.15, 0.2), radius=0.08),
+        ),
+        name="table_top",
+    )
 
 
 def commands(html_text: str) -> list[dict]:
     """The meshcat commands embedded in a replay, decoded."""
-    m = re.search(r'<script id="wosmanip-commands" type="application/json">(.*?)</script>',
-                  html_text, re.S)  # fmt: skip
+    m = re.search(
+        r'<script id="wosmanip-commands" type="application/json">(.*?)</script>', html_text, re.S
+    )
     assert m, "the replay has no inline command block"
     return [umsgpack.unpackb(base64.b64decode(b)) for b in json.loads(m.group(1))]
 
 
 def view(html_text: str) -> dict:
-    m = re.search(r'<script id="wosmanip-view" type="application/json">(.*?)</script>',
-                  html_text, re.S)  # fmt: skip
+    m = re.search(
+        r'<script id="wosmanip-view" type="application/json">(.*?)</script>', html_text, re.S
+    )
     assert m
     return json.loads(m.group(1))
 
@@ -81,14 +98,16 @@ def rr():
 
 @pytest.fixture(scope="module")
 def rr_result():
-    return make_result(RR_START, RR_GOAL, 25, {"robot": "rr", "scene": str(RR_SCENE),
-                                                "distance": "coal"})  # fmt: skip
+    return make_result(
+        RR_START, RR_GOAL, 25, {"robot": "rr", "scene": str(RR_SCENE), "distance": "coal"}
+    )
 
 
 @pytest.fixture(scope="module")
 def rr_html(tmp_path_factory, rr_result):
-    path = write_replay(rr_result, tmp_path_factory.mktemp("rr") / "rr.html", safe_balls=True,
-                        safe_ball_samples=120)  # fmt: skip
+    path = write_replay(
+        rr_result, tmp_path_factory.mktemp("rr") / "rr.html", safe_balls=True, safe_ball_samples=120
+    )
     return path, path.read_text(encoding="utf-8")
 
 
@@ -100,14 +119,18 @@ def panda():
 @pytest.fixture(scope="module")
 def panda_html(tmp_path_factory, panda):
     result = make_result(PANDA_START, PANDA_GOAL, 12, {"robot": "panda"})
-    path = write_replay(result, tmp_path_factory.mktemp("panda") / "panda.html", robot=panda,
-                        scene=table_scene())  # fmt: skip
+    path = write_replay(
+        result, tmp_path_factory.mktemp("panda") / "panda.html", robot=panda, scene=table_scene()
+    )
     return path, path.read_text(encoding="utf-8")
 
 
 # ------------------------------------------------------------------------- self-contained
-_EXTERNAL = re.compile(r"<(script|link|img|iframe|source|video|audio)\b[^>]*?\b(src|href)\s*=\s*"
-                       r"[\"']?\s*(https?:|//)", re.I)  # fmt: skip
+_EXTERNAL = re.compile(
+    r"<(script|link|img|iframe|source|video|audio)\b[^>]*?\b(src|href)\s*=\s*"
+    r"[\"']?\s*(https?:|//)",
+    re.I,
+)
 
 
 @pytest.mark.parametrize("which", ["rr_html", "panda_html"])
@@ -116,8 +139,9 @@ def test_replay_is_a_standalone_html_file_with_no_external_reference(which, requ
     path, text = request.getfixturevalue(which)
     assert path.is_file() and text.startswith("<!DOCTYPE html>")
     assert _EXTERNAL.search(text) is None
-    assert not re.search(r"<(script|img|iframe)\b[^>]*\bsrc\s*=", text, re.I), \
-        "everything must be inline: no src= at all"  # fmt: skip
+    assert not re.search(r"<(script|img|iframe)\b[^>]*\bsrc\s*=", text, re.I), (
+        "everything must be inline: no src= at all"
+    )
     assert not re.search(r"<link\b", text, re.I)
     # The only absolute URLs are XML namespace names inside three.js (never fetched).
     urls = set(re.findall(r"https?://[^\s\"'<>)]+", text))
@@ -143,10 +167,17 @@ def test_panda_replay_with_visual_meshes_is_under_5_mb(tmp_path, panda):
     path = write_replay(result, tmp_path / "visual.html", geometry="visual")
     size = path.stat().st_size
     assert size < 5_000_000, f"Panda visual replay is {size} bytes"
-    meshes = [c for c in commands(path.read_text(encoding="utf-8"))
-              if c["type"] == "set_object" and "/wosmanip/robot/" in c["path"]]  # fmt: skip
-    tris = sum(buffer(g["data"]["index"]).size // 3 for c in meshes
-               for g in c["object"]["geometries"] if g["type"] == "BufferGeometry")  # fmt: skip
+    meshes = [
+        c
+        for c in commands(path.read_text(encoding="utf-8"))
+        if c["type"] == "set_object" and "/wosmanip/robot/" in c["path"]
+    ]
+    tris = sum(
+        buffer(g["data"]["index"]).size // 3
+        for c in meshes
+        for g in c["object"]["geometries"]
+        if g["type"] == "BufferGeometry"
+    )
     assert 20_000 < tris <= 60_000
 
 
@@ -255,8 +286,7 @@ def test_panda_replay_draws_the_table_top_and_all_links(panda_html, panda):
     objects = by_path(commands(panda_html[1]), "set_object")
     robot = [p for p in objects if p.startswith("/meshcat/wosmanip/robot/")]
     assert len(robot) == len(panda.collision_model.geometryObjects)
-    assert {"/meshcat/wosmanip/obstacles/table", "/meshcat/wosmanip/obstacles/ball"} <= set(
-        objects)  # fmt: skip
+    assert {"/meshcat/wosmanip/obstacles/table", "/meshcat/wosmanip/obstacles/ball"} <= set(objects)
     box = objects["/meshcat/wosmanip/obstacles/table"]["object"]["geometries"][0]
     assert (box["width"], box["height"], box["depth"]) == pytest.approx((0.9, 1.2, 0.06))
 
@@ -266,8 +296,7 @@ def test_visual_geometry_of_the_rr_arm(rr_result, tmp_path):
     objects = by_path(commands(text), "set_object")
     assert "/meshcat/wosmanip/robot/universe/base_link_0" in objects
     # The fixed base is drawn once: the ghosts leave it out.
-    assert not any(p.startswith("/meshcat/wosmanip/ghosts/") and "/universe/" in p
-                   for p in objects)  # fmt: skip
+    assert not any(p.startswith("/meshcat/wosmanip/ghosts/") and "/universe/" in p for p in objects)
 
 
 def test_library_prints_nothing(rr_result, tmp_path, capfd):
@@ -279,27 +308,35 @@ def test_library_prints_nothing(rr_result, tmp_path, capfd):
 # --------------------------------------------------------------------------- from a file
 def test_replay_from_a_hand_written_path_json(tmp_path):
     """A minimal path.json; the scene path is resolved next to the JSON or in robots/."""
-    doc = {"status": "reached", "reason": "hand-written", "start": [0.3, 0.4],
-           "goal": [[1.6, 0.6]], "goal_index": 0, "waypoints": [[0.3, 0.4], [1.0, 0.5],
-                                                                 [1.6, 0.6]],
-           "safe_radii": [0.2, 0.2, 0.2], "gradients": [[0, 0], [0, 0]],
-           "gradient_se": [[0, 0], [0, 0]], "direction_se": [0, 0], "timings": {},
-           "n_walks": 0, "n_distance_queries": 0, "settings": {},
-           "metadata": {"robot": "rr", "scene": "rr_scene.yaml"}}  # fmt: skip
+    doc = {
+        "status": "reached",
+        "reason": "hand-written",
+        "start": [0.3, 0.4],
+        "goal": [[1.6, 0.6]],
+        "goal_index": 0,
+        "waypoints": [[0.3, 0.4], [1.0, 0.5], [1.6, 0.6]],
+        "safe_radii": [0.2, 0.2, 0.2],
+        "gradients": [[0, 0], [0, 0]],
+        "gradient_se": [[0, 0], [0, 0]],
+        "direction_se": [0, 0],
+        "timings": {},
+        "n_walks": 0,
+        "n_distance_queries": 0,
+        "settings": {},
+        "metadata": {"robot": "rr", "scene": "rr_scene.yaml"},
+    }
     src = tmp_path / "path.json"
     src.write_text(json.dumps(doc))
     out = replay_from_file(src, tmp_path / "sub" / "dir" / "replay.html", safe_balls=True)
     assert out == tmp_path / "sub" / "dir" / "replay.html" and out.is_file()
-    assert "/meshcat/wosmanip/obstacles/point" in by_path(commands(out.read_text()),
-                                                          "set_object")  # fmt: skip
+    assert "/meshcat/wosmanip/obstacles/point" in by_path(commands(out.read_text()), "set_object")
     # write_replay takes the path directly too.
     assert write_replay(src, tmp_path / "again.html").is_file()
 
 
 def test_a_path_without_scene_draws_no_obstacles(tmp_path):
     result = make_result(RR_START, RR_GOAL, 5, {"robot": "rr"})
-    objects = by_path(commands(write_replay(result, tmp_path / "x.html").read_text()),
-                      "set_object")  # fmt: skip
+    objects = by_path(commands(write_replay(result, tmp_path / "x.html").read_text()), "set_object")
     assert not any("/obstacles/" in p for p in objects)
 
 
@@ -373,8 +410,10 @@ def test_missing_robot_metadata_and_bad_options(tmp_path):
     with pytest.raises(InvalidInputError, match="unknown robot"):
         write_replay(make_result(RR_START, RR_GOAL, 3, {"robot": "r2d2"}), tmp_path / "r.html")
     with pytest.raises(InvalidInputError, match="cannot read scene file"):
-        write_replay(make_result(RR_START, RR_GOAL, 3, {"robot": "rr", "scene": "nope.yaml"}),
-                     tmp_path / "r.html")  # fmt: skip
+        write_replay(
+            make_result(RR_START, RR_GOAL, 3, {"robot": "rr", "scene": "nope.yaml"}),
+            tmp_path / "r.html",
+        )
 
 
 def test_non_finite_waypoints(tmp_path):
@@ -388,13 +427,33 @@ def test_non_finite_waypoints(tmp_path):
 def test_halfspace_and_mesh_obstacles_are_drawn_as_finite_geometry(tmp_path, rr_result):
     """An unbounded plane and a mesh file must not break drawing or the camera framing."""
     cube = tmp_path / "cube.obj"
-    cube.write_text("\n".join(
-        [f"v {x} {y} {z}" for x in (0, 0.2) for y in (0, 0.2) for z in (0, 0.2)]
-        + ["f 1 2 4", "f 1 4 3", "f 5 7 8", "f 5 8 6", "f 1 5 6", "f 1 6 2",
-           "f 3 4 8", "f 3 8 7", "f 1 3 7", "f 1 7 5", "f 2 6 8", "f 2 8 4"]) + "\n")  # fmt: skip
-    scene = Scene((Obstacle("floor", "halfspace", normal=(0.0, 0.0, 1.0), offset=-0.5),
-                   Obstacle("cube", "mesh", (0.5, 1.0, 0.0), file=str(cube))),
-                  name="plane_and_mesh")  # fmt: skip
+    cube.write_text(
+        "\n".join(
+            [f"v {x} {y} {z}" for x in (0, 0.2) for y in (0, 0.2) for z in (0, 0.2)]
+            + [
+                "f 1 2 4",
+                "f 1 4 3",
+                "f 5 7 8",
+                "f 5 8 6",
+                "f 1 5 6",
+                "f 1 6 2",
+                "f 3 4 8",
+                "f 3 8 7",
+                "f 1 3 7",
+                "f 1 7 5",
+                "f 2 6 8",
+                "f 2 8 4",
+            ]
+        )
+        + "\n"
+    )
+    scene = Scene(
+        (
+            Obstacle("floor", "halfspace", normal=(0.0, 0.0, 1.0), offset=-0.5),
+            Obstacle("cube", "mesh", (0.5, 1.0, 0.0), file=str(cube)),
+        ),
+        name="plane_and_mesh",
+    )
     path = write_replay(rr_result, tmp_path / "r.html", scene=scene)
     cmds = commands(path.read_text(encoding="utf-8"))
     cam = view(path.read_text(encoding="utf-8"))

@@ -40,15 +40,27 @@ CHROMIUM = Path("/usr/bin/chromium")
 
 pytestmark = [
     pytest.mark.slow,
-    pytest.mark.skipif(not CHROMIUM.exists(), reason="/usr/bin/chromium is not installed (run "
-                       ".ci/install-browser.sh: apt-get install chromium chromium-driver)"),
-]  # fmt: skip
+    pytest.mark.skipif(
+        not CHROMIUM.exists(),
+        reason="/usr/bin/chromium is not installed (run "
+        ".ci/install-browser.sh: apt-get install chromium chromium-driver)",
+    ),
+]
 
 #: The flags of every launch (a fresh --user-data-dir is added per launch).
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         "--enable-unsafe-swiftshader", "--hide-scrollbars", "--mute-audio",
-         "--host-resolver-rules=MAP * ~NOTFOUND"]  # fmt: skip
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--enable-unsafe-swiftshader",
+    "--hide-scrollbars",
+    "--mute-audio",
+    "--host-resolver-rules=MAP * ~NOTFOUND",
+]
 WIDTH, HEIGHT = 1280, 720
 TIMEOUT = 90.0  # [s] per DevTools call or page load; the CI machine has 2 busy cores
 
@@ -59,12 +71,23 @@ _CONSOLE_ERRORS = ("error", "assert")
 def _fake(start, goal, n: int, metadata: dict, radii) -> PlanResult:
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     k, d = n - 1, start.size
-    return PlanResult(status="reached", reason="straight line (test)",
-                      waypoints=np.linspace(start, goal, n), safe_radii=np.asarray(radii),
-                      gradients=np.zeros((k, d)), gradient_se=np.zeros((k, d)),
-                      direction_se=np.zeros(k), start=start, goal=goal[None], goal_index=0,
-                      timings={}, n_walks=0, n_distance_queries=0, settings={},
-                      metadata=metadata)  # fmt: skip
+    return PlanResult(
+        status="reached",
+        reason="straight line (test)",
+        waypoints=np.linspace(start, goal, n),
+        safe_radii=np.asarray(radii),
+        gradients=np.zeros((k, d)),
+        gradient_se=np.zeros((k, d)),
+        direction_se=np.zeros(k),
+        start=start,
+        goal=goal[None],
+        goal_index=0,
+        timings={},
+        n_walks=0,
+        n_distance_queries=0,
+        settings={},
+        metadata=metadata,
+    )
 
 
 # ----------------------------------------------------------------------- DevTools client
@@ -85,10 +108,20 @@ class Chromium:
         self.log_path = Path(self.tmp.name) / "chromium.log"
         self._log = self.log_path.open("wb")
         self.proc = subprocess.Popen(
-            [str(CHROMIUM), *FLAGS, f"--user-data-dir={self.tmp.name}/profile",
-             "--remote-debugging-pipe", f"--window-size={width},{height}", "about:blank"],
-            stdin=subprocess.DEVNULL, stdout=self._log, stderr=self._log, close_fds=False,
-            preexec_fn=child)  # fmt: skip
+            [
+                str(CHROMIUM),
+                *FLAGS,
+                f"--user-data-dir={self.tmp.name}/profile",
+                "--remote-debugging-pipe",
+                f"--window-size={width},{height}",
+                "about:blank",
+            ],
+            stdin=subprocess.DEVNULL,
+            stdout=self._log,
+            stderr=self._log,
+            close_fds=False,
+            preexec_fn=child,
+        )
         os.close(to_browser_r)
         os.close(from_browser_w)
         self._buf = b""
@@ -96,14 +129,25 @@ class Chromium:
         self.session: str | None = None
         self.events: list[dict] = []
         target = self.call("Target.createTarget", url="about:blank", browser=True)["targetId"]
-        self.session = self.call("Target.attachToTarget", targetId=target, flatten=True,
-                                 browser=True)["sessionId"]  # fmt: skip
+        self.session = self.call(
+            "Target.attachToTarget", targetId=target, flatten=True, browser=True
+        )["sessionId"]
         for domain in ("Page", "Runtime", "Log", "Network"):
             self.call(f"{domain}.enable")
-        self.call("Network.emulateNetworkConditions", offline=True, latency=0,
-                  downloadThroughput=-1, uploadThroughput=-1)  # fmt: skip
-        self.call("Emulation.setDeviceMetricsOverride", width=width, height=height,
-                  deviceScaleFactor=1, mobile=False)  # fmt: skip
+        self.call(
+            "Network.emulateNetworkConditions",
+            offline=True,
+            latency=0,
+            downloadThroughput=-1,
+            uploadThroughput=-1,
+        )
+        self.call(
+            "Emulation.setDeviceMetricsOverride",
+            width=width,
+            height=height,
+            deviceScaleFactor=1,
+            mobile=False,
+        )
 
     def _message(self, deadline: float) -> dict:
         while b"\0" not in self._buf:
@@ -140,8 +184,12 @@ class Chromium:
                 self.events.append(m)
 
     def evaluate(self, expression: str, *, await_promise: bool = False):
-        r = self.call("Runtime.evaluate", expression=expression, returnByValue=True,
-                      awaitPromise=await_promise)  # fmt: skip
+        r = self.call(
+            "Runtime.evaluate",
+            expression=expression,
+            returnByValue=True,
+            awaitPromise=await_promise,
+        )
         if "exceptionDetails" in r:
             raise RuntimeError(f"{expression!r} threw {r['exceptionDetails']}")
         return r["result"].get("value")
@@ -155,16 +203,19 @@ class Chromium:
         deadline = time.monotonic() + TIMEOUT
         while not self.evaluate("!!(window.wosmanipReplay && window.wosmanipReplay.ready)"):
             if time.monotonic() > deadline:
-                raise TimeoutError(f"{url} did not become ready in {TIMEOUT} s; errors: "
-                                   f"{self.errors()}")  # fmt: skip
+                raise TimeoutError(
+                    f"{url} did not become ready in {TIMEOUT} s; errors: {self.errors()}"
+                )
             time.sleep(0.1)
         self.frames()
 
     def frames(self, n: int = 4) -> None:
         """Wait for n animation frames (meshcat renders in requestAnimationFrame)."""
-        self.evaluate(f"new Promise(function (done) {{ var k = {int(n)}; (function f() {{ if "
-                      "(--k <= 0) done(true); else requestAnimationFrame(f); })(); })",
-                      await_promise=True)  # fmt: skip
+        self.evaluate(
+            f"new Promise(function (done) {{ var k = {int(n)}; (function f() {{ if "
+            "(--k <= 0) done(true); else requestAnimationFrame(f); })(); })",
+            await_promise=True,
+        )
 
     def screenshot(self, path: Path) -> np.ndarray:
         data = base64.b64decode(self.call("Page.captureScreenshot", format="png")["data"])
@@ -172,8 +223,10 @@ class Chromium:
         return _png(path)
 
     def set_visible(self, meshcat_path: list[str], visible: bool) -> None:
-        self.evaluate(f"viewer.scene_tree.find({json.dumps(meshcat_path)}).object.visible = "
-                      f"{json.dumps(visible)}; viewer.set_dirty(); true")  # fmt: skip
+        self.evaluate(
+            f"viewer.scene_tree.find({json.dumps(meshcat_path)}).object.visible = "
+            f"{json.dumps(visible)}; viewer.set_dirty(); true"
+        )
         self.frames()
 
     def errors(self) -> list[str]:
@@ -185,15 +238,20 @@ class Chromium:
                 d = p.get("exceptionDetails", {})
                 out.append(f"exception: {d.get('exception', {}).get('description') or d}")
             elif e["method"] == "Runtime.consoleAPICalled" and p.get("type") in _CONSOLE_ERRORS:
-                out.append("console.error: " + " ".join(str(a.get("value", a.get(
-                    "description"))) for a in p.get("args", [])))  # fmt: skip
+                out.append(
+                    "console.error: "
+                    + " ".join(str(a.get("value", a.get("description"))) for a in p.get("args", []))
+                )
             elif e["method"] == "Log.entryAdded" and p["entry"].get("level") == "error":
                 out.append(f"log error: {p['entry'].get('text')}")
         return out
 
     def requested_urls(self) -> list[str]:
-        return [e["params"]["request"]["url"] for e in self.events
-                if e["method"] == "Network.requestWillBeSent"]  # fmt: skip
+        return [
+            e["params"]["request"]["url"]
+            for e in self.events
+            if e["method"] == "Network.requestWillBeSent"
+        ]
 
     def close(self) -> None:
         try:
@@ -244,18 +302,27 @@ def replays(tmp_path_factory) -> dict[str, tuple[Path, str]]:
     scene = load_scene(ROBOTS_DIR / "rr_scene.yaml")
     wp = np.linspace([-0.6, 1.4], [2.2, 0.9], 25)
     radii = task_distances(rr, scene, wp) / fk_lipschitz_constant(rr)  # certified [rad]
-    rr_result = _fake(wp[0], wp[-1], 25, {"robot": "rr", "scene": str(ROBOTS_DIR /
-                      "rr_scene.yaml"), "distance": "coal"}, radii)  # fmt: skip
+    rr_result = _fake(
+        wp[0],
+        wp[-1],
+        25,
+        {"robot": "rr", "scene": str(ROBOTS_DIR / "rr_scene.yaml"), "distance": "coal"},
+        radii,
+    )
     q0 = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
     q1 = q0 + np.array([1.2, 0.5, 0.3, 0.6, 0.2, -0.4, 0.5])
-    table = Scene((Obstacle("table", "box", (0.3, 0.0, -0.03), half_extents=(0.6, 0.6, 0.03)),
-                   Obstacle("ball", "sphere", (0.5, 0.15, 0.2), radius=0.08)),
-                  name="table_top")  # fmt: skip
+    table = Scene(
+        (
+            Obstacle("table", "box", (0.3, 0.0, -0.03), half_extents=(0.6, 0.6, 0.03)),
+            Obstacle("ball", "sphere", (0.5, 0.15, 0.2), radius=0.08),
+        ),
+        name="table_top",
+    )
     panda_result = _fake(q0, q1, 12, {"robot": "panda"}, np.full(12, 0.05))
     return {
         "rr": (write_replay(rr_result, folder / "replay_rr.html", safe_balls=True), "1.5"),
         "panda": (write_replay(panda_result, folder / "replay_panda.html", scene=table), "1.0"),
-    }  # fmt: skip
+    }
 
 
 @pytest.fixture(scope="module")
@@ -297,8 +364,7 @@ _MIN_CHANGED = {
 
 
 @pytest.mark.parametrize("which", ["rr", "panda"])
-def test_replay_draws_robot_obstacles_and_trace_with_no_errors(browser, replays, tmp_path,
-                                                               which):  # fmt: skip
+def test_replay_draws_robot_obstacles_and_trace_with_no_errors(browser, replays, tmp_path, which):
     path, t = replays[which]
     browser.open_replay(f"{path.as_uri()}#t={t}")
     shot = tmp_path / f"replay_{which}.png"
@@ -307,8 +373,10 @@ def test_replay_draws_robot_obstacles_and_trace_with_no_errors(browser, replays,
     assert full.shape == (HEIGHT, WIDTH, 3)
     assert browser.evaluate("viewer.animator.playing") is False  # #t= pauses the player
     # The player's controls are there (play / pause / reset and the time scrubber).
-    labels = browser.evaluate("Array.from(document.querySelectorAll('.dg .property-name'))"
-                              ".map(function (e) { return e.textContent; })")  # fmt: skip
+    labels = browser.evaluate(
+        "Array.from(document.querySelectorAll('.dg .property-name'))"
+        ".map(function (e) { return e.textContent; })"
+    )
     assert {"play", "pause", "reset", "time"} <= set(labels), labels
 
     changed = {}
@@ -321,8 +389,9 @@ def test_replay_draws_robot_obstacles_and_trace_with_no_errors(browser, replays,
         if element == "robot":
             robot_px = (_color_pixels(full, ROBOT_COLOR), _color_pixels(without, ROBOT_COLOR))
     for element, minimum in _MIN_CHANGED[which].items():
-        assert changed[element] >= minimum, (f"hiding the {element} changed only "
-                                             f"{changed[element]} pixels: {changed}")  # fmt: skip
+        assert changed[element] >= minimum, (
+            f"hiding the {element} changed only {changed[element]} pixels: {changed}"
+        )
     # Hiding the robot removes its colour from the picture.
     assert robot_px[0] >= 300 and robot_px[0] > 5 * robot_px[1] + 100, robot_px
 
@@ -336,10 +405,17 @@ def test_documented_command_line_screenshot(replays, tmp_path):
     """The one-line screenshot command of the report, with the console logged to stderr."""
     path, t = replays["rr"]
     png = tmp_path / "cli.png"
-    cmd = [str(CHROMIUM), *FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
-           f"--window-size={WIDTH},{HEIGHT}", "--virtual-time-budget=10000",
-           "--enable-logging=stderr", "--v=0", f"--screenshot={png}",
-           f"{path.as_uri()}#t={t}"]  # fmt: skip
+    cmd = [
+        str(CHROMIUM),
+        *FLAGS,
+        f"--user-data-dir={tmp_path / 'profile'}",
+        f"--window-size={WIDTH},{HEIGHT}",
+        "--virtual-time-budget=10000",
+        "--enable-logging=stderr",
+        "--v=0",
+        f"--screenshot={png}",
+        f"{path.as_uri()}#t={t}",
+    ]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=180, check=False)
     assert run.returncode == 0, run.stderr[-3000:]
     assert png.is_file(), run.stderr[-3000:]

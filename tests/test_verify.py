@@ -17,13 +17,22 @@ def _path_json(tmp_path, waypoints, robot="rr"):
     w = np.asarray(waypoints, dtype=float)
     n = w.shape[1]
     doc = {
-        "status": "reached", "reason": "test", "waypoints": w.tolist(),
-        "safe_radii": [0.1] * len(w), "gradients": np.zeros((len(w) - 1, n)).tolist(),
-        "gradient_se": np.zeros((len(w) - 1, n)).tolist(), "direction_se": [0.0] * (len(w) - 1),
-        "start": w[0].tolist(), "goal": [w[-1].tolist()], "goal_index": 0, "timings": {},
-        "n_walks": 0, "n_distance_queries": 0, "settings": {},
+        "status": "reached",
+        "reason": "test",
+        "waypoints": w.tolist(),
+        "safe_radii": [0.1] * len(w),
+        "gradients": np.zeros((len(w) - 1, n)).tolist(),
+        "gradient_se": np.zeros((len(w) - 1, n)).tolist(),
+        "direction_se": [0.0] * (len(w) - 1),
+        "start": w[0].tolist(),
+        "goal": [w[-1].tolist()],
+        "goal_index": 0,
+        "timings": {},
+        "n_walks": 0,
+        "n_distance_queries": 0,
+        "settings": {},
         "metadata": {"robot": robot, "scene": str(ROBOTS_DIR / "rr_scene.yaml")},
-    }  # fmt: skip
+    }
     path = tmp_path / "path.json"
     path.write_text(json.dumps(doc))
     return path
@@ -37,7 +46,7 @@ def test_a_path_around_the_obstacle_verifies_free_with_its_clearance(tmp_path):
     # At q = (0.3, 0.3), the end nearest the obstacle, compare with the closed form (both links).
     q1, q2 = 0.3, 0.3
     elbow = np.array([np.cos(q1), np.sin(q1)])
-    tip = elbow + [np.cos(q1 + q2), np.sin(q1 + q2)]
+    tip = elbow + np.array([np.cos(q1 + q2), np.sin(q1 + q2)])
     obstacle = np.array([0.0, 1.3])
 
     def seg(a, b):

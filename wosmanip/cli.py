@@ -137,13 +137,18 @@ def _run_bench_engine(args: argparse.Namespace) -> int:
     from .bench import engine as bench
 
     walks = args.walks or (bench.QUICK_WALKS if args.quick else bench.DEFAULT_WALKS)
-    config = bench.BenchConfig(walks=tuple(walks), repeats=1 if args.quick else None,
-                               numpy_limit_s=args.numpy_limit, seed=args.seed)  # fmt: skip
+    config = bench.BenchConfig(
+        walks=tuple(walks),
+        repeats=1 if args.quick else None,
+        numpy_limit_s=args.numpy_limit,
+        seed=args.seed,
+    )
     if args.json is not None:
         _check_writable(args.json)
 
-    bar = tqdm(total=bench.n_cases(config), file=sys.stderr, disable=args.quiet, unit="case",
-               leave=False)  # fmt: skip
+    bar = tqdm(
+        total=bench.n_cases(config), file=sys.stderr, disable=args.quiet, unit="case", leave=False
+    )
 
     def progress(index: int, total: int, label: str) -> None:
         bar.update(index - bar.n)
@@ -165,37 +170,69 @@ def _run_bench_engine(args: argparse.Namespace) -> int:
 def _plan_arguments(p: argparse.ArgumentParser) -> None:
     from .planning import DISTANCES, GOAL_MODELS
 
-    p.add_argument("--robot", required=True,
-                   help="robot name (see 'wosmanip robots') or a URDF path")  # fmt: skip
-    p.add_argument("--scene", type=Path, default=None,
-                   help="scene YAML (ours or MoveIt's); the RR arm defaults to "
-                   "robots/rr_scene.yaml")  # fmt: skip
+    p.add_argument(
+        "--robot", required=True, help="robot name (see 'wosmanip robots') or a URDF path"
+    )
+    p.add_argument(
+        "--scene",
+        type=Path,
+        default=None,
+        help="scene YAML (ours or MoveIt's); the RR arm defaults to robots/rr_scene.yaml",
+    )
     p.add_argument("--start", type=float, nargs="+", metavar="Q", help="start joint values [rad]")
     p.add_argument("--goal", type=float, nargs="+", metavar="Q", help="goal joint values [rad]")
-    p.add_argument("--request", type=Path, default=None,
-                   help="MoveIt motion-plan request YAML, in place of --start and --goal")
-    p.add_argument("--distance", choices=sorted(DISTANCES), default=None,
-                   help="C-space distance backend (default: ik for rr, spheres otherwise)")
-    p.add_argument("--goal-model", choices=GOAL_MODELS, default=None,
-                   help="point source (the paper's; default for 2-D) or goal ball "
-                   "(default in higher dimension)")  # fmt: skip
+    p.add_argument(
+        "--request",
+        type=Path,
+        default=None,
+        help="MoveIt motion-plan request YAML, in place of --start and --goal",
+    )
+    p.add_argument(
+        "--distance",
+        choices=sorted(DISTANCES),
+        default=None,
+        help="C-space distance backend (default: ik for rr, spheres otherwise)",
+    )
+    p.add_argument(
+        "--goal-model",
+        choices=GOAL_MODELS,
+        default=None,
+        help="point source (the paper's; default for 2-D) or goal ball "
+        "(default in higher dimension)",
+    )
     p.add_argument("--goal-radius", type=float, default=0.1, help="goal-ball radius [rad]")
     p.add_argument("--screening", type=float, default=0.0, help="screening c >= 0 (default 0)")
     p.add_argument("--walks", type=_walk_count, default=100_000, help="walks per estimate")
     p.add_argument("--eps", type=float, default=0.02, help="epsilon-shell width [rad]")
-    p.add_argument("--importance", action=argparse.BooleanOptionalAction, default=None,
-                   help="importance sampling toward the goal (default: on with a goal ball)")
+    p.add_argument(
+        "--importance",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="importance sampling toward the goal (default: on with a goal ball)",
+    )
     p.add_argument("--reflecting", action="store_true", help="reflecting (Neumann) joint limits")
     p.add_argument("--step-max", type=float, default=0.1, help="nominal step s_ub [rad]")
-    p.add_argument("--step-fraction", type=float, default=0.5,
-                   help="largest step as a fraction of the safe radius, in (0, 1)")
+    p.add_argument(
+        "--step-fraction",
+        type=float,
+        default=0.5,
+        help="largest step as a fraction of the safe radius, in (0, 1)",
+    )
     p.add_argument("--max-steps", type=int, default=2000, help="planner step budget")
-    p.add_argument("--time-budget", type=_positive_seconds, default=float("inf"),
-                   help="planner time budget [s]")  # fmt: skip
+    p.add_argument(
+        "--time-budget",
+        type=_positive_seconds,
+        default=float("inf"),
+        help="planner time budget [s]",
+    )
     p.add_argument("--threads", type=int, default=None, help="walk threads (default: all)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--out", type=Path, default=Path("out/plan"),
-                   help="output folder for path.json (default out/plan)")
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("out/plan"),
+        help="output folder for path.json (default out/plan)",
+    )
     p.add_argument("--html", action="store_true", help="also write replay.html next to path.json")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -226,31 +263,52 @@ def _run_plan(args: argparse.Namespace) -> int:
             raise UsageError("--start and --goal are required (or --request)")
         start = configuration_vector(args.start, "start")
         goals = configuration_vector(args.goal, "goal")[None, :]
-    problem = RobotProblem(robot=robot, scene=scene, scene_path=scene_path, start=start,
-                           goals=goals)  # fmt: skip
+    problem = RobotProblem(
+        robot=robot, scene=scene, scene_path=scene_path, start=start, goals=goals
+    )
     goal_model = args.goal_model or ("source" if robot.dim == 2 else "ball")
     importance = args.importance if args.importance is not None else goal_model == "ball"
-    walk = WalkSettings(n_walks=args.walks, eps=args.eps, screening=args.screening,
-                        seed=args.seed, importance=importance, n_threads=args.threads)  # fmt: skip
-    planner = PlannerSettings(step_max=args.step_max, step_fraction=args.step_fraction,
-                              max_steps=args.max_steps, time_budget=args.time_budget,
-                              progress=not args.quiet)  # fmt: skip
+    walk = WalkSettings(
+        n_walks=args.walks,
+        eps=args.eps,
+        screening=args.screening,
+        seed=args.seed,
+        importance=importance,
+        n_threads=args.threads,
+    )
+    planner = PlannerSettings(
+        step_max=args.step_max,
+        step_fraction=args.step_fraction,
+        max_steps=args.max_steps,
+        time_budget=args.time_budget,
+        progress=not args.quiet,
+    )
     out = args.out / "path.json"
     _check_writable(out)
-    result = plan_robot(problem, distance=args.distance, goal_model=goal_model,
-                        goal_radius=args.goal_radius, reflecting=args.reflecting, walk=walk,
-                        planner=planner,
-                        metadata={"command": " ".join(sys.argv)})  # fmt: skip
+    result = plan_robot(
+        problem,
+        distance=args.distance,
+        goal_model=goal_model,
+        goal_radius=args.goal_radius,
+        reflecting=args.reflecting,
+        walk=walk,
+        planner=planner,
+        metadata={"command": " ".join(sys.argv)},
+    )
     try:
         result.to_json(out)
     except OSError as exc:
         raise UsageError(f"cannot write {out}: {exc}") from exc
     t = result.timings
     print(f"status     {result.status}: {result.reason}")
-    print(f"length     {result.length:.4f} rad over {len(result.waypoints) - 1} segments "
-          f"(certified: {result.certified})")  # fmt: skip
-    print(f"time       {t['total_s']:.2f} s ({t['walks_s']:.2f} s in walks, "
-          f"{t['per_step_s'] * 1e3:.1f} ms per step)")  # fmt: skip
+    print(
+        f"length     {result.length:.4f} rad over {len(result.waypoints) - 1} segments "
+        f"(certified: {result.certified})"
+    )
+    print(
+        f"time       {t['total_s']:.2f} s ({t['walks_s']:.2f} s in walks, "
+        f"{t['per_step_s'] * 1e3:.1f} ms per step)"
+    )
     print(f"cost       {result.n_walks} walks, {result.n_distance_queries} distance queries")
     print(f"wrote      {out}")
     if args.html:
@@ -264,8 +322,12 @@ def _run_plan(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------- verify, robots
 def _verify_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("path", type=Path, help="path.json written by 'wosmanip plan'")
-    p.add_argument("--resolution", type=float, default=0.005,
-                   help="largest joint-space spacing between checks [rad] (default 0.005)")
+    p.add_argument(
+        "--resolution",
+        type=float,
+        default=0.005,
+        help="largest joint-space spacing between checks [rad] (default 0.005)",
+    )
     p.add_argument("--json", type=Path, default=None, help="also write the report as JSON")
 
 
@@ -276,10 +338,14 @@ def _run_verify(args: argparse.Namespace) -> int:
         _check_writable(args.json)
     report = verify_path(args.path, resolution=args.resolution)
     verdict = "collision-free" if report.collision_free else "IN COLLISION"
-    print(f"verdict        {verdict} ({report.n_checked} configurations, spacing <= "
-          f"{report.resolution:g} rad)")  # fmt: skip
-    print(f"min clearance  {report.min_clearance:.6f} m on segment {report.segment} "
-          f"between {report.pair[0]!r} and {report.pair[1]!r}")  # fmt: skip
+    print(
+        f"verdict        {verdict} ({report.n_checked} configurations, spacing <= "
+        f"{report.resolution:g} rad)"
+    )
+    print(
+        f"min clearance  {report.min_clearance:.6f} m on segment {report.segment} "
+        f"between {report.pair[0]!r} and {report.pair[1]!r}"
+    )
     if report.collisions:
         print(f"collisions     segments {list(report.collisions)}")
     if args.json is not None:
@@ -297,8 +363,10 @@ def _run_robots(args: argparse.Namespace) -> int:
     names = [args.name] if args.name else available_robots()
     for name in names:
         robot = load_robot(name)
-        print(f"{robot.name}: {robot.dim} planning joints, {len(robot.collision_model.geometryObjects)}"
-              f" collision geometries ({robot.urdf_path.name})")  # fmt: skip
+        print(
+            f"{robot.name}: {robot.dim} planning joints, {len(robot.collision_model.geometryObjects)}"
+            f" collision geometries ({robot.urdf_path.name})"
+        )
         for j, joint in enumerate(robot.planning_joints):
             print(f"  {joint:28s} [{robot.lower[j]: .4f}, {robot.upper[j]: .4f}]")
         for joint, value in robot.locked.items():
@@ -309,11 +377,18 @@ def _run_robots(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------- replay
 def _replay_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("path", type=Path, help="path.json written by 'wosmanip plan'")
-    p.add_argument("--html", type=Path, default=None,
-                   help="output HTML file (default: replay.html next to path.json)")
+    p.add_argument(
+        "--html",
+        type=Path,
+        default=None,
+        help="output HTML file (default: replay.html next to path.json)",
+    )
     p.add_argument("--visual", action="store_true", help="draw visual meshes, not collision ones")
-    p.add_argument("--safe-balls", action="store_true",
-                   help="draw the safe balls in task space (swept arm over each ball's boundary)")
+    p.add_argument(
+        "--safe-balls",
+        action="store_true",
+        help="draw the safe balls in task space (swept arm over each ball's boundary)",
+    )
 
 
 def _run_replay(args: argparse.Namespace) -> int:
@@ -321,9 +396,15 @@ def _run_replay(args: argparse.Namespace) -> int:
 
     html = args.html or args.path.with_name("replay.html")
     _check_writable(html)
-    out = write_replay(args.path, html, geometry="visual" if args.visual else "collision",
-                       safe_balls=args.safe_balls)  # fmt: skip
-    print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB); open it in a browser, no server needed")
+    out = write_replay(
+        args.path,
+        html,
+        geometry="visual" if args.visual else "collision",
+        safe_balls=args.safe_balls,
+    )
+    print(
+        f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB); open it in a browser, no server needed"
+    )
     return EXIT_OK
 
 
@@ -333,8 +414,13 @@ def _demos_dir() -> Path:
 
 
 def _figures_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--only", nargs="+", metavar="NAME", default=None,
-                   help="run only these scripts (e.g. fig06 fig12); default all")
+    p.add_argument(
+        "--only",
+        nargs="+",
+        metavar="NAME",
+        default=None,
+        help="run only these scripts (e.g. fig06 fig12); default all",
+    )
     size = p.add_mutually_exclusive_group()
     size.add_argument("--quick", action="store_true", help="tiny runs (seconds each)")
     size.add_argument("--full", action="store_true", help="paper-sized runs (slow)")
@@ -353,8 +439,11 @@ def _run_figures(args: argparse.Namespace) -> int:
         if not scripts:
             names = sorted(s.stem for s in demos.glob("fig*.py"))
             raise UsageError(f"no figure matches {args.only}; figures are {names}")
-    flags = ["--out", str(args.out)] + (["--quick"] if args.quick else []) + (
-        ["--full"] if args.full else [])  # fmt: skip
+    flags = (
+        ["--out", str(args.out)]
+        + (["--quick"] if args.quick else [])
+        + (["--full"] if args.full else [])
+    )
     sys.path.insert(0, str(demos))
     failed = []
     for script in scripts:
@@ -429,10 +518,12 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _add_commands(parser: argparse.ArgumentParser, commands: dict[str, Command | Group],
-                  depth: int) -> None:  # fmt: skip
-    sub = parser.add_subparsers(dest=f"command_{depth}", metavar="COMMAND", required=True,
-                                title="commands")  # fmt: skip
+def _add_commands(
+    parser: argparse.ArgumentParser, commands: dict[str, Command | Group], depth: int
+) -> None:
+    sub = parser.add_subparsers(
+        dest=f"command_{depth}", metavar="COMMAND", required=True, title="commands"
+    )
     for name, cmd in commands.items():
         if isinstance(cmd, Group):
             child = sub.add_parser(name, help=cmd.help, description=cmd.help)

@@ -157,8 +157,12 @@ def green_ball(r: ArrayLike, radius: ArrayLike, n: int, screening: float) -> NDA
     if c > 0.0:
         zr, zb = mu * ri, mu * bi
         # I_ν(zr) K_ν(zb) / I_ν(zb) = ive(zr) kve(zb) / ive(zb) · e^{zr - 2 zb}: no overflow.
-        ratio = special.ive(nu, zr) * special.kve(nu, zb) / special.ive(nu, zb) * np.exp(zr - 2 * zb)
-        scr_val = (2 * np.pi) ** (-n / 2) * (mu / ri) ** nu * (special.kve(nu, zr) * np.exp(-zr) - ratio)
+        ratio = (
+            special.ive(nu, zr) * special.kve(nu, zb) / special.ive(nu, zb) * np.exp(zr - 2 * zb)
+        )
+        scr_val = (
+            (2 * np.pi) ** (-n / 2) * (mu / ri) ** nu * (special.kve(nu, zr) * np.exp(-zr) - ratio)
+        )
         val = np.where(laplace, lap_val, scr_val)
     else:
         val = lap_val

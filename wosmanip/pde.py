@@ -38,8 +38,11 @@ class PointSource:
         object.__setattr__(self, "position", as_point(position, "position"))
         s = float(strength)
         if not np.isfinite(s) or s == 0.0:
-            raise InvalidInputError(f"strength must be finite and nonzero, got {strength!r}",
-                                    name="strength", value=strength)  # fmt: skip
+            raise InvalidInputError(
+                f"strength must be finite and nonzero, got {strength!r}",
+                name="strength",
+                value=strength,
+            )
         object.__setattr__(self, "strength", s)
         self.position.flags.writeable = False
 
@@ -72,8 +75,11 @@ class GoalBall:
         if arr.ndim == 1:
             arr = as_point(arr, "centers")[None, :]
         if arr.ndim != 2 or arr.shape[0] < 1:
-            raise InvalidInputError(f"centers must have shape (n,) or (k, n), got {arr.shape}",
-                                    name="centers", value=centers)  # fmt: skip
+            raise InvalidInputError(
+                f"centers must have shape (n,) or (k, n), got {arr.shape}",
+                name="centers",
+                value=centers,
+            )
         if not np.all(np.isfinite(arr)):
             raise InvalidInputError("centers must be finite", name="centers", value=centers)
         arr.flags.writeable = False
@@ -81,8 +87,9 @@ class GoalBall:
         object.__setattr__(self, "radius", positive(radius, "radius"))
         v = float(value)
         if not np.isfinite(v):
-            raise InvalidInputError(f"value must be finite, got {value!r}", name="value",
-                                    value=value)  # fmt: skip
+            raise InvalidInputError(
+                f"value must be finite, got {value!r}", name="value", value=value
+            )
         object.__setattr__(self, "value", v)
 
     @property

@@ -24,8 +24,14 @@ if TYPE_CHECKING:
     from .robot.model import Robot
     from .scene.scene import Scene
 
-__all__ = ["DISTANCES", "GOAL_MODELS", "RobotProblem", "default_distance", "make_domain",
-           "plan_robot"]  # fmt: skip
+__all__ = [
+    "DISTANCES",
+    "GOAL_MODELS",
+    "RobotProblem",
+    "default_distance",
+    "make_domain",
+    "plan_robot",
+]
 
 #: C-space distance backends: name -> what it is.
 DISTANCES: dict[str, str] = {
@@ -57,9 +63,12 @@ def make_domain(robot: Robot, scene: Scene, distance: str) -> Domain:
         from .domains.ik_points import IKPointsDomain
 
         if robot.name != "rr":
-            raise InvalidInputError(f"distance 'ik' exists for the RR arm only, not {robot.name!r}"
-                                    "; use 'spheres' or 'lipschitz'", name="distance",
-                                    value=distance)  # fmt: skip
+            raise InvalidInputError(
+                f"distance 'ik' exists for the RR arm only, not {robot.name!r}"
+                "; use 'spheres' or 'lipschitz'",
+                name="distance",
+                value=distance,
+            )
         return IKPointsDomain.from_robot(robot, scene)
     if distance == "lipschitz":
         from .domains.lipschitz import LipschitzDomain
@@ -69,8 +78,11 @@ def make_domain(robot: Robot, scene: Scene, distance: str) -> Domain:
         from .domains.spheres import SphereCoverDomain
 
         return SphereCoverDomain(robot, scene)
-    raise InvalidInputError(f"unknown distance {distance!r}; choose one of {sorted(DISTANCES)}",
-                            name="distance", value=distance)  # fmt: skip
+    raise InvalidInputError(
+        f"unknown distance {distance!r}; choose one of {sorted(DISTANCES)}",
+        name="distance",
+        value=distance,
+    )
 
 
 @dataclass(frozen=True)
@@ -98,11 +110,17 @@ class RobotProblem:
         if start.shape != (n,):
             raise InvalidInputError(
                 f"start has {start.size} joint values, robot {self.robot.name!r} plans {n} "
-                f"(joints {list(self.robot.planning_joints)})", name="start", value=self.start)
+                f"(joints {list(self.robot.planning_joints)})",
+                name="start",
+                value=self.start,
+            )
         if goals.shape[1] != n:
             raise InvalidInputError(
                 f"goal has {goals.shape[1]} joint values, robot {self.robot.name!r} plans {n} "
-                f"(joints {list(self.robot.planning_joints)})", name="goal", value=self.goals)
+                f"(joints {list(self.robot.planning_joints)})",
+                name="goal",
+                value=self.goals,
+            )
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "goals", goals)
 
@@ -110,14 +128,20 @@ class RobotProblem:
 def _goal_model(goals: np.ndarray, model: str, radius: float) -> GoalModel:
     if model == "source":
         if goals.shape[0] != 1:
-            raise InvalidInputError("a point source takes one goal; use goal model 'ball' for a "
-                                    f"goal set ({goals.shape[0]} goals given)", name="goal_model",
-                                    value=model)  # fmt: skip
+            raise InvalidInputError(
+                "a point source takes one goal; use goal model 'ball' for a "
+                f"goal set ({goals.shape[0]} goals given)",
+                name="goal_model",
+                value=model,
+            )
         return PointSource(goals[0])
     if model == "ball":
         return GoalBall(goals, radius)
-    raise InvalidInputError(f"unknown goal model {model!r}; choose one of {list(GOAL_MODELS)}",
-                            name="goal_model", value=model)  # fmt: skip
+    raise InvalidInputError(
+        f"unknown goal model {model!r}; choose one of {list(GOAL_MODELS)}",
+        name="goal_model",
+        value=model,
+    )
 
 
 def plan_robot(
@@ -153,8 +177,11 @@ def plan_robot(
     check_free(problem)
     distance = default_distance(robot) if distance is None else distance
     if distance not in DISTANCES:
-        raise InvalidInputError(f"unknown distance {distance!r}; choose one of {sorted(DISTANCES)}",
-                                name="distance", value=distance)  # fmt: skip
+        raise InvalidInputError(
+            f"unknown distance {distance!r}; choose one of {sorted(DISTANCES)}",
+            name="distance",
+            value=distance,
+        )
     domain = make_domain(robot, problem.scene, distance) if domain is None else domain
     goal = _goal_model(problem.goals, goal_model, goal_radius)
     meta = {
@@ -166,8 +193,15 @@ def plan_robot(
         "goal_model": goal_model,
     }
     meta.update(metadata or {})
-    return plan(domain, problem.start, goal, walk=walk, planner=planner,
-                box=robot.joint_box(reflecting=reflecting), metadata=meta)  # fmt: skip
+    return plan(
+        domain,
+        problem.start,
+        goal,
+        walk=walk,
+        planner=planner,
+        box=robot.joint_box(reflecting=reflecting),
+        metadata=meta,
+    )
 
 
 #: Task-space clearance below which a configuration counts as in collision, [m].
@@ -193,12 +227,18 @@ def check_free(problem: RobotProblem) -> None:
             j = int(bad[0])
             raise InvalidInputError(
                 f"{name} joint {robot.planning_joints[j]!r} = {q[j]:.4f} is outside its limits "
-                f"[{robot.lower[j]:.4f}, {robot.upper[j]:.4f}]", name=name, value=q)
+                f"[{robot.lower[j]:.4f}, {robot.upper[j]:.4f}]",
+                name=name,
+                value=q,
+            )
         d, link, obstacle = closest_pair(robot, problem.scene, q)
         if d <= COLLISION_TOLERANCE:
             raise InvalidInputError(
                 f"{name} {np.round(q, 4).tolist()} is in collision: clearance {d:.4g} m between "
-                f"{link!r} and obstacle {obstacle!r}", name=name, value=q)
+                f"{link!r} and obstacle {obstacle!r}",
+                name=name,
+                value=q,
+            )
 
 
 def _registry_names() -> list[str]:
@@ -212,5 +252,6 @@ def configuration_vector(values: ArrayLike, name: str) -> np.ndarray:
     try:
         return np.asarray(values, dtype=float).reshape(-1)
     except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name} must be numbers, got {values!r}", name=name,
-                                value=values) from exc  # fmt: skip
+        raise InvalidInputError(
+            f"{name} must be numbers, got {values!r}", name=name, value=values
+        ) from exc

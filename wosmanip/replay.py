@@ -115,11 +115,20 @@ _VIEWER_JS = Path(meshcat.viewer_assets_path()) / "dist" / "main.min.js"
 
 
 # ------------------------------------------------------------------------------ public API
-def write_replay(result_or_path: PlanResult | str | Path, html_path: str | Path, *,
-                 geometry: str = "collision", safe_balls: bool = False, fps: float = 30.0,
-                 duration: float | None = None, robot: Robot | str | Path | None = None,
-                 scene: Scene | str | Path | None = None, safe_ball_samples: int = 200,
-                 max_triangles: int = 60_000, title: str | None = None) -> Path:  # fmt: skip
+def write_replay(
+    result_or_path: PlanResult | str | Path,
+    html_path: str | Path,
+    *,
+    geometry: str = "collision",
+    safe_balls: bool = False,
+    fps: float = 30.0,
+    duration: float | None = None,
+    robot: Robot | str | Path | None = None,
+    scene: Scene | str | Path | None = None,
+    safe_ball_samples: int = 200,
+    max_triangles: int = 60_000,
+    title: str | None = None,
+) -> Path:
     """Write a standalone, offline HTML replay of a planned path.
 
     See the module docstring for what is drawn and for the metadata convention
@@ -158,10 +167,18 @@ def write_replay(result_or_path: PlanResult | str | Path, html_path: str | Path,
     scn = _resolve_scene(scene, metadata, source_dir)
     waypoints = _check_waypoints(result, rob)
 
-    builder = _ReplayBuilder(rob, scn, waypoints, np.asarray(result.safe_radii, dtype=float),
-                             geometry=geometry, fps=float(fps), duration=duration,
-                             safe_balls=safe_balls, safe_ball_samples=int(safe_ball_samples),
-                             max_triangles=int(max_triangles))  # fmt: skip
+    builder = _ReplayBuilder(
+        rob,
+        scn,
+        waypoints,
+        np.asarray(result.safe_radii, dtype=float),
+        geometry=geometry,
+        fps=float(fps),
+        duration=duration,
+        safe_balls=safe_balls,
+        safe_ball_samples=int(safe_ball_samples),
+        max_triangles=int(max_triangles),
+    )
     builder.build()
     info = _info_lines(result, rob, scn, metadata, geometry, builder.duration)
     if title is None:
@@ -171,8 +188,11 @@ def write_replay(result_or_path: PlanResult | str | Path, html_path: str | Path,
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(page, encoding="utf-8")
     except OSError as exc:
-        raise InvalidInputError(f"cannot write replay {str(out)!r}: {exc.strerror or exc}",
-                                name="html_path", value=str(out)) from exc  # fmt: skip
+        raise InvalidInputError(
+            f"cannot write replay {str(out)!r}: {exc.strerror or exc}",
+            name="html_path",
+            value=str(out),
+        ) from exc
     return out
 
 
@@ -188,9 +208,12 @@ def _read_result(result_or_path: PlanResult | str | Path) -> tuple[PlanResult, P
     if isinstance(result_or_path, (str, Path)):
         path = Path(result_or_path)
         return PlanResult.from_json(path), path.resolve().parent
-    raise InvalidInputError("write_replay takes a PlanResult or the path of a path.json, got "
-                            f"{type(result_or_path).__name__}", name="result_or_path",
-                            value=result_or_path)  # fmt: skip
+    raise InvalidInputError(
+        "write_replay takes a PlanResult or the path of a path.json, got "
+        f"{type(result_or_path).__name__}",
+        name="result_or_path",
+        value=result_or_path,
+    )
 
 
 def _check_output(html_path: str | Path) -> Path:
@@ -198,8 +221,9 @@ def _check_output(html_path: str | Path) -> Path:
     out = Path(html_path)
 
     def fail(why: str) -> InvalidInputError:
-        return InvalidInputError(f"cannot write replay {str(out)!r}: {why}", name="html_path",
-                                 value=str(out))  # fmt: skip
+        return InvalidInputError(
+            f"cannot write replay {str(out)!r}: {why}", name="html_path", value=str(out)
+        )
 
     if out.is_dir():
         raise fail("it is a directory")
@@ -217,23 +241,31 @@ def _check_output(html_path: str | Path) -> Path:
     return out
 
 
-def _check_options(geometry: str, fps: float, duration: float | None, samples: int,
-                   max_triangles: int) -> None:  # fmt: skip
+def _check_options(
+    geometry: str, fps: float, duration: float | None, samples: int, max_triangles: int
+) -> None:
     if geometry not in GEOMETRY_KINDS:
-        raise InvalidInputError(f"geometry must be one of {list(GEOMETRY_KINDS)}, got "
-                                f"{geometry!r}", name="geometry", value=geometry)  # fmt: skip
+        raise InvalidInputError(
+            f"geometry must be one of {list(GEOMETRY_KINDS)}, got {geometry!r}",
+            name="geometry",
+            value=geometry,
+        )
     for name, value, lo in (("fps", fps, 0.0), ("duration", duration, 0.0)):
         if value is None:
             continue
         ok = isinstance(value, (int, float)) and not isinstance(value, bool)
         if not ok or not math.isfinite(value) or value <= lo:
-            raise InvalidInputError(f"{name} must be a finite number > {lo:g}, got {value!r}",
-                                    name=name, value=value)  # fmt: skip
-    for name, value, lo in (("safe_ball_samples", samples, 3), ("max_triangles", max_triangles,
-                                                                  100)):  # fmt: skip
+            raise InvalidInputError(
+                f"{name} must be a finite number > {lo:g}, got {value!r}", name=name, value=value
+            )
+    for name, value, lo in (
+        ("safe_ball_samples", samples, 3),
+        ("max_triangles", max_triangles, 100),
+    ):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
-            raise InvalidInputError(f"{name} must be an integer >= {lo}, got {value!r}",
-                                    name=name, value=value)  # fmt: skip
+            raise InvalidInputError(
+                f"{name} must be an integer >= {lo}, got {value!r}", name=name, value=value
+            )
 
 
 def _candidates(value: str | Path, source_dir: Path | None) -> Iterator[Path]:
@@ -246,17 +278,28 @@ def _candidates(value: str | Path, source_dir: Path | None) -> Iterator[Path]:
         yield ROBOTS_DIR / p.name
 
 
-def _resolve_robot(robot: Robot | str | Path | None, metadata: Mapping[str, Any],
-                   source_dir: Path | None, *, visual: bool) -> Robot:  # fmt: skip
+def _resolve_robot(
+    robot: Robot | str | Path | None,
+    metadata: Mapping[str, Any],
+    source_dir: Path | None,
+    *,
+    visual: bool,
+) -> Robot:
     if isinstance(robot, Robot):
         return robot if not visual or robot.visual_model is not None else _with_visual(robot)
     name = robot if robot is not None else metadata.get("robot")
     if name is None:
-        raise InvalidInputError("the path has no metadata['robot'] (a robot name or URDF path); "
-                                "pass robot=", name="robot", value=None)  # fmt: skip
+        raise InvalidInputError(
+            "the path has no metadata['robot'] (a robot name or URDF path); pass robot=",
+            name="robot",
+            value=None,
+        )
     if not isinstance(name, (str, Path)):
-        raise InvalidInputError(f"metadata['robot'] must be a robot name or URDF path, got "
-                                f"{name!r}", name="robot", value=name)  # fmt: skip
+        raise InvalidInputError(
+            f"metadata['robot'] must be a robot name or URDF path, got {name!r}",
+            name="robot",
+            value=name,
+        )
     key = str(name)
     if key.lower() not in available_robots() and Path(key).suffix.lower() == ".urdf":
         found = next((c for c in _candidates(key, source_dir) if c.is_file()), Path(key))
@@ -269,26 +312,36 @@ def _with_visual(robot: Robot) -> Robot:
     try:
         loaded = load_robot(key, visual=True, locked=dict(robot.locked))
     except WosmanipError as exc:
-        raise InvalidInputError(f"robot {robot.name!r} has no visual geometry and reloading it "
-                                f"failed ({exc}); load it with load_robot(..., visual=True)",
-                                name="robot", value=robot.name) from exc  # fmt: skip
+        raise InvalidInputError(
+            f"robot {robot.name!r} has no visual geometry and reloading it "
+            f"failed ({exc}); load it with load_robot(..., visual=True)",
+            name="robot",
+            value=robot.name,
+        ) from exc
     if loaded.model.nq != robot.model.nq or loaded.planning_joints != robot.planning_joints:
-        raise InvalidInputError(f"robot {robot.name!r} has no visual geometry; load it with "
-                                "load_robot(..., visual=True)", name="robot",
-                                value=robot.name)  # fmt: skip
+        raise InvalidInputError(
+            f"robot {robot.name!r} has no visual geometry; load it with "
+            "load_robot(..., visual=True)",
+            name="robot",
+            value=robot.name,
+        )
     return loaded
 
 
-def _resolve_scene(scene: Scene | str | Path | None, metadata: Mapping[str, Any],
-                   source_dir: Path | None) -> Scene:  # fmt: skip
+def _resolve_scene(
+    scene: Scene | str | Path | None, metadata: Mapping[str, Any], source_dir: Path | None
+) -> Scene:
     if isinstance(scene, Scene):
         return scene
     value = scene if scene is not None else metadata.get("scene")
     if value is None or value == "":
         return Scene(obstacles=(), name="no obstacles")
     if not isinstance(value, (str, Path)):
-        raise InvalidInputError(f"metadata['scene'] must be the path of a scene YAML file, got "
-                                f"{value!r}", name="scene", value=value)  # fmt: skip
+        raise InvalidInputError(
+            f"metadata['scene'] must be the path of a scene YAML file, got {value!r}",
+            name="scene",
+            value=value,
+        )
     found = next((c for c in _candidates(value, source_dir) if c.is_file()), Path(value))
     return load_scene(found)
 
@@ -296,11 +349,15 @@ def _resolve_scene(scene: Scene | str | Path | None, metadata: Mapping[str, Any]
 def _check_waypoints(result: PlanResult, robot: Robot) -> NDArray[np.float64]:
     wp = np.asarray(result.waypoints, dtype=float)
     if wp.ndim != 2 or wp.shape[0] == 0:
-        raise InvalidInputError(f"path has no waypoints (shape {wp.shape})", name="waypoints",
-                                value=wp.shape)  # fmt: skip
+        raise InvalidInputError(
+            f"path has no waypoints (shape {wp.shape})", name="waypoints", value=wp.shape
+        )
     if wp.shape[1] != robot.dim:
-        raise InvalidInputError(f"path has {wp.shape[1]} joints, robot {robot.name} plans "
-                                f"{robot.dim}", name="waypoints", value=wp.shape)  # fmt: skip
+        raise InvalidInputError(
+            f"path has {wp.shape[1]} joints, robot {robot.name} plans {robot.dim}",
+            name="waypoints",
+            value=wp.shape,
+        )
     if not np.all(np.isfinite(wp)):
         raise InvalidInputError("path has non-finite waypoints", name="waypoints", value=None)
     return wp
@@ -337,8 +394,12 @@ class _IndexedMesh(mg.TriangularMeshGeometry):
         data = super().lower(object_data)
         if self.vertices.shape[0] <= 65536:
             faces = np.asarray(self.faces, dtype=np.uint16)
-            data["data"]["index"] = {"itemSize": 1, "type": "Uint16Array", "normalized": False,
-                                     "array": umsgpack.Ext(0x14, faces.tobytes())}  # fmt: skip
+            data["data"]["index"] = {
+                "itemSize": 1,
+                "type": "Uint16Array",
+                "normalized": False,
+                "array": umsgpack.Ext(0x14, faces.tobytes()),
+            }
         return data
 
 
@@ -360,17 +421,24 @@ def _mesh(vertices: NDArray[np.float64], faces: NDArray[np.int64]) -> mg.Triangu
     return _IndexedMesh(np.asarray(vertices, dtype=np.float32), np.asarray(faces, dtype=np.uint32))
 
 
-def _capsule_mesh(radius: float, half_length: float, rings: int = 8,
-                  sides: int = 24) -> tuple[NDArray[np.float64], NDArray[np.int64]]:  # fmt: skip
+def _capsule_mesh(
+    radius: float, half_length: float, rings: int = 8, sides: int = 24
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Vertices and faces of a capsule along z: a UV sphere split at the equator and stretched."""
-    theta = np.concatenate([np.linspace(0.0, np.pi / 2, rings + 1),
-                            np.linspace(np.pi / 2, np.pi, rings + 1)])  # fmt: skip
+    theta = np.concatenate(
+        [np.linspace(0.0, np.pi / 2, rings + 1), np.linspace(np.pi / 2, np.pi, rings + 1)]
+    )
     offset = np.where(np.arange(theta.size) <= rings, half_length, -half_length)
     phi = np.linspace(0.0, 2 * np.pi, sides, endpoint=False)
     st, ct = np.sin(theta)[:, None], np.cos(theta)[:, None]
-    verts = np.stack([radius * st * np.cos(phi), radius * st * np.sin(phi),
-                      np.broadcast_to(radius * ct + offset[:, None], (theta.size, sides))],
-                     axis=-1).reshape(-1, 3)  # fmt: skip
+    verts = np.stack(
+        [
+            radius * st * np.cos(phi),
+            radius * st * np.sin(phi),
+            np.broadcast_to(radius * ct + offset[:, None], (theta.size, sides)),
+        ],
+        axis=-1,
+    ).reshape(-1, 3)
     return verts, _grid_faces(theta.size, sides)
 
 
@@ -382,12 +450,14 @@ def _grid_faces(rows: int, sides: int) -> NDArray[np.int64]:
     b = i * sides + (k + 1) % sides
     c = a + sides
     d = b + sides
-    return np.concatenate([np.stack([a, b, d], -1).reshape(-1, 3),
-                           np.stack([a, d, c], -1).reshape(-1, 3)])  # fmt: skip
+    return np.concatenate(
+        [np.stack([a, b, d], -1).reshape(-1, 3), np.stack([a, d, c], -1).reshape(-1, 3)]
+    )
 
 
-def _tube(points: NDArray[np.float64], radius: float,
-          sides: int = 6) -> tuple[NDArray[np.float64], NDArray[np.int64]] | None:  # fmt: skip
+def _tube(
+    points: NDArray[np.float64], radius: float, sides: int = 6
+) -> tuple[NDArray[np.float64], NDArray[np.int64]] | None:
     """A tube of the given radius around a polyline (rotation-minimizing frames)."""
     keep = np.concatenate([[True], np.linalg.norm(np.diff(points, axis=0), axis=1) > 1e-9])
     pts = points[keep]
@@ -404,8 +474,10 @@ def _tube(points: NDArray[np.float64], radius: float,
         normals[i] = n
     binormals = np.cross(tan, normals)
     ang = np.linspace(0.0, 2 * np.pi, sides, endpoint=False)
-    ring = np.cos(ang)[None, :, None] * normals[:, None, :] + \
-        np.sin(ang)[None, :, None] * binormals[:, None, :]  # fmt: skip
+    ring = (
+        np.cos(ang)[None, :, None] * normals[:, None, :]
+        + np.sin(ang)[None, :, None] * binormals[:, None, :]
+    )
     verts = (pts[:, None, :] + radius * ring).reshape(-1, 3)
     return verts, _grid_faces(pts.shape[0], sides)
 
@@ -419,8 +491,9 @@ def _perpendicular(t: NDArray[np.float64]) -> NDArray[np.float64]:
 def _bvh_arrays(geom: Any) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     verts = np.asarray(geom.vertices(), dtype=float).reshape(-1, 3)
     tri = geom.tri_indices
-    faces = np.array([[t[0], t[1], t[2]] for t in (tri(i) for i in range(geom.num_tris))],
-                     dtype=np.int64).reshape(-1, 3)  # fmt: skip
+    faces = np.array(
+        [[t[0], t[1], t[2]] for t in (tri(i) for i in range(geom.num_tris))], dtype=np.int64
+    ).reshape(-1, 3)
     return verts, faces
 
 
@@ -431,8 +504,9 @@ def _convex_arrays(geom: Any) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     return pts, np.asarray(ConvexHull(pts).simplices, dtype=np.int64)
 
 
-def _decimate(verts: NDArray[np.float64], faces: NDArray[np.int64],
-              max_faces: int) -> tuple[NDArray[np.float64], NDArray[np.int64]]:  # fmt: skip
+def _decimate(
+    verts: NDArray[np.float64], faces: NDArray[np.int64], max_faces: int
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Vertex-clustering decimation to at most ``max_faces`` triangles (display only)."""
     if faces.shape[0] <= max_faces or verts.shape[0] == 0:
         return verts, faces
@@ -517,10 +591,20 @@ class _Part:
 
 # ---------------------------------------------------------------------------- the builder
 class _ReplayBuilder:
-    def __init__(self, robot: Robot, scene: Scene, waypoints: NDArray[np.float64],
-                 safe_radii: NDArray[np.float64], *, geometry: str, fps: float,
-                 duration: float | None, safe_balls: bool, safe_ball_samples: int,
-                 max_triangles: int) -> None:  # fmt: skip
+    def __init__(
+        self,
+        robot: Robot,
+        scene: Scene,
+        waypoints: NDArray[np.float64],
+        safe_radii: NDArray[np.float64],
+        *,
+        geometry: str,
+        fps: float,
+        duration: float | None,
+        safe_balls: bool,
+        safe_ball_samples: int,
+        max_triangles: int,
+    ) -> None:
         self.robot = robot
         self.scene = scene
         self.waypoints = waypoints
@@ -538,8 +622,11 @@ class _ReplayBuilder:
         seg = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
         self.cum = np.concatenate([[0.0], np.cumsum(seg)])
         length = float(self.cum[-1])
-        wanted = float(duration) if duration is not None else \
-            float(np.clip(length / _DEFAULT_SPEED, 2.0, 20.0))  # fmt: skip
+        wanted = (
+            float(duration)
+            if duration is not None
+            else float(np.clip(length / _DEFAULT_SPEED, 2.0, 20.0))
+        )
         self.frames = self._resample(max(2, round(wanted * fps) + 1))
         self.duration = (self.frames.shape[0] - 1) / fps  # whole frames
         self.reach = self._reach()
@@ -585,27 +672,35 @@ class _ReplayBuilder:
         return np.concatenate(out)
 
     def _reach(self) -> float:
-        pts = np.concatenate([self._chain_points(q) for q in self.frames[:: max(1, len(
-            self.frames) // 20)]])  # fmt: skip
+        pts = np.concatenate(
+            [self._chain_points(q) for q in self.frames[:: max(1, len(self.frames) // 20)]]
+        )
         self.points.append(pts)
         r = float(np.max(np.linalg.norm(pts - pts[0], axis=1)))
         return r if r > 1e-6 else 1.0
 
     # ---------------------------------------------------------------------------- geometry
     def _parts(self) -> list[_Part]:
-        gmodel = self.robot.collision_model if self.geometry == "collision" else \
-            self.robot.visual_model  # fmt: skip
+        gmodel = (
+            self.robot.collision_model if self.geometry == "collision" else self.robot.visual_model
+        )
         if gmodel is None:  # pragma: no cover - _resolve_robot loads it
-            raise InvalidInputError(f"robot {self.robot.name!r} has no {self.geometry} geometry",
-                                    name="geometry", value=self.geometry)  # fmt: skip
+            raise InvalidInputError(
+                f"robot {self.robot.name!r} has no {self.geometry} geometry",
+                name="geometry",
+                value=self.geometry,
+            )
         parts: list[_Part] = []
         used: set[str] = set()
         for gobj in gmodel.geometryObjects:
             made = self._part_geometry(gobj.geometry)
             if made is None:
-                warnings.warn(f"replay: geometry {gobj.name!r} of type "
-                              f"{type(gobj.geometry).__name__} is not drawn (unsupported)",
-                              WosmanipWarning, stacklevel=3)  # fmt: skip
+                warnings.warn(
+                    f"replay: geometry {gobj.name!r} of type "
+                    f"{type(gobj.geometry).__name__} is not drawn (unsupported)",
+                    WosmanipWarning,
+                    stacklevel=3,
+                )
                 continue
             make, faces = made
             name = _safe_name(gobj.name)
@@ -617,8 +712,17 @@ class _ReplayBuilder:
             else:
                 color = _rgba_to_hex(gobj.meshColor)
             placement = gobj.placement.homogeneous.copy()
-            parts.append(_Part(name, int(gobj.parentJoint), placement, make, faces, color,
-                               _local_corners(gobj.geometry, placement)))  # fmt: skip
+            parts.append(
+                _Part(
+                    name,
+                    int(gobj.parentJoint),
+                    placement,
+                    make,
+                    faces,
+                    color,
+                    _local_corners(gobj.geometry, placement),
+                )
+            )
         return parts
 
     def _part_geometry(self, g: Any) -> tuple[Callable[[int | None], mg.Geometry], int] | None:
@@ -673,9 +777,16 @@ class _ReplayBuilder:
             return {p.name: None for p in parts}
         return {p.name: max(100, int(total * p.faces / n)) if p.faces else None for p in parts}
 
-    def _draw_robot(self, prefix: str, parts: list[_Part], q: NDArray[np.float64],
-                    material: Callable[[_Part], mg.Material],
-                    budgets: Mapping[str, int | None], *, fixed: bool = True) -> None:  # fmt: skip
+    def _draw_robot(
+        self,
+        prefix: str,
+        parts: list[_Part],
+        q: NDArray[np.float64],
+        material: Callable[[_Part], mg.Material],
+        budgets: Mapping[str, int | None],
+        *,
+        fixed: bool = True,
+    ) -> None:
         """One copy of the robot at q; ``fixed=False`` leaves out the parts on the fixed base."""
         if not fixed:
             parts = [p for p in parts if p.joint != 0]
@@ -706,8 +817,9 @@ class _ReplayBuilder:
             node.set_transform(tf)
             self.points.append(tf[:3, 3] + (_SIGNS * half) @ rot.T)
 
-    def _obstacle_geometry(self, obs: Obstacle) -> tuple[mg.Geometry, NDArray[np.float64],
-                                                          NDArray[np.float64]]:  # fmt: skip
+    def _obstacle_geometry(
+        self, obs: Obstacle
+    ) -> tuple[mg.Geometry, NDArray[np.float64], NDArray[np.float64]]:
         """The geometry, its local half extents and the offset of its centre from the pose."""
         marker = _MARKER_RADIUS * self.reach
         zero = np.zeros(3)
@@ -758,13 +870,19 @@ class _ReplayBuilder:
         radii = self.safe_radii
         n_wp = self.waypoints.shape[0]
         if radii.shape[0] != n_wp:
-            raise InvalidInputError(f"path has {n_wp} waypoints but {radii.shape[0]} safe radii",
-                                    name="safe_radii", value=radii.shape)  # fmt: skip
+            raise InvalidInputError(
+                f"path has {n_wp} waypoints but {radii.shape[0]} safe radii",
+                name="safe_radii",
+                value=radii.shape,
+            )
         valid = np.flatnonzero(np.isfinite(radii) & (radii > 0))
         if valid.size == 0:
             return
-        pick = valid[np.unique(np.linspace(0, valid.size - 1, min(valid.size, _MAX_SAFE_BALLS))
-                               .round().astype(int))]  # fmt: skip
+        pick = valid[
+            np.unique(
+                np.linspace(0, valid.size - 1, min(valid.size, _MAX_SAFE_BALLS)).round().astype(int)
+            )
+        ]
         dirs = _sphere_directions(self.samples, self.robot.dim)
         parents = list(self.robot.model.parents)
         ee_parent = int(self.robot.model.frames[self.ee_frame].parentJoint)
@@ -773,8 +891,9 @@ class _ReplayBuilder:
         segs = []
         for k in pick:
             chain = np.array([self._chain_points(q) for q in self.waypoints[k] + radii[k] * dirs])
-            segs.append(np.stack([chain[:, [a for a, _ in pairs]],
-                                  chain[:, [b for _, b in pairs]]], axis=2))  # fmt: skip
+            segs.append(
+                np.stack([chain[:, [a for a, _ in pairs]], chain[:, [b for _, b in pairs]]], axis=2)
+            )
         seg = np.concatenate(segs)  # (configs, pairs, 2, 3)
         moving = np.ptp(seg.reshape(seg.shape[0], -1, 6), axis=0).max(axis=1) > 1e-9
         long = np.linalg.norm(seg[:, :, 1] - seg[:, :, 0], axis=-1).max(axis=0) > 1e-9
@@ -783,8 +902,9 @@ class _ReplayBuilder:
             return
         pos = seg.reshape(-1, 3)
         self.points.append(pos[:: max(1, pos.shape[0] // 2000)])
-        mat = mg.LineBasicMaterial(color=_SAFE_BALL_COLOR, opacity=_SAFE_BALL_OPACITY,
-                                   transparent=True, depthWrite=False)  # fmt: skip
+        mat = mg.LineBasicMaterial(
+            color=_SAFE_BALL_COLOR, opacity=_SAFE_BALL_OPACITY, transparent=True, depthWrite=False
+        )
         geom = mg.PointsGeometry(np.ascontiguousarray(pos.T, dtype=np.float32))
         # Drawn first among the translucent things, so that the ghosts stay visible over it.
         self.vis[f"{_ROOT}/safe_balls"].set_object(_Ordered(mg.LineSegments(geom, mat), -1))
@@ -836,22 +956,39 @@ class _ReplayBuilder:
 
         def ghost(color: int) -> Callable[[_Part], mg.Material]:
             def material(_part: _Part) -> mg.Material:
-                return mg.MeshLambertMaterial(color=color, opacity=_GHOST_OPACITY,
-                                              transparent=True, depthWrite=False)  # fmt: skip
+                return mg.MeshLambertMaterial(
+                    color=color, opacity=_GHOST_OPACITY, transparent=True, depthWrite=False
+                )
 
             return material
 
         # The ghosts leave out the fixed base, which the robot itself draws at the same place.
-        self._draw_robot(f"{_ROOT}/ghosts/start", parts, self.waypoints[0], ghost(_START_COLOR),
-                         ghost_budgets, fixed=False)  # fmt: skip
-        self._draw_robot(f"{_ROOT}/ghosts/goal", parts, self.waypoints[-1], ghost(_GOAL_COLOR),
-                         ghost_budgets, fixed=False)  # fmt: skip
+        self._draw_robot(
+            f"{_ROOT}/ghosts/start",
+            parts,
+            self.waypoints[0],
+            ghost(_START_COLOR),
+            ghost_budgets,
+            fixed=False,
+        )
+        self._draw_robot(
+            f"{_ROOT}/ghosts/goal",
+            parts,
+            self.waypoints[-1],
+            ghost(_GOAL_COLOR),
+            ghost_budgets,
+            fixed=False,
+        )
         self._draw_trace()
         if self.safe_balls:
             self._draw_safe_balls()
-        self._draw_robot(f"{_ROOT}/robot", parts, self.waypoints[0],
-                         lambda p: mg.MeshPhongMaterial(color=p.color[0], opacity=p.color[1]),
-                         budgets)  # fmt: skip
+        self._draw_robot(
+            f"{_ROOT}/robot",
+            parts,
+            self.waypoints[0],
+            lambda p: mg.MeshPhongMaterial(color=p.color[0], opacity=p.color[1]),
+            budgets,
+        )
         self._draw_grid()
         self._animate(parts)
 
@@ -866,10 +1003,17 @@ class _ReplayBuilder:
         half = np.maximum((hi - lo) / 2, 0.05 * self.reach)
         planar = (hi[2] - lo[2]) <= 0.05 * max(hi[0] - lo[0], hi[1] - lo[1], 1e-9)
         corners = _outline(pts, centre + half * _SIGNS)
-        return {"mode": "top" if planar else "iso", "center": centre.tolist(),
-                "half": half.tolist(), "corners": corners.tolist(),
-                "azimuth": -40.0, "elevation": 30.0, "fov": 50.0,
-                "margin": 1.06, "duration": self.duration}  # fmt: skip
+        return {
+            "mode": "top" if planar else "iso",
+            "center": centre.tolist(),
+            "half": half.tolist(),
+            "corners": corners.tolist(),
+            "azimuth": -40.0,
+            "elevation": 30.0,
+            "fov": 50.0,
+            "margin": 1.06,
+            "duration": self.duration,
+        }
 
 
 def _outline(points: NDArray[np.float64], fallback: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -896,20 +1040,31 @@ def _sphere_directions(count: int, dim: int) -> NDArray[np.float64]:
 
 
 # ------------------------------------------------------------------------------ the page
-def _info_lines(result: PlanResult, robot: Robot, scene: Scene, metadata: Mapping[str, Any],
-                geometry: str, duration: float) -> list[str]:  # fmt: skip
+def _info_lines(
+    result: PlanResult,
+    robot: Robot,
+    scene: Scene,
+    metadata: Mapping[str, Any],
+    geometry: str,
+    duration: float,
+) -> list[str]:
     k = int(np.asarray(result.waypoints).shape[0])
-    lines = [f"robot {robot.name} ({robot.dim} joints, {geometry} geometry)",
-             f"scene {scene.name} ({len(scene.obstacles)} obstacles)",
-             f"status {result.status}, {k} waypoints, length {result.length:.3g} rad, "
-             f"{duration:.3g} s"]  # fmt: skip
+    lines = [
+        f"robot {robot.name} ({robot.dim} joints, {geometry} geometry)",
+        f"scene {scene.name} ({len(scene.obstacles)} obstacles)",
+        f"status {result.status}, {k} waypoints, length {result.length:.3g} rad, {duration:.3g} s",
+    ]
     if metadata.get("distance") is not None:
         lines.append(f"distance backend {metadata['distance']}")
     return lines
 
 
-_LEGEND = (("start", _START_COLOR), ("goal", _GOAL_COLOR), ("trace", _TRACE_COLOR),
-           ("obstacles", _OBSTACLE_COLOR))  # fmt: skip
+_LEGEND = (
+    ("start", _START_COLOR),
+    ("goal", _GOAL_COLOR),
+    ("trace", _TRACE_COLOR),
+    ("obstacles", _OBSTACLE_COLOR),
+)
 
 _BOOTSTRAP = r"""
 (function () {
@@ -991,21 +1146,25 @@ body { margin: 0; }
 """
 
 
-def _render_html(blobs: list[bytes], view: dict[str, Any], title: str, info: list[str],
-                 safe_balls: bool) -> str:  # fmt: skip
+def _render_html(
+    blobs: list[bytes], view: dict[str, Any], title: str, info: list[str], safe_balls: bool
+) -> str:
     try:
         js = _VIEWER_JS.read_text(encoding="utf-8")
     except OSError as exc:  # pragma: no cover - a broken meshcat install
-        raise WosmanipError(f"cannot read meshcat's viewer script {str(_VIEWER_JS)!r}: "
-                            f"{exc.strerror or exc}") from exc  # fmt: skip
+        raise WosmanipError(
+            f"cannot read meshcat's viewer script {str(_VIEWER_JS)!r}: {exc.strerror or exc}"
+        ) from exc
     bad = [t for t in ("</script", "<!--", "<script") if t in js.lower()]
     if bad:  # pragma: no cover - would end (or confuse) the inline script element
-        raise WosmanipError(f"meshcat's viewer script {str(_VIEWER_JS)!r} contains {bad[0]!r}; "
-                            "it cannot be inlined")  # fmt: skip
+        raise WosmanipError(
+            f"meshcat's viewer script {str(_VIEWER_JS)!r} contains {bad[0]!r}; it cannot be inlined"
+        )
     commands = json.dumps([base64.b64encode(b).decode("ascii") for b in blobs])
     legend = list(_LEGEND) + ([("safe balls", _SAFE_BALL_COLOR)] if safe_balls else [])
-    swatches = "".join(f'<span class="sw" style="background:#{c:06x}"></span>{html.escape(n)}'
-                       for n, c in legend)  # fmt: skip
+    swatches = "".join(
+        f'<span class="sw" style="background:#{c:06x}"></span>{html.escape(n)}' for n, c in legend
+    )
     body = "<br>".join(html.escape(line) for line in info)
     return (
         '<!DOCTYPE html>\n<html>\n<head>\n<meta charset="utf-8">\n'

@@ -15,6 +15,7 @@ refined further counts as a collision.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -75,18 +76,25 @@ def _robot_and_scene(result: PlanResult):
 
     meta = result.metadata
     if "robot" not in meta:
-        raise InvalidInputError("the path has no metadata['robot']: it was not planned for a robot"
-                                " (plan with `wosmanip plan` or wosmanip.planning.plan_robot)",
-                                name="path", value=None)  # fmt: skip
+        raise InvalidInputError(
+            "the path has no metadata['robot']: it was not planned for a robot"
+            " (plan with `wosmanip plan` or wosmanip.planning.plan_robot)",
+            name="path",
+            value=None,
+        )
     robot = load_robot(meta["robot"], locked=meta.get("locked"))
     if robot.dim != result.dim:
-        raise InvalidInputError(f"the path has {result.dim} joints but robot {robot.name!r} plans "
-                                f"{robot.dim} ({list(robot.planning_joints)})", name="path",
-                                value=result.dim)  # fmt: skip
+        raise InvalidInputError(
+            f"the path has {result.dim} joints but robot {robot.name!r} plans "
+            f"{robot.dim} ({list(robot.planning_joints)})",
+            name="path",
+            value=result.dim,
+        )
     scene_file = meta.get("scene")
     if not scene_file:
-        raise InvalidInputError("the path has no metadata['scene'] to verify against",
-                                name="path", value=None)  # fmt: skip
+        raise InvalidInputError(
+            "the path has no metadata['scene'] to verify against", name="path", value=None
+        )
     return robot, load_scene(Path(scene_file))
 
 
@@ -108,14 +116,19 @@ def verify_path(
     """
     result = path if isinstance(path, PlanResult) else PlanResult.from_json(path)
     robot, scene = _robot_and_scene(result)
-    return verify_waypoints(robot, scene, result.waypoints, resolution=resolution,
-                            tolerance=tolerance)  # fmt: skip
+    return verify_waypoints(
+        robot, scene, result.waypoints, resolution=resolution, tolerance=tolerance
+    )
 
 
 def verify_waypoints(
-    robot, scene, waypoints: NDArray[np.float64], *, resolution: float = 0.005,
+    robot,
+    scene,
+    waypoints: NDArray[np.float64],
+    *,
+    resolution: float = 0.005,
     tolerance: float = 1e-6,
-) -> VerifyReport:  # fmt: skip
+) -> VerifyReport:
     """The dense, Lipschitz-certified check of ``verify_path`` on a bare polyline.
 
     Args:
@@ -129,12 +142,16 @@ def verify_waypoints(
     from .robot.lipschitz import fk_lipschitz_constant
 
     if not resolution > 0:
-        raise InvalidInputError(f"resolution must be > 0, got {resolution!r}", name="resolution",
-                                value=resolution)  # fmt: skip
+        raise InvalidInputError(
+            f"resolution must be > 0, got {resolution!r}", name="resolution", value=resolution
+        )
     w = np.atleast_2d(np.asarray(waypoints, dtype=float))
     if w.shape[1] != robot.dim or w.shape[0] < 1:
-        raise InvalidInputError(f"waypoints must have shape (K+1, {robot.dim}), got {w.shape}",
-                                name="waypoints", value=w.shape)  # fmt: skip
+        raise InvalidInputError(
+            f"waypoints must have shape (K+1, {robot.dim}), got {w.shape}",
+            name="waypoints",
+            value=w.shape,
+        )
     lipschitz = fk_lipschitz_constant(robot)
     self_distance = _self_distance_fn(robot)
     state = {"best": (np.inf, np.zeros(robot.dim), -1, ("", "")), "n": 0}
@@ -153,7 +170,7 @@ def verify_waypoints(
         return -1.0 if d <= tolerance else d_c
 
     collisions: list[int] = []
-    segments = [(w[0], w[0])] if len(w) == 1 else list(zip(w[:-1], w[1:], strict=True))
+    segments = [(w[0], w[0])] if len(w) == 1 else list(itertools.pairwise(w))
     for k, (a, b) in enumerate(segments):
         m = max(2, int(np.ceil(np.linalg.norm(b - a) / resolution)) + 1)
         qs = np.linspace(a, b, m)

@@ -150,13 +150,15 @@ def test_thin_wall_is_jumped_by_discrete_checks_and_caught_by_the_dense_recheck(
 
 N7 = 7
 LO7, HI7 = -np.pi * np.ones(N7), np.pi * np.ones(N7)
-CENTERS = np.array([
-    np.zeros(N7),
-    np.r_[1.5, -1.5, np.zeros(5)],
-    np.r_[-1.5, 1.5, np.zeros(5)],
-    np.r_[0.0, 0.0, 1.6, -1.6, 0.0, 0.0, 0.0],
-    np.r_[1.8, 1.8, 1.8, 0.0, 0.0, 0.0, 0.0],
-])  # fmt: skip
+CENTERS = np.array(
+    [
+        np.zeros(N7),
+        np.r_[1.5, -1.5, np.zeros(5)],
+        np.r_[-1.5, 1.5, np.zeros(5)],
+        np.r_[0.0, 0.0, 1.6, -1.6, 0.0, 0.0, 0.0],
+        np.r_[1.8, 1.8, 1.8, 0.0, 0.0, 0.0, 0.0],
+    ]
+)
 RADII = np.array([2.0, 0.8, 0.8, 0.8, 0.9])
 START7, GOAL7 = -1.5 * np.ones(N7), 1.5 * np.ones(N7)
 
@@ -232,8 +234,9 @@ def test_unreachable_goal_times_out_within_budget_plus_slack():
     """Start and goal on either side of a full wall: the status is timeout, on time, no path."""
     budget = 0.5
     t0 = time.perf_counter()
-    r = rrt_connect(valid_from(full_wall), LO2, HI2, [-0.5, 0.0], [0.5, 0.0],
-                    time_budget=budget, seed=0)  # fmt: skip
+    r = rrt_connect(
+        valid_from(full_wall), LO2, HI2, [-0.5, 0.0], [0.5, 0.0], time_budget=budget, seed=0
+    )
     elapsed = time.perf_counter() - t0
     assert r.status == BaselineStatus.TIMEOUT, r.reason
     assert not r.success
@@ -257,8 +260,9 @@ def test_validity_check_count_equals_calls_made_and_bounds_the_motion_checks():
             calls[0] += 1
             return gap_wall(q) > 0
 
-        r = rrt_connect(counting, LO2, HI2, [-0.6, 0.5], [0.6, -0.5], time_budget=2.0,
-                        seed=3, simplify=simplify)  # fmt: skip
+        r = rrt_connect(
+            counting, LO2, HI2, [-0.6, 0.5], [0.6, -0.5], time_budget=2.0, seed=3, simplify=simplify
+        )
         assert r.success, r.reason
         assert r.n_validity_checks == calls[0] > 0
         assert 0 < r.n_motion_checks <= r.n_validity_checks
@@ -272,8 +276,9 @@ def test_validity_check_count_equals_calls_made_and_bounds_the_motion_checks():
 def test_simplified_path_is_no_longer_than_raw_and_keeps_its_endpoints():
     """simplify=True reports both lengths; shortcutting never lengthens the path."""
     start, goal = np.array([-0.6, 0.5]), np.array([0.6, -0.5])
-    r = rrt_connect(valid_from(gap_wall), LO2, HI2, start, goal, time_budget=2.0, seed=0,
-                    simplify=True)  # fmt: skip
+    r = rrt_connect(
+        valid_from(gap_wall), LO2, HI2, start, goal, time_budget=2.0, seed=0, simplify=True
+    )
     assert r.success, r.reason
     assert r.length <= r.raw_length + 1e-12
     raw_seg = np.linalg.norm(np.diff(r.raw_waypoints, axis=0), axis=1)
@@ -359,8 +364,14 @@ def test_start_equal_to_goal_is_a_zero_length_path():
 )
 def test_bad_inputs_raise_invalid_input_error_naming_the_value(kwargs, name):
     """Every wrong argument is refused before planning, with the parameter named."""
-    call = {"is_valid": valid_from(gap_wall), "lower": LO2, "upper": HI2,
-            "start": [-0.5, 0.5], "goal": [0.5, -0.5], "time_budget": 1.0}  # fmt: skip
+    call = {
+        "is_valid": valid_from(gap_wall),
+        "lower": LO2,
+        "upper": HI2,
+        "start": [-0.5, 0.5],
+        "goal": [0.5, -0.5],
+        "time_budget": 1.0,
+    }
     call.update(kwargs)
     is_valid = call.pop("is_valid")
     lower, upper, start, goal = (call.pop(k) for k in ("lower", "upper", "start", "goal"))
@@ -388,16 +399,18 @@ def test_dense_recheck_spacing_and_minimum_are_exact_on_a_straight_edge():
     assert check.min_clearance == pytest.approx(0.1)
     assert check.q_min == pytest.approx([0.3, 0.0])
     # Two edges, the shared waypoint checked once; the minimum on the second edge.
-    check2 = edge_min_clearance([[0.0, 0.0], [0.0, 1.0], [1.0, 1.0]],
-                                lambda q: np.linalg.norm(q - [0.5, 1.0]), 0.1)  # fmt: skip
+    check2 = edge_min_clearance(
+        [[0.0, 0.0], [0.0, 1.0], [1.0, 1.0]], lambda q: np.linalg.norm(q - [0.5, 1.0]), 0.1
+    )
     assert check2.n_points == 21 and check2.edge_index == 1
     assert check2.min_clearance == pytest.approx(0.0, abs=1e-12)
 
 
 def test_dense_recheck_certificate_accepts_a_clear_path_and_refuses_a_grazing_one():
     """c(p) + c(p') > L·h certifies the stretch between checked points; grazing paths fail it."""
-    far = edge_min_clearance([[-0.5, 0.5], [-0.5, -0.5]], gap_wall, 0.05, batched=True,
-                             lipschitz=1.0)  # fmt: skip
+    far = edge_min_clearance(
+        [[-0.5, 0.5], [-0.5, -0.5]], gap_wall, 0.05, batched=True, lipschitz=1.0
+    )
     assert far.certified is True and far.min_clearance == pytest.approx(0.4)
     uncertified = edge_min_clearance([[-0.5, 0.5], [-0.5, -0.5]], gap_wall, 0.05)
     assert uncertified.certified is None

@@ -76,28 +76,61 @@ def _write(tmp_path, text):
     return path
 
 
-@pytest.mark.parametrize(("body", "field", "words"), [
-    ("obstacles:\n  - {name: a, type: sphere, position: [0, 0, 0]}\n", "radius", ["'a'", "radius"]),
-    ("obstacles:\n  - {name: a, radius: 1, position: [0, 0, 0]}\n", "type", ["obstacles[0]"]),
-    ("obstacles:\n  - {name: b, type: torus, radius: 1, position: [0, 0, 0]}\n", "type",
-     ["'torus'", "sphere", "box", "capsule", "cylinder"]),
-    ("obstacles:\n  - {name: a, type: sphere, radius: 1}\n", "position", ["'a'"]),
-    ("obstacles:\n  - {name: a, type: sphere, radius: -1, position: [0, 0, 0]}\n", "radius",
-     [">= 0"]),
-    ("obstacles:\n  - {name: a, type: sphere, radius: 1, position: [0, 0]}\n", "position",
-     ["3 finite"]),
-    ("obstacles:\n  - {name: a, type: box, size: [1, 1, 1], radius: 1, position: [0, 0, 0]}\n",
-     "radius", ["unknown field", "half_extents"]),
-    ("obstacles:\n  - {name: a, type: box, position: [0, 0, 0]}\n", "half_extents",
-     ["'half_extents' or 'size'"]),
-    ("obstacles:\n  - {name: a, type: sphere, radius: 1, position: [0, 0, 0],"
-     " orientation: [0, 0, 0, 0]}\n", "orientation", ["nonzero quaternion"]),
-    ("obstacles:\n  - {name: a, type: sphere, radius: 1, position: [0, 0, 0]}\n"
-     "  - {name: a, type: sphere, radius: 1, position: [1, 0, 0]}\n", "obstacles", ["unique"]),
-    ("obstacle:\n  - {name: a, type: sphere, radius: 1, position: [0, 0, 0]}\n", "obstacle",
-     ["unknown top-level"]),
-    ("name: x\n", "obstacles", ["missing required field 'obstacles'"]),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("body", "field", "words"),
+    [
+        (
+            "obstacles:\n  - {name: a, type: sphere, position: [0, 0, 0]}\n",
+            "radius",
+            ["'a'", "radius"],
+        ),
+        ("obstacles:\n  - {name: a, radius: 1, position: [0, 0, 0]}\n", "type", ["obstacles[0]"]),
+        (
+            "obstacles:\n  - {name: b, type: torus, radius: 1, position: [0, 0, 0]}\n",
+            "type",
+            ["'torus'", "sphere", "box", "capsule", "cylinder"],
+        ),
+        ("obstacles:\n  - {name: a, type: sphere, radius: 1}\n", "position", ["'a'"]),
+        (
+            "obstacles:\n  - {name: a, type: sphere, radius: -1, position: [0, 0, 0]}\n",
+            "radius",
+            [">= 0"],
+        ),
+        (
+            "obstacles:\n  - {name: a, type: sphere, radius: 1, position: [0, 0]}\n",
+            "position",
+            ["3 finite"],
+        ),
+        (
+            "obstacles:\n  - {name: a, type: box, size: [1, 1, 1], radius: 1, position: [0, 0, 0]}\n",
+            "radius",
+            ["unknown field", "half_extents"],
+        ),
+        (
+            "obstacles:\n  - {name: a, type: box, position: [0, 0, 0]}\n",
+            "half_extents",
+            ["'half_extents' or 'size'"],
+        ),
+        (
+            "obstacles:\n  - {name: a, type: sphere, radius: 1, position: [0, 0, 0],"
+            " orientation: [0, 0, 0, 0]}\n",
+            "orientation",
+            ["nonzero quaternion"],
+        ),
+        (
+            "obstacles:\n  - {name: a, type: sphere, radius: 1, position: [0, 0, 0]}\n"
+            "  - {name: a, type: sphere, radius: 1, position: [1, 0, 0]}\n",
+            "obstacles",
+            ["unique"],
+        ),
+        (
+            "obstacle:\n  - {name: a, type: sphere, radius: 1, position: [0, 0, 0]}\n",
+            "obstacle",
+            ["unknown top-level"],
+        ),
+        ("name: x\n", "obstacles", ["missing required field 'obstacles'"]),
+    ],
+)
 def test_load_scene_errors_name_the_file_entry_and_field(tmp_path, body, field, words):
     """A malformed scene must point at the file, the entry and the field to fix."""
     path = _write(tmp_path, body)
@@ -143,9 +176,14 @@ obstacles:
 
     def dist(i, point):
         geom, tf = scene.geometries()[i]
-        return coal.distance(geom, tf, coal.Sphere(0.0),
-                             coal.Transform3s(np.eye(3), np.asarray(point, float)),
-                             coal.DistanceRequest(), coal.DistanceResult())  # fmt: skip
+        return coal.distance(
+            geom,
+            tf,
+            coal.Sphere(0.0),
+            coal.Transform3s(np.eye(3), np.asarray(point, float)),
+            coal.DistanceRequest(),
+            coal.DistanceResult(),
+        )
 
     # Rotated 90° about z the bar lies along y: (0.5, 0, 0) is 0.4 from it, not inside.
     assert dist(0, probe.obstacles[0].position) == pytest.approx(0.4, abs=1e-9)
@@ -173,8 +211,10 @@ def test_every_ik_point_is_in_collision_by_pinocchio_fk(robot, ik):
     for q in ik.points:
         base, elbow = robot.joint_positions(q)
         tip = robot.frame_positions(q, "tip")
-        d = min(_point_segment_distance(OBSTACLE, base, elbow),
-                _point_segment_distance(OBSTACLE, elbow, tip))  # fmt: skip
+        d = min(
+            _point_segment_distance(OBSTACLE, base, elbow),
+            _point_segment_distance(OBSTACLE, elbow, tip),
+        )
         worst = max(worst, d)
     assert worst < 1e-12
 
@@ -245,8 +285,10 @@ def test_ik_curve_with_a_near_obstacle_includes_link_one():
             elbow = np.array([np.cos(q1), np.sin(q1), 0.0])
             tip = elbow + np.array([np.cos(q1 + q2), np.sin(q1 + q2), 0.0])
             p = np.array([0.0, 0.6, 0.0])
-            d = min(_point_segment_distance(p, np.zeros(3), elbow),
-                    _point_segment_distance(p, elbow, tip))  # fmt: skip
+            d = min(
+                _point_segment_distance(p, np.zeros(3), elbow),
+                _point_segment_distance(p, elbow, tip),
+            )
             assert d < 1e-9
 
 
@@ -286,8 +328,9 @@ def test_task_distance_is_the_point_segment_distance(robot, scene):
     )  # elbow at (1, 0), link 2 up to (1, 1)
     assert task_distance(robot, scene, np.array([np.pi / 2, 0.0])) == pytest.approx(0.0, abs=1e-12)
     q = np.array([[0.0, np.pi / 2], [np.pi, 0.5]])
-    np.testing.assert_allclose(task_distances(robot, scene, q),
-                               [task_distance(robot, scene, x) for x in q])  # fmt: skip
+    np.testing.assert_allclose(
+        task_distances(robot, scene, q), [task_distance(robot, scene, x) for x in q]
+    )
 
 
 def test_fast_path_is_conservative_for_thick_links_and_spheres(robot):
@@ -296,8 +339,12 @@ def test_fast_path_is_conservative_for_thick_links_and_spheres(robot):
     for g in thick.collision_model.geometryObjects:
         g.geometry.radius = 0.05
     assert np.all(planar_chain(thick).segments[:, 6] == 0.05)
-    scene = Scene((Obstacle("a", "sphere", position=(0.0, 1.3, 0.0), radius=0.1),
-                   Obstacle("b", "sphere", position=(-1.0, -0.5, 0.2), radius=0.2)))  # fmt: skip
+    scene = Scene(
+        (
+            Obstacle("a", "sphere", position=(0.0, 1.3, 0.0), radius=0.1),
+            Obstacle("b", "sphere", position=(-1.0, -0.5, 0.2), radius=0.2),
+        )
+    )
     dom = LipschitzDomain(thick, scene)
     q = np.random.default_rng(5).uniform(robot.lower, robot.upper, size=(2000, 2))
     fast, exact = dom.fast_task_distance(q), dom.task_distance(q)
@@ -324,12 +371,16 @@ def test_lipschitz_domain_falls_back_to_coal_without_a_planar_chain(robot, scene
     """Robots or scenes the compiled path cannot handle must still get a correct clearance."""
     slow = LipschitzDomain(robot, scene, fast=False)
     assert slow.compiled is None
-    boxed = LipschitzDomain(robot, Scene((Obstacle("b", "box", position=(0.0, 1.3, 0.0),
-                                                   half_extents=(0.1, 0.1, 0.1)),)))  # fmt: skip
+    boxed = LipschitzDomain(
+        robot,
+        Scene((Obstacle("b", "box", position=(0.0, 1.3, 0.0), half_extents=(0.1, 0.1, 0.1)),)),
+    )
     assert boxed.compiled is None
-    np.testing.assert_allclose(slow.clearance(samples[:200]),
-                               LipschitzDomain(robot, scene).clearance(samples[:200]),
-                               atol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(
+        slow.clearance(samples[:200]),
+        LipschitzDomain(robot, scene).clearance(samples[:200]),
+        atol=1e-12,
+    )
     assert planar_chain(load_robot("panda")) is None
 
 

@@ -17,8 +17,9 @@ def test_plan_in_a_ball_with_a_central_source_is_straight_and_reaches_the_goal()
     """With the source at the centre of a ball, u is radial, so the path must be the radius."""
     dom = wm.BallDomain(np.zeros(3), 1.0)
     start = np.array([0.7, 0.2, -0.1])
-    result = plan(dom, start, wm.PointSource(np.zeros(3)), walk=WALK,
-                  planner=PlannerSettings(step_max=0.1))  # fmt: skip
+    result = plan(
+        dom, start, wm.PointSource(np.zeros(3)), walk=WALK, planner=PlannerSettings(step_max=0.1)
+    )
     assert result.status == PlanStatus.REACHED
     assert np.allclose(result.waypoints[-1], 0.0)
     straight = np.linalg.norm(start)
@@ -29,9 +30,13 @@ def test_plan_in_a_ball_with_a_central_source_is_straight_and_reaches_the_goal()
 def test_every_segment_lies_inside_the_safe_ball_of_its_start():
     """The certificate: segment k is shorter than the safe radius at waypoint k."""
     env = wm.PlanarEnvironment(k_r=0.3)
-    result = plan(env, [-8.0, 0.0], wm.PointSource([8.0, 0.0]),
-                  walk=wm.WalkSettings(n_walks=5000, eps=0.01, screening=1.0),
-                  planner=PlannerSettings(step_max=0.5))  # fmt: skip
+    result = plan(
+        env,
+        [-8.0, 0.0],
+        wm.PointSource([8.0, 0.0]),
+        walk=wm.WalkSettings(n_walks=5000, eps=0.01, screening=1.0),
+        planner=PlannerSettings(step_max=0.5),
+    )
     assert result.status == PlanStatus.REACHED
     seg = result.segment_lengths
     assert np.all(seg < result.safe_radii[:-1])
@@ -62,9 +67,13 @@ def _walled(points):
 
 def test_unreachable_goal_fails_with_no_gradient_after_bounded_redraws():
     """u = 0 in a component without the goal: the gradient is exactly zero, and the planner says so."""
-    result = plan(_walled, [-1.0, 0.0], wm.GoalBall([1.0, 0.0], 0.2),
-                  walk=wm.WalkSettings(n_walks=500, eps=1e-2),
-                  planner=PlannerSettings(gradient_retries=2))  # fmt: skip
+    result = plan(
+        _walled,
+        [-1.0, 0.0],
+        wm.GoalBall([1.0, 0.0], 0.2),
+        walk=wm.WalkSettings(n_walks=500, eps=1e-2),
+        planner=PlannerSettings(gradient_retries=2),
+    )
     assert result.status == PlanStatus.NO_GRADIENT
     assert "3 draws" in result.reason
     assert result.n_walks == 3 * 500
@@ -84,21 +93,25 @@ def test_step_and_time_budgets_end_the_plan_with_their_status():
 def test_stall_is_detected_when_the_goal_distance_stops_improving():
     """A stall window of one step with a huge tolerance must trip at once."""
     env = wm.PlanarEnvironment(k_r=0.3)
-    r = plan(env, [-8.0, 0.0], wm.PointSource([-5.0, 2.0]),
-             walk=wm.WalkSettings(n_walks=500, eps=0.01, screening=1.0),
-             planner=PlannerSettings(stall_window=1, stall_tolerance=100.0))  # fmt: skip
+    r = plan(
+        env,
+        [-8.0, 0.0],
+        wm.PointSource([-5.0, 2.0]),
+        walk=wm.WalkSettings(n_walks=500, eps=0.01, screening=1.0),
+        planner=PlannerSettings(stall_window=1, stall_tolerance=100.0),
+    )
     assert r.status == PlanStatus.STALLED
 
 
 def test_start_in_collision_or_outside_the_limits_is_rejected_with_its_value():
     """Bad input names the configuration and what is wrong with it."""
     env = wm.PlanarEnvironment(k_r=0.3)
-    with pytest.raises(wm.InvalidInputError, match="start .* in collision"):
+    with pytest.raises(wm.InvalidInputError, match=r"start .* in collision"):
         plan(env, [0.0, 3.0], wm.PointSource([8.0, 0.0]))
     box = wm.Box([-9, -9], [9, 9])
     with pytest.raises(wm.InvalidInputError, match="outside the joint limits on axes \\[0\\]"):
         plan(env, [-9.5, 0.0], wm.PointSource([8.0, 0.0]), box=box)
-    with pytest.raises(wm.InvalidInputError, match="goal .* in collision"):
+    with pytest.raises(wm.InvalidInputError, match=r"goal .* in collision"):
         plan(env, [-8.0, 0.0], wm.PointSource([0.0, 3.0]))
     with pytest.raises(wm.InvalidInputError, match="expected 2"):
         plan(env, [-8.0, 0.0, 1.0], wm.PointSource([8.0, 0.0]))
@@ -107,8 +120,9 @@ def test_start_in_collision_or_outside_the_limits_is_rejected_with_its_value():
 def test_result_round_trips_through_json_with_every_field_documented(tmp_path):
     """path.json is the interface to replay and verify: it must load back unchanged."""
     dom = wm.BallDomain(np.zeros(2), 1.0)
-    result = plan(dom, [0.5, 0.1], wm.PointSource(np.zeros(2)), walk=WALK,
-                  metadata={"robot": "none"})  # fmt: skip
+    result = plan(
+        dom, [0.5, 0.1], wm.PointSource(np.zeros(2)), walk=WALK, metadata={"robot": "none"}
+    )
     path = result.to_json(tmp_path / "path.json")
     data = json.loads(path.read_text())
     for key in ("status", "length", "waypoints", "safe_radii", "settings"):
@@ -126,8 +140,10 @@ def test_result_round_trips_through_json_with_every_field_documented(tmp_path):
 def test_same_seed_gives_the_same_path():
     """Seeded reproducibility of a whole plan."""
     env = wm.PlanarEnvironment(k_r=0.3)
-    kw = dict(walk=wm.WalkSettings(n_walks=2000, eps=0.01, screening=1.0, seed=5),
-              planner=PlannerSettings(step_max=0.5))  # fmt: skip
+    kw = dict(
+        walk=wm.WalkSettings(n_walks=2000, eps=0.01, screening=1.0, seed=5),
+        planner=PlannerSettings(step_max=0.5),
+    )
     a = plan(env, [-8.0, 0.0], wm.PointSource([8.0, 0.0]), **kw)
     b = plan(env, [-8.0, 0.0], wm.PointSource([8.0, 0.0]), **kw)
     assert np.array_equal(a.waypoints, b.waypoints)

@@ -15,8 +15,8 @@ import wosmanip as wm
 from wosmanip.domains import IKPointsDomain, LipschitzDomain
 from wosmanip.planner import PlannerSettings, PlanResult, PlanStatus, plan
 from wosmanip.robot import load_robot
-from wosmanip.scene import load_scene
 from wosmanip.robot.model import ROBOTS_DIR
+from wosmanip.scene import load_scene
 
 pytestmark = pytest.mark.slow
 

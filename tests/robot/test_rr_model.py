@@ -42,8 +42,9 @@ def test_rr_urdf_loads_with_two_planning_joints_and_a_tip_frame(rr):
     assert rr.ee_frame == "tip" and rr.model.existFrame("tip")
 
 
-@pytest.mark.parametrize("q", [(0.0, 0.0), (0.3, 0.5), (np.pi / 2, 0.0), (2.042, 0.2),
-                               (-1.2, 2.9), (4.5, 1.7)])  # fmt: skip
+@pytest.mark.parametrize(
+    "q", [(0.0, 0.0), (0.3, 0.5), (np.pi / 2, 0.0), (2.042, 0.2), (-1.2, 2.9), (4.5, 1.7)]
+)
 def test_tip_forward_kinematics_matches_closed_form(rr, q):
     """Every distance downstream assumes unit links turning about z: the URDF must encode that."""
     q1, q2 = q
@@ -125,9 +126,11 @@ def test_panda_loads_with_seven_planning_joints_and_locked_fingers(panda):
     for name in ("panda_finger_joint1", "panda_finger_joint2"):
         jid = panda.model.getJointId(name)
         iq = panda.model.idx_qs[jid]
-        fingers[name] = (panda.model.joints[jid].shortname(),
-                         float(panda.model.lowerPositionLimit[iq]),
-                         float(panda.model.upperPositionLimit[iq]))  # fmt: skip
+        fingers[name] = (
+            panda.model.joints[jid].shortname(),
+            float(panda.model.lowerPositionLimit[iq]),
+            float(panda.model.upperPositionLimit[iq]),
+        )
         assert panda.q_neutral[iq] == panda.locked[name] == 0.04  # open, the issue's default
     print(f"Panda fingers (type, lower [m], upper [m]): {fingers}")
     assert all(lim[1:] == (0.0, 0.04) for lim in fingers.values())

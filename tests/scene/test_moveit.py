@@ -95,35 +95,62 @@ def test_planning_scene_primitives_become_obstacles_at_their_world_pose(tmp_path
     """Object pose ∘ primitive pose, dimension orders of SolidPrimitive, names "<id>/<k>"."""
     scene = load_moveit_scene(_write(tmp_path, PLANNING_SCENE))
     assert scene.name == "test_scene"
-    assert [o.name for o in scene.obstacles] == ["table/0", "stuff/0", "stuff/1", "stuff/2",
-                                                 "stuff/3"]  # fmt: skip
+    assert [o.name for o in scene.obstacles] == [
+        "table/0",
+        "stuff/0",
+        "stuff/1",
+        "stuff/2",
+        "stuff/3",
+    ]
     o = {x.name: x for x in scene.obstacles}
-    _same(o["table/0"], Obstacle("t", "box", half_extents=(0.3, 0.6, 0.02),
-                                 position=(0.6, 0.0, -0.02)))  # fmt: skip
+    _same(
+        o["table/0"],
+        Obstacle("t", "box", half_extents=(0.3, 0.6, 0.02), position=(0.6, 0.0, -0.02)),
+    )
     # The object frame is turned 90° about z: its local +x is world +y, its +y is world -x.
     yaw = (0.0, 0.0, S, S)
-    _same(o["stuff/0"], Obstacle("s", "sphere", radius=0.05, position=(0.5, 0.2, 0.2),
-                                 orientation=yaw))  # fmt: skip
-    _same(o["stuff/1"], Obstacle("c", "cylinder", length=0.2, radius=0.03,
-                                 position=(0.3, 0.1, 0.2),
-                                 orientation=(0.5, 0.5, 0.5, 0.5)))  # fmt: skip
+    _same(
+        o["stuff/0"],
+        Obstacle("s", "sphere", radius=0.05, position=(0.5, 0.2, 0.2), orientation=yaw),
+    )
+    _same(
+        o["stuff/1"],
+        Obstacle(
+            "c",
+            "cylinder",
+            length=0.2,
+            radius=0.03,
+            position=(0.3, 0.1, 0.2),
+            orientation=(0.5, 0.5, 0.5, 0.5),
+        ),
+    )
     # A zero quaternion is the identity (MoveIt's reading of an empty orientation).
-    _same(o["stuff/2"], Obstacle("k", "cone", length=0.1, radius=0.04, position=(0.5, 0.1, 0.5),
-                                 orientation=yaw))  # fmt: skip
-    _same(o["stuff/3"], Obstacle("b", "box", half_extents=(0.05, 0.1, 0.15),
-                                 position=(0.5, 0.1, 0.2), orientation=yaw))  # fmt: skip
+    _same(
+        o["stuff/2"],
+        Obstacle("k", "cone", length=0.1, radius=0.04, position=(0.5, 0.1, 0.5), orientation=yaw),
+    )
+    _same(
+        o["stuff/3"],
+        Obstacle(
+            "b", "box", half_extents=(0.05, 0.1, 0.15), position=(0.5, 0.1, 0.2), orientation=yaw
+        ),
+    )
     # The cylinder's axis (local z) was turned by the primitive's 90° about x, then the yaw.
     np.testing.assert_allclose(o["stuff/1"].rotation[:, 2], [1.0, 0.0, 0.0], atol=1e-12)
 
 
 def test_top_level_collision_objects_and_list_poses(tmp_path):
-    path = _write(tmp_path, """
+    path = _write(
+        tmp_path,
+        """
 collision_objects:
   - id: ball
     header: {frame_id: /world}
     primitives: [{type: SPHERE, dimensions: [0.1]}]
     primitive_poses: [{position: [1, 2, 3], orientation: [0, 0, 0, 1]}]
-""", "loose.yaml")  # fmt: skip
+""",
+        "loose.yaml",
+    )
     scene = load_moveit_scene(path)
     assert scene.name == "loose" and scene.source == path
     _same(scene.obstacles[0], Obstacle("b", "sphere", radius=0.1, position=(1, 2, 3)))
@@ -133,9 +160,15 @@ def test_load_scene_detects_the_format(tmp_path):
     """``obstacles`` -> wosmanip format; ``world`` or ``collision_objects`` -> MoveIt."""
     ps = load_scene(_write(tmp_path, PLANNING_SCENE, "ps.yaml"))
     assert len(ps) == 5 and ps.obstacles[0].name == "table/0"
-    loose = load_scene(_write(tmp_path, "collision_objects:\n  - {id: a, header: {frame_id: world},"
-                                        " primitives: [{type: 2, dimensions: [0.1]}],"
-                                        " primitive_poses: [{}]}\n", "co.yaml"))  # fmt: skip
+    loose = load_scene(
+        _write(
+            tmp_path,
+            "collision_objects:\n  - {id: a, header: {frame_id: world},"
+            " primitives: [{type: 2, dimensions: [0.1]}],"
+            " primitive_poses: [{}]}\n",
+            "co.yaml",
+        )
+    )
     assert loose.obstacles[0].name == "a/0" and loose.obstacles[0].position == (0.0, 0.0, 0.0)
     ours = load_scene(ROBOTS_DIR / "scenes" / "table.yaml")
     assert ours.obstacles[0].name == "table_top"
@@ -148,19 +181,29 @@ def test_load_scene_detects_the_format(tmp_path):
 
 def test_moveit_primitives_measure_like_the_same_wosmanip_shapes(tmp_path):
     """Coal distances of MoveIt's CYLINDER [h, r] and CONE [h, r] are those of our shapes."""
-    scene = load_moveit_scene(_write(tmp_path, """
+    scene = load_moveit_scene(
+        _write(
+            tmp_path,
+            """
 collision_objects:
   - id: o
     header: {frame_id: world}
     primitives: [{type: CYLINDER, dimensions: [0.4, 0.1]}, {type: CONE, dimensions: [0.4, 0.1]}]
     primitive_poses: [{position: [0, 0, 0]}, {position: [1, 0, 0]}]
-"""))  # fmt: skip
+""",
+        )
+    )
     req = coal.DistanceRequest()
 
     def dist(o, p):
-        return coal.distance(o.geometry(), o.transform(), coal.Sphere(0.0),
-                             coal.Transform3s(np.eye(3), np.asarray(p, float)), req,
-                             coal.DistanceResult())  # fmt: skip
+        return coal.distance(
+            o.geometry(),
+            o.transform(),
+            coal.Sphere(0.0),
+            coal.Transform3s(np.eye(3), np.asarray(p, float)),
+            req,
+            coal.DistanceResult(),
+        )
 
     cyl, cone = scene.obstacles
     assert dist(cyl, (0.0, 0.0, 0.5)) == pytest.approx(0.3, abs=1e-6)  # height 0.4 along z
@@ -170,13 +213,16 @@ collision_objects:
 
 
 def test_frames_world_frames_and_a_frame_map(tmp_path):
-    path = _write(tmp_path, """
+    path = _write(
+        tmp_path,
+        """
 collision_objects:
   - id: cup
     header: {frame_id: camera}
     primitives: [{type: SPHERE, dimensions: [0.04]}]
     primitive_poses: [{position: [0, 0, 0.5]}]
-""")  # fmt: skip
+""",
+    )
     with pytest.raises(InvalidInputError) as err:
         load_moveit_scene(path)
     msg = str(err.value)
@@ -196,51 +242,109 @@ collision_objects:
         load_moveit_scene(path, frames={"camera": np.ones((4, 4))})
 
 
-@pytest.mark.parametrize(("obj", "field", "words"), [
-    ("{id: a, header: {frame_id: world}, meshes: [{triangles: [], vertices: []}, {}],"
-     " primitives: [{type: 2, dimensions: [0.1]}], primitive_poses: [{}]}", "meshes",
-     ["('a')", "meshes in MoveIt scenes are not supported", "mesh file"]),
-    ("{id: a, header: {frame_id: world}, planes: [{coef: [0, 0, 1, 0]}],"
-     " primitives: [{type: 2, dimensions: [0.1]}], primitive_poses: [{}]}", "planes",
-     ["('a')", "not supported", "halfspace"]),
-    ("{id: a, header: {frame_id: world}, operation: REMOVE}", "operation",
-     ["('a')", "REMOVE", "ADD"]),
-    ("{id: a, header: {frame_id: world}, operation: 2}", "operation", ["('a')", "APPEND"]),
-    ("{id: a, header: {frame_id: world}, operation: 9}", "operation", ["('a')", "9"]),
-    ("{id: a, header: {frame_id: world}, primitives: [{type: TORUS, dimensions: [1]}],"
-     " primitive_poses: [{}]}", "type", ["('a').primitives[0]", "BOX (1)", "CONE (4)"]),
-    ("{id: a, header: {frame_id: world}, primitives: [{type: 7, dimensions: [1]}],"
-     " primitive_poses: [{}]}", "type", ["('a').primitives[0]", "valid primitive types"]),
-    ("{id: a, header: {frame_id: world}, primitives: [{type: BOX, dimensions: [1, 1]}],"
-     " primitive_poses: [{}]}", "dimensions", ["('a').primitives[0]", "[x, y, z]"]),
-    ("{id: a, header: {frame_id: world}, primitives: [{type: CYLINDER, dimensions: [1, -0.1]}],"
-     " primitive_poses: [{}]}", "dimensions",
-     ["('a').primitives[0]", "dimensions[1]' (radius)", "> 0"]),
-    ("{id: a, header: {frame_id: world}, primitives: [{type: SPHERE, dimensions: [0.1, 0.2]}],"
-     " primitive_poses: [{}]}", "dimensions", ["('a').primitives[0]", "[radius]"]),
-    ("{id: a, header: {frame_id: world}, primitives: [{type: SPHERE}], primitive_poses: [{}]}",
-     "dimensions", ["('a').primitives[0]", "dimensions"]),
-    ("{id: a, header: {frame_id: world}, primitives: [{type: 2, dimensions: [0.1]}]}",
-     "primitive_poses", ["('a')", "0 poses for 1 primitives"]),
-    ("{id: a, header: {frame_id: world}, primitives: [], primitive_poses: []}", "primitives",
-     ["('a')", "no shape"]),
-    ("{id: a, primitives: [{type: 2, dimensions: [0.1]}], primitive_poses: [{}]}",
-     "header.frame_id", ["('a')", "header.frame_id"]),
-    ("{header: {frame_id: world}, primitives: [{type: 2, dimensions: [0.1]}]}", "id",
-     ["collision_objects[0]", "'id'"]),
-    ("{id: a, header: {frame_id: world}, primitive: [{type: 2, dimensions: [0.1]}]}", "primitive",
-     ["('a')", "unknown field", "primitives"]),
-    ("{id: a, header: {frame_id: world}, primitives: [{type: 2, dimensions: [0.1]}],"
-     " primitive_poses: [{position: {x: 1, y: 2, zz: 3}}]}", "primitive_poses[0].position",
-     ["('a')", "'zz'"]),
-    ("{id: a, header: {frame_id: world}, primitives: [{type: 2, dimensions: [0.1]}],"
-     " primitive_poses: [{orientation: [0, 0, 0.5, 0.5]}]}", "primitive_poses[0].orientation",
-     ["('a')", "unit quaternion"]),
-    ("{id: a, header: {frame_id: world}, pose: {position: [0, 0]},"
-     " primitives: [{type: 2, dimensions: [0.1]}], primitive_poses: [{}]}", "pose.position",
-     ["('a')", "3 finite numbers"]),
-    ("[1, 2]", "collision_objects", ["collision_objects[0] must be a mapping"]),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("obj", "field", "words"),
+    [
+        (
+            "{id: a, header: {frame_id: world}, meshes: [{triangles: [], vertices: []}, {}],"
+            " primitives: [{type: 2, dimensions: [0.1]}], primitive_poses: [{}]}",
+            "meshes",
+            ["('a')", "meshes in MoveIt scenes are not supported", "mesh file"],
+        ),
+        (
+            "{id: a, header: {frame_id: world}, planes: [{coef: [0, 0, 1, 0]}],"
+            " primitives: [{type: 2, dimensions: [0.1]}], primitive_poses: [{}]}",
+            "planes",
+            ["('a')", "not supported", "halfspace"],
+        ),
+        (
+            "{id: a, header: {frame_id: world}, operation: REMOVE}",
+            "operation",
+            ["('a')", "REMOVE", "ADD"],
+        ),
+        ("{id: a, header: {frame_id: world}, operation: 2}", "operation", ["('a')", "APPEND"]),
+        ("{id: a, header: {frame_id: world}, operation: 9}", "operation", ["('a')", "9"]),
+        (
+            "{id: a, header: {frame_id: world}, primitives: [{type: TORUS, dimensions: [1]}],"
+            " primitive_poses: [{}]}",
+            "type",
+            ["('a').primitives[0]", "BOX (1)", "CONE (4)"],
+        ),
+        (
+            "{id: a, header: {frame_id: world}, primitives: [{type: 7, dimensions: [1]}],"
+            " primitive_poses: [{}]}",
+            "type",
+            ["('a').primitives[0]", "valid primitive types"],
+        ),
+        (
+            "{id: a, header: {frame_id: world}, primitives: [{type: BOX, dimensions: [1, 1]}],"
+            " primitive_poses: [{}]}",
+            "dimensions",
+            ["('a').primitives[0]", "[x, y, z]"],
+        ),
+        (
+            "{id: a, header: {frame_id: world}, primitives: [{type: CYLINDER, dimensions: [1, -0.1]}],"
+            " primitive_poses: [{}]}",
+            "dimensions",
+            ["('a').primitives[0]", "dimensions[1]' (radius)", "> 0"],
+        ),
+        (
+            "{id: a, header: {frame_id: world}, primitives: [{type: SPHERE, dimensions: [0.1, 0.2]}],"
+            " primitive_poses: [{}]}",
+            "dimensions",
+            ["('a').primitives[0]", "[radius]"],
+        ),
+        (
+            "{id: a, header: {frame_id: world}, primitives: [{type: SPHERE}], primitive_poses: [{}]}",
+            "dimensions",
+            ["('a').primitives[0]", "dimensions"],
+        ),
+        (
+            "{id: a, header: {frame_id: world}, primitives: [{type: 2, dimensions: [0.1]}]}",
+            "primitive_poses",
+            ["('a')", "0 poses for 1 primitives"],
+        ),
+        (
+            "{id: a, header: {frame_id: world}, primitives: [], primitive_poses: []}",
+            "primitives",
+            ["('a')", "no shape"],
+        ),
+        (
+            "{id: a, primitives: [{type: 2, dimensions: [0.1]}], primitive_poses: [{}]}",
+            "header.frame_id",
+            ["('a')", "header.frame_id"],
+        ),
+        (
+            "{header: {frame_id: world}, primitives: [{type: 2, dimensions: [0.1]}]}",
+            "id",
+            ["collision_objects[0]", "'id'"],
+        ),
+        (
+            "{id: a, header: {frame_id: world}, primitive: [{type: 2, dimensions: [0.1]}]}",
+            "primitive",
+            ["('a')", "unknown field", "primitives"],
+        ),
+        (
+            "{id: a, header: {frame_id: world}, primitives: [{type: 2, dimensions: [0.1]}],"
+            " primitive_poses: [{position: {x: 1, y: 2, zz: 3}}]}",
+            "primitive_poses[0].position",
+            ["('a')", "'zz'"],
+        ),
+        (
+            "{id: a, header: {frame_id: world}, primitives: [{type: 2, dimensions: [0.1]}],"
+            " primitive_poses: [{orientation: [0, 0, 0.5, 0.5]}]}",
+            "primitive_poses[0].orientation",
+            ["('a')", "unit quaternion"],
+        ),
+        (
+            "{id: a, header: {frame_id: world}, pose: {position: [0, 0]},"
+            " primitives: [{type: 2, dimensions: [0.1]}], primitive_poses: [{}]}",
+            "pose.position",
+            ["('a')", "3 finite numbers"],
+        ),
+        ("[1, 2]", "collision_objects", ["collision_objects[0] must be a mapping"]),
+    ],
+)
 def test_collision_object_errors_name_the_file_object_and_field(tmp_path, obj, field, words):
     path = _write(tmp_path, f"world:\n  collision_objects:\n    - {obj}\n")
     with pytest.raises(InvalidInputError) as err:
@@ -252,19 +356,36 @@ def test_collision_object_errors_name_the_file_object_and_field(tmp_path, obj, f
         assert word in msg, f"{word!r} not in {msg!r}"
 
 
-@pytest.mark.parametrize(("body", "field", "words"), [
-    ("world: {collision_objects: [], octomap: {octomap: {data: [1, 2, 3]}}}\n", "octomap",
-     ["octomaps are not supported"]),
-    ("robot_state: {attached_collision_objects: [{link_name: hand}]}\nworld: {}\n",
-     "attached_collision_objects", ["not supported"]),
-    ("world: {collision_objects: []}\nrobot_pose: 1\n", "robot_pose", ["unknown field"]),
-    ("world: {collision_object: []}\n", "collision_object", ["unknown field", "collision_objects"]),
-    ("world: [1]\n", "world", ["must be a mapping"]),
-    ("world: {collision_objects: {a: 1}}\n", "collision_objects", ["must be a list"]),
-    ("collision_objects:\n  - {id: a, header: {frame_id: world}, primitives: [{type: 2, "
-     "dimensions: [0.1]}], primitive_poses: [{}]}\n  - {id: a, header: {frame_id: world}, "
-     "primitives: [{type: 2, dimensions: [0.1]}], primitive_poses: [{}]}\n", "id", ["unique"]),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("body", "field", "words"),
+    [
+        (
+            "world: {collision_objects: [], octomap: {octomap: {data: [1, 2, 3]}}}\n",
+            "octomap",
+            ["octomaps are not supported"],
+        ),
+        (
+            "robot_state: {attached_collision_objects: [{link_name: hand}]}\nworld: {}\n",
+            "attached_collision_objects",
+            ["not supported"],
+        ),
+        ("world: {collision_objects: []}\nrobot_pose: 1\n", "robot_pose", ["unknown field"]),
+        (
+            "world: {collision_object: []}\n",
+            "collision_object",
+            ["unknown field", "collision_objects"],
+        ),
+        ("world: [1]\n", "world", ["must be a mapping"]),
+        ("world: {collision_objects: {a: 1}}\n", "collision_objects", ["must be a list"]),
+        (
+            "collision_objects:\n  - {id: a, header: {frame_id: world}, primitives: [{type: 2, "
+            "dimensions: [0.1]}], primitive_poses: [{}]}\n  - {id: a, header: {frame_id: world}, "
+            "primitives: [{type: 2, dimensions: [0.1]}], primitive_poses: [{}]}\n",
+            "id",
+            ["unique"],
+        ),
+    ],
+)
 def test_planning_scene_errors_name_the_file_and_field(tmp_path, body, field, words):
     path = _write(tmp_path, body)
     with pytest.raises(InvalidInputError) as err:
@@ -286,19 +407,25 @@ def test_empty_world_is_an_empty_scene(tmp_path):
 
 def test_ros2_byte_operation_and_trailing_zero_dimensions(tmp_path):
     """ROS 2 prints a byte as b'\\x00'; C++ code often sizes every dimension array to 3."""
-    scene = load_scene(_write(tmp_path, """
+    scene = load_scene(
+        _write(
+            tmp_path,
+            """
 collision_objects:
   - id: can
     header: {frame_id: base_link}
     primitives: [{type: 3, dimensions: [0.2, 0.05, 0.0]}]
     primitive_poses: [{}]
     operation: "b'\\\\x00'"
-"""))  # fmt: skip
+""",
+        )
+    )
     assert (scene.obstacles[0].length, scene.obstacles[0].radius) == (0.2, 0.05)
 
 
 # ---------------------------------------------------------------------------- motion requests
-REQUEST = """
+REQUEST = (
+    """
 group_name: panda_arm
 planner_id: ''
 allowed_planning_time: 2.5
@@ -316,15 +443,24 @@ start_state:
 goal_constraints:
   - name: first
     joint_constraints:
-""" + "".join(f"      - {{joint_name: panda_joint{i}, position: {i / 10}, tolerance_above: 0.01,"
-              f" tolerance_below: 0.02, weight: 1.0}}\n" for i in range(1, 8)) + """
+"""
+    + "".join(
+        f"      - {{joint_name: panda_joint{i}, position: {i / 10}, tolerance_above: 0.01,"
+        f" tolerance_below: 0.02, weight: 1.0}}\n"
+        for i in range(1, 8)
+    )
+    + """
     position_constraints: []
     orientation_constraints: []
   - joint_constraints:
-""" + "".join(f"      - {{joint_name: panda_joint{i}, position: {-i}}}\n" for i in (3, 1, 2, 4, 5,
-                                                                                       6, 7)) + """
+"""
+    + "".join(
+        f"      - {{joint_name: panda_joint{i}, position: {-i}}}\n" for i in (3, 1, 2, 4, 5, 6, 7)
+    )
+    + """
 path_constraints: {name: '', joint_constraints: [], position_constraints: []}
-"""  # fmt: skip
+"""
+)
 
 
 def test_motion_request_reads_start_goals_and_tolerances(tmp_path):
@@ -381,44 +517,92 @@ def test_example_request_file():
     assert req.allowed_planning_time == 5.0
 
 
-@pytest.mark.parametrize(("body", "field", "words"), [
-    ("group_name: arm\n", "goal_constraints", ["nonempty list"]),
-    ("goal_constraints:\n  - {position_constraints: [{link_name: hand}], joint_constraints:"
-     " [{joint_name: j, position: 0}]}\n", "position_constraints",
-     ["goal_constraints[0]", "only joint-space goals"]),
-    ("goal_constraints:\n  - {joint_constraints: []}\n", "joint_constraints",
-     ["goal_constraints[0]", "nonempty list"]),
-    ("goal_constraints:\n  - {joint_constraints: [{joint_name: j}]}\n", "position",
-     ["goal_constraints[0].joint_constraints[0] ('j')", "missing required field 'position'"]),
-    ("goal_constraints:\n  - {joint_constraints: [{joint_name: j, position: up}]}\n", "position",
-     ["joint_constraints[0] ('j')", "finite number"]),
-    ("goal_constraints:\n  - {joint_constraints: [{joint_name: j, position: 0, tolerance_above:"
-     " -1}]}\n", "tolerance_above", ["('j')", ">= 0"]),
-    ("goal_constraints:\n  - {joint_constraints: [{joint_name: j, position: 0},"
-     " {joint_name: j, position: 1}]}\n", "joint_name", ["joint_constraints[1]", "twice"]),
-    ("goal_constraints:\n  - {joint_constraints: [{name: j, position: 0}]}\n", "name",
-     ["joint_constraints[0]", "unknown field", "joint_name"]),
-    ("start_state: {joint_state: {name: [a, b], position: [1]}}\ngoal_constraints:\n"
-     "  - {joint_constraints: [{joint_name: a, position: 0}]}\n", "position",
-     ["start_state.joint_state", "2 numbers"]),
-    ("start_state: {joint_state: {name: [a, a], position: [1, 2]}}\ngoal_constraints:\n"
-     "  - {joint_constraints: [{joint_name: a, position: 0}]}\n", "name", ["repeats"]),
-    ("start_state: {joint_state: {name: [a], position: [.nan]}}\ngoal_constraints:\n"
-     "  - {joint_constraints: [{joint_name: a, position: 0}]}\n", "position[0]",
-     ["start_state.joint_state", "finite number"]),
-    ("start_state: {multi_dof_joint_state: {joint_names: [base]}}\ngoal_constraints:\n"
-     "  - {joint_constraints: [{joint_name: a, position: 0}]}\n", "multi_dof_joint_state",
-     ["start_state", "not supported"]),
-    ("path_constraints: {joint_constraints: [{joint_name: a, position: 0}]}\ngoal_constraints:\n"
-     "  - {joint_constraints: [{joint_name: a, position: 0}]}\n", "path_constraints",
-     ["not supported"]),
-    ("allowed_planning_time: -1\ngoal_constraints:\n"
-     "  - {joint_constraints: [{joint_name: a, position: 0}]}\n", "allowed_planning_time",
-     [">= 0"]),
-    ("group_nam: arm\ngoal_constraints:\n  - {joint_constraints: [{joint_name: a, position: 0}]}\n",
-     "group_nam", ["unknown field", "group_name"]),
-    ("- 1\n", "request", ["must be a mapping"]),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("body", "field", "words"),
+    [
+        ("group_name: arm\n", "goal_constraints", ["nonempty list"]),
+        (
+            "goal_constraints:\n  - {position_constraints: [{link_name: hand}], joint_constraints:"
+            " [{joint_name: j, position: 0}]}\n",
+            "position_constraints",
+            ["goal_constraints[0]", "only joint-space goals"],
+        ),
+        (
+            "goal_constraints:\n  - {joint_constraints: []}\n",
+            "joint_constraints",
+            ["goal_constraints[0]", "nonempty list"],
+        ),
+        (
+            "goal_constraints:\n  - {joint_constraints: [{joint_name: j}]}\n",
+            "position",
+            ["goal_constraints[0].joint_constraints[0] ('j')", "missing required field 'position'"],
+        ),
+        (
+            "goal_constraints:\n  - {joint_constraints: [{joint_name: j, position: up}]}\n",
+            "position",
+            ["joint_constraints[0] ('j')", "finite number"],
+        ),
+        (
+            "goal_constraints:\n  - {joint_constraints: [{joint_name: j, position: 0, tolerance_above:"
+            " -1}]}\n",
+            "tolerance_above",
+            ["('j')", ">= 0"],
+        ),
+        (
+            "goal_constraints:\n  - {joint_constraints: [{joint_name: j, position: 0},"
+            " {joint_name: j, position: 1}]}\n",
+            "joint_name",
+            ["joint_constraints[1]", "twice"],
+        ),
+        (
+            "goal_constraints:\n  - {joint_constraints: [{name: j, position: 0}]}\n",
+            "name",
+            ["joint_constraints[0]", "unknown field", "joint_name"],
+        ),
+        (
+            "start_state: {joint_state: {name: [a, b], position: [1]}}\ngoal_constraints:\n"
+            "  - {joint_constraints: [{joint_name: a, position: 0}]}\n",
+            "position",
+            ["start_state.joint_state", "2 numbers"],
+        ),
+        (
+            "start_state: {joint_state: {name: [a, a], position: [1, 2]}}\ngoal_constraints:\n"
+            "  - {joint_constraints: [{joint_name: a, position: 0}]}\n",
+            "name",
+            ["repeats"],
+        ),
+        (
+            "start_state: {joint_state: {name: [a], position: [.nan]}}\ngoal_constraints:\n"
+            "  - {joint_constraints: [{joint_name: a, position: 0}]}\n",
+            "position[0]",
+            ["start_state.joint_state", "finite number"],
+        ),
+        (
+            "start_state: {multi_dof_joint_state: {joint_names: [base]}}\ngoal_constraints:\n"
+            "  - {joint_constraints: [{joint_name: a, position: 0}]}\n",
+            "multi_dof_joint_state",
+            ["start_state", "not supported"],
+        ),
+        (
+            "path_constraints: {joint_constraints: [{joint_name: a, position: 0}]}\ngoal_constraints:\n"
+            "  - {joint_constraints: [{joint_name: a, position: 0}]}\n",
+            "path_constraints",
+            ["not supported"],
+        ),
+        (
+            "allowed_planning_time: -1\ngoal_constraints:\n"
+            "  - {joint_constraints: [{joint_name: a, position: 0}]}\n",
+            "allowed_planning_time",
+            [">= 0"],
+        ),
+        (
+            "group_nam: arm\ngoal_constraints:\n  - {joint_constraints: [{joint_name: a, position: 0}]}\n",
+            "group_nam",
+            ["unknown field", "group_name"],
+        ),
+        ("- 1\n", "request", ["must be a mapping"]),
+    ],
+)
 def test_motion_request_errors_name_the_file_entry_and_field(tmp_path, body, field, words):
     path = _write(tmp_path, body)
     with pytest.raises(InvalidInputError) as err:

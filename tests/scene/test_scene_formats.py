@@ -20,8 +20,22 @@ S = float(np.sqrt(0.5))
 
 # Unit cube [-0.5, 0.5]^3: 8 vertices, 12 outward triangles (indices from 0).
 CUBE_V = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
-CUBE_F = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
-                   [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])  # fmt: skip
+CUBE_F = np.array(
+    [
+        [0, 1, 3],
+        [0, 3, 2],
+        [4, 6, 7],
+        [4, 7, 5],
+        [0, 4, 5],
+        [0, 5, 1],
+        [2, 3, 7],
+        [2, 7, 6],
+        [0, 2, 6],
+        [0, 6, 4],
+        [1, 5, 7],
+        [1, 7, 3],
+    ]
+)
 
 
 def _write(tmp_path, text, name="scene.yaml"):
@@ -55,16 +69,23 @@ def _dist(obstacle, point, radius=0.0):
     """Signed Coal distance between an obstacle and a ball (a point for radius 0) [m]."""
     req = coal.DistanceRequest()
     req.enable_signed_distance = True
-    return coal.distance(obstacle.geometry(), obstacle.transform(), coal.Sphere(radius),
-                         coal.Transform3s(np.eye(3), np.asarray(point, dtype=float)), req,
-                         coal.DistanceResult())  # fmt: skip
+    return coal.distance(
+        obstacle.geometry(),
+        obstacle.transform(),
+        coal.Sphere(radius),
+        coal.Transform3s(np.eye(3), np.asarray(point, dtype=float)),
+        req,
+        coal.DistanceResult(),
+    )
 
 
 # ------------------------------------------------------------------------------ every type parses
 def test_every_obstacle_type_reads_with_its_sizes_and_pose(tmp_path):
     """One entry per type: the sizes and pose reach the Obstacle as written (or normalized)."""
     _write_obj(tmp_path / "cube.obj")
-    path = _write(tmp_path, f"""
+    path = _write(
+        tmp_path,
+        f"""
 name: all_types
 description: one of each
 obstacles:
@@ -79,7 +100,8 @@ obstacles:
   - {{name: wall, type: halfspace, normal: [1, 0, 0], position: [2, 0, 0]}}
   - {{name: cube, type: mesh, file: cube.obj, scale: [1, 2, 3], position: [5, 0, 0]}}
   - {{name: hull, type: mesh, file: cube.obj, convex: true, position: [6, 0, 0]}}
-""")  # fmt: skip
+""",
+    )
     scene = load_scene(path)
     assert scene.name == "all_types" and scene.source == path
     o = {x.name: x for x in scene.obstacles}
@@ -100,8 +122,18 @@ obstacles:
     # Types that do not use a size field leave it None: spheres.py and replay.py read them.
     assert o["ball"].half_extents is None and o["floor"].radius is None and o["cube"].length is None
     geoms = [type(g).__name__ for g, _ in scene.geometries()]
-    assert geoms == ["Sphere", "Box", "Box", "Capsule", "Cylinder", "Cone", "Halfspace",
-                     "Halfspace", "BVHModelOBBRSS", "Convex"]  # fmt: skip
+    assert geoms == [
+        "Sphere",
+        "Box",
+        "Box",
+        "Capsule",
+        "Cylinder",
+        "Cone",
+        "Halfspace",
+        "Halfspace",
+        "BVHModelOBBRSS",
+        "Convex",
+    ]
 
 
 def test_obstacles_built_in_code_match_file_entries(tmp_path):
@@ -128,21 +160,29 @@ def test_mesh_file_is_relative_to_the_yaml_file(tmp_path, monkeypatch):
     """A relative mesh path must not depend on the working directory."""
     (tmp_path / "meshes").mkdir()
     _write_stl(tmp_path / "meshes" / "cube.stl")
-    path = _write(tmp_path, "obstacles:\n  - {name: c, type: mesh, file: meshes/cube.stl, "
-                            "position: [0, 0, 0]}\n")  # fmt: skip
+    path = _write(
+        tmp_path,
+        "obstacles:\n  - {name: c, type: mesh, file: meshes/cube.stl, position: [0, 0, 0]}\n",
+    )
     monkeypatch.chdir(tmp_path / "meshes")
     assert load_scene(path).obstacles[0].file == str(tmp_path / "meshes" / "cube.stl")
 
 
-@pytest.mark.parametrize(("q", "ok"), [
-    ([0, 0, 0.7071, 0.7071], True),   # rounded: normalized
-    ([0, 0, 0.71, 0.71], True),       # norm 1.004
-    ([0, 0, 1, 1], False),            # norm 1.41: not a unit quaternion
-    ([0.1, 0.2, 0.3, 0.2], False),    # looks like Euler angles
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("q", "ok"),
+    [
+        ([0, 0, 0.7071, 0.7071], True),  # rounded: normalized
+        ([0, 0, 0.71, 0.71], True),  # norm 1.004
+        ([0, 0, 1, 1], False),  # norm 1.41: not a unit quaternion
+        ([0.1, 0.2, 0.3, 0.2], False),  # looks like Euler angles
+    ],
+)
 def test_quaternions_are_normalized_only_when_close_to_unit(tmp_path, q, ok):
-    path = _write(tmp_path, "obstacles:\n  - {name: a, type: box, size: [1, 1, 1], "
-                            f"position: [0, 0, 0], orientation: {q}}}\n")  # fmt: skip
+    path = _write(
+        tmp_path,
+        "obstacles:\n  - {name: a, type: box, size: [1, 1, 1], "
+        f"position: [0, 0, 0], orientation: {q}}}\n",
+    )
     if ok:
         got = load_scene(path).obstacles[0].orientation
         assert np.linalg.norm(got) == pytest.approx(1.0, abs=1e-15)
@@ -156,51 +196,118 @@ def test_quaternions_are_normalized_only_when_close_to_unit(tmp_path, q, ok):
 
 
 # ------------------------------------------------------------------------------------ errors
-@pytest.mark.parametrize(("body", "field", "words"), [
-    ("obstacles:\n  - {name: b, type: torus, radius: 1, position: [0, 0, 0]}\n", "type",
-     ["obstacles[0] ('b')", "'torus'", "cone", "halfspace", "mesh", "sphere"]),
-    ("obstacles:\n  - {name: b, type: 3, position: [0, 0, 0]}\n", "type", ["valid types"]),
-    ("obstacles:\n  - {name: h, type: halfspace, position: [0, 0, 0]}\n", "normal",
-     ["('h')", "missing required field 'normal'"]),
-    ("obstacles:\n  - {name: h, type: halfspace, normal: up, position: [0, 0, 0]}\n", "normal",
-     ["('h')", "3 finite numbers"]),
-    ("obstacles:\n  - {name: h, type: halfspace, normal: [0, 0, 0], position: [0, 0, 0]}\n",
-     "normal", ["('h')", "not all zero"]),
-    ("obstacles:\n  - {name: h, type: halfspace, normal: [0, 0, 1], offset: x, position: [0, 0, 0]}"
-     "\n", "offset", ["('h')", "finite number"]),
-    ("obstacles:\n  - {name: h, type: halfspace, normal: [0, 0, 1], radius: 1, position: [0, 0, 0]}"
-     "\n", "radius", ["('h')", "unknown field", "normal", "offset"]),
-    ("obstacles:\n  - {name: k, type: cone, radius: -0.1, length: 1, position: [0, 0, 0]}\n",
-     "radius", ["('k')", "> 0"]),
-    ("obstacles:\n  - {name: k, type: cone, radius: 0.1, position: [0, 0, 0]}\n", "length",
-     ["('k')", "missing required field 'length'"]),
-    ("obstacles:\n  - {name: m, type: mesh, position: [0, 0, 0]}\n", "file",
-     ["('m')", "missing required field 'file'"]),
-    ("obstacles:\n  - {name: m, type: mesh, file: nothere.stl, position: [0, 0, 0]}\n", "file",
-     ["('m')", "nothere.stl", "cannot read mesh file"]),
-    ("obstacles:\n  - {name: m, type: mesh, file: junk.stl, position: [0, 0, 0]}\n", "file",
-     ["('m')", "junk.stl", "cannot load mesh file"]),
-    ("obstacles:\n  - {name: m, type: mesh, file: [a], position: [0, 0, 0]}\n", "file",
-     ["('m')", "path of a mesh file"]),
-    ("obstacles:\n  - {name: m, type: mesh, file: cube.obj, scale: [1, -1, 1], position: [0, 0, 0]}"
-     "\n", "scale", ["('m')", "> 0"]),
-    ("obstacles:\n  - {name: m, type: mesh, file: cube.obj, convex: yes please,"
-     " position: [0, 0, 0]}\n", "convex", ["('m')", "true or false"]),
-    ("obstacles:\n  - {name: m, type: mesh, file: cube.obj, size: [1, 1, 1],"
-     " position: [0, 0, 0]}\n", "size", ["('m')", "unknown field", "scale"]),
-    ("obstacles:\n  - {name: s, type: sphere, radius: 0.1, position: [0, 0, 0],"
-     " orientation: [0, 0, 2, 0]}\n", "orientation", ["('s')", "unit quaternion", "norm 2"]),
-    ("obstacles:\n  - {name: s, type: sphere, radius: 0.1, position: [0, 0, 0],"
-     " orientation: [0, 0, 0, 0]}\n", "orientation", ["('s')", "nonzero quaternion"]),
-    ("obstacles:\n  - {name: s, type: sphere, radius: 0.1, position: [0, 0, x]}\n", "position",
-     ["('s')", "3 finite"]),
-    ("obstacles:\n  - {name: 7, type: sphere, radius: 0.1, position: [0, 0, 0]}\n", "name",
-     ["obstacles[0]", "nonempty string"]),
-    ("obstacles:\n  - [sphere]\n", "obstacles", ["obstacles[0] must be a mapping"]),
-    ("obstacles: {a: 1}\n", "obstacles", ["must be a list"]),
-    ("description: [1]\nobstacles: []\n", "description", ["must be a string"]),
-    ("- a\n- b\n", "obstacles", ["must be a mapping"]),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("body", "field", "words"),
+    [
+        (
+            "obstacles:\n  - {name: b, type: torus, radius: 1, position: [0, 0, 0]}\n",
+            "type",
+            ["obstacles[0] ('b')", "'torus'", "cone", "halfspace", "mesh", "sphere"],
+        ),
+        ("obstacles:\n  - {name: b, type: 3, position: [0, 0, 0]}\n", "type", ["valid types"]),
+        (
+            "obstacles:\n  - {name: h, type: halfspace, position: [0, 0, 0]}\n",
+            "normal",
+            ["('h')", "missing required field 'normal'"],
+        ),
+        (
+            "obstacles:\n  - {name: h, type: halfspace, normal: up, position: [0, 0, 0]}\n",
+            "normal",
+            ["('h')", "3 finite numbers"],
+        ),
+        (
+            "obstacles:\n  - {name: h, type: halfspace, normal: [0, 0, 0], position: [0, 0, 0]}\n",
+            "normal",
+            ["('h')", "not all zero"],
+        ),
+        (
+            "obstacles:\n  - {name: h, type: halfspace, normal: [0, 0, 1], offset: x, position: [0, 0, 0]}"
+            "\n",
+            "offset",
+            ["('h')", "finite number"],
+        ),
+        (
+            "obstacles:\n  - {name: h, type: halfspace, normal: [0, 0, 1], radius: 1, position: [0, 0, 0]}"
+            "\n",
+            "radius",
+            ["('h')", "unknown field", "normal", "offset"],
+        ),
+        (
+            "obstacles:\n  - {name: k, type: cone, radius: -0.1, length: 1, position: [0, 0, 0]}\n",
+            "radius",
+            ["('k')", "> 0"],
+        ),
+        (
+            "obstacles:\n  - {name: k, type: cone, radius: 0.1, position: [0, 0, 0]}\n",
+            "length",
+            ["('k')", "missing required field 'length'"],
+        ),
+        (
+            "obstacles:\n  - {name: m, type: mesh, position: [0, 0, 0]}\n",
+            "file",
+            ["('m')", "missing required field 'file'"],
+        ),
+        (
+            "obstacles:\n  - {name: m, type: mesh, file: nothere.stl, position: [0, 0, 0]}\n",
+            "file",
+            ["('m')", "nothere.stl", "cannot read mesh file"],
+        ),
+        (
+            "obstacles:\n  - {name: m, type: mesh, file: junk.stl, position: [0, 0, 0]}\n",
+            "file",
+            ["('m')", "junk.stl", "cannot load mesh file"],
+        ),
+        (
+            "obstacles:\n  - {name: m, type: mesh, file: [a], position: [0, 0, 0]}\n",
+            "file",
+            ["('m')", "path of a mesh file"],
+        ),
+        (
+            "obstacles:\n  - {name: m, type: mesh, file: cube.obj, scale: [1, -1, 1], position: [0, 0, 0]}"
+            "\n",
+            "scale",
+            ["('m')", "> 0"],
+        ),
+        (
+            "obstacles:\n  - {name: m, type: mesh, file: cube.obj, convex: yes please,"
+            " position: [0, 0, 0]}\n",
+            "convex",
+            ["('m')", "true or false"],
+        ),
+        (
+            "obstacles:\n  - {name: m, type: mesh, file: cube.obj, size: [1, 1, 1],"
+            " position: [0, 0, 0]}\n",
+            "size",
+            ["('m')", "unknown field", "scale"],
+        ),
+        (
+            "obstacles:\n  - {name: s, type: sphere, radius: 0.1, position: [0, 0, 0],"
+            " orientation: [0, 0, 2, 0]}\n",
+            "orientation",
+            ["('s')", "unit quaternion", "norm 2"],
+        ),
+        (
+            "obstacles:\n  - {name: s, type: sphere, radius: 0.1, position: [0, 0, 0],"
+            " orientation: [0, 0, 0, 0]}\n",
+            "orientation",
+            ["('s')", "nonzero quaternion"],
+        ),
+        (
+            "obstacles:\n  - {name: s, type: sphere, radius: 0.1, position: [0, 0, x]}\n",
+            "position",
+            ["('s')", "3 finite"],
+        ),
+        (
+            "obstacles:\n  - {name: 7, type: sphere, radius: 0.1, position: [0, 0, 0]}\n",
+            "name",
+            ["obstacles[0]", "nonempty string"],
+        ),
+        ("obstacles:\n  - [sphere]\n", "obstacles", ["obstacles[0] must be a mapping"]),
+        ("obstacles: {a: 1}\n", "obstacles", ["must be a list"]),
+        ("description: [1]\nobstacles: []\n", "description", ["must be a string"]),
+        ("- a\n- b\n", "obstacles", ["must be a mapping"]),
+    ],
+)
 def test_errors_name_the_file_entry_and_field(tmp_path, body, field, words):
     """Each malformed entry must point at the file, the entry (index and name) and the field."""
     _write_obj(tmp_path / "cube.obj")
@@ -227,13 +334,16 @@ def test_unreadable_and_invalid_yaml_files_name_the_file(tmp_path):
 
 
 # ---------------------------------------------------------------------------- Coal distances
-@pytest.mark.parametrize(("point", "radius", "expected"), [
-    ((0.3, 0.0, 2.0), 0.0, 1.5),     # above the plane z = 0.5
-    ((0.0, -4.0, 0.6), 0.0, 0.1),
-    ((0.0, 0.0, 0.5), 0.0, 0.0),     # on the plane
-    ((1.0, 1.0, 0.0), 0.0, -0.5),    # inside: signed
-    ((0.0, 0.0, 0.8), 0.1, 0.2),     # a ball: distance to its surface
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("point", "radius", "expected"),
+    [
+        ((0.3, 0.0, 2.0), 0.0, 1.5),  # above the plane z = 0.5
+        ((0.0, -4.0, 0.6), 0.0, 0.1),
+        ((0.0, 0.0, 0.5), 0.0, 0.0),  # on the plane
+        ((1.0, 1.0, 0.0), 0.0, -0.5),  # inside: signed
+        ((0.0, 0.0, 0.8), 0.1, 0.2),  # a ball: distance to its surface
+    ],
+)
 def test_halfspace_distance_is_the_signed_distance_to_its_plane(point, radius, expected):
     """n·x <= d is inside: Coal's convention, for a floor z <= 0.5."""
     floor = Obstacle("floor", "halfspace", normal=(0, 0, 1), offset=0.5)
@@ -242,8 +352,14 @@ def test_halfspace_distance_is_the_signed_distance_to_its_plane(point, radius, e
 
 def test_halfspace_pose_moves_and_turns_the_plane():
     """Rotated 90° about y the local +z normal points along world +x; the position shifts it."""
-    wall = Obstacle("wall", "halfspace", normal=(0, 0, 1), offset=0.25, position=(1, 0, 0),
-                    orientation=(0, S, 0, S))  # fmt: skip
+    wall = Obstacle(
+        "wall",
+        "halfspace",
+        normal=(0, 0, 1),
+        offset=0.25,
+        position=(1, 0, 0),
+        orientation=(0, S, 0, S),
+    )
     # Inside: world x <= 1.25.
     assert _dist(wall, (2.0, 3.0, -1.0)) == pytest.approx(0.75, abs=1e-9)
     assert _dist(wall, (1.0, 0.0, 0.0)) == pytest.approx(-0.25, abs=1e-9)
@@ -298,12 +414,14 @@ def test_mesh_bounding_box_contains_its_vertices_and_is_tight(tmp_path):
     mesh = _write_obj(tmp_path / "blob.obj", verts, faces)
     q = np.array([0.1, -0.4, 0.3, 0.8])
     q /= np.linalg.norm(q)
-    o = Obstacle("blob", "mesh", file=str(mesh), scale=(2, 1, 0.5), position=(1, 2, 3),
-                 orientation=tuple(q))  # fmt: skip
+    o = Obstacle(
+        "blob", "mesh", file=str(mesh), scale=(2, 1, 0.5), position=(1, 2, 3), orientation=tuple(q)
+    )
     local = o.vertices()
     assert local.shape == (30, 3) and o.triangles().shape == (28, 3)
-    np.testing.assert_allclose(np.sort(local, axis=0), np.sort(verts * [2, 1, 0.5], axis=0),
-                               atol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(
+        np.sort(local, axis=0), np.sort(verts * [2, 1, 0.5], axis=0), atol=1e-12
+    )
     world = local @ o.rotation.T + np.asarray(o.position)
     lo, hi = o.aabb()
     assert np.all(world >= lo - 1e-12) and np.all(world <= hi + 1e-12)
@@ -324,9 +442,13 @@ def test_primitive_boxes_and_vertices_contain_the_shape(kind):
     """aabb() holds every surface point Coal reports; the hull of vertices() holds the shape."""
     q = np.array([0.3, 0.5, -0.2, 0.7])
     q /= np.linalg.norm(q)
-    size = {"sphere": {"radius": 0.2}, "box": {"half_extents": (0.1, 0.2, 0.3)},
-            "capsule": {"radius": 0.1, "length": 0.4}, "cylinder": {"radius": 0.1, "length": 0.4},
-            "cone": {"radius": 0.1, "length": 0.4}}[kind]  # fmt: skip
+    size = {
+        "sphere": {"radius": 0.2},
+        "box": {"half_extents": (0.1, 0.2, 0.3)},
+        "capsule": {"radius": 0.1, "length": 0.4},
+        "cylinder": {"radius": 0.1, "length": 0.4},
+        "cone": {"radius": 0.1, "length": 0.4},
+    }[kind]
     o = Obstacle("o", kind, position=(0.5, -1, 2), orientation=tuple(q), **size)
     lo, hi = o.aabb()
     req = coal.DistanceRequest()
@@ -334,8 +456,14 @@ def test_primitive_boxes_and_vertices_contain_the_shape(kind):
     for d in np.random.default_rng(2).normal(size=(200, 3)):
         res = coal.DistanceResult()
         far = np.asarray(o.position) + 5.0 * d / np.linalg.norm(d)
-        coal.distance(o.geometry(), o.transform(), coal.Sphere(0.0),
-                      coal.Transform3s(np.eye(3), far), req, res)  # fmt: skip
+        coal.distance(
+            o.geometry(),
+            o.transform(),
+            coal.Sphere(0.0),
+            coal.Transform3s(np.eye(3), far),
+            req,
+            res,
+        )
         surface.append(res.getNearestPoint1())
     surface = np.array(surface)
     assert np.all(surface >= lo - 1e-6) and np.all(surface <= hi + 1e-6)

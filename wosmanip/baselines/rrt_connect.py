@@ -256,21 +256,24 @@ def _validate(
     max_extension: float | None,
 ) -> tuple[NDArray[np.float64], ...]:
     if not callable(is_valid):
-        raise InvalidInputError(f"is_valid must be callable q -> bool, got {is_valid!r}",
-                                name="is_valid", value=is_valid)  # fmt: skip
+        raise InvalidInputError(
+            f"is_valid must be callable q -> bool, got {is_valid!r}",
+            name="is_valid",
+            value=is_valid,
+        )
     lo = as_point(lower, "lower")
     n = lo.shape[0]
     if n < 1:
-        raise InvalidInputError("lower must have at least one component", name="lower",
-                                value=lower)  # fmt: skip
+        raise InvalidInputError("lower must have at least one component", name="lower", value=lower)
     hi = as_point(upper, "upper", n)
     if np.any(hi <= lo):
         bad = np.flatnonzero(hi <= lo).tolist()
         raise InvalidInputError(
             f"upper must exceed lower in every joint; not so for joints {bad} "
             f"(lower={lo[bad].tolist()}, upper={hi[bad].tolist()})",
-            name="upper", value=upper,
-        )  # fmt: skip
+            name="upper",
+            value=upper,
+        )
     q0 = as_point(start, "start", n)
     q1 = as_point(goal, "goal", n)
     for name, q, raw in (("start", q0, start), ("goal", q1, goal)):
@@ -280,8 +283,9 @@ def _validate(
             raise InvalidInputError(
                 f"{name} is outside the joint limits in joints {j}: {name}={q[j].tolist()}, "
                 f"lower={lo[j].tolist()}, upper={hi[j].tolist()}",
-                name=name, value=raw,
-            )  # fmt: skip
+                name=name,
+                value=raw,
+            )
     positive(time_budget, "time_budget")
     res = positive(edge_resolution, "edge_resolution")
     extent = float(np.linalg.norm(hi - lo))
@@ -290,15 +294,21 @@ def _validate(
             f"edge_resolution must lie strictly between {_FLT_EPSILON * extent:.3g} and the box "
             f"diagonal {extent:.6g} rad (OMPL takes it as a fraction of that diagonal), "
             f"got {edge_resolution!r}",
-            name="edge_resolution", value=edge_resolution,
-        )  # fmt: skip
-    if (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))
-            or not 0 <= int(seed) <= _MAX_SEED):  # fmt: skip
-        raise InvalidInputError(f"seed must be an integer in [0, {_MAX_SEED}], got {seed!r}",
-                                name="seed", value=seed)  # fmt: skip
+            name="edge_resolution",
+            value=edge_resolution,
+        )
+    if (
+        isinstance(seed, bool)
+        or not isinstance(seed, (int, np.integer))
+        or not 0 <= int(seed) <= _MAX_SEED
+    ):
+        raise InvalidInputError(
+            f"seed must be an integer in [0, {_MAX_SEED}], got {seed!r}", name="seed", value=seed
+        )
     if not isinstance(simplify, (bool, np.bool_)):
-        raise InvalidInputError(f"simplify must be True or False, got {simplify!r}",
-                                name="simplify", value=simplify)  # fmt: skip
+        raise InvalidInputError(
+            f"simplify must be True or False, got {simplify!r}", name="simplify", value=simplify
+        )
     if max_extension is not None:
         positive(max_extension, "max_extension")
     return lo, hi, q0, q1
@@ -341,27 +351,52 @@ def rrt_connect(
         ImportError: OMPL's Python bindings are not installed.
     """
     t0 = time.perf_counter()
-    lo, hi, q0, q1 = _validate(is_valid, lower, upper, start, goal, time_budget,
-                               edge_resolution, seed, simplify, max_extension)  # fmt: skip
+    lo, hi, q0, q1 = _validate(
+        is_valid,
+        lower,
+        upper,
+        start,
+        goal,
+        time_budget,
+        edge_resolution,
+        seed,
+        simplify,
+        max_extension,
+    )
     n = lo.shape[0]
     counter = _CountingChecker(is_valid, n)
     for name, q, raw in (("start", q0, start), ("goal", q1, goal)):
         if not counter.check(q.copy()):
-            raise InvalidInputError(f"{name} is not valid: is_valid({name}) is False at "
-                                    f"{q.tolist()}", name=name, value=raw)  # fmt: skip
+            raise InvalidInputError(
+                f"{name} is not valid: is_valid({name}) is False at {q.tolist()}",
+                name=name,
+                value=raw,
+            )
     if np.array_equal(q0, q1):
         # OMPL's RRT-Connect answers this with a detour start -> sample -> start; the honest
         # answer is the zero-length path.
         wp = _frozen(np.stack([q0, q1]))
         return BaselineResult(
-            status=BaselineStatus.REACHED, reason="start equals goal: zero-length path, OMPL "
-            "not called", waypoints=wp, length=0.0, planning_time=time.perf_counter() - t0,
-            n_validity_checks=counter.count, n_motion_checks=0,
-            settings={"planner": "RRTConnect", "library": "ompl", "ompl_version": ompl_version(),
-                      "time_budget": float(time_budget), "edge_resolution": float(edge_resolution),
-                      "simplify": bool(simplify), "seed": int(seed)},
-            raw_waypoints=wp, raw_length=0.0, ompl_status="not called",
-        )  # fmt: skip
+            status=BaselineStatus.REACHED,
+            reason="start equals goal: zero-length path, OMPL not called",
+            waypoints=wp,
+            length=0.0,
+            planning_time=time.perf_counter() - t0,
+            n_validity_checks=counter.count,
+            n_motion_checks=0,
+            settings={
+                "planner": "RRTConnect",
+                "library": "ompl",
+                "ompl_version": ompl_version(),
+                "time_budget": float(time_budget),
+                "edge_resolution": float(edge_resolution),
+                "simplify": bool(simplify),
+                "seed": int(seed),
+            },
+            raw_waypoints=wp,
+            raw_length=0.0,
+            ompl_status="not called",
+        )
 
     ob, og, ou = _import_ompl()
     with _ompl_log_level(ou, ou.LogLevel.LOG_WARN):
@@ -393,8 +428,7 @@ def rrt_connect(
 
         def budget_left() -> Any:
             left = max(float(time_budget) - (time.perf_counter() - t0), 0.0)
-            return ob.plannerOrTerminationCondition(ob.timedPlannerTerminationCondition(left),
-                                                    stop)  # fmt: skip
+            return ob.plannerOrTerminationCondition(ob.timedPlannerTerminationCondition(left), stop)
 
         t_solve = time.perf_counter()
         ptc = budget_left()
@@ -438,8 +472,7 @@ def rrt_connect(
         reason = f"exact solution with {final.shape[0] - 1} edges (OMPL: {ompl_status})"
     elif ompl_status in ("Approximate solution", "Timeout"):
         status = BaselineStatus.TIMEOUT
-        reason = (f"no solution within the {float(time_budget):g} s budget "
-                  f"(OMPL: {ompl_status})")  # fmt: skip
+        reason = f"no solution within the {float(time_budget):g} s budget (OMPL: {ompl_status})"
     else:
         status = BaselineStatus.FAILED
         reason = f"OMPL ended without a solution: {ompl_status}"
@@ -517,19 +550,24 @@ def edge_min_clearance(
     try:
         wp = np.array(path, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"path must be an array of waypoints, got {path!r}",
-                                name="path", value=path) from exc  # fmt: skip
+        raise InvalidInputError(
+            f"path must be an array of waypoints, got {path!r}", name="path", value=path
+        ) from exc
     if wp.ndim != 2 or wp.shape[0] == 0 or wp.shape[1] == 0:
         raise InvalidInputError(
             f"path must have shape (K+1, n) with at least one waypoint, got shape {wp.shape} "
             "(a failed plan has no path to check)",
-            name="path", value=path,
-        )  # fmt: skip
+            name="path",
+            value=path,
+        )
     if not np.all(np.isfinite(wp)):
         raise InvalidInputError("path must be finite", name="path", value=path)
     if not callable(clearance_fn):
-        raise InvalidInputError(f"clearance_fn must be callable, got {clearance_fn!r}",
-                                name="clearance_fn", value=clearance_fn)  # fmt: skip
+        raise InvalidInputError(
+            f"clearance_fn must be callable, got {clearance_fn!r}",
+            name="clearance_fn",
+            value=clearance_fn,
+        )
     res = positive(resolution, "resolution")
     lip = None if lipschitz is None else positive(lipschitz, "lipschitz")
 
@@ -548,14 +586,18 @@ def edge_min_clearance(
         if clr.shape[0] != points.shape[0]:
             raise InvalidInputError(
                 f"clearance_fn returned {clr.shape[0]} values for {points.shape[0]} points",
-                name="clearance_fn", value=clearance_fn,
-            )  # fmt: skip
+                name="clearance_fn",
+                value=clearance_fn,
+            )
     else:
         clr = np.array([float(clearance_fn(p)) for p in points])
     if not np.all(np.isfinite(clr)):
         bad = int(np.flatnonzero(~np.isfinite(clr))[0])
-        raise InvalidInputError(f"clearance_fn is not finite at {points[bad].tolist()}",
-                                name="clearance_fn", value=clearance_fn)  # fmt: skip
+        raise InvalidInputError(
+            f"clearance_fn is not finite at {points[bad].tolist()}",
+            name="clearance_fn",
+            value=clearance_fn,
+        )
     i = int(np.argmin(clr))
     certified = None
     if lip is not None:

@@ -92,21 +92,30 @@ class BenchConfig:
 
     def __post_init__(self) -> None:
         if not self.walks:
-            raise InvalidInputError("walks must list at least one walk count", name="walks",
-                                    value=self.walks)  # fmt: skip
+            raise InvalidInputError(
+                "walks must list at least one walk count", name="walks", value=self.walks
+            )
         for n in self.walks:
             if isinstance(n, bool) or int(n) != n or n < 1:
-                raise InvalidInputError(f"walk counts must be integers >= 1, got {n!r}",
-                                        name="walks", value=n)  # fmt: skip
+                raise InvalidInputError(
+                    f"walk counts must be integers >= 1, got {n!r}", name="walks", value=n
+                )
         if self.repeats is not None and (int(self.repeats) != self.repeats or self.repeats < 1):
-            raise InvalidInputError(f"repeats must be an integer >= 1, got {self.repeats!r}",
-                                    name="repeats", value=self.repeats)  # fmt: skip
+            raise InvalidInputError(
+                f"repeats must be an integer >= 1, got {self.repeats!r}",
+                name="repeats",
+                value=self.repeats,
+            )
         if isinstance(self.seed, bool) or int(self.seed) != self.seed or self.seed < 0:
-            raise InvalidInputError(f"seed must be an integer >= 0, got {self.seed!r}",
-                                    name="seed", value=self.seed)  # fmt: skip
+            raise InvalidInputError(
+                f"seed must be an integer >= 0, got {self.seed!r}", name="seed", value=self.seed
+            )
         if not self.numpy_limit_s > 0:
-            raise InvalidInputError(f"numpy_limit_s must be > 0, got {self.numpy_limit_s!r}",
-                                    name="numpy_limit_s", value=self.numpy_limit_s)  # fmt: skip
+            raise InvalidInputError(
+                f"numpy_limit_s must be > 0, got {self.numpy_limit_s!r}",
+                name="numpy_limit_s",
+                value=self.numpy_limit_s,
+            )
         object.__setattr__(self, "walks", tuple(sorted({int(n) for n in self.walks})))
 
     def repeats_for(self, n_walks: int) -> int:
@@ -190,9 +199,13 @@ class Skipped:
     reason: str
 
     def to_json(self) -> dict:
-        return {"implementation": self.implementation, "threads": self.threads,
-                "n_walks": self.n_walks, "estimated_seconds": self.estimated_seconds,
-                "reason": self.reason}  # fmt: skip
+        return {
+            "implementation": self.implementation,
+            "threads": self.threads,
+            "n_walks": self.n_walks,
+            "estimated_seconds": self.estimated_seconds,
+            "reason": self.reason,
+        }
 
 
 @dataclass(frozen=True)
@@ -216,8 +229,14 @@ class Target:
     note: str
 
     def to_json(self) -> dict:
-        return {"name": self.name, "description": self.description, "measured": self.measured,
-                "threshold": self.threshold, "met": self.met, "note": self.note}  # fmt: skip
+        return {
+            "name": self.name,
+            "description": self.description,
+            "measured": self.measured,
+            "threshold": self.threshold,
+            "met": self.met,
+            "note": self.note,
+        }
 
 
 @dataclass(frozen=True)
@@ -239,8 +258,10 @@ class BenchResult:
     skipped: list[Skipped]
     targets: list[Target]
     wall_seconds: float
-    timing: str = field(default="best (minimum) of `repeats` runs with time.perf_counter, after "
-                                "one warm-up call per implementation")  # fmt: skip
+    timing: str = field(
+        default="best (minimum) of `repeats` runs with time.perf_counter, after "
+        "one warm-up call per implementation"
+    )
 
     def to_json(self) -> dict:
         """The JSON document: ``{"rows": [...], ...}`` with non-finite floats as null."""
@@ -294,8 +315,14 @@ def _make_problem() -> _Problem:
 
 
 def _run_engine(prob: _Problem, n_walks: int, threads: int, seed: int) -> tuple:
-    settings = WalkSettings(n_walks=n_walks, eps=EPS, max_steps=MAX_STEPS, screening=SCREENING,
-                            seed=seed, n_threads=threads)  # fmt: skip
+    settings = WalkSettings(
+        n_walks=n_walks,
+        eps=EPS,
+        max_steps=MAX_STEPS,
+        screening=SCREENING,
+        seed=seed,
+        n_threads=threads,
+    )
     with warnings.catch_warnings():
         # The far query is a rare-event estimate: small N trips the heavy-tail warning.
         warnings.simplefilter("ignore", WosmanipWarning)
@@ -306,8 +333,16 @@ def _run_engine(prob: _Problem, n_walks: int, threads: int, seed: int) -> tuple:
 def _run_numpy(prob: _Problem, n_walks: int, seed: int) -> tuple:
     # Single thread, also for the numba-batched distance call inside ``domain.clearance``.
     with _numba_threads(1):
-        est = numpy_estimate(prob.env, prob.x0, prob.source, n_walks=n_walks, eps=EPS,
-                             screening=SCREENING, max_steps=MAX_STEPS, seed=seed)  # fmt: skip
+        est = numpy_estimate(
+            prob.env,
+            prob.x0,
+            prob.source,
+            n_walks=n_walks,
+            eps=EPS,
+            screening=SCREENING,
+            max_steps=MAX_STEPS,
+            seed=seed,
+        )
     return tuple(est)
 
 
@@ -322,8 +357,18 @@ def _time_case(fn: Callable[[], tuple], repeats: int) -> tuple[float, tuple]:
 
 def _make_row(impl: str, threads: int, n: int, seconds: float, repeats: int, out: tuple) -> Row:
     value, value_se, grad, grad_se, steps = out
-    return Row(impl, threads, n, seconds, repeats, int(steps), float(value), float(value_se),
-               tuple(float(g) for g in grad), tuple(float(g) for g in grad_se))  # fmt: skip
+    return Row(
+        impl,
+        threads,
+        n,
+        seconds,
+        repeats,
+        int(steps),
+        float(value),
+        float(value_se),
+        tuple(float(g) for g in grad),
+        tuple(float(g) for g in grad_se),
+    )
 
 
 def _machine() -> dict:
@@ -411,8 +456,10 @@ def run_benchmark(
         if last_numpy is not None:
             guess = last_numpy.seconds * n / last_numpy.n_walks
             if guess > config.numpy_limit_s:
-                reason = (f"estimated {guess:.3g} s (from the {last_numpy.n_walks}-walk run) > "
-                          f"{config.numpy_limit_s:g} s")  # fmt: skip
+                reason = (
+                    f"estimated {guess:.3g} s (from the {last_numpy.n_walks}-walk run) > "
+                    f"{config.numpy_limit_s:g} s"
+                )
                 skipped.append(Skipped("numpy", 1, n, guess, reason))
                 continue
         secs, out = _time_case(lambda n=n: _run_numpy(prob, n, config.seed), reps)
@@ -420,9 +467,14 @@ def run_benchmark(
         rows.append(last_numpy)
 
     rows = _with_speedups(rows)
-    return BenchResult(problem=_problem_json(), machine=machine, rows=rows, skipped=skipped,
-                       targets=_targets(rows, all_threads()),
-                       wall_seconds=time.perf_counter() - t_start)  # fmt: skip
+    return BenchResult(
+        problem=_problem_json(),
+        machine=machine,
+        rows=rows,
+        skipped=skipped,
+        targets=_targets(rows, all_threads()),
+        wall_seconds=time.perf_counter() - t_start,
+    )
 
 
 def _with_speedups(rows: list[Row]) -> list[Row]:
@@ -451,8 +503,14 @@ def _targets(rows: list[Row], n_all: int) -> list[Target]:
             note=f"at n_walks={row.n_walks}, the largest N with both",
         )
     else:
-        speed = Target("speedup_vs_numpy", f"engine >= {TARGET_SPEEDUP:g}x numpy", None,
-                       TARGET_SPEEDUP, None, "no numpy case ran")  # fmt: skip
+        speed = Target(
+            "speedup_vs_numpy",
+            f"engine >= {TARGET_SPEEDUP:g}x numpy",
+            None,
+            TARGET_SPEEDUP,
+            None,
+            "no numpy case ran",
+        )
 
     at = TARGET_WALKS_AT if TARGET_WALKS_AT in engine_all else max(engine_all)
     row = engine_all[at]
@@ -485,8 +543,10 @@ def format_report(result: BenchResult) -> str:
         "seconds = best of `rep` runs (perf_counter, after warm-up)",
         "",
     ]
-    header = (f"{'implementation':<14} {'threads':>7} {'n_walks':>9} {'rep':>3} {'seconds':>9} "
-              f"{'walks/s':>9} {'steps/s':>9} {'vs numpy':>9}  value ± se")  # fmt: skip
+    header = (
+        f"{'implementation':<14} {'threads':>7} {'n_walks':>9} {'rep':>3} {'seconds':>9} "
+        f"{'walks/s':>9} {'steps/s':>9} {'vs numpy':>9}  value ± se"
+    )
     lines += [header, "-" * len(header)]
     skipped = {(s.implementation, s.n_walks): s for s in result.skipped}
     for n in sorted({r.n_walks for r in result.rows} | {s.n_walks for s in result.skipped}):

@@ -95,15 +95,19 @@ def numpy_estimate(
     x = as_point(x0, "x0")
     n = x.shape[0]
     if not isinstance(source, PointSource) or source.dim != n:
-        raise InvalidInputError(f"source must be a PointSource of dimension {n}, got {source!r}",
-                                name="source", value=source)  # fmt: skip
+        raise InvalidInputError(
+            f"source must be a PointSource of dimension {n}, got {source!r}",
+            name="source",
+            value=source,
+        )
     z, strength = source.position, source.strength
     rng = np.random.default_rng(seed)
 
     r0 = float(np.asarray(domain.clearance(x[None, :]), dtype=float)[0])
     if not r0 > 0:
-        raise InvalidInputError(f"x0 = {x.tolist()} has clearance {r0:.3g} <= 0", name="x0",
-                                value=x0)  # fmt: skip
+        raise InvalidInputError(
+            f"x0 = {x.tolist()} has clearance {r0:.3g} <= 0", name="x0", value=x0
+        )
 
     acc = np.zeros(n_walks)  # U per walk
     first_dir = np.zeros((n_walks, n))  # v per walk
@@ -125,8 +129,9 @@ def numpy_estimate(
             dist = np.linalg.norm(pos - z, axis=1)
             hit = dist < radius
             if hit.any():
-                acc[walk[hit]] += (strength * weight[hit]
-                                   * kernels.green_ball(dist[hit], radius[hit], n, c))  # fmt: skip
+                acc[walk[hit]] += (
+                    strength * weight[hit] * kernels.green_ball(dist[hit], radius[hit], n, c)
+                )
             weight = weight * kernels.poisson_kernel_mass(radius, n, c)
             pos = pos + radius[:, None] * _uniform_directions(rng, walk.size, n)
             total_steps += walk.size

@@ -90,13 +90,19 @@ class SlabDomain:
     def __init__(self, dim: int, axis: int, lower: float, upper: float) -> None:
         dim = positive_int(dim, "dim", minimum=2)
         if not 0 <= axis < dim:
-            raise InvalidInputError(f"axis must be in [0, {dim}), got {axis}", name="axis",
-                                    value=axis)  # fmt: skip
+            raise InvalidInputError(
+                f"axis must be in [0, {dim}), got {axis}", name="axis", value=axis
+            )
         if not lower < upper:
-            raise InvalidInputError(f"need lower < upper, got {lower} and {upper}", name="upper",
-                                    value=upper)  # fmt: skip
-        for k, v in (("dim", dim), ("axis", int(axis)), ("lower", float(lower)),
-                     ("upper", float(upper))):  # fmt: skip
+            raise InvalidInputError(
+                f"need lower < upper, got {lower} and {upper}", name="upper", value=upper
+            )
+        for k, v in (
+            ("dim", dim),
+            ("axis", int(axis)),
+            ("lower", float(lower)),
+            ("upper", float(upper)),
+        ):
             object.__setattr__(self, k, v)
         data = np.array([axis, lower, upper], dtype=float)
         object.__setattr__(self, "compiled", CompiledDistance(_slab_distance, data))

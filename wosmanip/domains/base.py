@@ -50,7 +50,10 @@ class CompiledDistance:
         if DISTANCE_SIGNATURE.args not in getattr(self.fn, "signatures", []):
             raise InvalidInputError(
                 "CompiledDistance.fn must be compiled with wosmanip.domains.distance_function "
-                f"(signature {DISTANCE_SIGNATURE}), got {self.fn!r}", name="fn", value=self.fn)
+                f"(signature {DISTANCE_SIGNATURE}), got {self.fn!r}",
+                name="fn",
+                value=self.fn,
+            )
         data = np.ascontiguousarray(self.data, dtype=np.float64).reshape(-1)
         object.__setattr__(self, "data", data)
 

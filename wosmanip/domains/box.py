@@ -7,7 +7,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validate import as_point
 from ..errors import InvalidInputError
 
 __all__ = ["Box"]
@@ -36,17 +35,22 @@ class Box:
         lo = np.array(lower, dtype=float).reshape(-1)
         hi = np.array(upper, dtype=float).reshape(-1)
         if lo.shape != hi.shape:
-            raise InvalidInputError(f"lower has shape {lo.shape} but upper has {hi.shape}",
-                                    name="upper", value=upper)  # fmt: skip
+            raise InvalidInputError(
+                f"lower has shape {lo.shape} but upper has {hi.shape}", name="upper", value=upper
+            )
         if np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(lo >= hi):
-            raise InvalidInputError(f"need lower < upper on every axis, got {lo} and {hi}",
-                                    name="lower", value=lower)  # fmt: skip
+            raise InvalidInputError(
+                f"need lower < upper on every axis, got {lo} and {hi}", name="lower", value=lower
+            )
         refl = np.broadcast_to(np.asarray(reflecting, dtype=bool), lo.shape).copy()
         unbounded = ~(np.isfinite(lo) & np.isfinite(hi))
         if np.any(refl & unbounded):
             axes = np.flatnonzero(refl & unbounded).tolist()
-            raise InvalidInputError(f"reflecting axes need finite limits on both sides; axes {axes}"
-                                    " are unbounded", name="reflecting", value=reflecting)  # fmt: skip
+            raise InvalidInputError(
+                f"reflecting axes need finite limits on both sides; axes {axes} are unbounded",
+                name="reflecting",
+                value=reflecting,
+            )
         for arr in (lo, hi, refl):
             arr.flags.writeable = False
         object.__setattr__(self, "lower", lo)

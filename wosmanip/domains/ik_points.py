@@ -107,23 +107,32 @@ def _check_setup(obstacle: ArrayLike, lengths: ArrayLike, lower: ArrayLike, uppe
     lo = as_point(lower, "lower", 2)
     hi = as_point(upper, "upper", 2)
     if np.any(lo >= hi):
-        raise InvalidInputError(f"need lower < upper, got {lo.tolist()} and {hi.tolist()}",
-                                name="lower", value=lower)  # fmt: skip
+        raise InvalidInputError(
+            f"need lower < upper, got {lo.tolist()} and {hi.tolist()}", name="lower", value=lower
+        )
     r = float(np.hypot(*p))
     l1, l2 = float(ls[0]), float(ls[1])
     if r < 1e-9:
-        raise InvalidInputError("obstacle at the base: every configuration is in collision; "
-                                "move it off the origin", name="obstacle",
-                                value=obstacle)  # fmt: skip
+        raise InvalidInputError(
+            "obstacle at the base: every configuration is in collision; move it off the origin",
+            name="obstacle",
+            value=obstacle,
+        )
     if abs(r - l1) < 1e-9:
-        raise InvalidInputError(f"obstacle at distance |p| = l1 = {l1} from the base is degenerate "
-                                "(joint 2 passes through it); move it off that circle",
-                                name="obstacle", value=obstacle)  # fmt: skip
+        raise InvalidInputError(
+            f"obstacle at distance |p| = l1 = {l1} from the base is degenerate "
+            "(joint 2 passes through it); move it off that circle",
+            name="obstacle",
+            value=obstacle,
+        )
     if abs(r - l1) > l2:
-        raise InvalidInputError(f"obstacle at distance {r} [m] is out of reach of link 2 "
-                                f"(reachable: |p| in [{max(l1 - l2, 0.0)}, {l1 + l2}] with l1 = "
-                                f"{l1}, l2 = {l2}); no configuration collides",
-                                name="obstacle", value=obstacle)  # fmt: skip
+        raise InvalidInputError(
+            f"obstacle at distance {r} [m] is out of reach of link 2 "
+            f"(reachable: |p| in [{max(l1 - l2, 0.0)}, {l1 + l2}] with l1 = "
+            f"{l1}, l2 = {l2}); no configuration collides",
+            name="obstacle",
+            value=obstacle,
+        )
     return p, l1, l2, lo, hi
 
 
@@ -207,9 +216,12 @@ def _pieces(obstacle, lengths, lower, upper) -> list[_Piece]:
         for k in range(-kmax, kmax + 1):
             pieces += _clip(_shifted(curve, k), t0, t1, lo, hi)
     if not pieces:
-        raise InvalidInputError(f"no configuration inside the joint box [{lo.tolist()}, "
-                                f"{hi.tolist()}] collides with the obstacle {p.tolist()}",
-                                name="obstacle", value=obstacle)  # fmt: skip
+        raise InvalidInputError(
+            f"no configuration inside the joint box [{lo.tolist()}, "
+            f"{hi.tolist()}] collides with the obstacle {p.tolist()}",
+            name="obstacle",
+            value=obstacle,
+        )
     return pieces
 
 
@@ -218,9 +230,12 @@ def _allocate(lengths: list[float], n: int) -> list[int]:
     least = [1 if L == 0.0 else 2 for L in lengths]
     extra = n - sum(least)
     if extra < 0:
-        raise InvalidInputError(f"n_points = {n} is too few for {len(lengths)} curve pieces "
-                                f"(need at least {sum(least)})", name="n_points",
-                                value=n)  # fmt: skip
+        raise InvalidInputError(
+            f"n_points = {n} is too few for {len(lengths)} curve pieces "
+            f"(need at least {sum(least)})",
+            name="n_points",
+            value=n,
+        )
     total = sum(lengths)
     share = np.array([extra * L / total if total > 0 else 0.0 for L in lengths])
     counts = np.array(least) + np.floor(share).astype(int)
@@ -240,9 +255,14 @@ def _sampled(obstacle, n_points, lengths, lower, upper):
     return [o[0] for o in out], [float(o[1].max()) if o[1].size else 0.0 for o in out]
 
 
-def rr_collision_pieces(obstacle: ArrayLike = (0.0, 1.3), n_points: int = 20000, *,
-                        lengths: ArrayLike = (1.0, 1.0), lower: ArrayLike = RR_LOWER,
-                        upper: ArrayLike = RR_UPPER) -> list[NDArray[np.float64]]:  # fmt: skip
+def rr_collision_pieces(
+    obstacle: ArrayLike = (0.0, 1.3),
+    n_points: int = 20000,
+    *,
+    lengths: ArrayLike = (1.0, 1.0),
+    lower: ArrayLike = RR_LOWER,
+    upper: ArrayLike = RR_UPPER,
+) -> list[NDArray[np.float64]]:
     """The RR collision curve inside the joint box, as equal-arc-length point sets per piece.
 
     Args:
@@ -258,12 +278,18 @@ def rr_collision_pieces(obstacle: ArrayLike = (0.0, 1.3), n_points: int = 20000,
     return _sampled(obstacle, n_points, lengths, lower, upper)[0]
 
 
-def rr_collision_curve(obstacle: ArrayLike = (0.0, 1.3), n_points: int = 20000, *,
-                       lengths: ArrayLike = (1.0, 1.0), lower: ArrayLike = RR_LOWER,
-                       upper: ArrayLike = RR_UPPER) -> NDArray[np.float64]:  # fmt: skip
+def rr_collision_curve(
+    obstacle: ArrayLike = (0.0, 1.3),
+    n_points: int = 20000,
+    *,
+    lengths: ArrayLike = (1.0, 1.0),
+    lower: ArrayLike = RR_LOWER,
+    upper: ArrayLike = RR_UPPER,
+) -> NDArray[np.float64]:
     """``rr_collision_pieces`` stacked into one (n_points, 2) array [rad]."""
-    return np.vstack(rr_collision_pieces(obstacle, n_points, lengths=lengths, lower=lower,
-                                         upper=upper))  # fmt: skip
+    return np.vstack(
+        rr_collision_pieces(obstacle, n_points, lengths=lengths, lower=lower, upper=upper)
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -294,9 +320,16 @@ class IKPointsDomain:
     arc_step: float
     compiled: CompiledDistance = field(repr=False, compare=False)
 
-    def __init__(self, obstacle: ArrayLike = (0.0, 1.3), *, n_points: int = 200,
-                 lengths: ArrayLike = (1.0, 1.0), lower: ArrayLike = RR_LOWER,
-                 upper: ArrayLike = RR_UPPER, conservative: bool = False) -> None:  # fmt: skip
+    def __init__(
+        self,
+        obstacle: ArrayLike = (0.0, 1.3),
+        *,
+        n_points: int = 200,
+        lengths: ArrayLike = (1.0, 1.0),
+        lower: ArrayLike = RR_LOWER,
+        upper: ArrayLike = RR_UPPER,
+        conservative: bool = False,
+    ) -> None:
         """Build the point set.
 
         Args:
@@ -313,12 +346,18 @@ class IKPointsDomain:
         # Every curve point is within half an arc step of a sample. The sub-sampled polyline
         # underestimates each arc by ~(h/64)²κ²/24 relative, far below the 1e-6 added.
         margin = 0.5 * max(steps) * (1 + 1e-6) if conservative else 0.0
-        values = {"obstacle": as_point(obstacle, "obstacle", 2),
-                  "lengths": as_point(lengths, "lengths", 2), "lower": as_point(lower, "lower", 2),
-                  "upper": as_point(upper, "upper", 2), "n_points": n,
-                  "conservative": bool(conservative), "points": pts,
-                  "piece_sizes": tuple(len(pc) for pc in pieces), "margin": margin,
-                  "arc_step": max(steps)}  # fmt: skip
+        values = {
+            "obstacle": as_point(obstacle, "obstacle", 2),
+            "lengths": as_point(lengths, "lengths", 2),
+            "lower": as_point(lower, "lower", 2),
+            "upper": as_point(upper, "upper", 2),
+            "n_points": n,
+            "conservative": bool(conservative),
+            "points": pts,
+            "piece_sizes": tuple(len(pc) for pc in pieces),
+            "margin": margin,
+            "arc_step": max(steps),
+        }
         for key, v in values.items():
             if isinstance(v, np.ndarray):
                 v.flags.writeable = False
@@ -341,22 +380,30 @@ class IKPointsDomain:
 
         chain = planar_chain(robot)
         if robot.dim != 2 or chain is None or len(chain.parents) != 2 or robot.ee_frame is None:
-            raise InvalidInputError(f"robot {robot.name!r} is not a planar RR arm with an "
-                                    "end-effector frame", name="robot",
-                                    value=robot.name)  # fmt: skip
+            raise InvalidInputError(
+                f"robot {robot.name!r} is not a planar RR arm with an end-effector frame",
+                name="robot",
+                value=robot.name,
+            )
         l1 = float(np.linalg.norm(chain.offsets[1, :3]))
         tip = robot.model.frames[robot.frame_id(robot.ee_frame)].placement.translation
         l2 = float(np.linalg.norm(tip))
         obs = scene.obstacles
         if len(obs) != 1 or obs[0].type != "sphere" or obs[0].radius != 0.0:
-            raise InvalidInputError(f"scene {scene.name!r}: the IK-points domain needs exactly one "
-                                    "point obstacle (a sphere of radius 0)", name="scene",
-                                    value=scene.name)  # fmt: skip
+            raise InvalidInputError(
+                f"scene {scene.name!r}: the IK-points domain needs exactly one "
+                "point obstacle (a sphere of radius 0)",
+                name="scene",
+                value=scene.name,
+            )
         x, y, z = obs[0].position
         if abs(z) > 1e-12:
-            raise InvalidInputError(f"scene {scene.name!r}: the point obstacle must lie in the "
-                                    f"arm's plane z = 0, got z = {z}", name="scene",
-                                    value=z)  # fmt: skip
+            raise InvalidInputError(
+                f"scene {scene.name!r}: the point obstacle must lie in the "
+                f"arm's plane z = 0, got z = {z}",
+                name="scene",
+                value=z,
+            )
         return cls((x, y), lengths=(l1, l2), lower=robot.lower, upper=robot.upper, **kwargs)
 
     @property
@@ -375,8 +422,9 @@ class IKPointsDomain:
 
     def collision_curve(self, n_points: int = 20000) -> NDArray[np.float64]:
         """A dense version of the same curve, (n_points, 2) [rad], for checks and plots."""
-        return rr_collision_curve(self.obstacle, n_points, lengths=self.lengths, lower=self.lower,
-                                  upper=self.upper)  # fmt: skip
+        return rr_collision_curve(
+            self.obstacle, n_points, lengths=self.lengths, lower=self.lower, upper=self.upper
+        )
 
     def clearance(self, points: ArrayLike) -> NDArray[np.float64]:
         """Distance to the nearest collision point minus ``margin``; (m, 2) -> (m,) [rad]."""

@@ -205,9 +205,14 @@ def planar_chain(robot: Robot) -> PlanarChain | None:
             return None
         segments.append([*a, *b, float(geom.radius)])
         seg_joint.append(int(g.parentJoint) - 1)
-    return PlanarChain(parents=parents, q_index=q_index, offsets=offsets, signs=signs,
-                       segments=np.array(segments, dtype=float).reshape(-1, 7),
-                       segment_joint=np.array(seg_joint, dtype=np.int64))  # fmt: skip
+    return PlanarChain(
+        parents=parents,
+        q_index=q_index,
+        offsets=offsets,
+        signs=signs,
+        segments=np.array(segments, dtype=float).reshape(-1, 7),
+        segment_joint=np.array(seg_joint, dtype=np.int64),
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -229,8 +234,9 @@ class LipschitzDomain:
     lipschitz: float
     compiled: CompiledDistance | None = field(repr=False)
 
-    def __init__(self, robot: Robot, scene: Scene, *, lipschitz: float | None = None,
-                 fast: bool = True) -> None:  # fmt: skip
+    def __init__(
+        self, robot: Robot, scene: Scene, *, lipschitz: float | None = None, fast: bool = True
+    ) -> None:
         """Build the domain.
 
         Args:
@@ -242,9 +248,12 @@ class LipschitzDomain:
         """
         k = fk_lipschitz_constant(robot) if lipschitz is None else positive(lipschitz, "lipschitz")
         if not k > 0:
-            raise InvalidInputError(f"robot {robot.name!r}: no collision geometry moves with "
-                                    "the planning joints (K = 0)", name="robot",
-                                    value=robot.name)  # fmt: skip
+            raise InvalidInputError(
+                f"robot {robot.name!r}: no collision geometry moves with "
+                "the planning joints (K = 0)",
+                name="robot",
+                value=robot.name,
+            )
         object.__setattr__(self, "robot", robot)
         object.__setattr__(self, "scene", scene)
         object.__setattr__(self, "lipschitz", float(k))
@@ -252,8 +261,7 @@ class LipschitzDomain:
         if fast and all(o.type == "sphere" for o in scene.obstacles):
             chain = planar_chain(robot)
             if chain is not None:
-                compiled = CompiledDistance(_planar_chain_distance,
-                                            chain.pack(scene.spheres(), k))  # fmt: skip
+                compiled = CompiledDistance(_planar_chain_distance, chain.pack(scene.spheres(), k))
         object.__setattr__(self, "compiled", compiled)
 
     @property
@@ -281,7 +289,10 @@ class LipschitzDomain:
             InvalidInputError: if there is no compiled path.
         """
         if self.compiled is None:
-            raise InvalidInputError(f"robot {self.robot.name!r} with scene {self.scene.name!r} has "
-                                    "no fast path (needs a planar chain and sphere obstacles)",
-                                    name="compiled", value=None)  # fmt: skip
+            raise InvalidInputError(
+                f"robot {self.robot.name!r} with scene {self.scene.name!r} has "
+                "no fast path (needs a planar chain and sphere obstacles)",
+                name="compiled",
+                value=None,
+            )
         return batched(self.compiled)(points) * self.lipschitz

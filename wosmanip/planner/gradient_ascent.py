@@ -54,13 +54,17 @@ def _check_configuration(
         raise InvalidInputError(
             f"{name} = {np.round(q, 4).tolist()} is outside the joint limits on axes {axes} "
             f"(limits [{np.round(lo, 4).tolist()}, {np.round(hi, 4).tolist()}])",
-            name=name, value=q,
-        )  # fmt: skip
+            name=name,
+            value=q,
+        )
     d = planning_radius(domain, q, box)
     if not d > 0:
-        raise InvalidInputError(f"{name} = {np.round(q, 4).tolist()} is in collision or on the "
-                                f"boundary (clearance {d:.3g} <= 0)", name=name,
-                                value=q)  # fmt: skip
+        raise InvalidInputError(
+            f"{name} = {np.round(q, 4).tolist()} is in collision or on the "
+            f"boundary (clearance {d:.3g} <= 0)",
+            name=name,
+            value=q,
+        )
     return q, d
 
 
@@ -105,8 +109,11 @@ def plan(
     n = q.shape[0]
     goals = np.asarray(goal.centers, dtype=float)
     if goals.shape[1] != n:
-        raise InvalidInputError(f"goal has dimension {goals.shape[1]}, expected {n} (that of start)",
-                                name="goal", value=goal)  # fmt: skip
+        raise InvalidInputError(
+            f"goal has dimension {goals.shape[1]}, expected {n} (that of start)",
+            name="goal",
+            value=goal,
+        )
     for j, g in enumerate(goals):
         _check_configuration(domain, g, f"goal[{j}]" if len(goals) > 1 else "goal", n, box)
 
@@ -143,16 +150,19 @@ def plan(
                 direction = (goals[j] - q) / dists[j]
                 est = None
             else:
-                est, direction, tries, seconds = _gradient(domain, q, goal, walk, box,
-                                                           n_estimates, planner)  # fmt: skip
+                est, direction, tries, seconds = _gradient(
+                    domain, q, goal, walk, box, n_estimates, planner
+                )
                 n_estimates += tries
                 n_walks += tries * walk.n_walks
                 n_queries += tries * (1 + est.stats.total_steps)
                 t_walks += seconds
                 if direction is None:
                     status = PlanStatus.NO_GRADIENT
-                    reason = (f"gradient estimate zero or non-finite at step {step} after "
-                              f"{tries} draws (q = {np.round(q, 4).tolist()})")  # fmt: skip
+                    reason = (
+                        f"gradient estimate zero or non-finite at step {step} after "
+                        f"{tries} draws (q = {np.round(q, 4).tolist()})"
+                    )
                     break
             s = min(planner.step_max, planner.step_fraction * d)
             q = q + s * direction
@@ -160,7 +170,9 @@ def plan(
             n_queries += 1
             if not d > 0:  # cannot happen for a certified step; guards a wrong distance function
                 status = PlanStatus.NO_GRADIENT
-                reason = f"step {step} left the free space (clearance {d:.3g}): distance not certified"
+                reason = (
+                    f"step {step} left the free space (clearance {d:.3g}): distance not certified"
+                )
                 break
             waypoints.append(q.copy())
             radii.append(d)
@@ -177,8 +189,10 @@ def plan(
             bar.set_postfix(dist=f"{goal_dist[-1]:.3f}", radius=f"{d:.3f}")
             if _stalled(goal_dist, planner.stall_window, planner.stall_tolerance):
                 status = PlanStatus.STALLED
-                reason = (f"distance to the goal did not improve by {planner.stall_tolerance:g} "
-                          f"over {planner.stall_window} steps (best {min(goal_dist):.4f})")  # fmt: skip
+                reason = (
+                    f"distance to the goal did not improve by {planner.stall_tolerance:g} "
+                    f"over {planner.stall_window} steps (best {min(goal_dist):.4f})"
+                )
                 break
         else:
             reason = f"{planner.max_steps} steps without reaching the goal (distance {goal_dist[-1]:.4f})"
@@ -201,12 +215,19 @@ def plan(
         timings={"total_s": total, "walks_s": t_walks, "per_step_s": total / n_steps},
         n_walks=n_walks,
         n_distance_queries=n_queries,
-        settings={"walk": dataclasses.asdict(walk), "planner": dataclasses.asdict(planner),
-                  "goal_model": type(goal).__name__,
-                  "goal_radius": getattr(goal, "radius", None),
-                  "box": None if box is None else {"lower": box.lower.tolist(),
-                                                    "upper": box.upper.tolist(),
-                                                    "reflecting": box.reflecting.tolist()}},  # fmt: skip
+        settings={
+            "walk": dataclasses.asdict(walk),
+            "planner": dataclasses.asdict(planner),
+            "goal_model": type(goal).__name__,
+            "goal_radius": getattr(goal, "radius", None),
+            "box": None
+            if box is None
+            else {
+                "lower": box.lower.tolist(),
+                "upper": box.upper.tolist(),
+                "reflecting": box.reflecting.tolist(),
+            },
+        },
         metadata=dict(metadata or {}),
     )
 

@@ -144,8 +144,9 @@ class PlanResult:
                 metadata=dict(data.get("metadata", {})),
             )
         except (KeyError, TypeError, ValueError) as exc:
-            raise InvalidInputError(f"not a wosmanip path: {exc.__class__.__name__}: {exc}",
-                                    name="path", value=None) from exc  # fmt: skip
+            raise InvalidInputError(
+                f"not a wosmanip path: {exc.__class__.__name__}: {exc}", name="path", value=None
+            ) from exc
 
     @classmethod
     def from_json(cls, path: str | Path) -> PlanResult:
@@ -154,14 +155,17 @@ class PlanResult:
         try:
             data = json.loads(path.read_text())
         except OSError as exc:
-            raise InvalidInputError(f"cannot read {path}: {exc.strerror}", name="path",
-                                    value=str(path)) from exc  # fmt: skip
+            raise InvalidInputError(
+                f"cannot read {path}: {exc.strerror}", name="path", value=str(path)
+            ) from exc
         except json.JSONDecodeError as exc:
-            raise InvalidInputError(f"{path} is not valid JSON: {exc}", name="path",
-                                    value=str(path)) from exc  # fmt: skip
+            raise InvalidInputError(
+                f"{path} is not valid JSON: {exc}", name="path", value=str(path)
+            ) from exc
         if not isinstance(data, dict):
-            raise InvalidInputError(f"{path} does not hold a JSON object", name="path",
-                                    value=str(path))  # fmt: skip
+            raise InvalidInputError(
+                f"{path} does not hold a JSON object", name="path", value=str(path)
+            )
         try:
             return cls.from_dict(data)
         except InvalidInputError as exc:

@@ -41,8 +41,11 @@ class PlannerSettings:
     def __post_init__(self) -> None:
         positive(self.step_max, "step_max")
         if not 0.0 < self.step_fraction < 1.0:
-            raise InvalidInputError(f"step_fraction must lie in (0, 1), got {self.step_fraction!r}",
-                                    name="step_fraction", value=self.step_fraction)  # fmt: skip
+            raise InvalidInputError(
+                f"step_fraction must lie in (0, 1), got {self.step_fraction!r}",
+                name="step_fraction",
+                value=self.step_fraction,
+            )
         positive_int(self.max_steps, "max_steps")
         positive(self.time_budget, "time_budget", allow_inf=True)
         positive_int(self.stall_window, "stall_window")

@@ -67,8 +67,9 @@ def task_distance(robot: Robot, scene: Scene, q: ArrayLike) -> float:
     """
     arr = np.asarray(q, dtype=float)
     if arr.shape != (robot.dim,):
-        raise InvalidInputError(f"q must have shape ({robot.dim},), got {arr.shape}", name="q",
-                                value=q)  # fmt: skip
+        raise InvalidInputError(
+            f"q must have shape ({robot.dim},), got {arr.shape}", name="q", value=q
+        )
     return _Pairs(robot, scene).distance(arr)
 
 
@@ -85,8 +86,9 @@ def closest_pair(robot: Robot, scene: Scene, q: ArrayLike) -> tuple[float, str, 
     """
     arr = np.asarray(q, dtype=float)
     if arr.shape != (robot.dim,):
-        raise InvalidInputError(f"q must have shape ({robot.dim},), got {arr.shape}", name="q",
-                                value=q)  # fmt: skip
+        raise InvalidInputError(
+            f"q must have shape ({robot.dim},), got {arr.shape}", name="q", value=q
+        )
     pairs = _Pairs(robot, scene)
     d, i, j = pairs.closest(arr)
     if i < 0:
@@ -107,7 +109,8 @@ def task_distances(robot: Robot, scene: Scene, q: ArrayLike) -> NDArray[np.float
     """
     arr = np.atleast_2d(np.asarray(q, dtype=float))
     if arr.ndim != 2 or arr.shape[1] != robot.dim:
-        raise InvalidInputError(f"q must have shape (m, {robot.dim}), got {np.shape(q)}", name="q",
-                                value=q)  # fmt: skip
+        raise InvalidInputError(
+            f"q must have shape (m, {robot.dim}), got {np.shape(q)}", name="q", value=q
+        )
     pairs = _Pairs(robot, scene)
     return np.array([pairs.distance(row) for row in arr], dtype=float)

@@ -34,8 +34,13 @@ from .model import Robot
 #: Vertices per geometry used by ``sampled_jacobian_norm`` (meshes are subsampled to this).
 _MAX_VERTICES = 64
 
-__all__ = ["HULLS", "fk_lipschitz_constant", "geometry_hull", "joint_lipschitz_radii",
-           "sampled_jacobian_norm"]  # fmt: skip
+__all__ = [
+    "HULLS",
+    "fk_lipschitz_constant",
+    "geometry_hull",
+    "joint_lipschitz_radii",
+    "sampled_jacobian_norm",
+]
 
 
 def _hull_sphere(g: coal.Sphere) -> tuple[NDArray[np.float64], float]:
@@ -62,8 +67,9 @@ def _hull_mesh(g) -> tuple[NDArray[np.float64], float]:
 def _hull_aabb(g) -> tuple[NDArray[np.float64], float]:
     g.computeLocalAABB()
     lo, hi = np.asarray(g.aabb_local.min_), np.asarray(g.aabb_local.max_)
-    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                     for z in (lo[2], hi[2])]), 0.0  # fmt: skip
+    return np.array(
+        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+    ), 0.0
 
 
 #: Coal geometry class -> (vertices (k, 3) in the geometry frame [m], inflation radius [m]) such
@@ -136,8 +142,7 @@ def joint_lipschitz_radii(robot: Robot) -> NDArray[np.float64]:
     model = robot.model
     axes = _joint_axes(robot)
     planning = set(robot.joint_ids)
-    hulls = [(int(g.parentJoint), *geometry_hull(g))
-             for g in robot.collision_model.geometryObjects]  # fmt: skip
+    hulls = [(int(g.parentJoint), *geometry_hull(g)) for g in robot.collision_model.geometryObjects]
 
     def travel(jid: int) -> float:
         # How far joint jid moves its child frame's origin over the allowed values.
@@ -147,12 +152,16 @@ def joint_lipschitz_radii(robot: Robot) -> NDArray[np.float64]:
         if kind == "prismatic":
             iq = model.idx_qs[jid]
             if jid in planning:
-                return float(max(abs(model.lowerPositionLimit[iq]),
-                                 abs(model.upperPositionLimit[iq])))  # fmt: skip
+                return float(
+                    max(abs(model.lowerPositionLimit[iq]), abs(model.upperPositionLimit[iq]))
+                )
             return float(abs(robot.q_neutral[iq]))
-        raise InvalidInputError(f"joint {model.names[jid]!r} ({model.joints[jid].shortname()}) "
-                                "is neither revolute nor prismatic; no Lipschitz bound for it",
-                                name="robot", value=model.names[jid])  # fmt: skip
+        raise InvalidInputError(
+            f"joint {model.names[jid]!r} ({model.joints[jid].shortname()}) "
+            "is neither revolute nor prismatic; no Lipschitz bound for it",
+            name="robot",
+            value=model.names[jid],
+        )
 
     radii = np.zeros(robot.dim)
     for col, jid in enumerate(robot.joint_ids):
@@ -197,8 +206,9 @@ def fk_lipschitz_constant(robot: Robot) -> float:
     return float(np.linalg.norm(joint_lipschitz_radii(robot)))
 
 
-def sampled_jacobian_norm(robot: Robot, n_configurations: int = 200, points_per_geometry: int = 8,
-                          seed: int = 0) -> float:  # fmt: skip
+def sampled_jacobian_norm(
+    robot: Robot, n_configurations: int = 200, points_per_geometry: int = 8, seed: int = 0
+) -> float:
     """Largest point-Jacobian singular value found by sampling (an empirical check of K).
 
     Samples configurations uniformly in the joint box and, on each collision geometry, its hull

@@ -25,8 +25,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError, WosmanipError
 
-__all__ = ["ROBOTS_DIR", "Robot", "RobotSpec", "available_robots", "example_robot_data_dir",
-           "load_robot"]  # fmt: skip
+__all__ = [
+    "ROBOTS_DIR",
+    "Robot",
+    "RobotSpec",
+    "available_robots",
+    "example_robot_data_dir",
+    "load_robot",
+]
 
 #: The repository's robot files (URDF, scenes).
 ROBOTS_DIR = Path(__file__).resolve().parents[2] / "robots"
@@ -54,9 +60,11 @@ def example_robot_data_dir() -> Path:
     for c in candidates:
         if c.is_dir():
             return c
-    raise WosmanipError("example-robot-data is not installed (no "
-                        f"'{_ERD_SUBDIR.as_posix()}' under site-packages); install it with "
-                        "`pip install example-robot-data`")  # fmt: skip
+    raise WosmanipError(
+        "example-robot-data is not installed (no "
+        f"'{_ERD_SUBDIR.as_posix()}' under site-packages); install it with "
+        "`pip install example-robot-data`"
+    )
 
 
 @dataclass(frozen=True)
@@ -153,10 +161,12 @@ class Robot:
 
     def __post_init__(self) -> None:
         ids = [self.model.getJointId(n) for n in self.planning_joints]
-        object.__setattr__(self, "_q_index", np.array([self.model.idx_qs[i] for i in ids],
-                                                      dtype=np.intp))  # fmt: skip
-        object.__setattr__(self, "_v_index", np.array([self.model.idx_vs[i] for i in ids],
-                                                      dtype=np.intp))  # fmt: skip
+        object.__setattr__(
+            self, "_q_index", np.array([self.model.idx_qs[i] for i in ids], dtype=np.intp)
+        )
+        object.__setattr__(
+            self, "_v_index", np.array([self.model.idx_vs[i] for i in ids], dtype=np.intp)
+        )
         object.__setattr__(self, "_data", self.model.createData())
         object.__setattr__(self, "_geom_data", pin.GeometryData(self.collision_model))
         for arr in (self.lower, self.upper, self.q_neutral):
@@ -201,9 +211,13 @@ class Robot:
         """
         arr = np.asarray(q, dtype=float)
         if arr.ndim not in (1, 2) or arr.shape[-1] != self.dim:
-            raise InvalidInputError(f"q must have shape ({self.dim},) or (m, {self.dim}) for robot "
-                                    f"{self.name!r} (planning joints {list(self.planning_joints)})"
-                                    f", got shape {arr.shape}", name="q", value=q)  # fmt: skip
+            raise InvalidInputError(
+                f"q must have shape ({self.dim},) or (m, {self.dim}) for robot "
+                f"{self.name!r} (planning joints {list(self.planning_joints)})"
+                f", got shape {arr.shape}",
+                name="q",
+                value=q,
+            )
         full = np.broadcast_to(self.q_neutral, (*arr.shape[:-1], self.model.nq)).copy()
         full[..., self._q_index] = arr
         return full
@@ -219,8 +233,11 @@ class Robot:
         """
         qf = self.configuration(q)
         if qf.ndim != 1:
-            raise InvalidInputError(f"forward takes one configuration of shape ({self.dim},), got "
-                                    f"shape {np.shape(q)}", name="q", value=q)  # fmt: skip
+            raise InvalidInputError(
+                f"forward takes one configuration of shape ({self.dim},), got shape {np.shape(q)}",
+                name="q",
+                value=q,
+            )
         pin.forwardKinematics(self.model, self._data, qf)
         pin.updateFramePlacements(self.model, self._data)
         return self._data
@@ -229,8 +246,11 @@ class Robot:
         """Id of a named frame; raises InvalidInputError listing the frames if unknown."""
         if not self.model.existFrame(frame):
             names = [f.name for f in self.model.frames]
-            raise InvalidInputError(f"robot {self.name!r} has no frame {frame!r}; frames are "
-                                    f"{names}", name="frame", value=frame)  # fmt: skip
+            raise InvalidInputError(
+                f"robot {self.name!r} has no frame {frame!r}; frames are {names}",
+                name="frame",
+                value=frame,
+            )
         return int(self.model.getFrameId(frame))
 
     def fk_frames(self, q: ArrayLike, frames: Sequence[str]) -> NDArray[np.float64]:
@@ -289,8 +309,9 @@ class Robot:
             placement of ``collision_model.geometryObjects[i]``.
         """
         qf = self.configuration(q)
-        pin.updateGeometryPlacements(self.model, self._data, self.collision_model,
-                                     self._geom_data, qf)  # fmt: skip
+        pin.updateGeometryPlacements(
+            self.model, self._data, self.collision_model, self._geom_data, qf
+        )
         return self._geom_data
 
     def point_jacobian(self, q: ArrayLike, joint_id: int, point: ArrayLike) -> NDArray[np.float64]:
@@ -327,54 +348,74 @@ def _resolve(name_or_path: str | Path) -> tuple[str, Path, RobotSpec | None]:
     path = Path(name_or_path)
     if path.suffix.lower() == ".urdf":
         if not path.is_file():
-            raise InvalidInputError(f"URDF file {str(path)!r} does not exist", name="name_or_path",
-                                    value=str(path))  # fmt: skip
+            raise InvalidInputError(
+                f"URDF file {str(path)!r} does not exist", name="name_or_path", value=str(path)
+            )
         return path.stem, path, None
-    raise InvalidInputError(f"unknown robot {key!r}; available robots are {available_robots()}, "
-                            "or give a path to a .urdf file", name="name_or_path",
-                            value=name_or_path)  # fmt: skip
+    raise InvalidInputError(
+        f"unknown robot {key!r}; available robots are {available_robots()}, "
+        "or give a path to a .urdf file",
+        name="name_or_path",
+        value=name_or_path,
+    )
 
 
 def _build(urdf: Path, package_dirs: Sequence[Path], visual: bool):
     types = [pin.GeometryType.COLLISION] + ([pin.GeometryType.VISUAL] if visual else [])
     try:
-        out = pin.buildModelsFromUrdf(str(urdf), package_dirs=[str(p) for p in package_dirs],
-                                      geometry_types=types)  # fmt: skip
+        out = pin.buildModelsFromUrdf(
+            str(urdf), package_dirs=[str(p) for p in package_dirs], geometry_types=types
+        )
     except (ValueError, RuntimeError, OSError) as exc:
-        raise InvalidInputError(f"cannot load URDF {str(urdf)!r}: {exc}", name="urdf",
-                                value=str(urdf)) from exc  # fmt: skip
+        raise InvalidInputError(
+            f"cannot load URDF {str(urdf)!r}: {exc}", name="urdf", value=str(urdf)
+        ) from exc
     model, collision = out[0], out[1]
     return model, collision, (out[2] if visual else None)
 
 
-def _locked_values(model: pin.Model, locked: Mapping[str, float] | Sequence[str],
-                   q0: NDArray[np.float64]) -> dict[str, float]:  # fmt: skip
+def _locked_values(
+    model: pin.Model, locked: Mapping[str, float] | Sequence[str], q0: NDArray[np.float64]
+) -> dict[str, float]:
     names = list(model.names)[1:]
     items = locked.items() if isinstance(locked, Mapping) else ((n, None) for n in locked)
     out: dict[str, float] = {}
     for jname, value in items:
         if not model.existJointName(jname):
-            raise InvalidInputError(f"locked joint {jname!r} is not a joint of the model; joints "
-                                    f"are {names}", name="locked", value=jname)  # fmt: skip
+            raise InvalidInputError(
+                f"locked joint {jname!r} is not a joint of the model; joints are {names}",
+                name="locked",
+                value=jname,
+            )
         jid = model.getJointId(jname)
         if model.nqs[jid] != 1:
-            raise InvalidInputError(f"locked joint {jname!r} has {model.nqs[jid]} configuration "
-                                    "variables; only 1-DoF joints can be locked by value",
-                                    name="locked", value=jname)  # fmt: skip
+            raise InvalidInputError(
+                f"locked joint {jname!r} has {model.nqs[jid]} configuration "
+                "variables; only 1-DoF joints can be locked by value",
+                name="locked",
+                value=jname,
+            )
         iq = model.idx_qs[jid]
         v = float(q0[iq] if value is None else value)
         lo, hi = model.lowerPositionLimit[iq], model.upperPositionLimit[iq]
         if not lo <= v <= hi:
-            raise InvalidInputError(f"locked joint {jname!r}: value {v} is outside its limits "
-                                    f"[{lo}, {hi}]", name="locked", value=value)  # fmt: skip
+            raise InvalidInputError(
+                f"locked joint {jname!r}: value {v} is outside its limits [{lo}, {hi}]",
+                name="locked",
+                value=value,
+            )
         out[jname] = v
     return out
 
 
-def load_robot(name_or_path: str | Path, *, package_dirs: Sequence[str | Path] | None = None,
-               srdf: str | Path | bool | None = None,
-               locked: Mapping[str, float] | Sequence[str] | None = None,
-               visual: bool = False) -> Robot:  # fmt: skip
+def load_robot(
+    name_or_path: str | Path,
+    *,
+    package_dirs: Sequence[str | Path] | None = None,
+    srdf: str | Path | bool | None = None,
+    locked: Mapping[str, float] | Sequence[str] | None = None,
+    visual: bool = False,
+) -> Robot:
     """Load a robot by name ("rr", "panda", "xarm7") or from a URDF file.
 
     Args:
@@ -401,22 +442,25 @@ def load_robot(name_or_path: str | Path, *, package_dirs: Sequence[str | Path] |
     srdf_path: Path | None = None
     if srdf is True:
         if spec is None or spec.srdf is None:
-            raise InvalidInputError(f"robot {name!r} has no registered SRDF; pass a path",
-                                    name="srdf", value=srdf)  # fmt: skip
+            raise InvalidInputError(
+                f"robot {name!r} has no registered SRDF; pass a path", name="srdf", value=srdf
+            )
         srdf_path = spec.base() / spec.srdf
     elif srdf not in (None, False):
         srdf_path = Path(srdf)  # type: ignore[arg-type]
     if srdf_path is not None:
         if not srdf_path.is_file():
-            raise InvalidInputError(f"SRDF file {str(srdf_path)!r} does not exist", name="srdf",
-                                    value=str(srdf_path))  # fmt: skip
+            raise InvalidInputError(
+                f"SRDF file {str(srdf_path)!r} does not exist", name="srdf", value=str(srdf_path)
+            )
         collision.addAllCollisionPairs()
         pin.removeCollisionPairs(model, collision, str(srdf_path))
 
     # Neutral: Pinocchio's neutral clipped into the limits (Panda's joint 4 has 0 outside them).
     q0 = np.clip(pin.neutral(model), model.lowerPositionLimit, model.upperPositionLimit)
-    lock = _locked_values(model, (spec.locked if spec is not None else {}) if locked is None
-                          else locked, q0)  # fmt: skip
+    lock = _locked_values(
+        model, (spec.locked if spec is not None else {}) if locked is None else locked, q0
+    )
     for jname, v in lock.items():
         q0[model.idx_qs[model.getJointId(jname)]] = v
 
@@ -426,16 +470,29 @@ def load_robot(name_or_path: str | Path, *, package_dirs: Sequence[str | Path] |
         if jname in lock:
             continue
         if model.nqs[jid] != 1 or model.nvs[jid] != 1:
-            raise InvalidInputError(f"joint {jname!r} ({model.joints[jid].shortname()}) has "
-                                    f"nq={model.nqs[jid]}; planning joints must have one "
-                                    "configuration variable, lock it with locked=",
-                                    name="locked", value=locked)  # fmt: skip
+            raise InvalidInputError(
+                f"joint {jname!r} ({model.joints[jid].shortname()}) has "
+                f"nq={model.nqs[jid]}; planning joints must have one "
+                "configuration variable, lock it with locked=",
+                name="locked",
+                value=locked,
+            )
         planning.append(jname)
     iq = np.array([model.idx_qs[model.getJointId(n)] for n in planning], dtype=np.intp)
     lower = np.array(model.lowerPositionLimit[iq], dtype=float)
     upper = np.array(model.upperPositionLimit[iq], dtype=float)
     ee = spec.ee_frame if spec is not None else None
-    return Robot(name=name, model=model, collision_model=collision, visual_model=visual_model,
-                 urdf_path=urdf, srdf_path=srdf_path, planning_joints=tuple(planning),
-                 lower=lower, upper=upper, q_neutral=q0, locked=dict(lock),
-                 ee_frame=ee)  # fmt: skip
+    return Robot(
+        name=name,
+        model=model,
+        collision_model=collision,
+        visual_model=visual_model,
+        urdf_path=urdf,
+        srdf_path=srdf_path,
+        planning_joints=tuple(planning),
+        lower=lower,
+        upper=upper,
+        q_neutral=q0,
+        locked=dict(lock),
+        ee_frame=ee,
+    )

@@ -38,21 +38,43 @@ from .scene import read_yaml
 
 __all__ = ["MotionRequest", "load_motion_request", "motion_request_from_dict"]
 
-_REQUEST_FIELDS = ("workspace_parameters", "start_state", "goal_constraints", "path_constraints",
-                   "trajectory_constraints", "reference_trajectories", "pipeline_id",
-                   "planner_id", "group_name", "num_planning_attempts", "allowed_planning_time",
-                   "max_velocity_scaling_factor", "max_acceleration_scaling_factor",
-                   "cartesian_speed_limited_link", "max_cartesian_speed",
-                   "cartesian_speed_end_effector_link")  # fmt: skip
+_REQUEST_FIELDS = (
+    "workspace_parameters",
+    "start_state",
+    "goal_constraints",
+    "path_constraints",
+    "trajectory_constraints",
+    "reference_trajectories",
+    "pipeline_id",
+    "planner_id",
+    "group_name",
+    "num_planning_attempts",
+    "allowed_planning_time",
+    "max_velocity_scaling_factor",
+    "max_acceleration_scaling_factor",
+    "cartesian_speed_limited_link",
+    "max_cartesian_speed",
+    "cartesian_speed_end_effector_link",
+)
 _WRAPPERS = ("motion_plan_request", "request")
 _STATE_FIELDS = ("joint_state", "multi_dof_joint_state", "attached_collision_objects", "is_diff")
 _JOINT_STATE_FIELDS = ("header", "name", "position", "velocity", "effort")
-_CONSTRAINTS_FIELDS = ("name", "joint_constraints", "position_constraints",
-                       "orientation_constraints", "visibility_constraints")  # fmt: skip
+_CONSTRAINTS_FIELDS = (
+    "name",
+    "joint_constraints",
+    "position_constraints",
+    "orientation_constraints",
+    "visibility_constraints",
+)
 _Vector = NDArray[np.float64]
 _Tolerance = tuple[float | None, float | None]
-_JOINT_CONSTRAINT_FIELDS = ("joint_name", "position", "tolerance_above", "tolerance_below",
-                            "weight")  # fmt: skip
+_JOINT_CONSTRAINT_FIELDS = (
+    "joint_name",
+    "position",
+    "tolerance_above",
+    "tolerance_below",
+    "weight",
+)
 
 
 @dataclass(frozen=True)
@@ -82,14 +104,17 @@ class MotionRequest:
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", MappingProxyType(dict(self.start)))
         object.__setattr__(self, "goals", tuple(MappingProxyType(dict(g)) for g in self.goals))
-        object.__setattr__(self, "tolerances",
-                           tuple(MappingProxyType(dict(t)) for t in self.tolerances))  # fmt: skip
+        object.__setattr__(
+            self, "tolerances", tuple(MappingProxyType(dict(t)) for t in self.tolerances)
+        )
         if not self.goals:
-            raise InvalidInputError("a motion request needs at least one goal", name="goals",
-                                    value=self.goals)  # fmt: skip
+            raise InvalidInputError(
+                "a motion request needs at least one goal", name="goals", value=self.goals
+            )
 
-    def to_vectors(self, joint_names: Iterable[str], *,
-                   ignore: Iterable[str] = ()) -> tuple[_Vector, _Vector]:  # fmt: skip
+    def to_vectors(
+        self, joint_names: Iterable[str], *, ignore: Iterable[str] = ()
+    ) -> tuple[_Vector, _Vector]:
         """Start and goals as vectors over a robot's planning joints, in their order.
 
         Args:
@@ -107,24 +132,34 @@ class MotionRequest:
         """
         names = tuple(joint_names)
         if len(set(names)) != len(names) or not names:
-            raise InvalidInputError(f"joint_names must be nonempty and unique, got {list(names)}",
-                                    name="joint_names", value=names)  # fmt: skip
+            raise InvalidInputError(
+                f"joint_names must be nonempty and unique, got {list(names)}",
+                name="joint_names",
+                value=names,
+            )
         known = set(names) | set(ignore)
         where = f"{self.source}: " if self.source is not None else ""
-        parts = [("start_state", self.start)] + [(f"goal_constraints[{i}]", g)
-                                                 for i, g in enumerate(self.goals)]  # fmt: skip
+        parts = [("start_state", self.start)] + [
+            (f"goal_constraints[{i}]", g) for i, g in enumerate(self.goals)
+        ]
         for label, values in parts:
             unknown = [j for j in values if j not in known]
             if unknown:
-                raise InvalidInputError(f"{where}{label}: joint(s) {unknown} are not planning "
-                                        f"joints of the robot; its planning joints are "
-                                        f"{list(names)}", name="joint_names",
-                                        value=unknown)  # fmt: skip
+                raise InvalidInputError(
+                    f"{where}{label}: joint(s) {unknown} are not planning "
+                    f"joints of the robot; its planning joints are "
+                    f"{list(names)}",
+                    name="joint_names",
+                    value=unknown,
+                )
             missing = [j for j in names if j not in values]
             if missing:
-                raise InvalidInputError(f"{where}{label}: missing planning joint(s) {missing}; the "
-                                        f"robot's planning joints are {list(names)}",
-                                        name="joint_names", value=missing)  # fmt: skip
+                raise InvalidInputError(
+                    f"{where}{label}: missing planning joint(s) {missing}; the "
+                    f"robot's planning joints are {list(names)}",
+                    name="joint_names",
+                    value=missing,
+                )
         start = np.array([self.start[j] for j in names], dtype=float)
         goals = np.array([[g[j] for j in names] for g in self.goals], dtype=float)
         return start, goals.reshape(len(self.goals), len(names))
@@ -155,41 +190,54 @@ def motion_request_from_dict(doc: Any, source: str | Path = "<motion request>") 
                 doc, src = doc[key], f"{src}: {key}"
                 break
     if not isinstance(doc, Mapping):
-        raise InvalidInputError(f"{src}: a motion request must be a mapping "
-                                "(moveit_msgs/MotionPlanRequest)", name="request",
-                                value=doc)  # fmt: skip
+        raise InvalidInputError(
+            f"{src}: a motion request must be a mapping (moveit_msgs/MotionPlanRequest)",
+            name="request",
+            value=doc,
+        )
     _check_fields(doc, _REQUEST_FIELDS, src)
     for key in ("path_constraints", "trajectory_constraints"):
         if not _is_empty(doc.get(key)):
-            raise InvalidInputError(f"{src}: field {key!r}: {key} are not supported (only a start "
-                                    "state and joint-space goals are)", name=key,
-                                    value=None)  # fmt: skip
+            raise InvalidInputError(
+                f"{src}: field {key!r}: {key} are not supported (only a start "
+                "state and joint-space goals are)",
+                name=key,
+                value=None,
+            )
     start = _start_state(doc.get("start_state"), f"{src}: start_state")
     goals_doc = doc.get("goal_constraints")
     if not isinstance(goals_doc, list) or not goals_doc:
-        raise InvalidInputError(f"{src}: field 'goal_constraints' must be a nonempty list of "
-                                f"Constraints with joint_constraints, got {goals_doc!r}",
-                                name="goal_constraints", value=goals_doc)  # fmt: skip
+        raise InvalidInputError(
+            f"{src}: field 'goal_constraints' must be a nonempty list of "
+            f"Constraints with joint_constraints, got {goals_doc!r}",
+            name="goal_constraints",
+            value=goals_doc,
+        )
     goals, tolerances = [], []
     for i, entry in enumerate(goals_doc):
         goal, tol = _goal(entry, f"{src}: goal_constraints[{i}]")
         goals.append(goal)
         tolerances.append(tol)
     return MotionRequest(
-        start=start, goals=tuple(goals), tolerances=tuple(tolerances),
-        group_name=_string(doc, "group_name", src), planner_id=_string(doc, "planner_id", src),
+        start=start,
+        goals=tuple(goals),
+        tolerances=tuple(tolerances),
+        group_name=_string(doc, "group_name", src),
+        planner_id=_string(doc, "planner_id", src),
         allowed_planning_time=_time(doc, src),
         source=Path(source) if isinstance(source, Path) else None,
-    )  # fmt: skip
+    )
 
 
 # ------------------------------------------------------------------------------------ helpers
 def _check_fields(doc: Mapping[str, Any], allowed: tuple[str, ...], where: str) -> None:
     unknown = sorted(str(k) for k in doc if k not in allowed)
     if unknown:
-        raise InvalidInputError(f"{where}: unknown field(s) {unknown}; allowed fields are "
-                                f"{list(allowed)}", name=unknown[0],
-                                value=doc[unknown[0]])  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: unknown field(s) {unknown}; allowed fields are {list(allowed)}",
+            name=unknown[0],
+            value=doc[unknown[0]],
+        )
 
 
 def _is_empty(value: Any) -> bool:
@@ -207,8 +255,9 @@ def _number(value: Any, where: str, field: str, *, minimum: float | None = None)
         v = float("nan")
     if isinstance(value, bool) or not np.isfinite(v) or (minimum is not None and v < minimum):
         need = "a finite number" + (f" >= {minimum}" if minimum is not None else "")
-        raise InvalidInputError(f"{where}: field {field!r} must be {need}, got {value!r}",
-                                name=field, value=value)  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: field {field!r} must be {need}, got {value!r}", name=field, value=value
+        )
     return v
 
 
@@ -217,8 +266,9 @@ def _string(doc: Mapping[str, Any], key: str, where: str) -> str | None:
     if value is None or value == "":
         return None
     if not isinstance(value, str):
-        raise InvalidInputError(f"{where}: field {key!r} must be a string, got {value!r}",
-                                name=key, value=value)  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: field {key!r} must be a string, got {value!r}", name=key, value=value
+        )
     return value
 
 
@@ -232,74 +282,111 @@ def _start_state(state: Any, where: str) -> dict[str, float]:
     if state is None:
         return {}
     if not isinstance(state, Mapping):
-        raise InvalidInputError(f"{where} must be a mapping (moveit_msgs/RobotState), got "
-                                f"{state!r}", name="start_state", value=state)  # fmt: skip
+        raise InvalidInputError(
+            f"{where} must be a mapping (moveit_msgs/RobotState), got {state!r}",
+            name="start_state",
+            value=state,
+        )
     _check_fields(state, _STATE_FIELDS, where)
     for key in ("multi_dof_joint_state", "attached_collision_objects"):
         if not _is_empty(state.get(key)):
-            raise InvalidInputError(f"{where}: field {key!r} is not supported (only joint_state "
-                                    "is)", name=key, value=None)  # fmt: skip
+            raise InvalidInputError(
+                f"{where}: field {key!r} is not supported (only joint_state is)",
+                name=key,
+                value=None,
+            )
     js = state.get("joint_state")
     if js is None:
         return {}
     where = f"{where}.joint_state"
     if not isinstance(js, Mapping):
-        raise InvalidInputError(f"{where} must be a mapping with 'name' and 'position', got "
-                                f"{js!r}", name="joint_state", value=js)  # fmt: skip
+        raise InvalidInputError(
+            f"{where} must be a mapping with 'name' and 'position', got {js!r}",
+            name="joint_state",
+            value=js,
+        )
     _check_fields(js, _JOINT_STATE_FIELDS, where)
     names = js.get("name") or []
     positions = js.get("position") or []
     if not isinstance(names, list) or not all(isinstance(n, str) and n for n in names):
-        raise InvalidInputError(f"{where}: field 'name' must be a list of joint names, got "
-                                f"{names!r}", name="name", value=names)  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: field 'name' must be a list of joint names, got {names!r}",
+            name="name",
+            value=names,
+        )
     if not isinstance(positions, list) or len(positions) != len(names):
-        raise InvalidInputError(f"{where}: field 'position' must be a list of {len(names)} numbers "
-                                f"(one per name), got {positions!r}", name="position",
-                                value=positions)  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: field 'position' must be a list of {len(names)} numbers "
+            f"(one per name), got {positions!r}",
+            name="position",
+            value=positions,
+        )
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
-        raise InvalidInputError(f"{where}: field 'name' repeats joint(s) {dup}", name="name",
-                                value=dup)  # fmt: skip
-    return {n: _number(p, where, f"position[{i}]") for i, (n, p) in
-            enumerate(zip(names, positions, strict=True))}  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: field 'name' repeats joint(s) {dup}", name="name", value=dup
+        )
+    return {
+        n: _number(p, where, f"position[{i}]")
+        for i, (n, p) in enumerate(zip(names, positions, strict=True))
+    }
 
 
 def _goal(entry: Any, where: str) -> tuple[dict[str, float], dict[str, _Tolerance]]:
     if not isinstance(entry, Mapping):
-        raise InvalidInputError(f"{where} must be a mapping (moveit_msgs/Constraints), got "
-                                f"{entry!r}", name="goal_constraints", value=entry)  # fmt: skip
+        raise InvalidInputError(
+            f"{where} must be a mapping (moveit_msgs/Constraints), got {entry!r}",
+            name="goal_constraints",
+            value=entry,
+        )
     _check_fields(entry, _CONSTRAINTS_FIELDS, where)
     for key in ("position_constraints", "orientation_constraints", "visibility_constraints"):
         if not _is_empty(entry.get(key)):
-            raise InvalidInputError(f"{where}: field {key!r}: only joint-space goals "
-                                    "(joint_constraints) are supported", name=key,
-                                    value=None)  # fmt: skip
+            raise InvalidInputError(
+                f"{where}: field {key!r}: only joint-space goals (joint_constraints) are supported",
+                name=key,
+                value=None,
+            )
     items = entry.get("joint_constraints")
     if not isinstance(items, list) or not items:
-        raise InvalidInputError(f"{where}: field 'joint_constraints' must be a nonempty list, got "
-                                f"{items!r}", name="joint_constraints", value=items)  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: field 'joint_constraints' must be a nonempty list, got {items!r}",
+            name="joint_constraints",
+            value=items,
+        )
     goal: dict[str, float] = {}
     tol: dict[str, _Tolerance] = {}
     for k, jc in enumerate(items):
         at = f"{where}.joint_constraints[{k}]"
         if not isinstance(jc, Mapping):
-            raise InvalidInputError(f"{at} must be a mapping with 'joint_name' and 'position', "
-                                    f"got {jc!r}", name="joint_constraints", value=jc)  # fmt: skip
+            raise InvalidInputError(
+                f"{at} must be a mapping with 'joint_name' and 'position', got {jc!r}",
+                name="joint_constraints",
+                value=jc,
+            )
         _check_fields(jc, _JOINT_CONSTRAINT_FIELDS, at)
         name = jc.get("joint_name")
         if not isinstance(name, str) or not name:
-            raise InvalidInputError(f"{at}: field 'joint_name' must be a nonempty string, got "
-                                    f"{name!r}", name="joint_name", value=name)  # fmt: skip
+            raise InvalidInputError(
+                f"{at}: field 'joint_name' must be a nonempty string, got {name!r}",
+                name="joint_name",
+                value=name,
+            )
         if name in goal:
-            raise InvalidInputError(f"{at}: joint {name!r} is constrained twice in this goal",
-                                    name="joint_name", value=name)  # fmt: skip
+            raise InvalidInputError(
+                f"{at}: joint {name!r} is constrained twice in this goal",
+                name="joint_name",
+                value=name,
+            )
         if "position" not in jc:
-            raise InvalidInputError(f"{at} ({name!r}): missing required field 'position'",
-                                    name="position", value=None)  # fmt: skip
+            raise InvalidInputError(
+                f"{at} ({name!r}): missing required field 'position'", name="position", value=None
+            )
         goal[name] = _number(jc["position"], f"{at} ({name!r})", "position")
-        below, above = (None if jc.get(key) is None else
-                        _number(jc[key], f"{at} ({name!r})", key, minimum=0.0)
-                        for key in ("tolerance_below", "tolerance_above"))  # fmt: skip
+        below, above = (
+            None if jc.get(key) is None else _number(jc[key], f"{at} ({name!r})", key, minimum=0.0)
+            for key in ("tolerance_below", "tolerance_above")
+        )
         tol[name] = (below, above)
         if jc.get("weight") is not None:
             _number(jc["weight"], f"{at} ({name!r})", "weight", minimum=0.0)

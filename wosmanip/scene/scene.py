@@ -52,14 +52,31 @@ from numpy.typing import NDArray
 
 from ..errors import InvalidInputError
 
-__all__ = ["OBSTACLE_TYPES", "QUATERNION_TOLERANCE", "Obstacle", "ObstacleType", "Scene",
-           "is_moveit_scene", "load_scene", "read_yaml", "unit_quaternion"]  # fmt: skip
+__all__ = [
+    "OBSTACLE_TYPES",
+    "QUATERNION_TOLERANCE",
+    "Obstacle",
+    "ObstacleType",
+    "Scene",
+    "is_moveit_scene",
+    "load_scene",
+    "read_yaml",
+    "unit_quaternion",
+]
 
 _POSE_FIELDS = ("name", "type", "position", "orientation")
 _TOP_LEVEL_FIELDS = ("name", "description", "obstacles")
 #: The size attributes of ``Obstacle``; each type sets some of them, the others stay None.
-_SIZE_ATTRIBUTES = ("radius", "half_extents", "length", "normal", "offset", "file", "scale",
-                    "convex")  # fmt: skip
+_SIZE_ATTRIBUTES = (
+    "radius",
+    "half_extents",
+    "length",
+    "normal",
+    "offset",
+    "file",
+    "scale",
+    "convex",
+)
 
 #: A quaternion whose norm is within this of 1 is normalized; any other one is an error (it is
 #: more likely a typo, or Euler angles, than a rounded unit quaternion).
@@ -80,10 +97,13 @@ def unit_quaternion(value: Any, what: str) -> tuple[float, float, float, float]:
     q = _vector(value, 4, what)
     norm = float(np.linalg.norm(q))
     if not abs(norm - 1.0) <= QUATERNION_TOLERANCE:
-        raise InvalidInputError(f"{what} must be a unit quaternion [x, y, z, w] (a nonzero "
-                                f"quaternion whose norm is within {QUATERNION_TOLERANCE} of 1; it "
-                                f"is then normalized), got {list(q)} of norm {norm:.6g}",
-                                name="orientation", value=value)  # fmt: skip
+        raise InvalidInputError(
+            f"{what} must be a unit quaternion [x, y, z, w] (a nonzero "
+            f"quaternion whose norm is within {QUATERNION_TOLERANCE} of 1; it "
+            f"is then normalized), got {list(q)} of norm {norm:.6g}",
+            name="orientation",
+            value=value,
+        )
     return (q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm)
 
 
@@ -126,25 +146,35 @@ class Obstacle:
         if self.type not in OBSTACLE_TYPES:
             raise InvalidInputError(
                 f"obstacle {self.name!r}: unknown type {self.type!r}; valid types are "
-                f"{sorted(OBSTACLE_TYPES)}", name="type", value=self.type)  # fmt: skip
+                f"{sorted(OBSTACLE_TYPES)}",
+                name="type",
+                value=self.type,
+            )
         object.__setattr__(self, "position", _vector(self.position, 3, f"{self.name}.position"))
         try:
             q = unit_quaternion(self.orientation, f"{self.name}.orientation")
         except InvalidInputError as exc:
-            raise InvalidInputError(f"obstacle {self.name!r}: {exc}", name="orientation",
-                                    value=self.orientation) from exc  # fmt: skip
+            raise InvalidInputError(
+                f"obstacle {self.name!r}: {exc}", name="orientation", value=self.orientation
+            ) from exc
         object.__setattr__(self, "orientation", q)
         # Direct construction gets the same size checks as a file entry: one validation path.
         spec = OBSTACLE_TYPES[self.type]
         where = f"obstacle {self.name!r}"
-        extra = [k for k in _SIZE_ATTRIBUTES
-                 if k not in spec.attributes and getattr(self, k) is not None]  # fmt: skip
-        missing = [k for k in spec.attributes
-                   if getattr(self, k) is None and k not in spec.optional]  # fmt: skip
+        extra = [
+            k for k in _SIZE_ATTRIBUTES if k not in spec.attributes and getattr(self, k) is not None
+        ]
+        missing = [
+            k for k in spec.attributes if getattr(self, k) is None and k not in spec.optional
+        ]
         if extra or missing:
-            raise InvalidInputError(f"{where}: type {self.type!r} takes the size fields "
-                                    f"{list(spec.attributes)}; missing {missing}, not allowed "
-                                    f"{extra}", name=(missing or extra)[0], value=None)  # fmt: skip
+            raise InvalidInputError(
+                f"{where}: type {self.type!r} takes the size fields "
+                f"{list(spec.attributes)}; missing {missing}, not allowed "
+                f"{extra}",
+                name=(missing or extra)[0],
+                value=None,
+            )
         given = {k: getattr(self, k) for k in spec.attributes if getattr(self, k) is not None}
         for key, value in spec.parse(given, where).items():
             object.__setattr__(self, key, value)
@@ -153,11 +183,13 @@ class Obstacle:
     def rotation(self) -> NDArray[np.float64]:
         """(3, 3) rotation matrix of the orientation quaternion."""
         x, y, z, w = self.orientation
-        return np.array([
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ])  # fmt: skip
+        return np.array(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+            ]
+        )
 
     def transform(self) -> coal.Transform3s:
         """The pose as a Coal transform (world <- obstacle)."""
@@ -188,9 +220,11 @@ class Obstacle:
         """
         fn = OBSTACLE_TYPES[self.type].vertices
         if fn is None:
-            raise InvalidInputError(f"obstacle {self.name!r} of type {self.type!r} is unbounded "
-                                    "and has no vertices", name="type",
-                                    value=self.type)  # fmt: skip
+            raise InvalidInputError(
+                f"obstacle {self.name!r} of type {self.type!r} is unbounded and has no vertices",
+                name="type",
+                value=self.type,
+            )
         return fn(self)
 
     def triangles(self) -> NDArray[np.int64]:
@@ -200,9 +234,11 @@ class Obstacle:
             InvalidInputError: if the obstacle is not a mesh.
         """
         if self.type != "mesh":
-            raise InvalidInputError(f"obstacle {self.name!r} of type {self.type!r} is not a mesh "
-                                    "and has no triangles", name="type",
-                                    value=self.type)  # fmt: skip
+            raise InvalidInputError(
+                f"obstacle {self.name!r} of type {self.type!r} is not a mesh and has no triangles",
+                name="type",
+                value=self.type,
+            )
         return _mesh_arrays(self.file, self.scale, f"obstacle {self.name!r}")[1]
 
     def aabb(self) -> NDArray[np.float64]:
@@ -249,8 +285,9 @@ class ObstacleType:
     aabb: Callable[[Obstacle], NDArray[np.float64]] | None = None
 
 
-def _number(entry: Mapping[str, Any], key: str, where: str, *, minimum: float = 0.0,
-            strict: bool = False) -> float:  # fmt: skip
+def _number(
+    entry: Mapping[str, Any], key: str, where: str, *, minimum: float = 0.0, strict: bool = False
+) -> float:
     value = entry[key]
     try:
         v = float(value)
@@ -258,8 +295,11 @@ def _number(entry: Mapping[str, Any], key: str, where: str, *, minimum: float = 
         v = float("nan")
     if isinstance(value, bool) or not np.isfinite(v) or v < minimum or (strict and v == minimum):
         need = f"> {minimum}" if strict else f">= {minimum}"
-        raise InvalidInputError(f"{where}: field {key!r} must be a finite number {need} [m], got "
-                                f"{value!r}", name=key, value=value)  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: field {key!r} must be a finite number {need} [m], got {value!r}",
+            name=key,
+            value=value,
+        )
     return v
 
 
@@ -270,24 +310,34 @@ def _finite(entry: Mapping[str, Any], key: str, where: str) -> float:
     except (TypeError, ValueError):
         v = float("nan")
     if isinstance(value, bool) or not np.isfinite(v):
-        raise InvalidInputError(f"{where}: field {key!r} must be a finite number [m], got "
-                                f"{value!r}", name=key, value=value)  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: field {key!r} must be a finite number [m], got {value!r}",
+            name=key,
+            value=value,
+        )
     return v
 
 
-def _triple(entry: Mapping[str, Any], key: str, where: str, *, unit: str = "[m]",
-            positive: bool = True) -> tuple[float, float, float]:  # fmt: skip
+def _triple(
+    entry: Mapping[str, Any], key: str, where: str, *, unit: str = "[m]", positive: bool = True
+) -> tuple[float, float, float]:
     value = entry[key]
     try:
         arr = np.array(value, dtype=float).reshape(-1)
     except (TypeError, ValueError):
         arr = np.full(0, np.nan)
-    if arr.shape != (3,) or not np.all(np.isfinite(arr)) or (
-            np.any(arr <= 0) if positive else not np.any(arr != 0)):  # fmt: skip
+    if (
+        arr.shape != (3,)
+        or not np.all(np.isfinite(arr))
+        or (np.any(arr <= 0) if positive else not np.any(arr != 0))
+    ):
         need = "> 0" if positive else "(not all zero)"
-        raise InvalidInputError(f"{where}: field {key!r} must be a list of 3 finite numbers {need}"
-                                f"{' ' + unit if unit else ''}, got {value!r}", name=key,
-                                value=value)  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: field {key!r} must be a list of 3 finite numbers {need}"
+            f"{' ' + unit if unit else ''}, got {value!r}",
+            name=key,
+            value=value,
+        )
     return (float(arr[0]), float(arr[1]), float(arr[2]))
 
 
@@ -297,8 +347,11 @@ def _parse_sphere(entry: Mapping[str, Any], where: str) -> dict[str, Any]:
 
 def _parse_box(entry: Mapping[str, Any], where: str) -> dict[str, Any]:
     if "half_extents" in entry and "size" in entry:
-        raise InvalidInputError(f"{where}: give either 'half_extents' or 'size' for a box, not "
-                                "both", name="size", value=entry["size"])  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: give either 'half_extents' or 'size' for a box, not both",
+            name="size",
+            value=entry["size"],
+        )
     if "half_extents" in entry:
         return {"half_extents": _triple(entry, "half_extents", where)}
     sx, sy, sz = _triple(entry, "size", where)
@@ -306,14 +359,18 @@ def _parse_box(entry: Mapping[str, Any], where: str) -> dict[str, Any]:
 
 
 def _parse_capsule(entry: Mapping[str, Any], where: str) -> dict[str, Any]:
-    return {"radius": _number(entry, "radius", where),
-            "length": _number(entry, "length", where, strict=True)}  # fmt: skip
+    return {
+        "radius": _number(entry, "radius", where),
+        "length": _number(entry, "length", where, strict=True),
+    }
 
 
 def _parse_cylinder(entry: Mapping[str, Any], where: str) -> dict[str, Any]:
     # A segment obstacle is a capsule of radius 0; a cylinder needs a real radius to be one.
-    return {"radius": _number(entry, "radius", where, strict=True),
-            "length": _number(entry, "length", where, strict=True)}  # fmt: skip
+    return {
+        "radius": _number(entry, "radius", where, strict=True),
+        "length": _number(entry, "length", where, strict=True),
+    }
 
 
 def _parse_halfspace(entry: Mapping[str, Any], where: str) -> dict[str, Any]:
@@ -327,14 +384,21 @@ def _parse_halfspace(entry: Mapping[str, Any], where: str) -> dict[str, Any]:
 def _parse_mesh(entry: Mapping[str, Any], where: str) -> dict[str, Any]:
     file = entry["file"]
     if not isinstance(file, (str, Path)) or not str(file):
-        raise InvalidInputError(f"{where}: field 'file' must be the path of a mesh file (STL, OBJ, "
-                                f"DAE, ...), got {file!r}", name="file", value=file)  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: field 'file' must be the path of a mesh file (STL, OBJ, "
+            f"DAE, ...), got {file!r}",
+            name="file",
+            value=file,
+        )
     path = str(Path(file).expanduser().absolute())
     scale = _triple(entry, "scale", where, unit="") if "scale" in entry else (1.0, 1.0, 1.0)
     convex = entry.get("convex", False)
     if not isinstance(convex, (bool, np.bool_)):
-        raise InvalidInputError(f"{where}: field 'convex' must be true or false, got {convex!r}",
-                                name="convex", value=convex)  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: field 'convex' must be true or false, got {convex!r}",
+            name="convex",
+            value=convex,
+        )
     _mesh_arrays(path, scale, where)  # a missing or unreadable file is an error of the entry
     return {"file": path, "scale": scale, "convex": bool(convex)}
 
@@ -354,37 +418,48 @@ def _load_mesh(
     return vertices, triangles
 
 
-def _mesh_arrays(path: str | None, scale: tuple[float, float, float] | None,
-                 where: str) -> tuple[NDArray[np.float64], NDArray[np.int64]]:  # fmt: skip
+def _mesh_arrays(
+    path: str | None, scale: tuple[float, float, float] | None, where: str
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Read-only (vertices (k, 3), triangles (t, 3)) of a mesh file, scaled; cached."""
     p = Path(str(path))
     try:
         st = p.stat()
     except OSError as exc:
-        raise InvalidInputError(f"{where}: field 'file': cannot read mesh file {str(p)!r}: "
-                                f"{exc.strerror or exc}", name="file",
-                                value=str(p)) from exc  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: field 'file': cannot read mesh file {str(p)!r}: {exc.strerror or exc}",
+            name="file",
+            value=str(p),
+        ) from exc
     if not p.is_file():
-        raise InvalidInputError(f"{where}: field 'file': {str(p)!r} is not a file", name="file",
-                                value=str(p))  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: field 'file': {str(p)!r} is not a file", name="file", value=str(p)
+        )
     try:
-        vertices, triangles = _load_mesh(str(p), tuple(scale or (1.0, 1.0, 1.0)),
-                                         (st.st_mtime_ns, st.st_size))  # fmt: skip
+        vertices, triangles = _load_mesh(
+            str(p), tuple(scale or (1.0, 1.0, 1.0)), (st.st_mtime_ns, st.st_size)
+        )
     except (ValueError, RuntimeError) as exc:
-        raise InvalidInputError(f"{where}: field 'file': cannot load mesh file {str(p)!r}: "
-                                f"{_coal_message(exc)}", name="file",
-                                value=str(p)) from exc  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: field 'file': cannot load mesh file {str(p)!r}: {_coal_message(exc)}",
+            name="file",
+            value=str(p),
+        ) from exc
     if triangles.shape[0] == 0:
-        raise InvalidInputError(f"{where}: field 'file': mesh file {str(p)!r} has no triangles",
-                                name="file", value=str(p))  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: field 'file': mesh file {str(p)!r} has no triangles",
+            name="file",
+            value=str(p),
+        )
     return vertices, triangles
 
 
 def _coal_message(exc: Exception) -> str:
     # Coal's errors carry "From file: ... in function: ... message: <what>" over several lines.
     lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
-    picked = [ln for ln in lines if not ln.startswith(("From file:", "in function:", "at line:",
-                                                       "Hint:"))]  # fmt: skip
+    picked = [
+        ln for ln in lines if not ln.startswith(("From file:", "in function:", "at line:", "Hint:"))
+    ]
     text = " ".join(picked) or str(exc)
     return text.removeprefix("message: ")
 
@@ -533,8 +608,11 @@ class Scene:
         names = [o.name for o in obstacles]
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
-            raise InvalidInputError(f"scene {self.name!r}: obstacle names must be unique, "
-                                    f"repeated: {dup}", name="obstacles", value=dup)  # fmt: skip
+            raise InvalidInputError(
+                f"scene {self.name!r}: obstacle names must be unique, repeated: {dup}",
+                name="obstacles",
+                value=dup,
+            )
         object.__setattr__(self, "obstacles", obstacles)
 
     def __len__(self) -> int:
@@ -557,11 +635,15 @@ class Scene:
         """
         bad = [o.name for o in self.obstacles if o.type != "sphere"]
         if bad:
-            raise InvalidInputError(f"scene {self.name!r}: obstacles {bad} are not spheres; only "
-                                    "sphere (or point) obstacles have a sphere form",
-                                    name="obstacles", value=bad)  # fmt: skip
-        return np.array([[*o.position, o.radius] for o in self.obstacles],
-                        dtype=float).reshape(-1, 4)  # fmt: skip
+            raise InvalidInputError(
+                f"scene {self.name!r}: obstacles {bad} are not spheres; only "
+                "sphere (or point) obstacles have a sphere form",
+                name="obstacles",
+                value=bad,
+            )
+        return np.array([[*o.position, o.radius] for o in self.obstacles], dtype=float).reshape(
+            -1, 4
+        )
 
 
 def _vector(value: Any, n: int, name: str) -> tuple[float, ...]:
@@ -570,50 +652,78 @@ def _vector(value: Any, n: int, name: str) -> tuple[float, ...]:
     except (TypeError, ValueError):
         arr = np.full(0, np.nan)
     if arr.shape != (n,) or not np.all(np.isfinite(arr)):
-        raise InvalidInputError(f"{name} must be a list of {n} finite numbers, got {value!r}",
-                                name=name, value=value)  # fmt: skip
+        raise InvalidInputError(
+            f"{name} must be a list of {n} finite numbers, got {value!r}", name=name, value=value
+        )
     return tuple(float(v) for v in arr)
 
 
 def _parse_obstacle(entry: Any, index: int, source: str, base: Path | None = None) -> Obstacle:
     where = f"{source}: obstacles[{index}]"
     if not isinstance(entry, Mapping):
-        raise InvalidInputError(f"{where} must be a mapping with 'name', 'type', size fields "
-                                f"and 'position', got {entry!r}", name="obstacles",
-                                value=entry)  # fmt: skip
+        raise InvalidInputError(
+            f"{where} must be a mapping with 'name', 'type', size fields "
+            f"and 'position', got {entry!r}",
+            name="obstacles",
+            value=entry,
+        )
     for key in ("name", "type"):
         if key not in entry:
-            raise InvalidInputError(f"{where}: missing required field {key!r}", name=key,
-                                    value=None)  # fmt: skip
+            raise InvalidInputError(
+                f"{where}: missing required field {key!r}", name=key, value=None
+            )
     name = entry["name"]
     if not isinstance(name, str) or not name:
-        raise InvalidInputError(f"{where}: field 'name' must be a nonempty string, got {name!r}",
-                                name="name", value=name)  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: field 'name' must be a nonempty string, got {name!r}",
+            name="name",
+            value=name,
+        )
     where = f"{source}: obstacles[{index}] ({name!r})"
     kind = entry["type"]
     spec = OBSTACLE_TYPES.get(kind) if isinstance(kind, str) else None
     if spec is None:
-        raise InvalidInputError(f"{where}: field 'type' is {kind!r}; valid types are "
-                                f"{sorted(OBSTACLE_TYPES)}", name="type", value=kind)  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: field 'type' is {kind!r}; valid types are {sorted(OBSTACLE_TYPES)}",
+            name="type",
+            value=kind,
+        )
     allowed = set(_POSE_FIELDS) | set(spec.fields)
     unknown = sorted(str(k) for k in entry if k not in allowed)
     if unknown:
-        raise InvalidInputError(f"{where}: unknown field(s) {unknown} for type {kind!r}; allowed "
-                                f"fields are {sorted(allowed)}", name=unknown[0],
-                                value=entry[unknown[0]])  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: unknown field(s) {unknown} for type {kind!r}; allowed "
+            f"fields are {sorted(allowed)}",
+            name=unknown[0],
+            value=entry[unknown[0]],
+        )
     for group in spec.required:
         if not any(k in entry for k in group):
             need = " or ".join(repr(k) for k in group)
-            raise InvalidInputError(f"{where}: missing required field {need} for type {kind!r}",
-                                    name=group[0], value=None)  # fmt: skip
+            raise InvalidInputError(
+                f"{where}: missing required field {need} for type {kind!r}",
+                name=group[0],
+                value=None,
+            )
     if "position" not in entry:
-        raise InvalidInputError(f"{where}: missing required field 'position' ([x, y, z] in m)",
-                                name="position", value=None)  # fmt: skip
+        raise InvalidInputError(
+            f"{where}: missing required field 'position' ([x, y, z] in m)",
+            name="position",
+            value=None,
+        )
     if base is not None and spec.paths:
         # File paths are relative to the scene file, not to the working directory.
-        entry = {k: (str(base / v) if k in spec.paths and isinstance(v, str) and v
-                     and not Path(v).expanduser().is_absolute() else v)
-                 for k, v in entry.items()}  # fmt: skip
+        entry = {
+            k: (
+                str(base / v)
+                if k in spec.paths
+                and isinstance(v, str)
+                and v
+                and not Path(v).expanduser().is_absolute()
+                else v
+            )
+            for k, v in entry.items()
+        }
     size = spec.parse(entry, where)
     pose: dict[str, Any] = {}
     for key, n in (("position", 3), ("orientation", 4)):
@@ -621,8 +731,9 @@ def _parse_obstacle(entry: Any, index: int, source: str, base: Path | None = Non
             try:
                 pose[key] = _vector(entry[key], n, key)
             except InvalidInputError as exc:
-                raise InvalidInputError(f"{where}: field {key!r}: {exc}", name=key,
-                                        value=entry[key]) from exc  # fmt: skip
+                raise InvalidInputError(
+                    f"{where}: field {key!r}: {exc}", name=key, value=entry[key]
+                ) from exc
     try:
         return Obstacle(name=name, type=kind, **pose, **size)
     except InvalidInputError as exc:
@@ -644,28 +755,37 @@ def read_yaml(path: str | Path, what: str = "scene") -> Any:
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
-        raise InvalidInputError(f"cannot read {what} file {str(path)!r}: {exc}", name="path",
-                                value=str(path)) from exc  # fmt: skip
+        raise InvalidInputError(
+            f"cannot read {what} file {str(path)!r}: {exc}", name="path", value=str(path)
+        ) from exc
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc)
-        raise InvalidInputError(f"{path}: invalid YAML{at}: {problem}", name="path",
-                                value=str(path)) from exc  # fmt: skip
+        raise InvalidInputError(
+            f"{path}: invalid YAML{at}: {problem}", name="path", value=str(path)
+        ) from exc
 
 
 def is_moveit_scene(doc: Any) -> bool:
     """Whether a parsed YAML document is a MoveIt planning scene (or a list of collision objects)
     rather than a wosmanip scene: a mapping with ``world`` or ``collision_objects`` and no
     ``obstacles``."""
-    return isinstance(doc, Mapping) and "obstacles" not in doc and (
-        "world" in doc or "collision_objects" in doc)  # fmt: skip
+    return (
+        isinstance(doc, Mapping)
+        and "obstacles" not in doc
+        and ("world" in doc or "collision_objects" in doc)
+    )
 
 
-def load_scene(path: str | Path, *, world_frames: Iterable[str] | None = None,
-               frames: Mapping[str, Any] | None = None) -> Scene:  # fmt: skip
+def load_scene(
+    path: str | Path,
+    *,
+    world_frames: Iterable[str] | None = None,
+    frames: Mapping[str, Any] | None = None,
+) -> Scene:
     """Read a scene file: the wosmanip YAML format (see the module docstring) or a MoveIt
     planning scene.
 
@@ -697,36 +817,50 @@ def load_scene(path: str | Path, *, world_frames: Iterable[str] | None = None,
 
 def _scene_from_doc(doc: Any, path: Path) -> Scene:
     if not isinstance(doc, Mapping):
-        raise InvalidInputError(f"{path}: a scene file must be a mapping with an 'obstacles' "
-                                f"list, got {type(doc).__name__}", name="obstacles",
-                                value=doc)  # fmt: skip
+        raise InvalidInputError(
+            f"{path}: a scene file must be a mapping with an 'obstacles' "
+            f"list, got {type(doc).__name__}",
+            name="obstacles",
+            value=doc,
+        )
     unknown = sorted(str(k) for k in doc if k not in _TOP_LEVEL_FIELDS)
     if unknown:
-        raise InvalidInputError(f"{path}: unknown top-level field(s) {unknown}; allowed fields are "
-                                f"{list(_TOP_LEVEL_FIELDS)} (a MoveIt planning scene has 'world' "
-                                "or 'collision_objects' instead)", name=unknown[0],
-                                value=doc[unknown[0]])  # fmt: skip
+        raise InvalidInputError(
+            f"{path}: unknown top-level field(s) {unknown}; allowed fields are "
+            f"{list(_TOP_LEVEL_FIELDS)} (a MoveIt planning scene has 'world' "
+            "or 'collision_objects' instead)",
+            name=unknown[0],
+            value=doc[unknown[0]],
+        )
     if "obstacles" not in doc:
-        raise InvalidInputError(f"{path}: missing required field 'obstacles' (a list, may be "
-                                "empty)", name="obstacles", value=None)  # fmt: skip
+        raise InvalidInputError(
+            f"{path}: missing required field 'obstacles' (a list, may be empty)",
+            name="obstacles",
+            value=None,
+        )
     entries = doc["obstacles"]
     if entries is None:
         entries = []
     if not isinstance(entries, list):
-        raise InvalidInputError(f"{path}: field 'obstacles' must be a list, got "
-                                f"{type(entries).__name__}", name="obstacles",
-                                value=entries)  # fmt: skip
+        raise InvalidInputError(
+            f"{path}: field 'obstacles' must be a list, got {type(entries).__name__}",
+            name="obstacles",
+            value=entries,
+        )
     base = path.parent
     obstacles = tuple(_parse_obstacle(e, i, str(path), base) for i, e in enumerate(entries))
     name = doc.get("name", path.stem)
     if not isinstance(name, str):
-        raise InvalidInputError(f"{path}: field 'name' must be a string, got {name!r}",
-                                name="name", value=name)  # fmt: skip
+        raise InvalidInputError(
+            f"{path}: field 'name' must be a string, got {name!r}", name="name", value=name
+        )
     description = doc.get("description")
     if description is not None and not isinstance(description, str):
-        raise InvalidInputError(f"{path}: field 'description' must be a string, got "
-                                f"{description!r}", name="description",
-                                value=description)  # fmt: skip
+        raise InvalidInputError(
+            f"{path}: field 'description' must be a string, got {description!r}",
+            name="description",
+            value=description,
+        )
     try:
         return Scene(obstacles=obstacles, name=name, source=path)
     except InvalidInputError as exc:

@@ -4,5 +4,12 @@ from .engine import Estimate, estimate, safe_radius
 from .settings import WalkSettings
 from .stats import WalkBatch, WalkOutcome, WalkStats
 
-__all__ = ["Estimate", "WalkBatch", "WalkOutcome", "WalkSettings", "WalkStats", "estimate",
-           "safe_radius"]  # fmt: skip
+__all__ = [
+    "Estimate",
+    "WalkBatch",
+    "WalkOutcome",
+    "WalkSettings",
+    "WalkStats",
+    "estimate",
+    "safe_radius",
+]

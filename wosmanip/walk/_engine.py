@@ -60,10 +60,12 @@ _LOG_UNDERFLOW = -700.0
 def _external_bessel(name: str):
     """scipy's scaled Bessel function ``name`` as a symbol that cached numba code can link to."""
     symbol = f"wosmanip_{name}"
-    llvm.add_symbol(symbol, get_cython_function_address("scipy.special.cython_special",
-                                                        f"__pyx_fuse_1{name}"))  # fmt: skip
-    return numba.types.ExternalFunction(symbol, numba.types.double(numba.types.double,
-                                                                   numba.types.double))  # fmt: skip
+    llvm.add_symbol(
+        symbol, get_cython_function_address("scipy.special.cython_special", f"__pyx_fuse_1{name}")
+    )
+    return numba.types.ExternalFunction(
+        symbol, numba.types.double(numba.types.double, numba.types.double)
+    )
 
 
 # Only the rare source-in-ball event calls these (about 300 ns each); the per-step factors are tabled.
@@ -326,9 +328,29 @@ def boundary_distances(x, r_obs, fp, ip, lo, hi, kind, goals):
 
 @numba.njit(cache=True, inline="always")
 def _advance(
-    i, r_obs, pos, lw, hx, acc, steps, status, rng, first_dir, omega, ybuf, udir, near,
-    fp, ip, lo, hi, kind, goals, tab_mass, tab_psi,
-):  # fmt: skip
+    i,
+    r_obs,
+    pos,
+    lw,
+    hx,
+    acc,
+    steps,
+    status,
+    rng,
+    first_dir,
+    omega,
+    ybuf,
+    udir,
+    near,
+    fp,
+    ip,
+    lo,
+    hi,
+    kind,
+    goals,
+    tab_mass,
+    tab_psi,
+):
     n = ip[IP_DIM]
     eps = fp[FP_EPS]
     mu = fp[FP_MU]
@@ -486,17 +508,44 @@ def _init_walks(i0, i1, x0, seed, walk_offset, pos, lw, hx, acc, steps, status, 
 
 _F8 = numba.types.float64[::1]
 _RUN_SIGNATURE = numba.types.float64[:, ::1](
-    numba.types.FunctionType(DISTANCE_SIGNATURE), _F8, _F8, numba.types.int64, numba.types.int64,
-    numba.types.uint64, numba.types.int64, numba.types.float64, _F8, numba.types.int64[::1], _F8,
-    _F8, numba.types.int8[::1], numba.types.float64[:, ::1], _F8, _F8,
-)  # fmt: skip
+    numba.types.FunctionType(DISTANCE_SIGNATURE),
+    _F8,
+    _F8,
+    numba.types.int64,
+    numba.types.int64,
+    numba.types.uint64,
+    numba.types.int64,
+    numba.types.float64,
+    _F8,
+    numba.types.int64[::1],
+    _F8,
+    _F8,
+    numba.types.int8[::1],
+    numba.types.float64[:, ::1],
+    _F8,
+    _F8,
+)
 
 
 @numba.njit(_RUN_SIGNATURE, cache=True, parallel=True)
 def run_compiled(
-    dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, log_h0,
-    fp, ip, lo, hi, kind, goals, tab_mass, tab_psi,
-):  # fmt: skip
+    dist_fn,
+    dist_data,
+    x0,
+    n_walks,
+    block,
+    seed,
+    walk_offset,
+    log_h0,
+    fp,
+    ip,
+    lo,
+    hi,
+    kind,
+    goals,
+    tab_mass,
+    tab_psi,
+):
     """Run ``n_walks`` walks from x0 with a compiled distance; returns per-block sums."""
     n = x0.shape[0]
     n_blocks = (n_walks + block - 1) // block
@@ -515,36 +564,99 @@ def run_compiled(
         ybuf = np.empty(n)
         udir = np.empty(n)
         near = np.empty(n, dtype=np.int64)
-        _init_walks(0, m, x0, seed, walk_offset + b * block, pos, lw, hx, acc, steps, status, rng,
-                    log_h0)  # fmt: skip
+        _init_walks(
+            0, m, x0, seed, walk_offset + b * block, pos, lw, hx, acc, steps, status, rng, log_h0
+        )
         for i in range(m):
             while status[i] == ACTIVE:
                 r_obs = dist_fn(pos[i], dist_data)
-                _advance(i, r_obs, pos, lw, hx, acc, steps, status, rng, first_dir, omega, ybuf,
-                         udir, near, fp, ip, lo, hi, kind, goals, tab_mass, tab_psi)  # fmt: skip
+                _advance(
+                    i,
+                    r_obs,
+                    pos,
+                    lw,
+                    hx,
+                    acc,
+                    steps,
+                    status,
+                    rng,
+                    first_dir,
+                    omega,
+                    ybuf,
+                    udir,
+                    near,
+                    fp,
+                    ip,
+                    lo,
+                    hi,
+                    kind,
+                    goals,
+                    tab_mass,
+                    tab_psi,
+                )
         _accumulate(out[b], 0, m, acc, steps, status, first_dir, omega, n)
     return out
 
 
 @numba.njit(cache=True)
 def init_batch(x0, seed, walk_offset, pos, lw, hx, acc, steps, status, rng, log_h0):
-    _init_walks(0, pos.shape[0], x0, seed, walk_offset, pos, lw, hx, acc, steps, status, rng,
-                log_h0)  # fmt: skip
+    _init_walks(
+        0, pos.shape[0], x0, seed, walk_offset, pos, lw, hx, acc, steps, status, rng, log_h0
+    )
 
 
 @numba.njit(cache=True)
 def advance_batch(
-    active, radii, pos, lw, hx, acc, steps, status, rng, first_dir, omega,
-    fp, ip, lo, hi, kind, goals, tab_mass, tab_psi,
-):  # fmt: skip
+    active,
+    radii,
+    pos,
+    lw,
+    hx,
+    acc,
+    steps,
+    status,
+    rng,
+    first_dir,
+    omega,
+    fp,
+    ip,
+    lo,
+    hi,
+    kind,
+    goals,
+    tab_mass,
+    tab_psi,
+):
     """One lockstep step for the walks ``active`` (indices), given their obstacle clearances."""
     n = pos.shape[1]
     ybuf = np.empty(n)
     udir = np.empty(n)
     near = np.empty(n, dtype=np.int64)
     for k in range(active.shape[0]):
-        _advance(active[k], radii[k], pos, lw, hx, acc, steps, status, rng, first_dir, omega, ybuf,
-                 udir, near, fp, ip, lo, hi, kind, goals, tab_mass, tab_psi)  # fmt: skip
+        _advance(
+            active[k],
+            radii[k],
+            pos,
+            lw,
+            hx,
+            acc,
+            steps,
+            status,
+            rng,
+            first_dir,
+            omega,
+            ybuf,
+            udir,
+            near,
+            fp,
+            ip,
+            lo,
+            hi,
+            kind,
+            goals,
+            tab_mass,
+            tab_psi,
+        )
 
 
 @numba.njit(cache=True)
@@ -553,6 +665,7 @@ def accumulate_blocks(acc, steps, status, first_dir, omega, block):
     n_blocks = (m + block - 1) // block
     out = np.zeros((n_blocks, block_width(n)))
     for b in range(n_blocks):
-        _accumulate(out[b], b * block, min(m, (b + 1) * block), acc, steps, status, first_dir,
-                    omega, n)  # fmt: skip
+        _accumulate(
+            out[b], b * block, min(m, (b + 1) * block), acc, steps, status, first_dir, omega, n
+        )
     return out

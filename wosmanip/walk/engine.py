@@ -102,8 +102,16 @@ class _Problem:
     tab_psi: NDArray[np.float64]
 
     def args(self) -> tuple:
-        return (self.fp, self.ip, self.lo, self.hi, self.kind, self.goals, self.tab_mass,
-                self.tab_psi)  # fmt: skip
+        return (
+            self.fp,
+            self.ip,
+            self.lo,
+            self.hi,
+            self.kind,
+            self.goals,
+            self.tab_mass,
+            self.tab_psi,
+        )
 
 
 def _pack(dim: int, goal: GoalModel, settings: WalkSettings, box: Box | None) -> _Problem:
@@ -135,42 +143,59 @@ def _pack(dim: int, goal: GoalModel, settings: WalkSettings, box: Box | None) ->
         fp[E.FP_SOURCE] = goal.strength
     # Copies: the compiled signature takes writeable arrays; the cached tables are read-only.
     tab_psi = log_psi_table(nu).copy() if nu > 0 else np.zeros(8)
-    return _Problem(fp, ip, lo, hi, kind, np.array(goal.centers), log_mass_table(nu).copy(),
-                    tab_psi)  # fmt: skip
+    return _Problem(
+        fp, ip, lo, hi, kind, np.array(goal.centers), log_mass_table(nu).copy(), tab_psi
+    )
 
 
 def _check(
     domain: DistanceLike, x0: ArrayLike, goal: GoalModel, settings: WalkSettings, box: Box | None
 ) -> tuple[NDArray[np.float64], Callable, CompiledDistance | None]:
     if not isinstance(settings, WalkSettings):
-        raise InvalidInputError(f"settings must be a WalkSettings, got {type(settings).__name__}",
-                                name="settings", value=settings)  # fmt: skip
+        raise InvalidInputError(
+            f"settings must be a WalkSettings, got {type(settings).__name__}",
+            name="settings",
+            value=settings,
+        )
     if not isinstance(goal, PointSource | GoalBall):
-        raise InvalidInputError(f"goal must be a PointSource or a GoalBall, got {goal!r}",
-                                name="goal", value=goal)  # fmt: skip
+        raise InvalidInputError(
+            f"goal must be a PointSource or a GoalBall, got {goal!r}", name="goal", value=goal
+        )
     dim = getattr(domain, "dim", None)
     x = as_point(x0, "x0", dim)
     n = x.shape[0]
     if n < 2:
         raise InvalidInputError(f"the dimension must be >= 2, got {n}", name="x0", value=x0)
     if goal.dim != n:
-        raise InvalidInputError(f"goal has dimension {goal.dim}, expected {n} (that of x0)",
-                                name="goal", value=goal)  # fmt: skip
+        raise InvalidInputError(
+            f"goal has dimension {goal.dim}, expected {n} (that of x0)", name="goal", value=goal
+        )
     if box is not None and box.dim != n:
-        raise InvalidInputError(f"box has dimension {box.dim}, expected {n} (that of x0)",
-                                name="box", value=box)  # fmt: skip
+        raise InvalidInputError(
+            f"box has dimension {box.dim}, expected {n} (that of x0)", name="box", value=box
+        )
     if box is not None and not box.contains(x):
-        raise InvalidInputError(f"x0 = {x.tolist()} lies outside the box [{box.lower.tolist()}, "
-                                f"{box.upper.tolist()}]", name="x0", value=x0)  # fmt: skip
+        raise InvalidInputError(
+            f"x0 = {x.tolist()} lies outside the box [{box.lower.tolist()}, {box.upper.tolist()}]",
+            name="x0",
+            value=x0,
+        )
     if settings.importance:
         if not isinstance(goal, GoalBall):
-            raise InvalidInputError("importance sampling needs a GoalBall goal: a point source lies"
-                                    " inside the walk's balls, where the h-transform does not "
-                                    "telescope", name="importance", value=True)  # fmt: skip
+            raise InvalidInputError(
+                "importance sampling needs a GoalBall goal: a point source lies"
+                " inside the walk's balls, where the h-transform does not "
+                "telescope",
+                name="importance",
+                value=True,
+            )
         if n < 3:
-            raise InvalidInputError("importance sampling needs dimension n >= 3 (the 2-D Green's "
-                                    f"function is not positive), got n = {n}", name="importance",
-                                    value=True)  # fmt: skip
+            raise InvalidInputError(
+                "importance sampling needs dimension n >= 3 (the 2-D Green's "
+                f"function is not positive), got n = {n}",
+                name="importance",
+                value=True,
+            )
         if box is not None and np.any(box.reflecting) and settings.screening == 0.0:
             warnings.warn(
                 "importance sampling with reflecting limits at screening 0: each fold multiplies "
@@ -185,28 +210,41 @@ def _check(
     elif callable(domain):
         clearance = domain
     else:
-        raise InvalidInputError(f"domain must have a clearance(points) method or be callable, got"
-                                f" {type(domain).__name__}", name="domain", value=domain)  # fmt: skip
+        raise InvalidInputError(
+            f"domain must have a clearance(points) method or be callable, got"
+            f" {type(domain).__name__}",
+            name="domain",
+            value=domain,
+        )
     return x, clearance, compiled
 
 
 def _clearance_checked(clearance: Callable, points: NDArray[np.float64]) -> NDArray[np.float64]:
     d = np.asarray(clearance(points), dtype=float)
     if d.shape != (points.shape[0],):
-        raise InvalidInputError(f"the distance function returned shape {d.shape} for "
-                                f"{points.shape[0]} points, expected ({points.shape[0]},)",
-                                name="domain", value=d.shape)  # fmt: skip
+        raise InvalidInputError(
+            f"the distance function returned shape {d.shape} for "
+            f"{points.shape[0]} points, expected ({points.shape[0]},)",
+            name="domain",
+            value=d.shape,
+        )
     if np.any(np.isnan(d)):
         bad = points[np.isnan(d)][0]
-        raise InvalidInputError(f"the distance function returned NaN at {bad.tolist()}",
-                                name="domain", value=bad)  # fmt: skip
+        raise InvalidInputError(
+            f"the distance function returned NaN at {bad.tolist()}", name="domain", value=bad
+        )
     return d
 
 
 def safe_radius(
-    domain: DistanceLike, x0: ArrayLike, goal: GoalModel, *, box: Box | None = None,
-    eps: float = 0.0, max_radius: float = float("inf"),
-) -> float:  # fmt: skip
+    domain: DistanceLike,
+    x0: ArrayLike,
+    goal: GoalModel,
+    *,
+    box: Box | None = None,
+    eps: float = 0.0,
+    max_radius: float = float("inf"),
+) -> float:
     """Radius of the first walk ball at x0: min(clearance, absorbing faces, goal distance).
 
     Reflecting faces do not count, but the radius is capped at the narrowest reflecting axis.
@@ -215,16 +253,20 @@ def safe_radius(
     x, clearance, _ = _check(domain, x0, goal, settings, box)
     prob = _pack(x.shape[0], goal, settings, box)
     r_obs = float(_clearance_checked(clearance, x[None, :])[0])
-    radius, d_goal = E.boundary_distances(x, r_obs, prob.fp, prob.ip, prob.lo, prob.hi, prob.kind,
-                                          prob.goals)  # fmt: skip
+    radius, d_goal = E.boundary_distances(
+        x, r_obs, prob.fp, prob.ip, prob.lo, prob.hi, prob.kind, prob.goals
+    )
     return float(min(radius, d_goal, prob.fp[E.FP_REFLECT_CAP]))
 
 
 @contextlib.contextmanager
 def _threads(n_threads: int | None) -> Iterator[None]:
     old = numba.get_num_threads()
-    want = numba.config.NUMBA_NUM_THREADS if n_threads is None else min(n_threads,
-                                                                        numba.config.NUMBA_NUM_THREADS)  # fmt: skip
+    want = (
+        numba.config.NUMBA_NUM_THREADS
+        if n_threads is None
+        else min(n_threads, numba.config.NUMBA_NUM_THREADS)
+    )
     numba.set_num_threads(want)
     try:
         yield
@@ -245,16 +287,18 @@ def _run_python(clearance, x0, settings, prob, walk_offset, log_h0) -> NDArray[n
         status = np.empty(m, dtype=np.int8)
         rng = np.empty(m, dtype=np.uint64)
         first_dir, omega = np.zeros((m, n)), np.zeros(m)
-        E.init_batch(x0, settings.seed, walk_offset + start, pos, lw, hx, acc, steps, status, rng,
-                     log_h0)  # fmt: skip
+        E.init_batch(
+            x0, settings.seed, walk_offset + start, pos, lw, hx, acc, steps, status, rng, log_h0
+        )
         # Each pass advances every active walk by one step or ends it; max_steps + 2 passes suffice.
         for _ in range(settings.max_steps + 2):
             active = np.flatnonzero(status == E.ACTIVE)
             if active.size == 0:
                 break
             radii = _clearance_checked(clearance, pos[active])
-            E.advance_batch(active, radii, pos, lw, hx, acc, steps, status, rng, first_dir, omega,
-                            *prob.args())  # fmt: skip
+            E.advance_batch(
+                active, radii, pos, lw, hx, acc, steps, status, rng, first_dir, omega, *prob.args()
+            )
         rows.append(E.accumulate_blocks(acc, steps, status, first_dir, omega, _BLOCK))
     return np.vstack(rows)
 
@@ -291,19 +335,23 @@ def estimate(
     x, clearance, compiled = _check(domain, x0, goal, settings, box)
     n = x.shape[0]
     prob = _pack(n, goal, settings, box)
-    c = settings.screening
 
     r_obs = float(_clearance_checked(clearance, x[None, :])[0])
-    radius, d_goal = E.boundary_distances(x, r_obs, prob.fp, prob.ip, prob.lo, prob.hi, prob.kind,
-                                          prob.goals)  # fmt: skip
+    radius, d_goal = E.boundary_distances(
+        x, r_obs, prob.fp, prob.ip, prob.lo, prob.hi, prob.kind, prob.goals
+    )
     r0 = float(min(radius, d_goal, prob.fp[E.FP_REFLECT_CAP]))
     if not r0 > 0:
         where = "inside the goal set" if d_goal <= 0 else "outside the domain or on its boundary"
-        raise InvalidInputError(f"x0 = {x.tolist()} has safe radius {r0:.3g} <= 0: it lies {where}",
-                                name="x0", value=x0)  # fmt: skip
+        raise InvalidInputError(
+            f"x0 = {x.tolist()} has safe radius {r0:.3g} <= 0: it lies {where}", name="x0", value=x0
+        )
     if r0 <= settings.eps:
-        log.debug("x0 lies in the eps-shell (R0 = %g <= eps = %g): every walk ends at once", r0,
-                  settings.eps)  # fmt: skip
+        log.debug(
+            "x0 lies in the eps-shell (R0 = %g <= eps = %g): every walk ends at once",
+            r0,
+            settings.eps,
+        )
 
     log_h0 = 0.0
     if settings.importance:
@@ -311,17 +359,28 @@ def estimate(
 
     with _threads(settings.n_threads):
         if compiled is not None:
-            sums = E.run_compiled(compiled.fn, compiled.data, x, settings.n_walks, _BLOCK,
-                                  np.uint64(settings.seed), walk_offset, log_h0,
-                                  *prob.args())  # fmt: skip
+            sums = E.run_compiled(
+                compiled.fn,
+                compiled.data,
+                x,
+                settings.n_walks,
+                _BLOCK,
+                np.uint64(settings.seed),
+                walk_offset,
+                log_h0,
+                *prob.args(),
+            )
         else:
             sums = _run_python(clearance, x, settings, prob, walk_offset, log_h0)
     batch = WalkBatch(sums, n)
     bad = int(batch.total()[E.S_OUTCOMES + E.BAD_DISTANCE])
     if bad:
-        raise InvalidInputError(f"the distance function returned NaN for {bad} of "
-                                f"{settings.n_walks} walks started at x0 = {x.tolist()}",
-                                name="domain", value=domain)  # fmt: skip
+        raise InvalidInputError(
+            f"the distance function returned NaN for {bad} of "
+            f"{settings.n_walks} walks started at x0 = {x.tolist()}",
+            name="domain",
+            value=domain,
+        )
     return _finish(batch, x, goal, settings, r0, box)
 
 
@@ -346,9 +405,13 @@ def _source_images(
 
 
 def _finish(
-    batch: WalkBatch, x: NDArray[np.float64], goal: GoalModel, settings: WalkSettings, r0: float,
+    batch: WalkBatch,
+    x: NDArray[np.float64],
+    goal: GoalModel,
+    settings: WalkSettings,
+    r0: float,
     box: Box | None,
-) -> Estimate:  # fmt: skip
+) -> Estimate:
     n = x.shape[0]
     c = settings.screening
     t = batch.total()

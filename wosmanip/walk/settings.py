@@ -48,8 +48,9 @@ class WalkSettings:
         positive(self.screening, "screening", allow_zero=True)
         positive(self.max_radius, "max_radius", allow_inf=True)
         if isinstance(self.seed, bool) or int(self.seed) != self.seed or self.seed < 0:
-            raise InvalidInputError(f"seed must be an integer >= 0, got {self.seed!r}",
-                                    name="seed", value=self.seed)  # fmt: skip
+            raise InvalidInputError(
+                f"seed must be an integer >= 0, got {self.seed!r}", name="seed", value=self.seed
+            )
         if self.n_threads is not None:
             positive_int(self.n_threads, "n_threads")
         positive_int(self.batch_size, "batch_size")
