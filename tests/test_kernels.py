@@ -341,7 +341,13 @@ def test_log_psi_table_matches_scipy_to_1e9(nu, zrange):
     )
 
 
-def test_log_psi_table_refuses_nu_zero():
-    """ν = 0 (n = 2) has no ψ table: importance sampling is 3-D and up."""
+def test_log_psi_at_nu_zero_is_ln_k0_on_both_sides_of_the_series_switch():
+    """n = 2 point sources use ln K_0: a series below z = 1, the table above; both must be exact."""
+    tab = log_psi_table(0.0)
+    z = np.r_[np.geomspace(1e-8, 0.999, 200), np.geomspace(1.0, 2e4, 400)]
+    got = np.array([log_psi(tab, v) for v in z])
+    exact = np.log(special.kve(0.0, z)) - z
+    err = np.abs(got - exact) / np.maximum(1.0, np.abs(exact))
+    assert err.max() <= 1e-9, f"max error {err.max():.3g} at z = {z[err.argmax()]:.4g}"
     with pytest.raises(ValueError, match="nu"):
-        log_psi_table(0.0)
+        log_psi_table(-0.5)

@@ -27,10 +27,8 @@ from __future__ import annotations
 
 import math
 
-import llvmlite.binding as llvm
 import numba
 import numpy as np
-from numba.extending import get_cython_function_address
 
 from ..domains.base import DISTANCE_SIGNATURE
 from ._tables import log_mass, log_psi
@@ -56,21 +54,6 @@ N_IP = 4
 _IS_TRIES = 64
 _LOG_UNDERFLOW = -700.0
 
-
-def _external_bessel(name: str):
-    """scipy's scaled Bessel function ``name`` as a symbol that cached numba code can link to."""
-    symbol = f"wosmanip_{name}"
-    llvm.add_symbol(
-        symbol, get_cython_function_address("scipy.special.cython_special", f"__pyx_fuse_1{name}")
-    )
-    return numba.types.ExternalFunction(
-        symbol, numba.types.double(numba.types.double, numba.types.double)
-    )
-
-
-# Only the rare source-in-ball event calls these (about 300 ns each); the per-step factors are tabled.
-_ive = _external_bessel("ive")
-_kve = _external_bessel("kve")
 
 _U64_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _U64_M1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -154,8 +137,12 @@ def _uniform_direction(state, out):
 
 # --------------------------------------------------------------------------- kernels (scalar)
 @numba.njit(cache=True)
-def green_ball_scalar(r, radius, n, mu):
-    """G_B at distance r from the centre of a ball of radius ``radius`` (see kernels.green_ball)."""
+def green_ball_scalar(r, radius, n, mu, tab_mass, tab_psi):
+    """G_B at distance r from the centre of a ball of radius ``radius`` (see kernels.green_ball).
+
+    For c > 0 it uses I_ν(μr)/I_ν(μR) = (r/R)^ν C(μR)/C(μr) and K_ν = ψ(z)/z^ν from the tables,
+    so the walk never calls a Bessel routine.
+    """
     if r >= radius:
         return 0.0
     nu = 0.5 * n - 1.0
@@ -166,12 +153,14 @@ def green_ball_scalar(r, radius, n, mu):
         return (r ** (2.0 - n) - radius ** (2.0 - n)) / ((n - 2.0) * area)
     zr = mu * r
     zb = mu * radius
-    ratio = _ive(nu, zr) * _kve(nu, zb) / _ive(nu, zb) * np.exp(zr - 2.0 * zb)
-    return (2.0 * np.pi) ** (-0.5 * n) * (mu / r) ** nu * (_kve(nu, zr) * np.exp(-zr) - ratio)
+    k_r = np.exp(log_psi(tab_psi, zr) - nu * np.log(zr))
+    k_b = np.exp(log_psi(tab_psi, zb) - nu * np.log(zb))
+    ratio = (r / radius) ** nu * np.exp(log_mass(tab_mass, zb) - log_mass(tab_mass, zr))
+    return (2.0 * np.pi) ** (-0.5 * n) * (mu / r) ** nu * (k_r - k_b * ratio)
 
 
 @numba.njit(cache=True, inline="always")
-def _point_source_term(x, z, radius, lo, hi, kind, n, mu, near):
+def _point_source_term(x, z, radius, lo, hi, kind, n, mu, near, tab_mass, tab_psi):
     """Σ G_B(|x - z'|, R) over z and its mirror images across reflecting faces within the ball."""
     m = 0
     for a in range(n):
@@ -179,18 +168,18 @@ def _point_source_term(x, z, radius, lo, hi, kind, n, mu, near):
             near[m] = a
             m += 1
     if m > 0:
-        return _mirrored_source_term(x, z, radius, lo, hi, n, mu, near, m)
+        return _mirrored_source_term(x, z, radius, lo, hi, n, mu, near, m, tab_mass, tab_psi)
     d2 = 0.0
     for a in range(n):
         diff = x[a] - z[a]
         d2 += diff * diff
     if d2 >= radius * radius:
         return 0.0
-    return green_ball_scalar(np.sqrt(d2), radius, n, mu)
+    return green_ball_scalar(np.sqrt(d2), radius, n, mu, tab_mass, tab_psi)
 
 
 @numba.njit(cache=True)
-def _mirrored_source_term(x, z, radius, lo, hi, n, mu, near, m):
+def _mirrored_source_term(x, z, radius, lo, hi, n, mu, near, m, tab_mass, tab_psi):
     # Each near axis a offers z_a, 2 lo_a - z_a or 2 hi_a - z_a: enumerate the 3^m images.
     # The ball is capped at the narrowest reflecting width, so no image needs two reflections.
     total = 0.0
@@ -211,7 +200,7 @@ def _mirrored_source_term(x, z, radius, lo, hi, n, mu, near, m):
             diff = x[a] - img[a]
             d2 += diff * diff
         if d2 < radius * radius:
-            total += green_ball_scalar(np.sqrt(d2), radius, n, mu)
+            total += green_ball_scalar(np.sqrt(d2), radius, n, mu, tab_mass, tab_psi)
     return total
 
 
@@ -379,7 +368,7 @@ def _advance(
     full = min(full, fp[FP_REFLECT_CAP])
 
     if goal_kind == GOAL_POINT_SOURCE and steps[i] > 0:
-        term = _point_source_term(x, goals[0], full, lo, hi, kind, n, mu, near)
+        term = _point_source_term(x, goals[0], full, lo, hi, kind, n, mu, near, tab_mass, tab_psi)
         if term != 0.0:
             acc[i] += fp[FP_SOURCE] * np.exp(lw[i]) * term
 

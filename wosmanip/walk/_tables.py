@@ -6,8 +6,8 @@ and evaluated by 4-point Lagrange interpolation (relative error below 1e-10, che
 Beyond the table (z > 1e4) the four-term Hankel asymptotics are exact to rounding.
 
 - ``log_mass``: ln C_ν(z) = ln[(z/2)^ν / (Γ(ν+1) I_ν(z))], the log survival weight at z = μR.
-- ``log_psi``: ln[z^ν K_ν(z)] for ν > 0, the screened-to-Laplace ratio of free-space Green's
-  functions, used by importance sampling.
+- ``log_psi``: ln[z^ν K_ν(z)], the screened-to-Laplace ratio of free-space Green's functions,
+  used by importance sampling and, with ``log_mass``, by the screened ball Green's function.
 """
 
 from __future__ import annotations
@@ -68,14 +68,22 @@ def log_mass_table(nu: float) -> NDArray[np.float64]:
     return tab
 
 
+# ν = 0 (n = 2): ln K_0 is singular at 0, so below this z ``log_psi`` uses the series instead and
+# the table nodes there only need to be finite.
+_K0_SERIES_BELOW = 1.0
+
+
 @lru_cache(maxsize=32)
 def log_psi_table(nu: float) -> NDArray[np.float64]:
-    """Table of ln[z^ν K_ν(z)] for ν > 0 (dimension n ≥ 3)."""
-    if nu <= 0:
-        raise ValueError(f"log_psi_table needs nu > 0 (dimension >= 3), got nu={nu}")
+    """Table of ln[z^ν K_ν(z)] (ν ≥ 0); at ν = 0 it is ln K_0, used for z ≥ 1 only."""
+    if nu < 0:
+        raise ValueError(f"log_psi_table needs nu >= 0, got nu={nu}")
+    z = np.abs(_grid())
+    if nu == 0:
+        z = np.maximum(z, 0.25 * _K0_SERIES_BELOW)
+    values = _exact_log_psi(nu, z)
     # ln ψ is not even in z (ν = 1/2 gives const - z), so the guard node at t = -dt is the cubic
     # extrapolation of the next four nodes rather than a mirror image.
-    values = _exact_log_psi(nu, np.abs(_grid()))
     values[0] = 4 * values[1] - 6 * values[2] + 4 * values[3] - values[4]
     tab = _build(values, nu)
     tab.flags.writeable = False
@@ -127,8 +135,26 @@ def log_mass(tab, z):
 
 
 @numba.njit(cache=True, inline="always")
+def _log_k0_series(z):
+    """ln K_0(z) for 0 < z < 1: K_0 = -(ln(z/2) + γ) I_0 + Σ_k H_k (z²/4)^k/(k!)², 12 terms."""
+    q = 0.25 * z * z
+    term = 1.0
+    i0 = 1.0
+    tail = 0.0
+    harmonic = 0.0
+    for k in range(1, 13):
+        term *= q / (k * k)
+        harmonic += 1.0 / k
+        i0 += term
+        tail += harmonic * term
+    return np.log(-(np.log(0.5 * z) + 0.5772156649015329) * i0 + tail)
+
+
+@numba.njit(cache=True, inline="always")
 def log_psi(tab, z):
-    """ln[z^ν K_ν(z)] for z ≥ 0, from a ``log_psi_table``."""
+    """ln[z^ν K_ν(z)] for z ≥ 0 (z > 0 at ν = 0), from a ``log_psi_table``."""
+    if tab[0] == 0.0 and z < _K0_SERIES_BELOW:
+        return _log_k0_series(z)
     t = np.log1p(z)
     if t < tab[3]:
         return _interp(tab, t)

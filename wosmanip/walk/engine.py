@@ -142,7 +142,7 @@ def _pack(dim: int, goal: GoalModel, settings: WalkSettings, box: Box | None) ->
         ip[E.IP_GOAL_KIND] = E.GOAL_POINT_SOURCE
         fp[E.FP_SOURCE] = goal.strength
     # Copies: the compiled signature takes writeable arrays; the cached tables are read-only.
-    tab_psi = log_psi_table(nu).copy() if nu > 0 else np.zeros(8)
+    tab_psi = log_psi_table(nu).copy()
     return _Problem(
         fp, ip, lo, hi, kind, np.array(goal.centers), log_mass_table(nu).copy(), tab_psi
     )
