@@ -147,3 +147,29 @@ def test_same_seed_gives_the_same_path():
     a = plan(env, [-8.0, 0.0], wm.PointSource([8.0, 0.0]), **kw)
     b = plan(env, [-8.0, 0.0], wm.PointSource([8.0, 0.0]), **kw)
     assert np.array_equal(a.waypoints, b.waypoints)
+
+
+def test_uncertain_directions_get_more_walks_up_to_the_budget():
+    """Adaptive budgets: walks are added until the direction is certain or max_walks is spent."""
+    dom = wm.BallDomain(np.zeros(3), 1.0)
+    walk = wm.WalkSettings(n_walks=200, eps=1e-3, screening=1.0, seed=1)
+    kw = dict(walk=walk, box=None)
+    strict = plan(
+        dom,
+        [0.6, 0.1, 0.0],
+        wm.PointSource(np.zeros(3)),
+        **kw,
+        planner=PlannerSettings(max_walks=1000, target_direction_se=1e-6),
+    )
+    loose = plan(
+        dom,
+        [0.6, 0.1, 0.0],
+        wm.PointSource(np.zeros(3)),
+        **kw,
+        planner=PlannerSettings(max_walks=1000, target_direction_se=10.0),
+    )
+    n_strict, n_loose = len(strict.gradients), len(loose.gradients)
+    assert strict.n_walks == 1000 * n_strict
+    assert loose.n_walks == 200 * n_loose
+    # More walks per step give more certain directions.
+    assert np.median(strict.direction_se) < np.median(loose.direction_se)

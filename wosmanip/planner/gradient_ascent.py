@@ -150,13 +150,12 @@ def plan(
                 direction = (goals[j] - q) / dists[j]
                 est = None
             else:
-                est, direction, tries, seconds = _gradient(
-                    domain, q, goal, walk, box, n_estimates, planner
-                )
-                n_estimates += tries
-                n_walks += tries * walk.n_walks
-                n_queries += tries * (1 + est.stats.total_steps)
-                t_walks += seconds
+                est, direction, cost = _gradient(domain, q, goal, walk, box, n_estimates, planner)
+                n_estimates += cost.batches
+                n_walks += cost.walks
+                n_queries += cost.queries
+                t_walks += cost.seconds
+                tries = cost.batches
                 if direction is None:
                     status = PlanStatus.NO_GRADIENT
                     reason = (
@@ -240,18 +239,45 @@ def _gradient(
     box: Box | None,
     n_done: int,
     planner: PlannerSettings,
-) -> tuple[Estimate, NDArray[np.float64] | None, int, float]:
-    """Unit gradient direction at q, redrawing a zero or non-finite estimate a bounded number of
-    times. Returns (last estimate, direction or None, estimates made, seconds spent)."""
+) -> tuple[Estimate, NDArray[np.float64] | None, _Cost]:
+    """Unit gradient direction at q.
+
+    Adds walks to a zero or uncertain estimate up to ``planner.max_walks``, then redraws a zero or
+    non-finite one from fresh streams a bounded number of times. Returns the last estimate, the
+    direction (None if no usable one was found) and what it cost.
+    """
     t0 = time.perf_counter()
-    for tries in range(1, planner.gradient_retries + 2):
-        # Disjoint walk ranges: every estimate of a plan draws fresh, reproducible streams.
-        offset = (n_done + tries - 1) * walk.n_walks
-        with warnings.catch_warnings():
-            # Heavy-tailed steps show up in direction_se; one warning per step would drown the user.
-            warnings.simplefilter("ignore", WosmanipWarning)
-            est = estimate(domain, q, goal, walk, box=box, walk_offset=offset)
-        norm = float(np.linalg.norm(est.gradient))
-        if np.isfinite(norm) and norm > 0:
-            return est, est.gradient / norm, tries, time.perf_counter() - t0
-    return est, None, tries, time.perf_counter() - t0
+    budget = max(planner.max_walks or walk.n_walks, walk.n_walks)
+    cost = _Cost()
+    for _ in range(planner.gradient_retries + 1):
+        est = None
+        while est is None or est.stats.n_walks < budget:
+            # Disjoint walk ranges: every batch of a plan draws fresh, reproducible streams.
+            offset = (n_done + cost.batches) * walk.n_walks
+            steps_before = 0 if est is None else est.stats.total_steps
+            with warnings.catch_warnings():
+                # Heavy-tailed steps show in direction_se; a warning per step would drown the user.
+                warnings.simplefilter("ignore", WosmanipWarning)
+                est = estimate(domain, q, goal, walk, box=box, walk_offset=offset, previous=est)
+            cost.batches += 1
+            cost.walks += walk.n_walks
+            cost.queries += 1 + est.stats.total_steps - steps_before
+            norm = float(np.linalg.norm(est.gradient))
+            usable = bool(np.isfinite(norm) and norm > 0)
+            if usable and est.direction_se <= planner.target_direction_se:
+                break
+        if usable:
+            cost.seconds = time.perf_counter() - t0
+            return est, est.gradient / norm, cost
+    cost.seconds = time.perf_counter() - t0
+    return est, None, cost
+
+
+@dataclasses.dataclass
+class _Cost:
+    """What one gradient cost: walk batches, walks, distance queries, seconds."""
+
+    batches: int = 0
+    walks: int = 0
+    queries: int = 0
+    seconds: float = 0.0

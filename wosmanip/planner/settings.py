@@ -26,6 +26,11 @@ class PlannerSettings:
         stall_window: steps over which the distance to the goal must improve.
         stall_tolerance: least improvement of the distance to the goal over the window, [rad].
         gradient_retries: fresh redraws of a zero or non-finite gradient before "no_gradient".
+        max_walks: walk budget of one gradient estimate. Above the walk settings' n_walks, an
+            estimate whose direction is zero or less certain than ``target_direction_se`` gets
+            n_walks more walks at a time (merged, not restarted) until it is certain enough or
+            the budget is spent. None means no adaptation.
+        target_direction_se: angular standard error a direction must reach, [rad].
         progress: show a progress bar (steps done, distance to the goal) on stderr.
     """
 
@@ -36,6 +41,8 @@ class PlannerSettings:
     stall_window: int = 100
     stall_tolerance: float = 1e-3
     gradient_retries: int = 3
+    max_walks: int | None = None
+    target_direction_se: float = 0.35
     progress: bool = False
 
     def __post_init__(self) -> None:
@@ -51,3 +58,6 @@ class PlannerSettings:
         positive_int(self.stall_window, "stall_window")
         positive(self.stall_tolerance, "stall_tolerance", allow_zero=True)
         positive_int(self.gradient_retries, "gradient_retries", minimum=0)
+        if self.max_walks is not None:
+            positive_int(self.max_walks, "max_walks")
+        positive(self.target_direction_se, "target_direction_se")

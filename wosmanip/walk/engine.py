@@ -311,6 +311,7 @@ def estimate(
     *,
     box: Box | None = None,
     walk_offset: int = 0,
+    previous: Estimate | None = None,
 ) -> Estimate:
     """Estimate u(x0) and ∇u(x0) for -Δu + c·u = f with walk-on-spheres.
 
@@ -323,6 +324,8 @@ def estimate(
         box: joint limits, absorbing or reflecting; None for none.
         walk_offset: index of the first walk's random stream. Estimates with disjoint walk ranges
             are independent and their ``batch`` objects merge.
+        previous: an estimate at the same x0 with the same goal and settings, from a disjoint walk
+            range; its walks are merged in (for adaptive walk budgets).
 
     Returns:
         The estimate, with standard errors and walk statistics.
@@ -373,6 +376,14 @@ def estimate(
         else:
             sums = _run_python(clearance, x, settings, prob, walk_offset, log_h0)
     batch = WalkBatch(sums, n)
+    if previous is not None:
+        if not np.array_equal(previous.point, x):
+            raise InvalidInputError(
+                f"previous estimate is at {previous.point.tolist()}, not at x0 = {x.tolist()}",
+                name="previous",
+                value=previous,
+            )
+        batch = previous.batch.merge(batch)
     bad = int(batch.total()[E.S_OUTCOMES + E.BAD_DISTANCE])
     if bad:
         raise InvalidInputError(
