@@ -24,8 +24,14 @@ from numpy.typing import NDArray
 from ..errors import WosmanipWarning
 from ..robot.model import ROBOTS_DIR
 
-__all__ = ["PlanBenchConfig", "PlanProblem", "WosConfig", "format_report", "make_problems",
-           "run_plan_benchmark"]  # fmt: skip
+__all__ = [
+    "PlanBenchConfig",
+    "PlanProblem",
+    "WosConfig",
+    "format_report",
+    "make_problems",
+    "run_plan_benchmark",
+]
 
 SCENES = ("table", "shelf", "clutter")
 
@@ -55,9 +61,11 @@ class WosConfig:
     """WoS planner settings of the benchmark (see ``WalkSettings`` and ``PlannerSettings``)."""
 
     n_walks: int = 2_000
-    eps: float = 1e-3
-    screening: float = 1.0
-    goal_radius: float = 0.1
+    max_walks: int | None = None
+    target_direction_se: float = 0.35
+    eps: float = 0.02
+    screening: float = 10.0
+    goal_radius: float = 0.3
     step_max: float = 0.5
     step_fraction: float = 0.9
     importance: bool = True
@@ -95,9 +103,15 @@ def _scene_path(name: str) -> Path:
 
 
 def make_problems(
-    robot_name: str, scenes: Sequence[str], count: int, seed: int, *,
-    min_clearance: float = 0.02, min_distance: float = 1.0, collide_share: float = 0.5,
-) -> list[PlanProblem]:  # fmt: skip
+    robot_name: str,
+    scenes: Sequence[str],
+    count: int,
+    seed: int,
+    *,
+    min_clearance: float = 0.02,
+    min_distance: float = 1.0,
+    collide_share: float = 0.5,
+) -> list[PlanProblem]:
     """A seeded set of start/goal pairs, collision-free with margin, spread over the scenes.
 
     Args:
@@ -165,40 +179,78 @@ def _run_wos(problem: PlanProblem, robot, scene, domain, config: PlanBenchConfig
     from ..walk import WalkSettings
 
     w = config.wos
-    walk = WalkSettings(n_walks=w.n_walks, eps=w.eps, screening=w.screening, seed=config.seed,
-                        importance=w.importance)  # fmt: skip
-    planner = PlannerSettings(step_max=w.step_max, step_fraction=w.step_fraction,
-                              max_steps=w.max_steps, time_budget=config.time_budget)  # fmt: skip
-    rp = RobotProblem(robot=robot, scene=scene, scene_path=_scene_path(problem.scene),
-                      start=problem.start, goals=problem.goal[None, :])  # fmt: skip
+    walk = WalkSettings(
+        n_walks=w.n_walks,
+        eps=w.eps,
+        screening=w.screening,
+        seed=config.seed,
+        importance=w.importance,
+    )
+    planner = PlannerSettings(
+        step_max=w.step_max,
+        step_fraction=w.step_fraction,
+        max_steps=w.max_steps,
+        time_budget=config.time_budget,
+        max_walks=w.max_walks,
+        target_direction_se=w.target_direction_se,
+    )
+    rp = RobotProblem(
+        robot=robot,
+        scene=scene,
+        scene_path=_scene_path(problem.scene),
+        start=problem.start,
+        goals=problem.goal[None, :],
+    )
     t0 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", WosmanipWarning)
-        result = plan_robot(rp, distance="spheres", goal_model="ball", goal_radius=w.goal_radius,
-                            walk=walk, planner=planner, domain=domain)  # fmt: skip
+        result = plan_robot(
+            rp,
+            distance="spheres",
+            goal_model="ball",
+            goal_radius=w.goal_radius,
+            walk=walk,
+            planner=planner,
+            domain=domain,
+        )
     seconds = time.perf_counter() - t0
     return {
-        "status": result.status, "reason": result.reason, "seconds": seconds,
-        "length": result.length if result.success else None, "waypoints": result.waypoints,
-        "distance_queries": result.n_distance_queries, "steps": len(result.waypoints) - 1,
+        "status": result.status,
+        "reason": result.reason,
+        "seconds": seconds,
+        "length": result.length if result.success else None,
+        "waypoints": result.waypoints,
+        "distance_queries": result.n_distance_queries,
+        "steps": len(result.waypoints) - 1,
         "certified": result.certified,
-    }  # fmt: skip
+    }
 
 
 def _run_rrt(problem: PlanProblem, robot, is_valid, config: PlanBenchConfig) -> dict:
     from ..baselines import rrt_connect
 
     t0 = time.perf_counter()
-    res = rrt_connect(is_valid, robot.lower, robot.upper, problem.start, problem.goal,
-                      time_budget=config.time_budget, edge_resolution=config.edge_resolution,
-                      seed=config.seed + problem.index)  # fmt: skip
+    res = rrt_connect(
+        is_valid,
+        robot.lower,
+        robot.upper,
+        problem.start,
+        problem.goal,
+        time_budget=config.time_budget,
+        edge_resolution=config.edge_resolution,
+        seed=config.seed + problem.index,
+    )
     seconds = time.perf_counter() - t0
     return {
-        "status": res.status, "reason": res.reason, "seconds": seconds,
-        "length": res.length if res.success else None, "waypoints": res.waypoints,
-        "distance_queries": res.n_validity_checks + res.n_motion_checks, "steps": None,
+        "status": res.status,
+        "reason": res.reason,
+        "seconds": seconds,
+        "length": res.length if res.success else None,
+        "waypoints": res.waypoints,
+        "distance_queries": res.n_validity_checks + res.n_motion_checks,
+        "steps": None,
         "certified": False,
-    }  # fmt: skip
+    }
 
 
 def run_plan_benchmark(
@@ -211,8 +263,11 @@ def run_plan_benchmark(
     from ..verify import verify_waypoints
 
     t_all = time.perf_counter()
-    problems = [p for name, n in config.problems.items()
-                for p in make_problems(name, config.scenes, n, config.seed)]  # fmt: skip
+    problems = [
+        p
+        for name, n in config.problems.items()
+        for p in make_problems(name, config.scenes, n, config.seed)
+    ]
     total = len(problems) * len(config.planners)
     rows: list[dict[str, Any]] = []
     cache: dict[tuple[str, str], tuple] = {}
@@ -222,8 +277,12 @@ def run_plan_benchmark(
         if key not in cache:
             robot = load_robot(problem.robot)
             scene = load_scene(_scene_path(problem.scene))
-            cache[key] = (robot, scene, SphereCoverDomain(robot, scene),
-                          _exact_validity(robot, scene))  # fmt: skip
+            cache[key] = (
+                robot,
+                scene,
+                SphereCoverDomain(robot, scene),
+                _exact_validity(robot, scene),
+            )
         robot, scene, domain, is_valid = cache[key]
         for planner in config.planners:
             if progress is not None:
@@ -234,8 +293,9 @@ def run_plan_benchmark(
                 out = _run_rrt(problem, robot, is_valid, config)
             waypoints = out.pop("waypoints")
             if out["status"] == "reached" and len(waypoints):
-                report = verify_waypoints(robot, scene, waypoints,
-                                          resolution=config.verify_resolution)  # fmt: skip
+                report = verify_waypoints(
+                    robot, scene, waypoints, resolution=config.verify_resolution
+                )
                 out["verified_free"] = report.collision_free
                 out["min_clearance"] = report.min_clearance
             else:
@@ -295,9 +355,11 @@ def walk_step_cost(robot_name: str, scene_name: str, seed: int = 0) -> dict[str,
         settings = WalkSettings(
             n_walks=n_walks, eps=1e-3, screening=1.0, importance=True, seed=seed, n_threads=1
         )
-        estimate(domain, problem.start, goal, settings, box=box)  # warm-up (compilation)
-        t0 = time.perf_counter()
-        est = estimate(domain, problem.start, goal, settings, box=box)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", WosmanipWarning)
+            estimate(domain, problem.start, goal, settings, box=box)  # warm-up (compilation)
+            t0 = time.perf_counter()
+            est = estimate(domain, problem.start, goal, settings, box=box)
         seconds = time.perf_counter() - t0
         steps = max(est.stats.total_steps, 1)
         out[name] = {
@@ -323,38 +385,62 @@ def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
         lengths = np.array([r["length"] for r in ok], dtype=float)
         clear = np.array([r["min_clearance"] for r in ok if r["min_clearance"] is not None])
         queries = np.array([r["distance_queries"] for r in sel], dtype=float)
-        out.append({
-            "robot": robot, "planner": planner, "problems": len(sel),
-            "success_rate": len(ok) / len(sel) if sel else float("nan"),
-            "median_time_s": float(np.median(times)) if sel else None,
-            "p95_time_s": float(np.percentile(times, 95)) if sel else None,
-            "median_length": float(np.median(lengths)) if ok else None,
-            "median_min_clearance_m": float(np.median(clear)) if clear.size else None,
-            "worst_min_clearance_m": float(np.min(clear)) if clear.size else None,
-            "median_distance_queries": float(np.median(queries)) if sel else None,
-            "verified_free": sum(bool(r["verified_free"]) for r in ok),
-            "straight_line_collides": sum(r["straight_line_collides"] for r in sel),
-        })  # fmt: skip
+        out.append(
+            {
+                "robot": robot,
+                "planner": planner,
+                "problems": len(sel),
+                "success_rate": len(ok) / len(sel) if sel else float("nan"),
+                "median_time_s": float(np.median(times)) if sel else None,
+                "p95_time_s": float(np.percentile(times, 95)) if sel else None,
+                "median_length": float(np.median(lengths)) if ok else None,
+                "median_min_clearance_m": float(np.median(clear)) if clear.size else None,
+                "worst_min_clearance_m": float(np.min(clear)) if clear.size else None,
+                "median_distance_queries": float(np.median(queries)) if sel else None,
+                "verified_free": sum(bool(r["verified_free"]) for r in ok),
+                "straight_line_collides": sum(r["straight_line_collides"] for r in sel),
+            }
+        )
     return out
 
 
 def format_report(doc: dict[str, Any]) -> str:
     """The printed table."""
-    cols = ("robot", "planner", "problems", "success", "median s", "p95 s", "length",
-            "min clear m", "queries", "verified")  # fmt: skip
+    cols = (
+        "robot",
+        "planner",
+        "problems",
+        "success",
+        "median s",
+        "p95 s",
+        "length",
+        "min clear m",
+        "queries",
+        "verified",
+    )
     lines = ["  ".join(f"{c:>11s}" for c in cols)]
     for s in doc["summary"]:
 
         def fmt(v, spec):
             return f"{v:{spec}}" if v is not None else "-"
 
-        lines.append("  ".join(f"{x:>11s}" for x in (
-            s["robot"], s["planner"], str(s["problems"]), f"{s['success_rate']:.0%}",
-            fmt(s["median_time_s"], ".2f"), fmt(s["p95_time_s"], ".2f"),
-            fmt(s["median_length"], ".2f"), fmt(s["worst_min_clearance_m"], ".4f"),
-            fmt(s["median_distance_queries"], ".3g"),
-            f"{s['verified_free']}/{round(s['success_rate'] * s['problems'])}",
-        )))  # fmt: skip
+        lines.append(
+            "  ".join(
+                f"{x:>11s}"
+                for x in (
+                    s["robot"],
+                    s["planner"],
+                    str(s["problems"]),
+                    f"{s['success_rate']:.0%}",
+                    fmt(s["median_time_s"], ".2f"),
+                    fmt(s["p95_time_s"], ".2f"),
+                    fmt(s["median_length"], ".2f"),
+                    fmt(s["worst_min_clearance_m"], ".4f"),
+                    fmt(s["median_distance_queries"], ".3g"),
+                    f"{s['verified_free']}/{round(s['success_rate'] * s['problems'])}",
+                )
+            )
+        )
     for c in doc.get("walk_step_cost", []):
         lines.append(
             f"walk step on {c['robot']}/{c['scene']}: compiled sphere cover "
@@ -362,6 +448,8 @@ def format_report(doc: dict[str, Any]) -> str:
             f"{c['exact_coal']['seconds_per_step'] * 1e6:.0f} us "
             f"({c['exact_over_spheres']:.0f}x slower), 1 thread"
         )
-    lines.append(f"wall time {doc['wall_seconds']:.0f} s; min clear = worst path's minimum "
-                 "clearance by the certified dense re-check")  # fmt: skip
+    lines.append(
+        f"wall time {doc['wall_seconds']:.0f} s; min clear = worst path's minimum "
+        "clearance by the certified dense re-check"
+    )
     return "\n".join(lines)

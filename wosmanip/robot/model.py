@@ -422,7 +422,8 @@ def load_robot(
         name_or_path: a name of ``available_robots()`` or a path to a ``.urdf`` file.
         package_dirs: folders searched for ``package://`` meshes, added to the registry's own.
         srdf: an SRDF file whose disabled collision pairs are removed from the (then fully paired)
-            collision model; True uses the registry's SRDF of a named robot; None/False: no pairs.
+            collision model; True uses the registry's SRDF of a named robot; None (the default)
+            uses it when the robot has one, so a named arm checks self-collision; False: no pairs.
         locked: joints held fixed: name -> value, or names (held at the neutral value). None
             uses the registry's default (Panda: both fingers at 0 m); {} locks nothing.
         visual: also load the visual geometry (slower for mesh robots).
@@ -440,6 +441,8 @@ def load_robot(
     model, collision, visual_model = _build(urdf, dirs, visual)
 
     srdf_path: Path | None = None
+    if srdf is None:
+        srdf = spec is not None and spec.srdf is not None
     if srdf is True:
         if spec is None or spec.srdf is None:
             raise InvalidInputError(
