@@ -166,6 +166,69 @@ def _run_bench_engine(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# --------------------------------------------------------------------------- bench plan
+def _bench_plan_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--json",
+        metavar="PATH",
+        type=Path,
+        default=None,
+        help="also write every row and the summary as JSON to PATH",
+    )
+    p.add_argument("--panda", type=int, default=51, help="Panda problems (default 51)")
+    p.add_argument("--xarm7", type=int, default=21, help="xArm7 problems (default 21)")
+    p.add_argument(
+        "--time-budget",
+        type=_positive_seconds,
+        default=20.0,
+        help="per plan and planner [s] (default 20)",
+    )
+    p.add_argument("--quick", action="store_true", help="2 problems per robot, 10 s budget")
+    p.add_argument("--seed", type=int, default=0, help="problem-set and planner seed")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+
+
+def _run_bench_plan(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from .bench import plan as bench
+
+    if args.json is not None:
+        _check_writable(args.json)
+    counts = {"panda": 2, "xarm7": 2} if args.quick else {"panda": args.panda, "xarm7": args.xarm7}
+    config = bench.PlanBenchConfig(
+        problems={k: v for k, v in counts.items() if v > 0},
+        time_budget=10.0 if args.quick else args.time_budget,
+        seed=args.seed,
+    )
+    bar = tqdm(total=1, file=sys.stderr, disable=args.quiet, unit="plan", leave=False)
+
+    def progress(index: int, total: int, label: str) -> None:
+        bar.total = total
+        bar.update(index - bar.n)
+        bar.set_description_str(label)
+
+    try:
+        doc = bench.run_plan_benchmark(config, progress=progress)
+    finally:
+        bar.close()
+    print(bench.format_report(doc))
+    if args.json is not None:
+        _write_json(args.json, json.loads(json.dumps(doc, default=_json_default)))
+        print(f"wrote {args.json}")
+    return EXIT_OK
+
+
+def _json_default(obj):
+    import numpy as np
+
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return str(obj)
+
+
 # --------------------------------------------------------------------------- plan
 def _plan_arguments(p: argparse.ArgumentParser) -> None:
     from .planning import DISTANCES, GOAL_MODELS
@@ -505,6 +568,14 @@ COMMANDS: dict[str, Command | Group] = {
                 "all threads and for the plain-numpy reference, and check the speed targets.",
                 add_arguments=_bench_engine_arguments,
                 run=_run_bench_engine,
+            ),
+            "plan": Command(
+                help="WoS against RRT-Connect on seeded Panda and xArm7 table-top problems",
+                description="Plan a fixed, seeded problem set (table, shelf, clutter) with WoS "
+                "(sphere-cover distance) and OMPL's RRT-Connect (exact Coal checks at 0.05 rad) "
+                "under the same time budget; re-check every path with the certified verifier.",
+                add_arguments=_bench_plan_arguments,
+                run=_run_bench_plan,
             ),
         },
     ),
