@@ -219,10 +219,8 @@ def _certify(qa, da, qb, db, check, k: int) -> bool:
 
 def _self_distance_fn(robot):
     """Exact self-distance over the allowed pairs, if the robot has any (None otherwise)."""
-    try:
-        from .robot.spheres import exact_self_distance
-    except ImportError:
+    from .robot.distance import closest_self_pair
+
+    if len(robot.collision_model.collisionPairs) == 0:
         return None
-    if not robot.collision_model.collisionPairs:
-        return None
-    return lambda q: exact_self_distance(robot, q)
+    return lambda q: closest_self_pair(robot, q)

@@ -1,6 +1,7 @@
 """Domains: certified lower bounds on the distance to the obstacles.
 
-``LipschitzDomain`` is imported lazily: it needs Pinocchio and Coal, and the walk engine must not.
+``LipschitzDomain`` and ``SphereCoverDomain`` are imported lazily: they need Pinocchio and Coal,
+and the walk engine must not.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ __all__ = [
     "LipschitzDomain",
     "PlanarEnvironment",
     "SlabDomain",
+    "SphereCoverDomain",
     "batched",
     "distance_function",
     "rr_collision_curve",
@@ -32,4 +34,8 @@ def __getattr__(name: str) -> Any:
         from .lipschitz import LipschitzDomain
 
         return LipschitzDomain
+    if name == "SphereCoverDomain":
+        from .spheres import SphereCoverDomain
+
+        return SphereCoverDomain
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

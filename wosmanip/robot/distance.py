@@ -17,7 +17,7 @@ from ..errors import InvalidInputError
 from ..scene.scene import Scene
 from .model import Robot
 
-__all__ = ["closest_pair", "task_distance", "task_distances"]
+__all__ = ["closest_pair", "closest_self_pair", "task_distance", "task_distances"]
 
 
 class _Pairs:
@@ -114,3 +114,41 @@ def task_distances(robot: Robot, scene: Scene, q: ArrayLike) -> NDArray[np.float
         )
     pairs = _Pairs(robot, scene)
     return np.array([pairs.distance(row) for row in arr], dtype=float)
+
+
+def closest_self_pair(robot: Robot, q: ArrayLike) -> tuple[float, str, str]:
+    """The closest allowed self-collision pair at q, by exact Coal distance.
+
+    The pairs are ``robot.collision_model.collisionPairs``: for a named arm, the non-adjacent pairs
+    its SRDF leaves enabled.
+
+    Args:
+        robot: the robot.
+        q: (n,) planning joint values [rad].
+
+    Returns:
+        (signed distance [m], geometry name, geometry name); (inf, "", "") without pairs.
+    """
+    arr = np.asarray(q, dtype=float)
+    if arr.shape != (robot.dim,):
+        raise InvalidInputError(
+            f"q must have shape ({robot.dim},), got {arr.shape}", name="q", value=q
+        )
+    objects = robot.collision_model.geometryObjects
+    pairs = robot.collision_model.collisionPairs
+    if len(pairs) == 0:
+        return float("inf"), "", ""
+    gdata = robot.geometry_data(arr)
+    request = coal.DistanceRequest()
+    request.enable_signed_distance = True
+    result = coal.DistanceResult()
+    best, names = float("inf"), ("", "")
+    for pair in pairs:
+        i, j = int(pair.first), int(pair.second)
+        ti = coal.Transform3s(gdata.oMg[i].rotation, gdata.oMg[i].translation)
+        tj = coal.Transform3s(gdata.oMg[j].rotation, gdata.oMg[j].translation)
+        result.clear()
+        d = coal.distance(objects[i].geometry, ti, objects[j].geometry, tj, request, result)
+        if d < best:
+            best, names = d, (objects[i].name, objects[j].name)
+    return best, names[0], names[1]

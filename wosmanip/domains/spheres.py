@@ -1,0 +1,888 @@
+"""Fast conservative C-space clearance of a 7-DoF arm from sphere covers of its links.
+
+``SphereCoverDomain(robot, scene)`` covers every collision geometry of the robot by balls
+(``wosmanip.robot.spheres``: their union holds the geometry, or its surface for meshes) and
+measures, for a configuration q:
+
+- the task distance d_τ(q) [m]: min over cover balls s and obstacles O of sd_O(c_s(q)) - r_s,
+  and over the allowed self-collision pairs (SRDF-filtered pairs of ``collision_model``) of
+  |c_s - c_t| - r_s - r_t. sd_O is the exact signed distance of the obstacle's primitive, each a
+  convex set (1-Lipschitz sd): sphere, box, capsule, cylinder (exact), half-space n·x <= d,
+  two-sided plane, and, for any other shape (meshes, convex polytopes, ...), the box of its local
+  AABB, which contains it, so its distance never exceeds the shape's. Each ball contains the part
+  of the geometry it covers, so d_τ never exceeds Coal's distance (``exact_task_distance``) while
+  both are positive, and is <= 0 whenever Coal finds contact.
+- the clearance [rad], a lower bound on the C-space distance to collision, from per-ball
+  Lipschitz constants:
+
+      clearance(q) = min( min_{s, O} (sd_O(c_s) - r_s) / K_s,  min_{(s,t)} d_st / K_st ).
+
+  Why it is safe: c_s moves with the joints on its body's path; column j of its Jacobian is
+  u_j × (c_s - o_j) (revolute; norm = distance from j's axis) or u_j (prismatic), so
+  ‖∂c_s/∂q‖₂ <= ‖J‖_F <= K_s = sqrt(Σ_j ρ_{j,s}²), ρ_{j,s} bounding the distance from j's axis
+  to c_s over every configuration (``wosmanip.robot.kinematics.axis_distance_bounds``, the sum
+  of link offsets from j out to the centre, tightened). d_s(q) = min_O sd_O(c_s(q)) - r_s is then
+  K_s-Lipschitz in q, so for ‖q' - q‖ < d_s(q)/K_s ball s is still clear of every obstacle; if
+  every ball is clear, so is the geometry it covers. Only the centre moves the distance: the
+  radius is a constant, so K_s carries no radius term.
+  For a pair (s, t): d_st = |c_s - c_t| - r_s - r_t is invariant under a rigid motion of both,
+  so in the frame of the last joint L moving both (their lowest common ancestor) it depends only
+  on the joints of the two branches below L: the symmetric difference of their joint sets. In
+  L's frame the columns of ∂(c_s - c_t)/∂q are those of c_s for joints only on s's branch and
+  minus those of c_t for joints only on t's branch (frame-independent norms ρ_{j,s}, ρ_{j,t}),
+  so d_st is K_st-Lipschitz with K_st = sqrt(Σ_{j only above s} ρ_{j,s}² + Σ_{j only above t}
+  ρ_{j,t}²); a joint moving both moves them rigidly together.
+  A ball fixed to the world (K_s = 0) and a pair with no joint between them never change: their
+  distances are computed once, with Coal on the exact geometry, and enter as a constant (+inf
+  when positive, else the non-positive distance: in collision everywhere).
+- ``global_lipschitz_clearance``: min_s d_s / K with the robot's global K
+  (``wosmanip.robot.fk_lipschitz_constant``), for comparison.
+
+The compiled path (``compiled``, the engine's fast path) evaluates one configuration with one
+numba function: the packed FK (``wosmanip.robot.kinematics.fk_into``, inlined), the world ball
+centres, then for each obstacle and each group of balls a bound from the group's enclosing ball
+(sd(C_g) - R_g <= d_s for every ball of the group, and 1/K_s >= min_s 1/K_s) skips the group
+whenever it cannot lower the running minimum; likewise for self pairs. The skips are exact: the
+result is the same minimum. A NaN in q returns NaN.
+
+Packed data (one float64 array, ``SphereCoverDomain.pack``; integers stored as floats)::
+
+    header (16):  [0] n (dof)           [1] offset of the packed kinematics
+                  [2] n_groups          [3] offset of the group rows
+                  [4] n_balls           [5] offset of the ball rows
+                  [6] n_obstacles       [7] offset of the obstacle rows
+                  [8] n_pairs           [9] offset of the pair rows
+                  [10] constant term (value of the parts that never move) [11] margin [m]
+                  [12] 1 (layout version)  [13:16] unused
+    kinematics:   ``PackedKinematics.pack()`` (its own layout)
+    group (9):    [body (-1 world), first ball, n balls, C (3) in the body frame, R, min weight,
+                   1 if checked against obstacles else 0]
+    ball (5):     [c (3) in the body frame, r, weight]   (weight 1/K_s, or 1 for task distance)
+    obstacle (17): [kind, p (3), R (9, row-major: world <- local), a, b, c, inflation]
+                   kind 0 sphere (a = radius), 1 box (a, b, c half sides), 2 capsule (a radius,
+                   b half-length, axis local z), 3 cylinder (same), 4 half-space (n = (a, b, c)
+                   unit, offset p[0]: sd = n·x - p[0]), 5 plane (two-sided |n·x - p[0]|);
+                   the inflation is subtracted from sd (Coal's swept-sphere radius).
+    pair (4):     [group a, group b, min weight, offset of the weights]
+    weights:      per pair, n_a × n_b row-major weights 1/K_st (or 1).
+"""
+
+from __future__ import annotations
+
+import warnings
+import weakref
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import coal
+import numba
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from .._validate import positive, positive_int
+from ..errors import InvalidInputError, WosmanipWarning
+from ..robot.distance import task_distances
+from ..robot.kinematics import (
+    FRAME_SIZE,
+    PackedKinematics,
+    axis_distance_bounds,
+    fk_into,
+    pack_kinematics,  # fmt: skip
+)
+from ..robot.lipschitz import fk_lipschitz_constant
+from ..robot.model import Robot
+from ..robot.spheres import SphereCover, robot_sphere_cover
+from ..scene.scene import Scene
+from .base import CompiledDistance, batched, distance_function
+
+__all__ = ["OBSTACLE_PACKERS", "SphereCoverDomain", "coal_self_distance", "coal_self_distances",
+           "obstacle_rows", "obstacle_signed_distance"]  # fmt: skip
+
+_HEADER = 16
+_GROUP = 9
+_BALL = 5
+_OBSTACLE = 17
+_PAIR = 4
+
+SPHERE, BOX, CAPSULE, CYLINDER, HALFSPACE, PLANE, AABB = 0, 1, 2, 3, 4, 5, 6
+
+#: Covers already built per robot (they depend on the robot only): robot -> {params: covers}.
+_COVER_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+#: Smallest Lipschitz constant used (a ball centred on its only joint's axis does not move).
+_K_FLOOR = 1e-9
+
+
+# ------------------------------------------------------------------------------------ obstacles
+def _row(kind: int, position, rotation, a=0.0, b=0.0, c=0.0, inflation=0.0) -> NDArray:
+    return np.concatenate(
+        [
+            [float(kind)],
+            np.asarray(position, dtype=float).reshape(3),
+            np.asarray(rotation, dtype=float).reshape(9),
+            [a, b, c, inflation],
+        ]
+    )
+
+
+def _inflation(g) -> float:
+    getter = getattr(g, "getSweptSphereRadius", None)
+    return float(getter()) if getter is not None else 0.0
+
+
+def _pack_sphere(g, rot, trans):
+    return _row(SPHERE, trans, rot, float(g.radius), inflation=_inflation(g))
+
+
+def _pack_box(g, rot, trans):
+    return _row(BOX, trans, rot, *np.asarray(g.halfSide, dtype=float), inflation=_inflation(g))
+
+
+def _pack_capsule(g, rot, trans):
+    return _row(CAPSULE, trans, rot, float(g.radius), float(g.halfLength),
+                inflation=_inflation(g))  # fmt: skip
+
+
+def _pack_cylinder(g, rot, trans):
+    return _row(CYLINDER, trans, rot, float(g.radius), float(g.halfLength),
+                inflation=_inflation(g))  # fmt: skip
+
+
+def _plane_world(g, rot, trans):
+    n = rot @ np.asarray(g.n, dtype=float)
+    norm = float(np.linalg.norm(n))
+    return n / norm, (float(g.d) + float(n @ trans)) / norm
+
+
+def _pack_halfspace(g, rot, trans):
+    n, d = _plane_world(g, rot, trans)
+    return _row(HALFSPACE, (d, 0.0, 0.0), np.eye(3), *n, inflation=_inflation(g))
+
+
+def _pack_plane(g, rot, trans):
+    n, d = _plane_world(g, rot, trans)
+    return _row(PLANE, (d, 0.0, 0.0), np.eye(3), *n, inflation=_inflation(g))
+
+
+def _pack_bounding_box(g, rot, trans):
+    """Any bounded shape (mesh, convex, ...): the box of its local AABB, which contains it."""
+    g.computeLocalAABB()
+    lo = np.asarray(g.aabb_local.min_, dtype=float)
+    hi = np.asarray(g.aabb_local.max_, dtype=float)
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        raise InvalidInputError(f"obstacle geometry {type(g).__name__} is unbounded and has no "
+                                "packer; add one to OBSTACLE_PACKERS", name="scene",
+                                value=type(g).__name__)  # fmt: skip
+    mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    return _row(BOX, trans + rot @ mid, rot, *half, inflation=_inflation(g))
+
+
+#: Coal geometry class -> (geometry, world rotation (3, 3), world translation (3,)) -> obstacle
+#: row (layout: module docstring). Looked up by class, then base classes; an unlisted class is
+#: packed as its local AABB box (``_pack_bounding_box``), conservative for any bounded shape.
+OBSTACLE_PACKERS: dict[type, Callable] = {
+    coal.Sphere: _pack_sphere,
+    coal.Box: _pack_box,
+    coal.Capsule: _pack_capsule,
+    coal.Cylinder: _pack_cylinder,
+    coal.Halfspace: _pack_halfspace,
+    coal.Plane: _pack_plane,
+}
+
+
+def obstacle_rows(scene: Scene) -> NDArray[np.float64]:
+    """Packed obstacle rows (k, 17) of a scene (``OBSTACLE_PACKERS``)."""
+    rows = []
+    for geom, tf in scene.geometries():
+        rot, trans = np.asarray(tf.getRotation()), np.asarray(tf.getTranslation())
+        for cls in type(geom).__mro__:
+            if cls in OBSTACLE_PACKERS:
+                rows.append(OBSTACLE_PACKERS[cls](geom, rot, trans))
+                break
+        else:
+            rows.append(_pack_bounding_box(geom, rot, trans))
+    out = np.array(rows, dtype=float).reshape(-1, _OBSTACLE)
+    aligned = (out[:, 0] == BOX) & np.all(out[:, 4:13] == np.eye(3).reshape(-1), axis=1)
+    out[aligned, 0] = AABB  # a box with identity rotation: no rotation in the kernel
+    return out
+
+
+@numba.njit(inline="always")
+def _sd(data, e, x, y, z):  # pragma: no cover - compiled
+    """Signed distance from (x, y, z) to the obstacle row at data[e]."""
+    kind = int(data[e])
+    dx, dy, dz = x - data[e + 1], y - data[e + 2], z - data[e + 3]
+    if kind == AABB:
+        qx = abs(dx) - data[e + 13]
+        qy = abs(dy) - data[e + 14]
+        qz = abs(dz) - data[e + 15]
+        ox, oy, oz = max(qx, 0.0), max(qy, 0.0), max(qz, 0.0)
+        return np.sqrt(ox * ox + oy * oy + oz * oz) + min(max(qx, max(qy, qz)), 0.0) - data[e + 16]
+    if kind == SPHERE:
+        return np.sqrt(dx * dx + dy * dy + dz * dz) - data[e + 13] - data[e + 16]
+    if kind == HALFSPACE:
+        return data[e + 13] * x + data[e + 14] * y + data[e + 15] * z - data[e + 1] - data[e + 16]
+    if kind == PLANE:
+        return (
+            abs(data[e + 13] * x + data[e + 14] * y + data[e + 15] * z - data[e + 1]) - data[e + 16]
+        )
+    lx = data[e + 4] * dx + data[e + 7] * dy + data[e + 10] * dz
+    ly = data[e + 5] * dx + data[e + 8] * dy + data[e + 11] * dz
+    lz = data[e + 6] * dx + data[e + 9] * dy + data[e + 12] * dz
+    if kind == BOX:
+        qx = abs(lx) - data[e + 13]
+        qy = abs(ly) - data[e + 14]
+        qz = abs(lz) - data[e + 15]
+        ox, oy, oz = max(qx, 0.0), max(qy, 0.0), max(qz, 0.0)
+        return np.sqrt(ox * ox + oy * oy + oz * oz) + min(max(qx, max(qy, qz)), 0.0) - data[e + 16]
+    if kind == CAPSULE:
+        t = min(max(lz, -data[e + 14]), data[e + 14])
+        w = lz - t
+        return np.sqrt(lx * lx + ly * ly + w * w) - data[e + 13] - data[e + 16]
+    # CYLINDER
+    dr = np.sqrt(lx * lx + ly * ly) - data[e + 13]
+    da = abs(lz) - data[e + 14]
+    orr, oa = max(dr, 0.0), max(da, 0.0)
+    return min(max(dr, da), 0.0) + np.sqrt(orr * orr + oa * oa) - data[e + 16]
+
+
+@numba.njit(cache=True)
+def _sd_many(rows, points):  # pragma: no cover - compiled
+    out = np.empty((points.shape[0], rows.shape[0]))
+    flat = rows.reshape(-1)
+    for i in range(points.shape[0]):
+        for o in range(rows.shape[0]):
+            out[i, o] = _sd(flat, _OBSTACLE * o, points[i, 0], points[i, 1], points[i, 2])
+    return out
+
+
+def obstacle_signed_distance(rows: ArrayLike, points: ArrayLike) -> NDArray[np.float64]:
+    """Signed distances (m, k) from points (m, 3) to packed obstacle rows (k, 17) [m]."""
+    r = np.ascontiguousarray(rows, dtype=float).reshape(-1, _OBSTACLE)
+    p = np.ascontiguousarray(points, dtype=float).reshape(-1, 3)
+    return _sd_many(r, p)
+
+
+# ------------------------------------------------------------------------------ compiled kernel
+@numba.njit(inline="always")
+def _place_balls(data, g, og, ob, buf, sw, done):  # pragma: no cover - compiled
+    """World centres of group g's balls into buf[sw + 3 s], once (done[g] flags it)."""
+    if done[g] != 0.0:
+        return
+    done[g] = 1.0
+    b = og + _GROUP * g
+    body = int(data[b])
+    first, count = int(data[b + 1]), int(data[b + 2])
+    if body < 0:
+        for s in range(first, first + count):
+            e = ob + _BALL * s
+            buf[sw + 3 * s] = data[e]
+            buf[sw + 3 * s + 1] = data[e + 1]
+            buf[sw + 3 * s + 2] = data[e + 2]
+        return
+    f = FRAME_SIZE * body
+    r0, r1, r2 = buf[f], buf[f + 1], buf[f + 2]
+    r3, r4, r5 = buf[f + 3], buf[f + 4], buf[f + 5]
+    r6, r7, r8 = buf[f + 6], buf[f + 7], buf[f + 8]
+    tx, ty, tz = buf[f + 9], buf[f + 10], buf[f + 11]
+    for s in range(first, first + count):
+        e = ob + _BALL * s
+        x, y, z = data[e], data[e + 1], data[e + 2]
+        buf[sw + 3 * s] = tx + r0 * x + r1 * y + r2 * z
+        buf[sw + 3 * s + 1] = ty + r3 * x + r4 * y + r5 * z
+        buf[sw + 3 * s + 2] = tz + r6 * x + r7 * y + r8 * z
+
+
+@numba.njit(inline="always")
+def _group_obstacle(data, g, e, og, ob, buf, sw, margin, best):  # pragma: no cover - compiled
+    """min(best, min over group g's balls of (sd - r - margin) * weight) for obstacle row e."""
+    b = og + _GROUP * g
+    first, count = int(data[b + 1]), int(data[b + 2])
+    for s in range(first, first + count):
+        k = ob + _BALL * s
+        d = _sd(data, e, buf[sw + 3 * s], buf[sw + 3 * s + 1], buf[sw + 3 * s + 2])
+        v = (d - data[k + 3] - margin) * data[k + 4]
+        if v < best:
+            best = v
+    return best
+
+
+@numba.njit(inline="always")
+def _pair(data, e, og, ob, buf, sw, gw, margin, best):  # pragma: no cover - compiled
+    """min(best, weighted ball-ball distances of the self pair row e)."""
+    ga, gb = int(data[e]), int(data[e + 1])
+    ba, bb = og + _GROUP * ga, og + _GROUP * gb
+    fa, na = int(data[ba + 1]), int(data[ba + 2])
+    fb, nb2 = int(data[bb + 1]), int(data[bb + 2])
+    w = int(data[e + 3])
+    wmin = data[e + 2]
+    cbx, cby, cbz = buf[gw + 3 * gb], buf[gw + 3 * gb + 1], buf[gw + 3 * gb + 2]
+    rb = data[bb + 6]
+    for i in range(na):
+        sa = fa + i
+        ax, ay, az = buf[sw + 3 * sa], buf[sw + 3 * sa + 1], buf[sw + 3 * sa + 2]
+        ra = data[ob + _BALL * sa + 3] + margin
+        dx, dy, dz = ax - cbx, ay - cby, az - cbz
+        bound = np.sqrt(dx * dx + dy * dy + dz * dz) - ra - rb
+        if bound > 0.0 and bound * wmin >= best:
+            continue
+        for j in range(nb2):
+            sb = fb + j
+            dx = ax - buf[sw + 3 * sb]
+            dy = ay - buf[sw + 3 * sb + 1]
+            dz = az - buf[sw + 3 * sb + 2]
+            d = np.sqrt(dx * dx + dy * dy + dz * dz) - ra - data[ob + _BALL * sb + 3]
+            v = d * data[w + i * nb2 + j]
+            if v < best:
+                best = v
+    return best
+
+
+@distance_function
+def _sphere_cover_distance(q, data):  # pragma: no cover - compiled
+    n = int(data[0])
+    acc = 0.0
+    for i in range(n):
+        acc += q[i]
+    if acc != acc:
+        return np.nan
+    ok = int(data[1])
+    ng, og = int(data[2]), int(data[3])
+    nb, ob = int(data[4]), int(data[5])
+    no, oo = int(data[6]), int(data[7])
+    npair, op = int(data[8]), int(data[9])
+    best = data[10]
+    margin = data[11]
+    nj = int(data[ok])
+    # Scratch: frames | ball centres | group centres | group placed flags | obstacle bounds
+    sw = FRAME_SIZE * nj
+    gw = sw + 3 * nb
+    buf = np.empty(gw + 3 * ng + ng + no * ng + npair)
+    done = buf[gw + 3 * ng : gw + 4 * ng]
+    bounds = buf[gw + 4 * ng : gw + 4 * ng + no * ng]
+    pbounds = buf[gw + 4 * ng + no * ng :]
+    fk_into(q, data, ok, buf)
+    for g in range(ng):
+        done[g] = 0.0
+        b = og + _GROUP * g
+        body = int(data[b])
+        x, y, z = data[b + 3], data[b + 4], data[b + 5]
+        if body < 0:
+            buf[gw + 3 * g], buf[gw + 3 * g + 1], buf[gw + 3 * g + 2] = x, y, z
+            continue
+        f = FRAME_SIZE * body
+        buf[gw + 3 * g] = buf[f + 9] + buf[f] * x + buf[f + 1] * y + buf[f + 2] * z
+        buf[gw + 3 * g + 1] = buf[f + 10] + buf[f + 3] * x + buf[f + 4] * y + buf[f + 5] * z
+        buf[gw + 3 * g + 2] = buf[f + 11] + buf[f + 6] * x + buf[f + 7] * y + buf[f + 8] * z
+    # Pass 1: a bound per (obstacle, group) and per self pair, from the groups' enclosing balls.
+    # The most promising of each kind is evaluated first, so that the running minimum is near its
+    # final value before the others are tested against it.
+    seed, seed_key = -1, np.inf
+    for o in range(no):
+        e = oo + _OBSTACLE * o
+        for g in range(ng):
+            b = og + _GROUP * g
+            if data[b + 8] == 0.0:
+                bounds[o * ng + g] = np.inf
+                continue
+            bound = _sd(data, e, buf[gw + 3 * g], buf[gw + 3 * g + 1], buf[gw + 3 * g + 2]) \
+                - data[b + 6] - margin  # fmt: skip
+            bounds[o * ng + g] = bound
+            key = bound * data[b + 7]
+            if key < seed_key:
+                seed, seed_key = o * ng + g, key
+    pseed, pseed_key = -1, np.inf
+    for p in range(npair):
+        e = op + _PAIR * p
+        ga, gb = int(data[e]), int(data[e + 1])
+        dx = buf[gw + 3 * ga] - buf[gw + 3 * gb]
+        dy = buf[gw + 3 * ga + 1] - buf[gw + 3 * gb + 1]
+        dz = buf[gw + 3 * ga + 2] - buf[gw + 3 * gb + 2]
+        bound = np.sqrt(dx * dx + dy * dy + dz * dz) - data[og + _GROUP * ga + 6] - data[
+            og + _GROUP * gb + 6] - margin  # fmt: skip
+        pbounds[p] = bound
+        key = bound * data[e + 2]
+        if key < pseed_key:
+            pseed, pseed_key = p, key
+    if seed >= 0:
+        g = seed % ng
+        _place_balls(data, g, og, ob, buf, sw, done)
+        best = _group_obstacle(data, g, oo + _OBSTACLE * (seed // ng), og, ob, buf, sw, margin,
+                               best)  # fmt: skip
+    if pseed >= 0 and not (pseed_key > 0.0 and pseed_key >= best):
+        e = op + _PAIR * pseed
+        _place_balls(data, int(data[e]), og, ob, buf, sw, done)
+        _place_balls(data, int(data[e + 1]), og, ob, buf, sw, done)
+        best = _pair(data, e, og, ob, buf, sw, gw, margin, best)
+    # Pass 2: the rest, skipping what cannot lower the minimum.
+    for o in range(no):
+        e = oo + _OBSTACLE * o
+        for g in range(ng):
+            i = o * ng + g
+            bound = bounds[i]
+            if i == seed or bound == np.inf:
+                continue
+            if bound > 0.0 and bound * data[og + _GROUP * g + 7] >= best:
+                continue
+            _place_balls(data, g, og, ob, buf, sw, done)
+            best = _group_obstacle(data, g, e, og, ob, buf, sw, margin, best)
+    for p in range(npair):
+        bound = pbounds[p]
+        e = op + _PAIR * p
+        # The seed pair was evaluated above, or skipped there by a bound that still holds (the
+        # running minimum only decreases).
+        if p == pseed or (bound > 0.0 and bound * data[e + 2] >= best):
+            continue
+        _place_balls(data, int(data[e]), og, ob, buf, sw, done)
+        _place_balls(data, int(data[e + 1]), og, ob, buf, sw, done)
+        best = _pair(data, e, og, ob, buf, sw, gw, margin, best)
+    return best
+
+
+# ------------------------------------------------------------------------- exact (Coal) checks
+class _CoalSelf:
+    """Coal objects for the exact self distance of a robot over given geometry pairs."""
+
+    def __init__(self, robot: Robot, pairs: Sequence[tuple[int, int]]) -> None:
+        self.robot = robot
+        self.pairs = [(int(a), int(b)) for a, b in pairs]
+        self.geoms = [g.geometry for g in robot.collision_model.geometryObjects]
+        self.request = coal.DistanceRequest()
+        self.request.enable_signed_distance = True
+        self.result = coal.DistanceResult()
+
+    def distance(self, q: NDArray[np.float64]) -> float:
+        if not self.pairs:
+            return float("inf")
+        gdata = self.robot.geometry_data(q)
+        best = float("inf")
+        for a, b in self.pairs:
+            ma, mb = gdata.oMg[a], gdata.oMg[b]
+            self.result.clear()
+            d = coal.distance(self.geoms[a], coal.Transform3s(ma.rotation, ma.translation),
+                              self.geoms[b], coal.Transform3s(mb.rotation, mb.translation),
+                              self.request, self.result)  # fmt: skip
+            best = min(best, d)
+        return best
+
+
+def _allowed_pairs(robot: Robot) -> list[tuple[int, int]]:
+    return [(int(p.first), int(p.second)) for p in robot.collision_model.collisionPairs]
+
+
+def _configurations(robot: Robot, q: ArrayLike, name: str = "q") -> NDArray[np.float64]:
+    arr = np.asarray(q, dtype=float)
+    if arr.ndim == 1:
+        arr = arr[None]
+    if arr.ndim != 2 or arr.shape[1] != robot.dim:
+        raise InvalidInputError(f"{name} must have shape (m, {robot.dim}) for robot "
+                                f"{robot.name!r}, got {np.shape(q)}", name=name,
+                                value=q)  # fmt: skip
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f"{name} must be finite", name=name, value=q)
+    return np.ascontiguousarray(arr)
+
+
+def coal_self_distances(robot: Robot, q: ArrayLike,
+                        pairs: Sequence[tuple[int, int]] | None = None) -> NDArray[np.float64]:  # fmt: skip
+    """Exact self distance with Coal: min over geometry pairs of their signed distance [m].
+
+    Args:
+        robot: the robot.
+        q: (m, n) planning configurations.
+        pairs: geometry index pairs; default the robot's collision pairs (after ``load_robot(...,
+            srdf=...)``, the SRDF-filtered non-adjacent pairs).
+
+    Returns:
+        (m,) distances [m]; +inf where there are no pairs.
+    """
+    arr = _configurations(robot, q)
+    checker = _CoalSelf(robot, _allowed_pairs(robot) if pairs is None else pairs)
+    return np.array([checker.distance(row) for row in arr], dtype=float)
+
+
+def coal_self_distance(robot: Robot, q: ArrayLike,
+                       pairs: Sequence[tuple[int, int]] | None = None) -> float:  # fmt: skip
+    """``coal_self_distances`` at one configuration q (n,)."""
+    arr = np.asarray(q, dtype=float)
+    if arr.shape != (robot.dim,):
+        raise InvalidInputError(f"q must have shape ({robot.dim},), got {arr.shape}", name="q",
+                                value=q)  # fmt: skip
+    return float(coal_self_distances(robot, arr[None], pairs)[0])
+
+
+# ------------------------------------------------------------------------------------- domain
+@dataclass(frozen=True)
+class BallGroup:
+    """Balls moving together and sharing their self-collision partners.
+
+    Attributes:
+        body: packed joint index whose frame they are fixed in (-1: the world).
+        geometries: indices of the covered geometry objects.
+        centres: (k, 3) ball centres in the body frame [m].
+        radii: (k,) radii [m].
+        lipschitz: (k,) K_s [m/rad] (0 for the world).
+        rho: (k, nj) ρ_{j,s} per packed joint.
+        moving: whether the balls move (body >= 0); only moving groups are checked against
+            obstacles.
+    """
+
+    body: int
+    geometries: tuple[int, ...]
+    centres: NDArray[np.float64]
+    radii: NDArray[np.float64]
+    lipschitz: NDArray[np.float64]
+    rho: NDArray[np.float64]
+    moving: bool
+
+
+def _split(centres: NDArray[np.float64], size: int) -> list[NDArray[np.intp]]:
+    """Index sets of at most ``size`` balls, by recursive median cuts along principal axes."""
+    out, todo = [], [np.arange(len(centres))]
+    while todo:
+        idx = todo.pop()
+        if len(idx) <= size:
+            out.append(idx)
+            continue
+        pts = centres[idx] - centres[idx].mean(axis=0)
+        axis = np.linalg.svd(pts, full_matrices=False)[2][0]
+        order = idx[np.argsort(pts @ axis)]
+        half = len(order) // 2
+        todo += [order[:half], order[half:]]
+    return sorted(out, key=lambda i: int(i.min()))
+
+
+def _enclosing(centres: NDArray[np.float64], radii: NDArray[np.float64]):
+    """A ball holding all the balls (centre of the bounding box, largest reach)."""
+    c = 0.5 * (centres.min(axis=0) + centres.max(axis=0))
+    for it in range(64):  # Bădoiu-Clarkson steps on the reach
+        reach = np.linalg.norm(centres - c, axis=1) + radii
+        far = int(np.argmax(reach))
+        d = centres[far] - c
+        nd = float(np.linalg.norm(d))
+        if nd > 0:
+            c = c + d / nd * (reach[far] - reach.min()) / (2.0 * (it + 2))
+    r = float(np.max(np.linalg.norm(centres - c, axis=1) + radii))
+    return c, r * (1.0 + 1e-12) + 1e-12
+
+
+class SphereCoverDomain:
+    """Certified clearance [rad] of a robot among static obstacles, from sphere covers.
+
+    Joint limits are not part of it: give the engine ``robot.joint_box()`` as its box. The
+    clearance holds at every configuration, inside the joint limits or not: the revolute bounds
+    ρ_{j,s} are over all angles (a prismatic joint's travel is taken from its limits).
+
+    Attributes:
+        robot, scene: the robot and the obstacles.
+        margin: required clearance [m]: every distance is reduced by it.
+        self_collision: whether the allowed self pairs are checked.
+        kinematics: the packed FK of the planning joints.
+        covers: the ball cover of each covered geometry (``wosmanip.robot.spheres``).
+        groups: the ball groups (body, partners) in packed order.
+        pairs: (group a, group b) self pairs checked.
+        geometry_pairs: the geometry pairs of the self check (exact and fast).
+        constant_distance: exact distance of the parts that never move (world-fixed geometry vs
+            obstacles, pairs with no joint between them) minus the margin [m]; +inf if none.
+        global_lipschitz: the robot's global K [m/rad].
+        compiled: the clearance as a ``CompiledDistance`` (one configuration per call).
+    """
+
+    def __init__(self, robot: Robot, scene: Scene, *, self_collision: bool = True,
+                 margin: float = 0.0, max_spheres: int = 64, tolerance: float = 0.0,
+                 covers: Sequence[SphereCover] | None = None, group_size: int = 32) -> None:  # fmt: skip
+        """Build the domain.
+
+        Args:
+            robot: the robot; for self collision load it with ``srdf=True`` (its
+                ``collision_model.collisionPairs`` are the pairs checked).
+            scene: the obstacles.
+            self_collision: also bound the self distance over the allowed pairs.
+            margin: clearance required [m] (>= 0).
+            max_spheres: balls for the moving geometry, in all (``robot_sphere_cover``); the
+                world-fixed geometry of self pairs (the base) gets max_spheres // 4 more.
+            tolerance: stop refining the covers once every excess is at most this [m].
+            covers: precomputed covers (e.g. from another domain's ``covers``) of at least the
+                geometries needed; they must belong to this robot.
+            group_size: most balls per group (the unit the kernel skips with one bound): balls
+                of one body sharing their self partners are split along principal axes.
+        """
+        self.robot = robot
+        self.scene = scene
+        self.margin = positive(margin, "margin", allow_zero=True)
+        self.self_collision = bool(self_collision)
+        kin = pack_kinematics(robot.model, robot.joint_ids, robot.q_neutral)
+        self.kinematics: PackedKinematics = kin
+        objs = robot.collision_model.geometryObjects
+        body_pl = [kin.attach(int(g.parentJoint), g.placement) for g in objs]
+        body = [b for b, _ in body_pl]
+        pairs = _allowed_pairs(robot) if self.self_collision else []
+        if self.self_collision and not pairs and len(objs) > 2:
+            warnings.warn(f"robot {robot.name!r} has no collision pairs: self collision is not "
+                          "checked (load it with srdf=True)", WosmanipWarning,
+                          stacklevel=2)  # fmt: skip
+        self.geometry_pairs = tuple(pairs)
+        self._moving = [i for i in range(len(objs)) if body[i] >= 0]
+
+        def relative_joints(a: int, b: int) -> set[int]:
+            return set(kin.ancestors(body[a])) ^ set(kin.ancestors(body[b]))
+
+        rigid = [p for p in pairs if not relative_joints(*p)]
+        live = [p for p in pairs if relative_joints(*p)]
+        self._live_pairs = tuple(live)
+        moving = [i for i in range(len(objs)) if body[i] >= 0]
+        needed = sorted(set(moving) | {i for p in live for i in p})
+        if covers is None:
+            key = (positive_int(max_spheres, "max_spheres"),
+                   positive(tolerance, "tolerance", allow_zero=True), tuple(needed))  # fmt: skip
+            cached = _COVER_CACHE.setdefault(robot, {})
+            if key not in cached:
+                # The budget is for the moving geometry; world-fixed geometry in self pairs (the
+                # base) gets a quarter of it on top.
+                fixed = [i for i in needed if body[i] < 0]
+                cached[key] = robot_sphere_cover(robot, max_spheres=key[0], tolerance=key[1],
+                                                 geometries=moving)  # fmt: skip
+                if fixed:
+                    cached[key] += robot_sphere_cover(robot, tolerance=key[1],
+                                                      max_spheres=max(len(fixed), key[0] // 4),
+                                                      geometries=fixed)  # fmt: skip
+            covers = cached[key]
+        by_geom = {c.geometry_index: c for c in covers}
+        missing = [objs[i].name for i in needed if i not in by_geom]
+        if missing:
+            raise InvalidInputError(f"covers lack the geometries {missing}", name="covers",
+                                    value=missing)  # fmt: skip
+        wrong = [c.name for i, c in by_geom.items()
+                 if not 0 <= i < len(objs) or objs[i].name != c.name]  # fmt: skip
+        if wrong:
+            raise InvalidInputError(f"covers {wrong} are not of robot {robot.name!r}'s geometry",
+                                    name="covers", value=wrong)  # fmt: skip
+        self.covers = tuple(by_geom[i] for i in needed)
+
+        # Constant part: world-fixed geometry vs obstacles, rigid pairs (exact, once).
+        const = float("inf")
+        static = [i for i in range(len(objs)) if body[i] < 0]
+        q0 = robot.q_neutral[robot.q_index]
+        if static and len(scene):
+            one = _CoalObstacles(robot, scene, static)
+            const = min(const, one.distance(q0))
+        if rigid:
+            const = min(const, _CoalSelf(robot, rigid).distance(q0))
+        self.constant_distance = const - self.margin
+
+        # Groups: same body and same set of self partners.
+        partners = {i: frozenset(b if a == i else a for a, b in live if i in (a, b))
+                    for i in needed}  # fmt: skip
+        keys: dict[tuple[int, frozenset], list[int]] = {}
+        for i in needed:
+            keys.setdefault((body[i], partners[i]), []).append(i)
+        groups: list[BallGroup] = []
+        chunks_of: dict[int, list[int]] = {}
+        for (b, _), members in sorted(keys.items(), key=lambda kv: (kv[0][0], kv[1][0])):
+            cs, rs = [], []
+            for i in members:
+                cov = by_geom[i]
+                pl = kin.frame_of_joint[cov.joint_id]
+                rot, trans = np.asarray(pl.rotation), np.asarray(pl.translation)
+                cs.append(cov.centres @ rot.T + trans)
+                rs.append(cov.radii)
+            centres, radii = np.vstack(cs), np.concatenate(rs)
+            rho = np.array([axis_distance_bounds(kin, b, c) for c in centres])
+            lip = np.linalg.norm(rho, axis=1)
+            chunk_ids = []
+            for idx in _split(centres, positive_int(group_size, "group_size")):
+                chunk_ids.append(len(groups))
+                groups.append(BallGroup(body=b, geometries=tuple(members), centres=centres[idx],
+                                        radii=radii[idx], lipschitz=lip[idx], rho=rho[idx],
+                                        moving=b >= 0))  # fmt: skip
+            for i in members:
+                chunks_of[i] = chunk_ids
+        self.groups = tuple(groups)
+        self.pairs = tuple(sorted({(min(ga, gb), max(ga, gb)) for a, b in live
+                                   for ga in chunks_of[a] for gb in chunks_of[b]}))  # fmt: skip
+        self.global_lipschitz = float(fk_lipschitz_constant(robot))
+        self._obstacles = obstacle_rows(scene)
+        self._data = {mode: self.pack(mode) for mode in ("clearance", "task", "global")}
+        self.compiled = CompiledDistance(_sphere_cover_distance, self._data["clearance"])
+        self._task = CompiledDistance(_sphere_cover_distance, self._data["task"])
+        self._global = CompiledDistance(_sphere_cover_distance, self._data["global"])
+        moving_data = self._data["task"].copy()
+        moving_data[10] = np.inf
+        self._task_moving = CompiledDistance(_sphere_cover_distance, moving_data)
+        self._exact_obstacles: _CoalObstacles | None = None
+
+    # ------------------------------------------------------------------------------- packing
+    def pair_lipschitz(self, pair: int) -> NDArray[np.float64]:
+        """K_st (n_a, n_b) of self pair ``pair`` [m/rad] (module docstring)."""
+        ga, gb = (self.groups[i] for i in self.pairs[pair])
+        anc_a = set(self.kinematics.ancestors(ga.body))
+        anc_b = set(self.kinematics.ancestors(gb.body))
+        only_a = np.array(sorted(anc_a - anc_b), dtype=np.intp)
+        only_b = np.array(sorted(anc_b - anc_a), dtype=np.intp)
+        ka = np.sum(ga.rho[:, only_a] ** 2, axis=1) if len(only_a) else np.zeros(len(ga.radii))
+        kb = np.sum(gb.rho[:, only_b] ** 2, axis=1) if len(only_b) else np.zeros(len(gb.radii))
+        return np.sqrt(ka[:, None] + kb[None, :])
+
+    def pack(self, mode: str = "clearance") -> NDArray[np.float64]:
+        """The packed data of the compiled function (layout: module docstring).
+
+        Args:
+            mode: "clearance" (weights 1/K_s, 1/K_st), "task" (weights 1: the task distance
+                [m]) or "global" (weights 1/K for the global K).
+        """
+        if mode not in ("clearance", "task", "global"):
+            raise InvalidInputError(f"mode must be 'clearance', 'task' or 'global', got {mode!r}",
+                                    name="mode", value=mode)  # fmt: skip
+        kin = self.kinematics.pack()
+        gk = max(self.global_lipschitz, _K_FLOOR)
+
+        def weights(k: NDArray[np.float64]) -> NDArray[np.float64]:
+            if mode == "task":
+                return np.ones_like(k)
+            if mode == "global":
+                return np.full_like(k, 1.0 / gk)
+            return 1.0 / np.maximum(k, _K_FLOOR)
+
+        group_rows, ball_rows, first = [], [], 0
+        for g in self.groups:
+            c, r = _enclosing(g.centres, g.radii)
+            w = weights(g.lipschitz)
+            group_rows.append([g.body, first, len(g.radii), *c, r, float(w.min()),
+                               1.0 if g.moving else 0.0])  # fmt: skip
+            ball_rows.append(np.column_stack([g.centres, g.radii, w]))
+            first += len(g.radii)
+        pair_rows, wblocks = [], []
+        for p, (a, b) in enumerate(self.pairs):
+            w = weights(self.pair_lipschitz(p))
+            pair_rows.append([a, b, float(w.min()), 0.0])
+            wblocks.append(w.reshape(-1))
+        obstacles = self._obstacles if len(self.scene) else np.zeros((0, _OBSTACLE))
+        if mode == "task":
+            const = self.constant_distance
+        else:
+            const = float("inf") if self.constant_distance > 0 else self.constant_distance
+        off_kin = _HEADER
+        off_g = off_kin + len(kin)
+        off_b = off_g + _GROUP * len(group_rows)
+        off_o = off_b + _BALL * first
+        off_p = off_o + _OBSTACLE * len(obstacles)
+        off_w = off_p + _PAIR * len(pair_rows)
+        for row, block in zip(pair_rows, wblocks, strict=True):
+            row[3] = off_w
+            off_w += len(block)
+        head = np.zeros(_HEADER)
+        head[:13] = [
+            self.robot.dim,
+            off_kin,
+            len(group_rows),
+            off_g,
+            first,
+            off_b,
+            len(obstacles),
+            off_o,
+            len(pair_rows),
+            off_p,
+            const,
+            self.margin,
+            1.0,
+        ]
+        parts = [head, kin, np.array(group_rows, dtype=float).reshape(-1),
+                 np.vstack(ball_rows).reshape(-1) if ball_rows else np.zeros(0),
+                 obstacles.reshape(-1), np.array(pair_rows, dtype=float).reshape(-1),
+                 *wblocks]  # fmt: skip
+        return np.concatenate(parts)
+
+    # ----------------------------------------------------------------------------- queries
+    @property
+    def dim(self) -> int:
+        return self.robot.dim
+
+    @property
+    def n_spheres(self) -> int:
+        """Number of balls (moving and world-fixed)."""
+        return int(sum(len(g.radii) for g in self.groups))
+
+    def clearance(self, points: ArrayLike) -> NDArray[np.float64]:
+        """Certified clearance; points (m, n) [rad] -> (m,) [rad] (<= 0: in collision)."""
+        return batched(self.compiled)(_configurations(self.robot, points, "points"))
+
+    def task_distance(self, points: ArrayLike, *, constant: bool = True) -> NDArray[np.float64]:
+        """Fast task-space distance (obstacles and self pairs) minus the margin [m].
+
+        Args:
+            points: (m, n) configurations [rad].
+            constant: include the parts that never move (``constant_distance``); False gives
+                the distance of the moving parts only.
+
+        Returns:
+            (m,) distances [m], never above ``exact_task_distance`` (same ``constant``) while
+            that is positive.
+        """
+        return batched(self._task if constant else self._task_moving)(
+            _configurations(self.robot, points, "points"))  # fmt: skip
+
+    def global_lipschitz_clearance(self, points: ArrayLike) -> NDArray[np.float64]:
+        """min over balls and pairs of d / K with the robot's global K; (m, n) -> (m,) [rad]."""
+        return batched(self._global)(_configurations(self.robot, points, "points"))
+
+    def exact_task_distance(self, points: ArrayLike, *,
+                            constant: bool = True) -> NDArray[np.float64]:  # fmt: skip
+        """Coal's distance (robot geometry vs obstacles, and the allowed self pairs) minus the
+        margin [m]; (m, n) -> (m,).
+
+        With ``constant=False`` only the moving geometry against the obstacles and the self pairs
+        with a joint between them (the parts ``task_distance(constant=False)`` measures).
+        """
+        arr = _configurations(self.robot, points, "points")
+        if constant:
+            d = task_distances(self.robot, self.scene, arr) if len(self.scene) else np.full(
+                len(arr), np.inf)  # fmt: skip
+            pairs = self.geometry_pairs
+        else:
+            obs = _CoalObstacles(self.robot, self.scene, self._moving)
+            d = np.array([obs.distance(row) for row in arr], dtype=float)
+            pairs = self._live_pairs
+        if pairs:
+            d = np.minimum(d, coal_self_distances(self.robot, arr, pairs))
+        return d - self.margin
+
+    def ball_centres(self, q: ArrayLike) -> NDArray[np.float64]:
+        """World ball centres (n_balls, 3) at one configuration, in packed order (Pinocchio)."""
+        qf = self.robot.configuration(np.asarray(q, dtype=float))
+        data = self.robot.model.createData()
+        pin.forwardKinematics(self.robot.model, data, qf)
+        out = []
+        for g in self.groups:
+            if g.body < 0:
+                out.append(g.centres)
+                continue
+            om = data.oMi[self.kinematics.joint_ids[g.body]]
+            out.append(g.centres @ np.asarray(om.rotation).T + np.asarray(om.translation))
+        return np.vstack(out)
+
+
+class _CoalObstacles:
+    """Exact Coal distance of chosen robot geometries to the obstacles."""
+
+    def __init__(self, robot: Robot, scene: Scene, geometries: Sequence[int]) -> None:
+        self.robot = robot
+        self.index = list(geometries)
+        self.geoms = [robot.collision_model.geometryObjects[i].geometry for i in self.index]
+        self.obstacles = scene.geometries()
+        self.request = coal.DistanceRequest()
+        self.request.enable_signed_distance = True
+        self.result = coal.DistanceResult()
+
+    def distance(self, q: NDArray[np.float64]) -> float:
+        if not self.obstacles or not self.geoms:
+            return float("inf")
+        gdata = self.robot.geometry_data(q)
+        best = float("inf")
+        for i, geom in zip(self.index, self.geoms, strict=True):
+            om = gdata.oMg[i]
+            tf = coal.Transform3s(om.rotation, om.translation)
+            for obs, obs_tf in self.obstacles:
+                self.result.clear()
+                best = min(best, coal.distance(geom, tf, obs, obs_tf, self.request, self.result))
+        return best

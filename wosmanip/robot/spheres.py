@@ -1,0 +1,620 @@
+"""Conservative sphere covers of a robot's collision geometry.
+
+A cover of a geometry G is a set of balls B(c_i, r_i) whose union contains G (for primitives) or
+the surface of G (for meshes, which Coal also measures as a triangle soup). Then for any set O
+with a 1-Lipschitz signed distance sd_O (every convex obstacle, a half-space, another ball),
+
+    min_i (sd_O(c_i) - r_i) <= min_{x in G} sd_O(x),
+
+because each x of G lies in some ball i, so sd_O(x) >= sd_O(c_i) - |x - c_i| >= sd_O(c_i) - r_i.
+The cover is therefore never farther from an obstacle than the geometry itself: distances computed
+on it are lower bounds (the "fast" distances of ``wosmanip.domains.spheres``).
+
+Covers per Coal geometry class (``COVERS``), all exact in the sense above:
+
+- sphere: itself;
+- capsule (radius ρ, half-length h): k + 1 balls of radius R = sqrt(ρ² + (h/k)²) centred at the k + 1
+  equally spaced points of the axis segment (ends included). A point of the capsule is within ρ
+  of an axis point a; a lies within h/k of a centre c along the axis, and the offset x - a is
+  perpendicular to the axis unless x is in an end cap (then a is an end, itself a centre), so
+  |x - c| <= sqrt(ρ² + (h/k)²). k = 0: one ball of radius h + ρ;
+- cylinder (radius ρ, half-length h): k balls circumscribing the k equal slices (half-length h/k):
+  R = sqrt(ρ² + (h/k)²) (the slice's rim circle lies on the ball);
+- box: a grid n_x × n_y × n_z of cells, one ball circumscribing each cell (radius = half the
+  cell diagonal): the cells tile the solid box;
+- mesh (BVH): its triangles are split (longest-edge bisection) into sub-triangles of edge <=
+  ``subdivision``, and each sub-triangle is given WHOLE to one ball, whose radius is the largest
+  distance from its centre to the vertices of its sub-triangles. A ball is convex, so it contains
+  the convex hull of those vertices, hence every sub-triangle given to it; the sub-triangles tile
+  the mesh surface, so there is no sampling gap: every surface point lies in a sub-triangle, hence
+  in a ball. Radii get a relative pad of 1e-12 plus 1e-12 m against rounding (the cut points of
+  the bisection are rounded midpoints). The centres are chosen by a set cover (``_MeshCoverer``:
+  grid points deep inside the mesh, each holding the sub-triangles it reaches with little
+  excess), which only affects tightness, never containment;
+- anything else (convex polytopes, height fields, ...): the box grid of its local AABB.
+
+A shape's swept-sphere radius (Coal's inflation), if any, is added to every radius.
+
+The mesh cover is of the surface, not the solid: an obstacle wholly inside a link's mesh is not
+seen, exactly as Coal's mesh distance does not see it. Along a continuous motion from a free
+configuration an obstacle can only get inside a link by crossing its surface, so the certified
+balls of ``SphereCoverDomain`` stay sound.
+
+How many balls: each geometry's cover is refined step by step (one more capsule/cylinder ball,
+one more box-grid slice, one more mesh ball) and a robot's covers are refined together, always the
+geometry whose largest *excess* is largest first, until every excess is at most ``tolerance`` or
+the next step would exceed ``max_spheres`` balls in all. The excess of a ball B(c, r) is
+r - δ(c), δ(c) the depth of its centre (distance to the geometry's surface, c inside): the ball
+B(c, δ(c)) lies in the solid, so no point of B(c, r) is farther than r - δ(c) from it. It is a
+bound on how far the ball reaches beyond the geometry: R - ρ on a capsule, R - min(half cell,
+distance to the faces) on a box or cylinder, and for meshes δ is estimated from the nearest
+sub-triangles (an estimate, used only to choose and report balls).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from .._validate import positive, positive_int
+from ..errors import InvalidInputError
+
+__all__ = ["COVERS", "Coverer", "SphereCover", "cover_geometry", "coverer", "geometry_cover",
+           "mesh_triangles", "robot_sphere_cover"]  # fmt: skip
+
+_PAD_REL = 1e-12
+_PAD_ABS = 1e-12
+
+
+@dataclass(frozen=True)
+class SphereCover:
+    """Balls covering one collision geometry, in the frame of its parent joint.
+
+    Attributes:
+        geometry_index: index in ``robot.collision_model.geometryObjects``.
+        name: the geometry's name.
+        joint_id: Pinocchio id of its parent joint (0: the world).
+        centres: (k, 3) ball centres in the parent joint's frame [m].
+        radii: (k,) radii [m].
+        excess: (k,) how far each ball may reach beyond the geometry [m] (module docstring).
+    """
+
+    geometry_index: int
+    name: str
+    joint_id: int
+    centres: NDArray[np.float64]
+    radii: NDArray[np.float64]
+    excess: NDArray[np.float64]
+
+    def __len__(self) -> int:
+        return len(self.radii)
+
+    def distance_lower_bound(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """min_i (|p - c_i| - r_i) for points (m, 3) in the joint frame: never above the distance
+        from p to the geometry (signed: negative inside a ball)."""
+        p = np.asarray(points, dtype=float).reshape(-1, 3)
+        d = np.linalg.norm(p[:, None, :] - self.centres[None], axis=2) - self.radii[None]
+        return d.min(axis=1)
+
+
+class Coverer:
+    """Refinable cover of one shape, in the shape's own frame.
+
+    ``balls(n)`` -> (centres (k, 3), radii (k,), excess (k,)) [m] with k <= n balls (n >=
+    ``min_count``); ``next_count(n)`` is the next ball count that refines the cover, or None.
+    """
+
+    inflation: float = 0.0
+    min_count: int = 1
+
+    def balls(self, n: int):
+        raise NotImplementedError
+
+    def next_count(self, n: int) -> int | None:
+        return None
+
+    def final(self, n: int):
+        """The cover handed out (``balls`` after any last polishing)."""
+        return self.balls(n)
+
+
+class _SphereCoverer(Coverer):
+    def __init__(self, radius: float) -> None:
+        self.radius = float(radius)
+
+    def balls(self, n: int):
+        return np.zeros((1, 3)), np.array([self.radius]), np.zeros(1)
+
+
+#: Most balls per capsule/cylinder, cells per box, balls per mesh.
+_MAX_BALLS = 64
+
+
+class _AxisCoverer(Coverer):
+    """Capsule (n balls on n equally spaced axis points, ends included) or cylinder (n balls on
+    the centres of n equal slices)."""
+
+    def __init__(self, radius: float, half_length: float, capsule: bool) -> None:
+        self.rho, self.h, self.capsule = float(radius), float(half_length), capsule
+
+    def balls(self, n: int):
+        h, rho = self.h, self.rho
+        if self.capsule and n == 1:
+            z, r, depth = np.zeros(1), h + rho, np.full(1, rho)
+        elif self.capsule:
+            k = n - 1
+            z, r = np.linspace(-h, h, n), float(np.hypot(rho, h / k))
+            depth = np.full(n, rho)
+        else:
+            z, r = -h + (2 * np.arange(n) + 1) * h / n, float(np.hypot(rho, h / n))
+            depth = np.minimum(rho, h - np.abs(z))
+        return np.column_stack([np.zeros(n), np.zeros(n), z]), np.full(n, r), r - depth
+
+    def next_count(self, n: int) -> int | None:
+        return n + 1 if n < _MAX_BALLS else None
+
+
+class _BoxCoverer(Coverer):
+    """Grid of cells over a box [lo, hi] (axis-aligned in the shape frame), one ball per cell;
+    each refinement adds a slice along the axis of the longest cell side."""
+
+    def __init__(self, lo, hi) -> None:
+        self.lo = np.asarray(lo, dtype=float)
+        self.hi = np.asarray(hi, dtype=float)
+        grids = [np.ones(3, dtype=int)]
+        while True:
+            g = grids[-1].copy()
+            g[int(np.argmax((self.hi - self.lo) / g))] += 1
+            if np.prod(g) > _MAX_BALLS:
+                break
+            grids.append(g)
+        self.grids = grids
+
+    def _grid(self, n: int):
+        return [g for g in self.grids if np.prod(g) <= n][-1]
+
+    def balls(self, n: int):
+        g = self._grid(n)
+        half = 0.5 * (self.hi - self.lo) / g
+        axes = [self.lo[i] + (2 * np.arange(g[i]) + 1) * half[i] for i in range(3)]
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        r = float(np.linalg.norm(half))
+        depth = np.min(np.minimum(grid - self.lo, self.hi - grid), axis=1)
+        return grid, np.full(len(grid), r), r - depth
+
+    def next_count(self, n: int) -> int | None:
+        bigger = [int(np.prod(g)) for g in self.grids if np.prod(g) > n]
+        return bigger[0] if bigger else None
+
+
+def _subdivide(tris: NDArray[np.float64], edge: float) -> NDArray[np.float64]:
+    """Split triangles (t, 3, 3) by longest-edge bisection until every edge is <= ``edge``.
+
+    Each split replaces a triangle by the two halves cut through the midpoint of its longest
+    edge, which tile it exactly.
+    """
+    done = []
+    cur = np.asarray(tris, dtype=float)
+    for _ in range(64):
+        if not len(cur):
+            break
+        el = np.linalg.norm(cur[:, [1, 2, 0]] - cur, axis=2)  # edge k: vertex k -> k + 1
+        big = el.max(axis=1) > edge
+        done.append(cur[~big])
+        cur, el = cur[big], el[big]
+        k = np.argmax(el, axis=1)
+        # Rotate so the longest edge is v0 -> v1, then cut at its midpoint m.
+        order = (k[:, None] + np.arange(3)[None]) % 3
+        t = np.take_along_axis(cur, order[:, :, None], axis=1)
+        m = 0.5 * (t[:, 0] + t[:, 1])
+        cur = np.concatenate([np.stack([t[:, 0], m, t[:, 2]], axis=1),
+                              np.stack([m, t[:, 1], t[:, 2]], axis=1)])  # fmt: skip
+    done.append(cur)
+    return np.concatenate(done, axis=0)
+
+
+def _min_ball_centre(points: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Centre of (nearly) the smallest ball holding the points: SLSQP on the convex hull
+    vertices from a Bădoiu-Clarkson start. Any centre is valid, the radius is measured after."""
+    from scipy.optimize import minimize
+    from scipy.spatial import ConvexHull, QhullError
+
+    pts = np.asarray(points, dtype=float)
+    try:
+        pts = pts[ConvexHull(pts).vertices]
+    except (QhullError, ValueError):
+        pass
+    c = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+    for it in range(64):
+        far = pts[int(np.argmax(np.sum((pts - c) ** 2, axis=1)))]
+        c = c + (far - c) / (it + 2.0)
+    r2 = float(np.max(np.sum((pts - c) ** 2, axis=1)))
+    x0 = np.concatenate([c, [r2]])
+    res = minimize(lambda x: x[3], x0, jac=lambda x: np.array([0.0, 0.0, 0.0, 1.0]),
+                   constraints=[{"type": "ineq",
+                                 "fun": lambda x: x[3] - np.sum((pts - x[:3]) ** 2, axis=1),
+                                 "jac": lambda x: np.column_stack([2 * (pts - x[:3]),
+                                                                   np.ones(len(pts))])}],
+                   method="SLSQP", options={"maxiter": 100, "ftol": 1e-14})  # fmt: skip
+    cand = res.x[:3]
+    if np.all(np.isfinite(cand)) and np.max(np.sum((pts - cand) ** 2, axis=1)) < r2:
+        return cand
+    return c
+
+
+def _point_triangle_distance(p, a, b, c) -> NDArray[np.float64]:
+    """Distance from points p (n, 3) to triangles (a, b, c) (each (n, 3)), pairwise (Ericson)."""
+    ab, ac, ap = b - a, c - a, p - a
+    d1, d2 = np.einsum("ij,ij->i", ab, ap), np.einsum("ij,ij->i", ac, ap)
+    bp = p - b
+    d3, d4 = np.einsum("ij,ij->i", ab, bp), np.einsum("ij,ij->i", ac, bp)
+    cp = p - c
+    d5, d6 = np.einsum("ij,ij->i", ab, cp), np.einsum("ij,ij->i", ac, cp)
+    va = d3 * d6 - d5 * d4
+    vb = d5 * d2 - d1 * d6
+    vc = d1 * d4 - d3 * d2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        denom = va + vb + vc
+        v = np.where(denom != 0, vb / denom, 0.0)
+        w = np.where(denom != 0, vc / denom, 0.0)
+        q = a + ab * v[:, None] + ac * w[:, None]  # interior
+        # edges and vertices
+        t_ab = np.clip(d1 / np.where(d1 - d3 != 0, d1 - d3, 1.0), 0, 1)
+        t_ac = np.clip(d2 / np.where(d2 - d6 != 0, d2 - d6, 1.0), 0, 1)
+        e_bc = (d4 - d3) + (d5 - d6)
+        t_bc = np.clip((d4 - d3) / np.where(e_bc != 0, e_bc, 1.0), 0, 1)
+    cand = [q, a + ab * t_ab[:, None], a + ac * t_ac[:, None], b + (c - b) * t_bc[:, None]]
+    inside = (va >= 0) & (vb >= 0) & (vc >= 0) & (denom > 0)
+    dists = [np.linalg.norm(p - x, axis=1) for x in cand]
+    edge = np.minimum(np.minimum(dists[1], dists[2]), dists[3])
+    return np.where(inside, np.minimum(dists[0], edge), edge)
+
+
+def _inside_grid(tris: NDArray[np.float64], spacing: float):
+    """Grid over the mesh's bounding box and which points are inside it (vertical ray parity).
+
+    Returns:
+        (points (nx, ny, nz, 3), inside (nx, ny, nz) bool).
+    """
+    lo, hi = tris.reshape(-1, 3).min(axis=0), tris.reshape(-1, 3).max(axis=0)
+    n = np.maximum(np.round((hi - lo) / spacing).astype(int), 1)
+    jitter = np.array([0.5 + 1.234567e-4, 0.5 + 2.345678e-4, 0.5])
+    axes = [lo[i] + (np.arange(n[i]) + jitter[i]) * (hi[i] - lo[i]) / n[i] for i in range(3)]
+    pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+    inside = np.zeros(tuple(n), dtype=bool)
+    a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
+    det = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
+    ok = np.abs(det) > 1e-18
+    a, b, c, det = a[ok], b[ok], c[ok], det[ok]
+    for ix, x in enumerate(axes[0]):
+        for iy, y in enumerate(axes[1]):
+            u = ((b[:, 1] - c[:, 1]) * (x - c[:, 0]) + (c[:, 0] - b[:, 0]) * (y - c[:, 1])) / det
+            v = ((c[:, 1] - a[:, 1]) * (x - c[:, 0]) + (a[:, 0] - c[:, 0]) * (y - c[:, 1])) / det
+            hit = (u >= 0) & (v >= 0) & (u + v <= 1)
+            if hit.any():
+                z = np.sort(u[hit] * a[hit, 2] + v[hit] * b[hit, 2]
+                            + (1 - u[hit] - v[hit]) * c[hit, 2])  # fmt: skip
+                inside[ix, iy] = np.searchsorted(z, axes[2]) % 2 == 1
+    return pts, inside
+
+
+class _MeshCoverer(Coverer):
+    """Balls centred deep inside a closed mesh covering its surface (module docstring).
+
+    Candidate centres are the points of a grid (``grid`` cells along the longest side) inside the
+    mesh, with their depth δ (distance to the surface). At a level e a candidate c *holds* a
+    sub-triangle when its three vertices lie within δ(c) + e; for each level of ``LEVELS`` a
+    greedy set cover orders the candidates (most newly held sub-triangles first, deeper on ties).
+    ``balls(n)`` tries the first n candidates of every level's order, gives each sub-triangle to
+    the ball that holds it with the least excess (growing that ball's radius to its farthest
+    vertex), and keeps the level whose largest excess is smallest. ``final`` then moves each ball
+    to the centre of the smallest ball of its sub-triangles' vertices when that lowers its excess.
+    """
+
+    #: Levels e of the greedy orders [m].
+    LEVELS = (0.002, 0.003, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03, 0.05)
+
+    def __init__(self, tris: NDArray[np.float64], subdivision: float, grid: int = 16) -> None:
+        from scipy.sparse import csr_matrix
+        from scipy.spatial import cKDTree
+
+        tris = np.asarray(tris, dtype=float).reshape(-1, 3, 3)
+        if len(tris) == 0:
+            raise InvalidInputError("cannot cover a mesh without triangles", name="geometry",
+                                    value=None)  # fmt: skip
+        sub = _subdivide(tris, subdivision)
+        self.sub = sub
+        self.centroids = sub.mean(axis=1)
+        self.spread = np.linalg.norm(sub - self.centroids[:, None], axis=2).max(axis=1)
+        self.tree = cKDTree(self.centroids)
+        verts = tris.reshape(-1, 3)
+        extent = float(np.max(verts.max(axis=0) - verts.min(axis=0)))
+        pts, inside = _inside_grid(tris, max(extent / grid, 1e-4))
+        if inside.any():
+            cand = pts[inside]
+            cdepth = self.depth(cand)
+        else:  # open or degenerate mesh: any grid point, no depth credit
+            cand, cdepth = pts.reshape(-1, 3), np.zeros(pts[..., 0].size)
+        self.cand, self.cdepth = cand, cdepth
+        e_max = max(self.LEVELS)
+        rows, cols, vals = [], [], []
+        smax = float(self.spread.max())
+        for i, (c, d) in enumerate(zip(cand, cdepth, strict=True)):
+            idx = np.asarray(self.tree.query_ball_point(c, d + e_max + smax), dtype=np.intp)
+            if not len(idx):
+                continue
+            need = np.sqrt(np.max(np.sum((sub[idx] - c) ** 2, axis=2), axis=1)) - d
+            keep = need <= e_max
+            rows.append(np.full(int(keep.sum()), i))
+            cols.append(idx[keep])
+            vals.append(need[keep])
+        shape = (len(cand), len(sub))
+        if rows:
+            self.need = csr_matrix((np.concatenate(vals).astype(np.float32),
+                                    (np.concatenate(rows), np.concatenate(cols))),
+                                   shape=shape)  # fmt: skip
+        else:
+            self.need = csr_matrix(shape, dtype=np.float32)
+        self._orders: dict[float, list[int]] = {}
+        self._balls: dict[int, tuple] = {}
+
+    def depth(self, points: NDArray[np.float64], k: int = 12) -> NDArray[np.float64]:
+        """Distance from points to the surface (exact over the k sub-triangles of nearest
+        centroids: an approximation, used only to choose and rate balls)."""
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        k = min(k, len(self.sub))
+        _, nn = self.tree.query(points, k=k)
+        nn = np.asarray(nn).reshape(len(points), k)
+        t = self.sub[nn.ravel()]
+        d = _point_triangle_distance(np.repeat(points, k, axis=0), t[:, 0], t[:, 1], t[:, 2])
+        return d.reshape(-1, k).min(axis=1)
+
+    def _order(self, e: float) -> list[int]:
+        if e in self._orders:
+            return self._orders[e]
+        mask = self.need.copy()
+        mask.data = (mask.data <= e).astype(np.float32)
+        mask.eliminate_zeros()
+        rows, cols = mask.tocsr(), mask.tocsc()
+        uncovered = np.ones(len(self.sub), dtype=bool)
+        gains = np.asarray(rows.sum(axis=1)).ravel()
+        chosen: list[int] = []
+        while len(gains) and gains.max() > 0 and len(chosen) < _MAX_BALLS:
+            best = np.flatnonzero(gains == gains.max())
+            i = int(best[np.argmax(self.cdepth[best])])
+            row = rows.indices[rows.indptr[i] : rows.indptr[i + 1]]
+            new = row[uncovered[row]]
+            uncovered[new] = False
+            chosen.append(i)
+            gains -= np.asarray(cols[:, new].sum(axis=1)).ravel().astype(gains.dtype)
+        if not chosen and len(self.cand):
+            chosen = [int(np.argmax(self.cdepth))]
+        self._orders[e] = chosen
+        return chosen
+
+    def _far(self, centres: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(n_sub, k): distance from each ball centre to the farthest vertex of each sub-tri."""
+        d2 = np.zeros((len(self.sub), len(centres)))
+        for v in range(3):
+            diff = self.sub[:, v, None, :] - centres[None]
+            d2 = np.maximum(d2, np.einsum("ijk,ijk->ij", diff, diff))
+        return np.sqrt(d2)
+
+    def _assign(self, centres, depths):
+        far = self._far(centres)
+        owner = np.argmin(far - depths[None], axis=1)
+        radii = np.zeros(len(centres))
+        np.maximum.at(radii, owner, far[np.arange(len(self.sub)), owner])
+        used = np.zeros(len(centres), dtype=bool)
+        used[owner] = True
+        return owner, radii, used
+
+    def balls(self, n: int):
+        if n in self._balls:
+            return self._balls[n][:3]
+        best = None
+        for e in self.LEVELS:
+            seq = self._order(e)[:n]
+            if not seq:
+                continue
+            cen, dep = self.cand[seq], self.cdepth[seq]
+            _, radii, used = self._assign(cen, dep)
+            excess = radii - dep
+            score = (float(excess[used].max()), float(excess[used].mean()))
+            if best is None or score < best[0]:
+                best = (score, cen[used], radii[used], excess[used], dep[used])
+        if best is None:  # no candidate at all: one ball around the centroid
+            c = self.centroids.mean(axis=0, keepdims=True)
+            r = self._far(c).max(axis=0)
+            best = (None, c, r, r, np.zeros(1))
+        out = (best[1], best[2], best[3], best[4])
+        self._balls[n] = out
+        return out[:3]
+
+    def next_count(self, n: int) -> int | None:
+        longest = max(len(self._order(e)) for e in self.LEVELS)
+        return n + 1 if n < min(longest, _MAX_BALLS) else None
+
+    def final(self, n: int):
+        self.balls(n)
+        cen, _, _, dep = self._balls[n]
+        owner, radii, used = self._assign(cen, dep)
+        out_c, out_r, out_e = [], [], []
+        for b in np.flatnonzero(used):
+            verts = self.sub[owner == b].reshape(-1, 3)
+            c0, r0, e0 = cen[b], radii[b], radii[b] - dep[b]
+            c1 = _min_ball_centre(verts)
+            r1 = float(np.sqrt(np.max(np.sum((verts - c1) ** 2, axis=1))))
+            e1 = r1 - float(self.depth(c1)[0])
+            c, r, x = (c1, r1, e1) if e1 < e0 else (c0, r0, e0)
+            out_c.append(c)
+            out_r.append(r)
+            out_e.append(x)
+        return np.array(out_c), np.array(out_r), np.array(out_e)
+
+
+def mesh_triangles(geometry) -> NDArray[np.float64]:
+    """Triangles of a Coal BVH mesh as an array (t, 3, 3) in the geometry frame [m]."""
+    verts = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
+    idx = np.array([[t[0], t[1], t[2]] for t in (geometry.tri_indices(i)
+                                                  for i in range(geometry.num_tris))],
+                   dtype=np.intp).reshape(-1, 3)  # fmt: skip
+    return verts[idx]
+
+
+def _local_aabb(geometry) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    geometry.computeLocalAABB()
+    return (np.asarray(geometry.aabb_local.min_, dtype=float),
+            np.asarray(geometry.aabb_local.max_, dtype=float))  # fmt: skip
+
+
+def _cover_box(g: coal.Box, subdivision: float) -> Coverer:
+    half = np.asarray(g.halfSide, dtype=float)
+    return _BoxCoverer(-half, half)
+
+
+def _cover_mesh(g, subdivision: float) -> Coverer:
+    return _MeshCoverer(mesh_triangles(g), subdivision)
+
+
+def _cover_aabb(g, subdivision: float) -> Coverer:
+    lo, hi = _local_aabb(g)
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        raise InvalidInputError(f"cannot cover an unbounded geometry ({type(g).__name__})",
+                                name="geometry", value=type(g).__name__)  # fmt: skip
+    return _BoxCoverer(lo, hi)
+
+
+#: Coal geometry class -> (geometry, mesh subdivision [m]) -> Coverer in the geometry's frame. A
+#: class not listed (nor any base class) is covered by the box grid of its local AABB.
+COVERS: dict[type, Callable[[object, float], Coverer]] = {
+    coal.Sphere: lambda g, s: _SphereCoverer(g.radius),
+    coal.Capsule: lambda g, s: _AxisCoverer(g.radius, g.halfLength, capsule=True),
+    coal.Cylinder: lambda g, s: _AxisCoverer(g.radius, g.halfLength, capsule=False),
+    coal.Box: _cover_box,
+    coal.BVHModelBase: _cover_mesh,
+}
+
+
+def coverer(geometry, subdivision: float = 0.01) -> Coverer:
+    """The ``Coverer`` of a Coal geometry (``COVERS``, by class then base classes)."""
+    for cls in type(geometry).__mro__:
+        if cls in COVERS:
+            cov = COVERS[cls](geometry, subdivision)
+            break
+    else:
+        cov = _cover_aabb(geometry, subdivision)
+    getter = getattr(geometry, "getSweptSphereRadius", None)
+    cov.inflation = float(getter()) if getter is not None else 0.0
+    return cov
+
+
+def _finish(cov: Coverer, n: int):
+    centres, radii, excess = cov.final(n)
+    radii = np.asarray(radii, dtype=float) * (1.0 + _PAD_REL) + _PAD_ABS + cov.inflation
+    return (np.array(centres, dtype=float).reshape(-1, 3), radii,
+            np.asarray(excess, dtype=float) + cov.inflation)  # fmt: skip
+
+
+def _allocate(covs: Sequence[Coverer], tolerance: float, max_spheres: int) -> list[int]:
+    """Ball counts: refine the cover of largest excess first until every excess is at most
+    ``tolerance`` or the next refinement would exceed ``max_spheres`` balls in all."""
+    counts = [c.min_count for c in covs]
+    frozen = [False] * len(covs)
+    worst = [float(np.max(c.balls(n)[2])) for c, n in zip(covs, counts, strict=True)]
+    while True:
+        live = [i for i in range(len(covs)) if not frozen[i]]
+        if not live:
+            return counts
+        i = max(live, key=lambda j: worst[j])
+        if worst[i] <= tolerance:
+            return counts
+        nxt = covs[i].next_count(counts[i])
+        used = sum(len(c.balls(n)[1]) for c, n in zip(covs, counts, strict=True))
+        if nxt is None or used - len(covs[i].balls(counts[i])[1]) + len(covs[i].balls(nxt)[1]) \
+                > max_spheres:  # fmt: skip
+            frozen[i] = True
+            continue
+        counts[i] = nxt
+        worst[i] = float(np.max(covs[i].balls(nxt)[2]))
+
+
+def cover_geometry(geometry, *, max_spheres: int = 16, tolerance: float = 0.0,
+                   subdivision: float = 0.01):  # fmt: skip
+    """Cover one Coal geometry, in its own frame.
+
+    Args:
+        geometry: a Coal collision geometry.
+        max_spheres: most balls.
+        tolerance: stop refining once the largest excess is at most this [m].
+        subdivision: mesh sub-triangle edge [m].
+
+    Returns:
+        (centres (k, 3), radii (k,), excess (k,)) [m].
+    """
+    cap = positive_int(max_spheres, "max_spheres")
+    tol = positive(tolerance, "tolerance", allow_zero=True)
+    cov = coverer(geometry, positive(subdivision, "subdivision"))
+    return _finish(cov, _allocate([cov], tol, cap)[0])
+
+
+def _placed(cover, placement: pin.SE3):
+    centres, radii, excess = cover
+    rot, trans = np.asarray(placement.rotation), np.asarray(placement.translation)
+    return centres @ rot.T + trans, radii, excess
+
+
+def geometry_cover(gobj: pin.GeometryObject, index: int = -1, *, max_spheres: int = 16,
+                   tolerance: float = 0.0, subdivision: float = 0.01) -> SphereCover:  # fmt: skip
+    """Cover one geometry object of a Pinocchio collision model, in its parent joint's frame.
+
+    Args:
+        gobj: the geometry object.
+        index: its index in the collision model (recorded only).
+        max_spheres, tolerance, subdivision: as in ``cover_geometry``.
+    """
+    c, r, e = _placed(cover_geometry(gobj.geometry, max_spheres=max_spheres, tolerance=tolerance,
+                                     subdivision=subdivision), gobj.placement)  # fmt: skip
+    return SphereCover(geometry_index=index, name=gobj.name, joint_id=int(gobj.parentJoint),
+                       centres=c, radii=r, excess=e)  # fmt: skip
+
+
+def robot_sphere_cover(robot, *, max_spheres: int = 64, tolerance: float = 0.0,
+                       geometries: Sequence[int] | None = None,
+                       subdivision: float = 0.01) -> tuple[SphereCover, ...]:  # fmt: skip
+    """Covers of a robot's collision geometries, refined together (module docstring).
+
+    Args:
+        robot: a ``wosmanip.robot.Robot`` (or anything with a ``collision_model``).
+        max_spheres: balls in all (each geometry has at least one, so there may be more when
+            there are more geometries).
+        tolerance: stop refining once every excess is at most this [m].
+        geometries: indices of the geometry objects to cover (default: all).
+        subdivision: mesh sub-triangle edge [m].
+
+    Returns:
+        One ``SphereCover`` per covered geometry, in the order of ``geometries``.
+    """
+    cap = positive_int(max_spheres, "max_spheres")
+    tol = positive(tolerance, "tolerance", allow_zero=True)
+    sub = positive(subdivision, "subdivision")
+    objs = robot.collision_model.geometryObjects
+    idx = list(range(len(objs))) if geometries is None else [int(i) for i in geometries]
+    for i in idx:
+        if not 0 <= i < len(objs):
+            raise InvalidInputError(f"geometry index {i} out of range [0, {len(objs)})",
+                                    name="geometries", value=i)  # fmt: skip
+    covs = [coverer(objs[i].geometry, sub) for i in idx]
+    counts = _allocate(covs, tol, cap)
+    out = []
+    for i, cov, n in zip(idx, covs, counts, strict=True):
+        c, r, x = _placed(_finish(cov, n), objs[i].placement)
+        out.append(SphereCover(geometry_index=i, name=objs[i].name,
+                               joint_id=int(objs[i].parentJoint), centres=c, radii=r,
+                               excess=x))  # fmt: skip
+    return tuple(out)
