@@ -3,7 +3,8 @@
 Importing this package imports Pinocchio and Coal; the walk engine never does.
 """
 
-from .distance import task_distance, task_distances
+from .distance import closest_pair, closest_self_pair, task_distance, task_distances
+from .kinematics import axis_distance_bounds, forward_kinematics, pack_kinematics
 from .lipschitz import (
     fk_lipschitz_constant,
     geometry_hull,
@@ -11,16 +12,24 @@ from .lipschitz import (
     sampled_jacobian_norm,
 )
 from .model import ROBOTS_DIR, Robot, available_robots, example_robot_data_dir, load_robot
+from .spheres import SphereCover, robot_sphere_cover
 
 __all__ = [
     "ROBOTS_DIR",
     "Robot",
+    "SphereCover",
     "available_robots",
+    "axis_distance_bounds",
+    "closest_pair",
+    "closest_self_pair",
     "example_robot_data_dir",
     "fk_lipschitz_constant",
+    "forward_kinematics",
     "geometry_hull",
     "joint_lipschitz_radii",
     "load_robot",
+    "pack_kinematics",
+    "robot_sphere_cover",
     "sampled_jacobian_norm",
     "task_distance",
     "task_distances",
