@@ -61,13 +61,14 @@ def _panda_problem(quick: bool):
     problem = RobotProblem(
         robot=robot, scene=load_scene(scene_path), scene_path=scene_path, start=start, goals=goals
     )
+    # The settings of `wosmanip bench plan`: goal ball 0.3 rad, c = 10, eps = 0.02, importance.
     walk = WalkSettings(
-        n_walks=1_000 if quick else 2_000, eps=1e-3, screening=1.0, seed=0, importance=True
+        n_walks=1_000 if quick else 2_000, eps=0.02, screening=10.0, seed=0, importance=True
     )
     kwargs = dict(
         distance="spheres",
         goal_model="ball",
-        goal_radius=0.1,
+        goal_radius=0.3,
         walk=walk,
         planner=PlannerSettings(step_max=0.5, step_fraction=0.9, time_budget=120, progress=True),
     )

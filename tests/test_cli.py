@@ -121,3 +121,47 @@ def test_python_dash_m_entry_point():
     )
     assert proc.returncode == 0, proc.stderr
     assert "bench" in proc.stdout
+
+
+def test_replay_bad_input_is_one_line_with_exit_2(tmp_path, capsys):
+    """Missing or corrupt path.json, a path for another robot, an unwritable output: exit 2."""
+    from wosmanip.cli import main as cli_main
+
+    bad = tmp_path / "bad.json"
+    bad.write_text("{broken")
+    other = tmp_path / "other.json"
+    other.write_text(
+        json.dumps(
+            {
+                "status": "reached",
+                "reason": "",
+                "waypoints": [[0.0] * 3, [0.1] * 3],
+                "safe_radii": [0.1, 0.1],
+                "gradients": [[0.0] * 3],
+                "gradient_se": [[0.0] * 3],
+                "direction_se": [0.0],
+                "start": [0.0] * 3,
+                "goal": [[0.1] * 3],
+                "goal_index": 0,
+                "timings": {},
+                "n_walks": 0,
+                "n_distance_queries": 0,
+                "settings": {},
+                "metadata": {"robot": "rr"},
+            }
+        )
+    )
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    cases = [
+        ["replay", str(tmp_path / "missing.json")],
+        ["replay", str(bad)],
+        ["replay", str(other)],
+        ["replay", str(other), "--html", str(blocker / "replay.html")],
+    ]
+    for argv in cases:
+        assert cli_main(argv) == 2, argv
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == len(cases)
+    assert all(line.startswith("wosmanip: error:") for line in lines)
+    assert "3" in lines[2] and "rr" in lines[2]
