@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidInputError
+from .moveit import _check_fields, _is_empty
 from .scene import read_yaml
 
 __all__ = ["MotionRequest", "load_motion_request", "motion_request_from_dict"]
@@ -230,24 +231,6 @@ def motion_request_from_dict(doc: Any, source: str | Path = "<motion request>") 
 
 
 # ------------------------------------------------------------------------------------ helpers
-def _check_fields(doc: Mapping[str, Any], allowed: tuple[str, ...], where: str) -> None:
-    unknown = sorted(str(k) for k in doc if k not in allowed)
-    if unknown:
-        raise InvalidInputError(
-            f"{where}: unknown field(s) {unknown}; allowed fields are {list(allowed)}",
-            name=unknown[0],
-            value=doc[unknown[0]],
-        )
-
-
-def _is_empty(value: Any) -> bool:
-    if value is None or (isinstance(value, (str, list, tuple)) and len(value) == 0):
-        return True
-    if isinstance(value, Mapping):
-        return all(_is_empty(v) for v in value.values())
-    return False
-
-
 def _number(value: Any, where: str, field: str, *, minimum: float | None = None) -> float:
     try:
         v = float(value)
