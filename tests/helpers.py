@@ -63,3 +63,31 @@ def check_estimate(
 def gradient_ratio(r0: float, n: int, c: float) -> float:
     """W(R0)/C(R0): the factor by which a value bias in U becomes a gradient bias."""
     return float(kernels.gradient_weight(r0, n, c) / kernels.poisson_kernel_mass(r0, n, c))
+
+
+def make_result(start, goal, n: int, metadata: dict, radius=0.2):
+    """A PlanResult with n straight-line waypoints from start to goal (no planner involved).
+
+    ``radius`` is the safe radius at every waypoint, a number or an array of shape (n,).
+    """
+    from wosmanip.planner.result import PlanResult
+
+    start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    k, d = n - 1, start.size
+    return PlanResult(
+        status="reached",
+        reason="straight line (test)",
+        waypoints=np.linspace(start, goal, n),
+        safe_radii=np.broadcast_to(np.asarray(radius, dtype=float), (n,)).copy(),
+        gradients=np.zeros((k, d)),
+        gradient_se=np.zeros((k, d)),
+        direction_se=np.zeros(k),
+        start=start,
+        goal=goal[None],
+        goal_index=0,
+        timings={},
+        n_walks=0,
+        n_distance_queries=0,
+        settings={},
+        metadata=metadata,
+    )

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 import umsgpack
 
+from tests.helpers import make_result
 from wosmanip.errors import InvalidInputError
-from wosmanip.planner.result import PlanResult
 from wosmanip.replay import replay_from_file, write_replay
 from wosmanip.robot import ROBOTS_DIR, load_robot
 from wosmanip.scene import Obstacle, Scene
@@ -28,29 +28,6 @@ PANDA_START = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 PANDA_GOAL = PANDA_START + np.array([1.2, 0.5, 0.3, 0.6, 0.2, -0.4, 0.5])
 # meshcat's viewer bundle, located without importing meshcat (its import warns, see replay.py).
 VIEWER_JS = Path(importlib.util.find_spec("meshcat").origin).parent / "viewer/dist/main.min.js"
-
-
-def make_result(start, goal, n: int, metadata: dict, radius: float = 0.2) -> PlanResult:
-    """A PlanResult with n straight-line waypoints from start to goal (no planner involved)."""
-    start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-    k, d = n - 1, start.size
-    return PlanResult(
-        status="reached",
-        reason="straight line (test)",
-        waypoints=np.linspace(start, goal, n),
-        safe_radii=np.full(n, radius),
-        gradients=np.zeros((k, d)),
-        gradient_se=np.zeros((k, d)),
-        direction_se=np.zeros(k),
-        start=start,
-        goal=goal[None],
-        goal_index=0,
-        timings={},
-        n_walks=0,
-        n_distance_queries=0,
-        settings={},
-        metadata=metadata,
-    )
 
 
 def table_scene() -> Scene:

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wosmanip.planner.result import PlanResult
+from tests.helpers import make_result
 from wosmanip.replay import write_replay
 from wosmanip.robot import ROBOTS_DIR, fk_lipschitz_constant, load_robot, task_distances
 from wosmanip.scene import Obstacle, Scene, load_scene
@@ -66,28 +66,6 @@ TIMEOUT = 90.0  # [s] per DevTools call or page load; the CI machine has 2 busy 
 
 ROBOT_COLOR = (0xF2, 0x8E, 0x2B)  # wosmanip.replay's collision-geometry colour
 _CONSOLE_ERRORS = ("error", "assert")
-
-
-def _fake(start, goal, n: int, metadata: dict, radii) -> PlanResult:
-    start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-    k, d = n - 1, start.size
-    return PlanResult(
-        status="reached",
-        reason="straight line (test)",
-        waypoints=np.linspace(start, goal, n),
-        safe_radii=np.asarray(radii),
-        gradients=np.zeros((k, d)),
-        gradient_se=np.zeros((k, d)),
-        direction_se=np.zeros(k),
-        start=start,
-        goal=goal[None],
-        goal_index=0,
-        timings={},
-        n_walks=0,
-        n_distance_queries=0,
-        settings={},
-        metadata=metadata,
-    )
 
 
 # ----------------------------------------------------------------------- DevTools client
@@ -302,7 +280,7 @@ def replays(tmp_path_factory) -> dict[str, tuple[Path, str]]:
     scene = load_scene(ROBOTS_DIR / "rr_scene.yaml")
     wp = np.linspace([-0.6, 1.4], [2.2, 0.9], 25)
     radii = task_distances(rr, scene, wp) / fk_lipschitz_constant(rr)  # certified [rad]
-    rr_result = _fake(
+    rr_result = make_result(
         wp[0],
         wp[-1],
         25,
@@ -318,7 +296,7 @@ def replays(tmp_path_factory) -> dict[str, tuple[Path, str]]:
         ),
         name="table_top",
     )
-    panda_result = _fake(q0, q1, 12, {"robot": "panda"}, np.full(12, 0.05))
+    panda_result = make_result(q0, q1, 12, {"robot": "panda"}, np.full(12, 0.05))
     return {
         "rr": (write_replay(rr_result, folder / "replay_rr.html", safe_balls=True), "1.5"),
         "panda": (write_replay(panda_result, folder / "replay_panda.html", scene=table), "1.0"),
