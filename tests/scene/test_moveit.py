@@ -246,10 +246,28 @@ collision_objects:
     ("obj", "field", "words"),
     [
         (
-            "{id: a, header: {frame_id: world}, meshes: [{triangles: [], vertices: []}, {}],"
-            " primitives: [{type: 2, dimensions: [0.1]}], primitive_poses: [{}]}",
-            "meshes",
-            ["('a')", "meshes in MoveIt scenes are not supported", "mesh file"],
+            "{id: a, header: {frame_id: world}, meshes: [{triangles: [], vertices: [[0, 0, 0],"
+            " [1, 0, 0], [0, 1, 0]]}], mesh_poses: [{}]}",
+            "triangles",
+            ["('a').meshes[0]", "at least one triangle"],
+        ),
+        (
+            "{id: a, header: {frame_id: world}, meshes: [{triangles: [[0, 1, 7]], vertices: ["
+            "[0, 0, 0], [1, 0, 0], [0, 1, 0]]}], mesh_poses: [{}]}",
+            "triangles",
+            ["('a').meshes[0]", "indices into the 3 vertices"],
+        ),
+        (
+            "{id: a, header: {frame_id: world}, meshes: [{triangles: [[0, 1, 2]], vertices: []}],"
+            " mesh_poses: []}",
+            "mesh_poses",
+            ["('a')", "0 poses for 1 meshes"],
+        ),
+        (
+            "{id: a, header: {frame_id: camera}, primitives: [{type: 2, dimensions: [0.1]}],"
+            " primitive_poses: [{}]}",
+            "header.frame_id",
+            ["('a')", "'camera', which is not a known frame"],
         ),
         (
             "{id: a, header: {frame_id: world}, planes: [{coef: [0, 0, 1, 0]}],"
@@ -308,11 +326,6 @@ collision_objects:
             "{id: a, header: {frame_id: world}, primitives: [], primitive_poses: []}",
             "primitives",
             ["('a')", "no shape"],
-        ),
-        (
-            "{id: a, primitives: [{type: 2, dimensions: [0.1]}], primitive_poses: [{}]}",
-            "header.frame_id",
-            ["('a')", "header.frame_id"],
         ),
         (
             "{header: {frame_id: world}, primitives: [{type: 2, dimensions: [0.1]}]}",
@@ -581,7 +594,14 @@ def test_example_request_file():
             "start_state: {multi_dof_joint_state: {joint_names: [base]}}\ngoal_constraints:\n"
             "  - {joint_constraints: [{joint_name: a, position: 0}]}\n",
             "multi_dof_joint_state",
-            ["start_state", "not supported"],
+            ["start_state.multi_dof_joint_state", "same length"],
+        ),
+        (
+            "start_state: {multi_dof_joint_state: {joint_names: [virtual_joint], transforms: ["
+            "{translation: [0, 0, 0.5], rotation: [0, 0, 0, 1]}]}}\ngoal_constraints:\n"
+            "  - {joint_constraints: [{joint_name: a, position: 0}]}\n",
+            "multi_dof_joint_state",
+            ["'virtual_joint'", "translation [0.0, 0.0, 0.5]", "only the identity"],
         ),
         (
             "path_constraints: {joint_constraints: [{joint_name: a, position: 0}]}\ngoal_constraints:\n"

@@ -11,10 +11,11 @@ Panda's fingers) with their fixed values.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.metadata
 import site
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -333,6 +334,33 @@ class Robot:
         # v_p = v_o + w x r = v_o - [r]x w
         lin = jac[:3] - np.cross(r[:, None], jac[3:], axis=0)
         return lin[:, self._v_index]
+
+    def geometry_links(self) -> tuple[str, ...]:
+        """Name of the link (frame) each collision geometry is attached to, in model order."""
+        frames = self.model.frames
+        return tuple(frames[g.parentFrame].name for g in self.collision_model.geometryObjects)
+
+    def link_names(self) -> tuple[str, ...]:
+        """Names of the links that carry collision geometry, in model order, unique."""
+        return tuple(dict.fromkeys(self.geometry_links()))
+
+    def allow_collisions(self, link_pairs: Iterable[tuple[str, str]]) -> Robot:
+        """A copy whose self-collision check skips every geometry pair between the given links.
+
+        Args:
+            link_pairs: (link, link) pairs allowed to touch, e.g. a MoveIt scene's allowed
+                collision matrix; pairs naming a link without collision geometry are ignored.
+
+        Returns:
+            A new ``Robot`` sharing the kinematic model; ``self`` is unchanged.
+        """
+        allowed = {frozenset(p) for p in link_pairs}
+        links = self.geometry_links()
+        collision = self.collision_model.copy()
+        for pair in list(collision.collisionPairs):
+            if frozenset((links[pair.first], links[pair.second])) in allowed:
+                collision.removeCollisionPair(pair)
+        return dataclasses.replace(self, collision_model=collision)
 
     def within_limits(self, q: ArrayLike) -> NDArray[np.bool_]:
         """Whether planning configurations lie in the closed joint box; q (..., n) -> (...)."""

@@ -26,12 +26,27 @@ apex at +z). Quaternions are [x, y, z, w]; positions and orientations may also b
 [x, y, z] / [x, y, z, w]. A quaternion of zeros is the identity (as in MoveIt); a non-unit one is
 normalized if its norm is within ``QUATERNION_TOLERANCE`` of 1, else an error.
 
-Each primitive becomes one ``Obstacle`` named ``"<id>/<k>"`` (k = 0, 1, ... within the object).
-The header frame must be a world frame (``world_frames``) or one of ``frames`` (name -> 4x4
-world <- frame transform). Meshes, planes, octomaps, attached objects and operations other than
-ADD are errors rather than silently dropped obstacles; ``robot_state``,
-``allowed_collision_matrix``, ``fixed_frame_transforms``, colours, padding and the object's
-``type``/subframes are ignored.
+Each primitive becomes one ``Obstacle`` named ``"<id>/<k>"`` (k = 0, 1, ... within the object),
+and each mesh one named ``"<id>/mesh<k>"``: ``meshes`` hold ``shape_msgs/Mesh`` entries
+(``vertices`` as points [x, y, z] or {x, y, z} [m], ``triangles`` as [i, j, k] or
+{vertex_indices: [i, j, k]}), placed by ``mesh_poses`` like primitives.
+
+Frames. The header frame must be a world frame (``world_frames``), a frame of
+``fixed_frame_transforms`` (``geometry_msgs/TransformStamped`` entries: ``child_frame_id`` posed by
+``transform`` in the frame of its ``header``, which is the robot's root when absent) or one of
+``frames`` (name -> 4x4 world <- frame transform). The robot's root (the world origin of
+``load_robot``) is the world frame. MoveIt writes objects without a ``header``: such an object is
+posed in the scene's fixed frame, the single ``child_frame_id`` of ``fixed_frame_transforms``, or
+the robot's root when the scene names none (with several, the object must name its frame).
+
+The ``allowed_collision_matrix`` (``entry_names``, ``entry_values``: a symmetric matrix of
+booleans, true = may touch) becomes ``Scene.allowed_collisions``; robot-link pairs are removed
+from the robot's self-collision check next to its SRDF's (``wosmanip.planning.robot_in_scene``).
+``robot_state.multi_dof_joint_state`` may hold MoveIt's virtual joint at the identity; any other
+transform is an error (re-express the scene in the robot's base frame). Planes, octomaps,
+attached objects and operations other than ADD are errors rather than silently dropped
+obstacles; the rest of ``robot_state``, colours, padding and the object's ``type``/subframes
+are ignored.
 """
 
 from __future__ import annotations
@@ -90,9 +105,13 @@ _OBJECT_FIELDS = (
 )
 _OPERATIONS = {0: "ADD", 1: "REMOVE", 2: "APPEND", 3: "MOVE"}
 _UNSUPPORTED = {
-    "meshes": "convert to a mesh file and use a 'mesh' obstacle of the wosmanip scene format",
     "planes": "use a 'halfspace' obstacle of the wosmanip scene format",
 }
+_ACM_FIELDS = ("entry_names", "entry_values", "default_entry_names", "default_entry_values")
+_TRANSFORM_FIELDS = ("header", "child_frame_id", "transform")
+_MULTI_DOF_FIELDS = ("header", "joint_names", "transforms", "twist", "wrench")
+#: A virtual-joint transform closer than this to the identity is the identity [m, quaternion].
+IDENTITY_TOLERANCE = 1e-9
 
 
 #: SolidPrimitive type -> (dimension names in order, dimensions -> Obstacle type and size).
@@ -163,9 +182,18 @@ def moveit_scene_from_dict(
             value=doc if isinstance(doc, Mapping) else None,
         )
     known = _frames(world_frames, frames)
+    default_frame: NDArray[np.float64] | None = np.eye(4)
+    allowed: frozenset[tuple[str, str]] = frozenset()
     if "world" in doc:
         _check_fields(doc, _PLANNING_SCENE_FIELDS, f"{src}: top level")
         _check_robot_state(doc.get("robot_state"), src)
+        fixed = _fixed_frames(doc.get("fixed_frame_transforms"), src, known)
+        known.update(fixed)
+        if len(fixed) == 1:
+            default_frame = next(iter(fixed.values()))
+        elif len(fixed) > 1:
+            default_frame = None  # ambiguous: every object must name its frame
+        allowed = _allowed_collisions(doc.get("allowed_collision_matrix"), src)
         world = doc["world"]
         if world is None:
             world = {}
@@ -198,7 +226,7 @@ def moveit_scene_from_dict(
         )
     obstacles: list[Obstacle] = []
     for i, entry in enumerate(entries):
-        obstacles += _collision_object(entry, f"{src}: {where}[{i}]", known)
+        obstacles += _collision_object(entry, f"{src}: {where}[{i}]", known, default_frame)
     name = doc.get("name") or Path(src).stem
     if not isinstance(name, str):
         raise InvalidInputError(
@@ -209,6 +237,7 @@ def moveit_scene_from_dict(
             obstacles=tuple(obstacles),
             name=name,
             source=Path(source) if isinstance(source, Path) else None,
+            allowed_collisions=allowed,
         )
     except InvalidInputError as exc:
         raise InvalidInputError(
@@ -246,7 +275,9 @@ def _octomap_has_data(octomap: Any) -> bool:
 
 
 def _check_robot_state(state: Any, src: str) -> None:
-    if isinstance(state, Mapping) and not _is_empty(state.get("attached_collision_objects")):
+    if not isinstance(state, Mapping):
+        return
+    if not _is_empty(state.get("attached_collision_objects")):
         raise InvalidInputError(
             f"{src}: robot_state.attached_collision_objects is not empty; "
             "objects attached to the robot move with it and are not "
@@ -254,6 +285,184 @@ def _check_robot_state(state: Any, src: str) -> None:
             name="attached_collision_objects",
             value=None,
         )
+    check_virtual_joints(state.get("multi_dof_joint_state"), f"{src}: robot_state")
+
+
+def check_virtual_joints(state: Any, where: str) -> None:
+    """Accept a ``sensor_msgs/MultiDOFJointState`` only if every transform is the identity.
+
+    MoveIt writes its virtual joint (the robot's base in the world) there; at the identity the
+    robot's root is the world frame, which is what wosmanip plans in.
+
+    Raises:
+        InvalidInputError: a malformed state, or a joint whose transform is not the identity
+            (named, with the transform), which a fixed-base robot cannot take.
+    """
+    if _is_empty(state):
+        return
+    where = f"{where}.multi_dof_joint_state"
+    if not isinstance(state, Mapping):
+        raise InvalidInputError(
+            f"{where} must be a mapping (sensor_msgs/MultiDOFJointState), got {state!r}",
+            name="multi_dof_joint_state",
+            value=state,
+        )
+    _check_fields(state, _MULTI_DOF_FIELDS, where)
+    names = state.get("joint_names") or []
+    transforms = state.get("transforms") or []
+    if (
+        not isinstance(names, list)
+        or not isinstance(transforms, list)
+        or len(names) != len(transforms)
+    ):
+        raise InvalidInputError(
+            f"{where}: fields 'joint_names' and 'transforms' must be lists of the same length, "
+            f"got {names!r} and {transforms!r}",
+            name="multi_dof_joint_state",
+            value=state,
+        )
+    for name, tf in zip(names, transforms, strict=True):
+        at = f"{where} ({name!r})"
+        if not isinstance(tf, Mapping):
+            raise InvalidInputError(
+                f"{at}: a transform must be a mapping with 'translation' and 'rotation', "
+                f"got {tf!r}",
+                name="multi_dof_joint_state",
+                value=tf,
+            )
+        matrix = _transform(tf, at, "transforms")
+        if not np.allclose(matrix, np.eye(4), rtol=0.0, atol=IDENTITY_TOLERANCE):
+            t = matrix[:3, 3].round(6).tolist()
+            r = [round(v, 6) for v in _quaternion(matrix[:3, :3])]
+            raise InvalidInputError(
+                f"{at}: joint {name!r} has transform translation {t}, rotation {r}; only the "
+                "identity is supported (the robot's base is the world frame): re-express the "
+                "scene in the robot's base frame",
+                name="multi_dof_joint_state",
+                value=tf,
+            )
+
+
+def _transform(value: Mapping[str, Any], where: str, field: str) -> NDArray[np.float64]:
+    """A geometry_msgs/Transform ({translation, rotation}) as a (4, 4) matrix."""
+    unknown = sorted(str(k) for k in value if k not in ("translation", "rotation"))
+    if unknown:
+        raise InvalidInputError(
+            f"{where}: field {field!r} has unknown key(s) {unknown}; expected "
+            "['translation', 'rotation']",
+            name=field,
+            value=value,
+        )
+    return _pose(
+        {
+            "position": value.get("translation", [0.0, 0.0, 0.0]),
+            "orientation": value.get("rotation", [0.0, 0.0, 0.0, 1.0]),
+        },
+        where,
+        field,
+    )
+
+
+def _fixed_frames(
+    value: Any, src: str, known: Mapping[str, NDArray[np.float64]]
+) -> dict[str, NDArray[np.float64]]:
+    """``fixed_frame_transforms``: child frame name -> (4, 4) world <- child transform."""
+    if _is_empty(value):
+        return {}
+    where = f"{src}: fixed_frame_transforms"
+    if not isinstance(value, list):
+        raise InvalidInputError(
+            f"{where} must be a list of geometry_msgs/TransformStamped, got {value!r}",
+            name="fixed_frame_transforms",
+            value=value,
+        )
+    out: dict[str, NDArray[np.float64]] = {}
+    for i, entry in enumerate(value):
+        at = f"{where}[{i}]"
+        if not isinstance(entry, Mapping):
+            raise InvalidInputError(
+                f"{at} must be a mapping with 'child_frame_id' and 'transform', got {entry!r}",
+                name="fixed_frame_transforms",
+                value=entry,
+            )
+        _check_fields(entry, _TRANSFORM_FIELDS, at)
+        child = entry.get("child_frame_id")
+        if not isinstance(child, str) or not child.strip("/"):
+            raise InvalidInputError(
+                f"{at}: field 'child_frame_id' must name a frame, got {child!r}",
+                name="child_frame_id",
+                value=child,
+            )
+        tf = entry.get("transform") or {}
+        if not isinstance(tf, Mapping):
+            raise InvalidInputError(
+                f"{at}: field 'transform' must be a mapping with 'translation' and 'rotation', "
+                f"got {tf!r}",
+                name="transform",
+                value=tf,
+            )
+        parent = np.eye(4)
+        header = entry.get("header")
+        frame = header.get("frame_id") if isinstance(header, Mapping) else None
+        if isinstance(frame, str) and frame.strip("/"):
+            parent = _header_frame(entry, at, {**known, **out}, None)
+        out[child.lstrip("/")] = parent @ _transform(tf, at, "transform")
+    return out
+
+
+def _allowed_collisions(value: Any, src: str) -> frozenset[tuple[str, str]]:
+    """Pairs allowed to touch by a ``moveit_msgs/AllowedCollisionMatrix``."""
+    if _is_empty(value):
+        return frozenset()
+    where = f"{src}: allowed_collision_matrix"
+    if not isinstance(value, Mapping):
+        raise InvalidInputError(
+            f"{where} must be a mapping with 'entry_names' and 'entry_values', got {value!r}",
+            name="allowed_collision_matrix",
+            value=value,
+        )
+    _check_fields(value, _ACM_FIELDS, where)
+    names = value.get("entry_names") or []
+    rows = value.get("entry_values") or []
+    if not isinstance(names, list) or not all(isinstance(n, str) and n for n in names):
+        raise InvalidInputError(
+            f"{where}: field 'entry_names' must be a list of names, got {names!r}",
+            name="entry_names",
+            value=names,
+        )
+    pairs = set()
+    square = isinstance(rows, list) and len(rows) == len(names)
+    for i, row in enumerate(rows if square else []):
+        enabled = row.get("enabled") if isinstance(row, Mapping) else row  # ROS 2 dumps wrap rows
+        if not isinstance(enabled, list) or len(enabled) != len(names):
+            square = False
+            break
+        for j, flag in enumerate(enabled):
+            if not isinstance(flag, bool):
+                raise InvalidInputError(
+                    f"{where}: entry_values[{i}][{j}] must be true or false, got {flag!r}",
+                    name="entry_values",
+                    value=flag,
+                )
+            if flag and i != j:
+                pairs.add((min(names[i], names[j]), max(names[i], names[j])))
+    if not square:
+        raise InvalidInputError(
+            f"{where}: field 'entry_values' must be a {len(names)} x {len(names)} matrix of "
+            "booleans (one row per entry name)",
+            name="entry_values",
+            value=rows,
+        )
+    defaults = value.get("default_entry_values") or []
+    if any(bool(v) for v in defaults):
+        raise InvalidInputError(
+            f"{where}: default_entry_values allow collisions for "
+            f"{value.get('default_entry_names')!r} with everything; only explicit pairs are "
+            "supported",
+            name="default_entry_values",
+            value=defaults,
+        )
+    return frozenset(pairs)
 
 
 def _frames(
@@ -285,14 +494,26 @@ def _frames(
 
 
 def _header_frame(
-    entry: Mapping[str, Any], where: str, known: Mapping[str, NDArray[np.float64]]
+    entry: Mapping[str, Any],
+    where: str,
+    known: Mapping[str, NDArray[np.float64]],
+    default: NDArray[np.float64] | None,
 ) -> NDArray[np.float64]:
+    """World <- header frame; ``default`` (the scene's fixed frame) when there is no header."""
     header = entry.get("header")
     frame = header.get("frame_id") if isinstance(header, Mapping) else None
+    if (frame is None or frame == "") and default is not None:
+        return default
     if not isinstance(frame, str) or not frame.strip("/"):
         raise InvalidInputError(
             f"{where}: field 'header.frame_id' must name the frame of the "
-            f"poses (one of {sorted(known)}), got {frame!r}",
+            f"poses (one of {sorted(known)}), got {frame!r}"
+            + (
+                "; the scene's fixed_frame_transforms name several frames, so an object "
+                "without a header has no default frame"
+                if default is None and (frame is None or frame == "")
+                else ""
+            ),
             name="header.frame_id",
             value=frame,
         )
@@ -473,7 +694,10 @@ def _dimensions(prim: Mapping[str, Any], kind: str, where: str) -> list[float]:
 
 
 def _collision_object(
-    entry: Any, where: str, known: Mapping[str, NDArray[np.float64]]
+    entry: Any,
+    where: str,
+    known: Mapping[str, NDArray[np.float64]],
+    default_frame: NDArray[np.float64] | None = None,
 ) -> list[Obstacle]:
     if not isinstance(entry, Mapping):
         raise InvalidInputError(
@@ -496,33 +720,22 @@ def _collision_object(
                 name=key,
                 value=None,
             )
-    frame = _header_frame(entry, where, known) @ _pose(entry.get("pose"), where, "pose")
-    prims = entry.get("primitives")
-    poses = entry.get("primitive_poses")
-    prims = [] if prims is None else prims
-    poses = [] if poses is None else poses
-    for key, value in (("primitives", prims), ("primitive_poses", poses)):
-        if not isinstance(value, list):
-            raise InvalidInputError(
-                f"{where}: field {key!r} must be a list, got {type(value).__name__}",
-                name=key,
-                value=value,
-            )
-    if len(prims) != len(poses):
-        raise InvalidInputError(
-            f"{where}: field 'primitive_poses' has {len(poses)} poses for "
-            f"{len(prims)} primitives; give one pose per primitive",
-            name="primitive_poses",
-            value=len(poses),
-        )
-    if not prims:
+    frame = _header_frame(entry, where, known, default_frame) @ _pose(
+        entry.get("pose"), where, "pose"
+    )
+    prims, poses = _shapes_and_poses(entry, "primitives", "primitive_poses", where)
+    meshes, mesh_poses = _shapes_and_poses(entry, "meshes", "mesh_poses", where)
+    if not prims and not meshes:
         raise InvalidInputError(
             f"{where}: field 'primitives' is empty; the object has no shape "
-            "(only primitives are supported)",
+            "(give primitives or meshes)",
             name="primitives",
             value=prims,
         )
     out = []
+    for k, (mesh, pose) in enumerate(zip(meshes, mesh_poses, strict=True)):
+        tf = frame @ _pose(pose, where, f"mesh_poses[{k}]")
+        out.append(_mesh_obstacle(mesh, tf, f"{oid}/mesh{k}", f"{where}.meshes[{k}]"))
     for k, (prim, pose) in enumerate(zip(prims, poses, strict=True)):
         at = f"{where}.primitives[{k}]"
         if not isinstance(prim, Mapping):
@@ -550,3 +763,60 @@ def _collision_object(
         except InvalidInputError as exc:
             raise InvalidInputError(f"{at}: {exc}", name=exc.name, value=exc.value) from exc
     return out
+
+
+def _shapes_and_poses(
+    entry: Mapping[str, Any], shapes_key: str, poses_key: str, where: str
+) -> tuple[list[Any], list[Any]]:
+    shapes = entry.get(shapes_key)
+    poses = entry.get(poses_key)
+    shapes = [] if shapes is None else shapes
+    poses = [] if poses is None else poses
+    for key, value in ((shapes_key, shapes), (poses_key, poses)):
+        if not isinstance(value, list):
+            raise InvalidInputError(
+                f"{where}: field {key!r} must be a list, got {type(value).__name__}",
+                name=key,
+                value=value,
+            )
+    if len(shapes) != len(poses):
+        raise InvalidInputError(
+            f"{where}: field {poses_key!r} has {len(poses)} poses for "
+            f"{len(shapes)} {shapes_key}; give one pose per entry of {shapes_key!r}",
+            name=poses_key,
+            value=len(poses),
+        )
+    return shapes, poses
+
+
+def _mesh_obstacle(mesh: Any, tf: NDArray[np.float64], name: str, where: str) -> Obstacle:
+    """A ``shape_msgs/Mesh`` at world pose ``tf`` as a mesh obstacle with inline arrays."""
+    if not isinstance(mesh, Mapping):
+        raise InvalidInputError(
+            f"{where} must be a mapping with 'vertices' and 'triangles' (shape_msgs/Mesh), "
+            f"got {mesh!r}",
+            name="meshes",
+            value=mesh,
+        )
+    _check_fields(mesh, ("vertices", "triangles"), where)
+    raw_vertices = mesh.get("vertices") or []
+    vertices = [
+        _xyz(v, ("x", "y", "z"), where, f"vertices[{i}]") for i, v in enumerate(raw_vertices)
+    ]
+    triangles = []
+    for i, t in enumerate(mesh.get("triangles") or []):
+        if isinstance(t, Mapping):
+            _check_fields(t, ("vertex_indices",), f"{where}.triangles[{i}]")
+            t = t.get("vertex_indices")
+        triangles.append(t)
+    try:
+        return Obstacle(
+            name=name,
+            type="mesh",
+            position=tuple(tf[:3, 3]),
+            orientation=_quaternion(tf[:3, :3]),
+            mesh_vertices=tuple(tuple(v) for v in vertices) if vertices else None,
+            mesh_triangles=tuple(tuple(t) if isinstance(t, list) else t for t in triangles),
+        )
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"{where}: {exc}", name=exc.name, value=exc.value) from exc

@@ -17,9 +17,13 @@ Read fields (the rest of the message is checked to be empty or ignored, see belo
 
 The request may be wrapped as ``motion_plan_request: {...}`` or ``request: {...}`` (the MoveGroup
 action goal; its ``planning_options`` are ignored). Goals with position, orientation or visibility
-constraints, path or trajectory constraints, multi-DoF start states and attached objects are errors
-rather than silently dropped; ``workspace_parameters``, ``num_planning_attempts``, velocity and
-acceleration scaling, ``pipeline_id`` and ``reference_trajectories`` are ignored.
+constraints, path or trajectory constraints and attached objects are errors rather than silently
+dropped. A ``multi_dof_joint_state`` may hold MoveIt's virtual joint at the identity transform
+(MoveIt writes it in every exported start state); any other transform is an error that names it.
+Fields that do not change a geometric plan are read and ignored: ``planner_id``,
+``workspace_parameters``, ``num_planning_attempts``, the velocity and acceleration scaling
+factors, ``pipeline_id`` and ``reference_trajectories``. ``allowed_planning_time`` is kept: the CLI
+takes it as the time budget unless ``--time-budget`` is given.
 """
 
 from __future__ import annotations
@@ -34,7 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidInputError
-from .moveit import _check_fields, _is_empty
+from .moveit import _check_fields, _is_empty, check_virtual_joints
 from .scene import read_yaml
 
 __all__ = ["MotionRequest", "load_motion_request", "motion_request_from_dict"]
@@ -271,13 +275,14 @@ def _start_state(state: Any, where: str) -> dict[str, float]:
             value=state,
         )
     _check_fields(state, _STATE_FIELDS, where)
-    for key in ("multi_dof_joint_state", "attached_collision_objects"):
-        if not _is_empty(state.get(key)):
-            raise InvalidInputError(
-                f"{where}: field {key!r} is not supported (only joint_state is)",
-                name=key,
-                value=None,
-            )
+    if not _is_empty(state.get("attached_collision_objects")):
+        raise InvalidInputError(
+            f"{where}: field 'attached_collision_objects' is not supported (objects attached "
+            "to the robot move with it)",
+            name="attached_collision_objects",
+            value=None,
+        )
+    check_virtual_joints(state.get("multi_dof_joint_state"), where)
     js = state.get("joint_state")
     if js is None:
         return {}

@@ -24,11 +24,12 @@ Size fields by type (all in the obstacle's own frame, which ``position``/``orien
   ``Halfspace`` convention). n and d are divided by |n|, which keeps the set. A floor below
   z = 0 is ``normal: [0, 0, 1]`` at ``position: [0, 0, 0]``;
 - ``mesh``: ``file`` (an STL, OBJ, DAE, ... file read by Coal's assimp loader; a relative path is
-  relative to the YAML file), ``scale`` [sx, sy, sz] > 0 (optional, [1, 1, 1]) applied to the
-  vertices in the mesh frame, ``convex`` (optional, false): false measures the mesh as Coal does,
-  a triangle soup (a robot link wholly inside a closed mesh reads as a positive distance); true
-  uses the convex hull of the vertices, a solid with signed distances (conservative for a concave
-  mesh).
+  relative to the YAML file) or, inline, ``vertices`` [[x, y, z], ...] [m] with ``triangles``
+  [[i, j, k], ...] (indices into ``vertices``, at least one triangle); ``scale`` [sx, sy, sz] > 0
+  (optional, [1, 1, 1]) applied to the vertices in the mesh frame, ``convex`` (optional, false):
+  false measures the mesh as Coal does, a triangle soup (a robot link wholly inside a closed mesh
+  reads as a positive distance); true uses the convex hull of the vertices, a solid with signed
+  distances (conservative for a concave mesh).
 
 Obstacle types are dispatched through ``OBSTACLE_TYPES`` (type name -> parser and Coal builder), so
 that a new type is one more table entry rather than another branch. ``load_scene`` also reads
@@ -76,6 +77,8 @@ _SIZE_ATTRIBUTES = (
     "file",
     "scale",
     "convex",
+    "mesh_vertices",
+    "mesh_triangles",
 )
 
 #: A quaternion whose norm is within this of 1 is normalized; any other one is an error (it is
@@ -127,6 +130,9 @@ class Obstacle:
             working directory, one in a scene file from the file's folder).
         scale: (3,) per-axis scale of the mesh vertices.
         convex: mesh measured as its convex hull (a solid) rather than as its triangles.
+        mesh_vertices: inline mesh vertices in the obstacle frame, ((x, y, z), ...) [m]
+            (unscaled), instead of ``file``.
+        mesh_triangles: inline mesh triangles, ((i, j, k), ...) indices into ``mesh_vertices``.
     """
 
     name: str
@@ -141,6 +147,8 @@ class Obstacle:
     file: str | None = None
     scale: tuple[float, float, float] | None = None
     convex: bool | None = None
+    mesh_vertices: tuple[tuple[float, float, float], ...] | None = None
+    mesh_triangles: tuple[tuple[int, int, int], ...] | None = None
 
     def __post_init__(self) -> None:
         if self.type not in OBSTACLE_TYPES:
@@ -239,7 +247,7 @@ class Obstacle:
                 name="type",
                 value=self.type,
             )
-        return _mesh_arrays(self.file, self.scale, f"obstacle {self.name!r}")[1]
+        return _mesh_of(self)[1]
 
     def aabb(self) -> NDArray[np.float64]:
         """Axis-aligned bounding box in the world frame, shape (2, 3): [[lo], [hi]] [m].
@@ -382,15 +390,18 @@ def _parse_halfspace(entry: Mapping[str, Any], where: str) -> dict[str, Any]:
 
 
 def _parse_mesh(entry: Mapping[str, Any], where: str) -> dict[str, Any]:
-    file = entry["file"]
-    if not isinstance(file, (str, Path)) or not str(file):
+    # File entries name the arrays vertices/triangles; an Obstacle built in code passes its own
+    # attributes, mesh_vertices/mesh_triangles: one parser checks both.
+    vertices = entry.get("vertices", entry.get("mesh_vertices"))
+    triangles = entry.get("triangles", entry.get("mesh_triangles"))
+    inline = vertices is not None or triangles is not None
+    if inline and entry.get("file") is not None:
         raise InvalidInputError(
-            f"{where}: field 'file' must be the path of a mesh file (STL, OBJ, "
-            f"DAE, ...), got {file!r}",
+            f"{where}: give either 'file' or inline 'vertices' and 'triangles' for a mesh, "
+            "not both",
             name="file",
-            value=file,
+            value=entry["file"],
         )
-    path = str(Path(file).expanduser().absolute())
     scale = _triple(entry, "scale", where, unit="") if "scale" in entry else (1.0, 1.0, 1.0)
     convex = entry.get("convex", False)
     if not isinstance(convex, (bool, np.bool_)):
@@ -399,8 +410,85 @@ def _parse_mesh(entry: Mapping[str, Any], where: str) -> dict[str, Any]:
             name="convex",
             value=convex,
         )
+    if inline:
+        vertices, triangles = _inline_mesh(vertices, triangles, where)
+        return {
+            "mesh_vertices": vertices,
+            "mesh_triangles": triangles,
+            "scale": scale,
+            "convex": bool(convex),
+        }
+    file = entry.get("file")
+    if file is None:
+        raise InvalidInputError(
+            f"{where}: a mesh is missing its shape: give 'file' (a mesh file) or inline "
+            "'vertices' and 'triangles'",
+            name="file",
+            value=None,
+        )
+    if not isinstance(file, (str, Path)) or not str(file):
+        raise InvalidInputError(
+            f"{where}: field 'file' must be the path of a mesh file (STL, OBJ, "
+            f"DAE, ...), got {file!r}",
+            name="file",
+            value=file,
+        )
+    path = str(Path(file).expanduser().absolute())
     _mesh_arrays(path, scale, where)  # a missing or unreadable file is an error of the entry
     return {"file": path, "scale": scale, "convex": bool(convex)}
+
+
+def _inline_mesh(
+    vertices: Any, triangles: Any, where: str
+) -> tuple[tuple[tuple[float, float, float], ...], tuple[tuple[int, int, int], ...]]:
+    """Checked inline mesh arrays as nested tuples (hashable, so the Obstacle stays frozen)."""
+    try:
+        v = np.array(vertices, dtype=float)
+    except (TypeError, ValueError):
+        v = np.full(0, np.nan)
+    if v.ndim != 2 or v.shape[1:] != (3,) or v.shape[0] < 3 or not np.all(np.isfinite(v)):
+        raise InvalidInputError(
+            f"{where}: field 'vertices' must be a list of at least 3 points [x, y, z] of finite "
+            f"numbers [m], got {_short(vertices)}",
+            name="vertices",
+            value=vertices,
+        )
+    try:
+        t = np.array(triangles, dtype=float)
+    except (TypeError, ValueError):
+        t = np.full(0, np.nan)
+    if t.size == 0:
+        raise InvalidInputError(
+            f"{where}: field 'triangles' is empty; a mesh needs at least one triangle "
+            "[i, j, k] (indices into 'vertices')",
+            name="triangles",
+            value=triangles,
+        )
+    ok = t.ndim == 2 and t.shape[1] == 3 and np.all(np.isfinite(t)) and np.all(t == np.round(t))
+    if not ok or np.any(t < 0) or np.any(t >= v.shape[0]):
+        raise InvalidInputError(
+            f"{where}: field 'triangles' must be a list of [i, j, k] integer indices into the "
+            f"{v.shape[0]} vertices, got {_short(triangles)}",
+            name="triangles",
+            value=triangles,
+        )
+    return (
+        tuple((float(a), float(b), float(c)) for a, b, c in v),
+        tuple((int(a), int(b), int(c)) for a, b, c in t),
+    )
+
+
+def _short(value: Any, limit: int = 80) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _mesh_of(o: Obstacle) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """(vertices (k, 3) scaled, triangles (t, 3)) of a mesh obstacle, inline or from its file."""
+    if o.mesh_vertices is not None:
+        vertices = np.array(o.mesh_vertices, dtype=float) * np.array(o.scale or (1.0, 1.0, 1.0))
+        return vertices, np.array(o.mesh_triangles, dtype=np.int64).reshape(-1, 3)
+    return _mesh_arrays(o.file, o.scale, f"obstacle {o.name!r}")
 
 
 @functools.lru_cache(maxsize=64)
@@ -465,7 +553,7 @@ def _coal_message(exc: Exception) -> str:
 
 
 def _build_mesh(o: Obstacle) -> coal.CollisionGeometry:
-    vertices, triangles = _mesh_arrays(o.file, o.scale, f"obstacle {o.name!r}")
+    vertices, triangles = _mesh_of(o)
     bvh = coal.BVHModelOBBRSS()
     bvh.beginModel(int(triangles.shape[0]), int(vertices.shape[0]))
     bvh.addVertices(np.array(vertices, dtype=float))
@@ -577,14 +665,14 @@ OBSTACLE_TYPES: dict[str, ObstacleType] = {
         aabb=_halfspace_aabb,
     ),
     "mesh": ObstacleType(
-        ("file", "scale", "convex"),
-        ("file", "scale", "convex"),
-        (("file",),),
+        ("file", "scale", "convex", "mesh_vertices", "mesh_triangles"),
+        ("file", "scale", "convex", "vertices", "triangles"),
+        (("file", "vertices"),),
         _parse_mesh,
         _build_mesh,
-        optional=("scale", "convex"),
+        optional=("file", "scale", "convex", "mesh_vertices", "mesh_triangles"),
         paths=("file",),
-        vertices=lambda o: _mesh_arrays(o.file, o.scale, f"obstacle {o.name!r}")[0],
+        vertices=lambda o: _mesh_of(o)[0],
     ),
 }
 
@@ -597,13 +685,24 @@ class Scene:
         obstacles: the obstacles, names unique.
         name: scene name.
         source: the file it was read from, if any.
+        allowed_collisions: pairs of names (robot links, or a robot link and an obstacle's
+            object id) that may touch and are not checked: a MoveIt scene's
+            ``allowed_collision_matrix``. Each pair is sorted; applied to a robot by
+            ``wosmanip.planning.robot_in_scene``.
     """
 
     obstacles: tuple[Obstacle, ...]
     name: str = "scene"
     source: Path | None = None
+    allowed_collisions: frozenset[tuple[str, str]] = frozenset()
 
     def __post_init__(self) -> None:
+        pairs = set()
+        for pair in self.allowed_collisions:
+            a, b = (str(x) for x in pair)
+            if a != b:
+                pairs.add((min(a, b), max(a, b)))
+        object.__setattr__(self, "allowed_collisions", frozenset(pairs))
         obstacles = tuple(self.obstacles)
         names = [o.name for o in obstacles]
         dup = sorted({n for n in names if names.count(n) > 1})
@@ -740,6 +839,10 @@ def _parse_obstacle(entry: Any, index: int, source: str, base: Path | None = Non
         raise InvalidInputError(f"{where}: {exc}", name=exc.name, value=exc.value) from exc
 
 
+#: libyaml's parser when PyYAML was built with it (MoveIt scenes are large; ~10x faster).
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def read_yaml(path: str | Path, what: str = "scene") -> Any:
     """The parsed content of a YAML file, with file-naming errors.
 
@@ -759,7 +862,7 @@ def read_yaml(path: str | Path, what: str = "scene") -> Any:
             f"cannot read {what} file {str(path)!r}: {exc}", name="path", value=str(path)
         ) from exc
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=_YAML_LOADER)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
