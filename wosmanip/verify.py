@@ -1,22 +1,31 @@
-"""Independent verification of a planned path with dense exact Coal queries.
+"""Independent verification of a planned path: limits, dense exact collision check, goal.
 
 The planner certifies its path against the distance function it planned with. ``verify_path``
-does not trust that function: it rebuilds the robot and scene named in the path's metadata and
-checks configurations spaced at most ``resolution`` apart along every segment with the exact Coal
-distance (obstacles and, when available, allowed self-collision pairs).
+does not trust that function: it rebuilds the robot and scene named in the path's metadata (with
+the scene's allowed collisions) and checks what the path promises:
 
-Discrete checks alone can miss a thin obstacle (a point obstacle is never hit exactly by a
-sample). So between neighbouring checks q, q' the verifier also asks the Lipschitz question: with
-K the global Lipschitz constant of the forward kinematics, no point of the robot moves more than
-K·|q' - q| along the segment, so d(q) + d(q') > K·|q' - q| proves the whole piece free. Where that
-fails the piece is bisected (to a bounded depth); a piece that can be neither proved free nor
-refined further counts as a collision.
+- **joint limits**: every waypoint lies in the closed joint box (the segments then do too);
+- **collision**: configurations spaced at most ``resolution`` apart along every segment are
+  measured with the exact Coal distance (``wosmanip.robot.ExactDistance``: obstacles and the
+  allowed self pairs). Discrete checks alone can miss a thin obstacle (a point obstacle is never
+  hit exactly by a sample), so between neighbouring checks q, q' it also asks the Lipschitz
+  question: with K the global Lipschitz constant of the forward kinematics, no point of the
+  robot moves more than K·|q' - q| along the segment (and two links move apart no faster, their
+  constant being at most K), so d(q) + d(q') > K·|q' - q| proves the whole piece free. Where that
+  fails the piece is bisected (to a bounded depth); a piece that can be neither proved free nor
+  refined further counts as a collision;
+- **certificate**: a path marked certified has overlapping safe balls on every segment
+  (``PlanResult.certified``, recomputed from the stored radii);
+- **goal**: a path with status "reached" ends exactly at one of its goals.
+
+Each failure is named in the report; ``ok`` is the verdict (``wosmanip verify`` exits 1 unless
+it holds).
 """
 
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -28,10 +37,13 @@ from .planner.result import PlanResult
 
 __all__ = ["VerifyReport", "verify_path", "verify_waypoints"]
 
+#: A waypoint closer than this to a goal reaches it, [rad].
+GOAL_TOLERANCE = 1e-9
+
 
 @dataclass(frozen=True)
 class VerifyReport:
-    """What the dense check found.
+    """What the checks found.
 
     Attributes:
         collision_free: no checked configuration is within ``tolerance`` of collision, and every
@@ -44,6 +56,12 @@ class VerifyReport:
         resolution: largest joint-space spacing between checked configurations, [rad].
         tolerance: clearance at or below which a configuration counts as in collision, [m].
         collisions: indices of the segments with a colliding configuration.
+        within_limits: every waypoint lies in the closed joint box.
+        outside_limits: indices of the waypoints outside it.
+        certified: the stored safe radii certify every segment (None for a bare polyline).
+        reaches_goal: the path ends at one of its goals (None when not claimed: a failed plan
+            or a bare polyline).
+        problems: one line per failed check.
     """
 
     collision_free: bool
@@ -55,11 +73,27 @@ class VerifyReport:
     resolution: float
     tolerance: float
     collisions: tuple[int, ...]
+    within_limits: bool = True
+    outside_limits: tuple[int, ...] = ()
+    certified: bool | None = None
+    reaches_goal: bool | None = None
+    problems: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def ok(self) -> bool:
+        """Every check passed."""
+        return not self.problems
 
     def to_dict(self) -> dict[str, Any]:
         return {
+            "ok": self.ok,
+            "problems": list(self.problems),
             "collision_free": self.collision_free,
-            "min_clearance": self.min_clearance,
+            "within_limits": self.within_limits,
+            "outside_limits": list(self.outside_limits),
+            "certified": self.certified,
+            "reaches_goal": self.reaches_goal,
+            "min_clearance": self.min_clearance if np.isfinite(self.min_clearance) else None,
             "where": self.where.tolist(),
             "segment": self.segment,
             "pair": list(self.pair),
@@ -82,6 +116,8 @@ def _robot_and_scene(result: PlanResult):
             name="path",
             value=None,
         )
+    from .planning import robot_in_scene
+
     robot = load_robot(meta["robot"], locked=meta.get("locked"))
     if robot.dim != result.dim:
         raise InvalidInputError(
@@ -95,13 +131,14 @@ def _robot_and_scene(result: PlanResult):
         raise InvalidInputError(
             "the path has no metadata['scene'] to verify against", name="path", value=None
         )
-    return robot, load_scene(Path(scene_file))
+    scene = load_scene(Path(scene_file))
+    return robot_in_scene(robot, scene), scene
 
 
 def verify_path(
     path: PlanResult | str | Path, *, resolution: float = 0.005, tolerance: float = 1e-6
 ) -> VerifyReport:
-    """Re-check a path densely with exact Coal distances.
+    """Re-check everything a path promises (module docstring).
 
     Args:
         path: a ``PlanResult`` or the path of a path.json.
@@ -109,15 +146,36 @@ def verify_path(
         tolerance: clearance at or below which a configuration is in collision, [m].
 
     Returns:
-        The report; ``collision_free`` is the verdict.
+        The report; ``ok`` is the verdict, ``problems`` names each failed check.
 
     Raises:
-        InvalidInputError: unreadable path, no robot/scene metadata, or a joint-count mismatch.
+        InvalidInputError: unreadable path, no robot/scene metadata, a joint-count mismatch, or
+            a non-finite waypoint.
     """
     result = path if isinstance(path, PlanResult) else PlanResult.from_json(path)
     robot, scene = _robot_and_scene(result)
-    return verify_waypoints(
+    report = verify_waypoints(
         robot, scene, result.waypoints, resolution=resolution, tolerance=tolerance
+    )
+    problems = list(report.problems)
+    certified = result.certified
+    if result.success and not certified:
+        problems.append("the stored safe radii do not certify every segment")
+    reaches = None
+    if result.success:
+        gap = np.min(np.linalg.norm(result.goal - result.waypoints[-1], axis=1))
+        reaches = bool(gap <= GOAL_TOLERANCE)
+        if not reaches:
+            problems.append(f"status 'reached' but the path ends {gap:.3g} rad from its goal")
+    else:
+        problems.append(f"the plan did not reach its goal (status {result.status.value!r})")
+    return VerifyReport(
+        **{
+            **report.__dict__,
+            "certified": certified,
+            "reaches_goal": reaches,
+            "problems": tuple(problems),
+        }
     )
 
 
@@ -129,16 +187,16 @@ def verify_waypoints(
     resolution: float = 0.005,
     tolerance: float = 1e-6,
 ) -> VerifyReport:
-    """The dense, Lipschitz-certified check of ``verify_path`` on a bare polyline.
+    """The limit check and the dense, Lipschitz-certified collision check on a bare polyline.
 
     Args:
-        robot: the robot (``wosmanip.robot.Robot``).
+        robot: the robot (``wosmanip.robot.Robot``), with the scene's allowed collisions applied.
         scene: the obstacles (``wosmanip.scene.Scene``).
         waypoints: shape (K+1, n), [rad].
         resolution: largest joint-space spacing between checked configurations, [rad].
         tolerance: clearance at or below which a configuration is in collision, [m].
     """
-    from .robot.distance import closest_pair
+    from .robot.distance import ExactDistance
     from .robot.lipschitz import fk_lipschitz_constant
 
     if not resolution > 0:
@@ -152,22 +210,26 @@ def verify_waypoints(
             name="waypoints",
             value=w.shape,
         )
+    bad = np.argwhere(~np.isfinite(w))
+    if len(bad):
+        k, j = (int(i) for i in bad[0])
+        raise InvalidInputError(
+            f"waypoint {k} joint {robot.planning_joints[j]!r} is {w[k, j]} (NaN or inf): not a "
+            "configuration",
+            name="waypoints",
+            value=w[k].tolist(),
+        )
+    outside = tuple(int(k) for k in np.flatnonzero(~robot.within_limits(w)))
     lipschitz = fk_lipschitz_constant(robot)
-    self_distance = _self_distance_fn(robot)
+    exact = ExactDistance(robot, scene)
     state = {"best": (np.inf, np.zeros(robot.dim), -1, ("", "")), "n": 0}
 
     def check(q: NDArray[np.float64], k: int) -> float:
-        d, link, other = closest_pair(robot, scene, q)
-        d_c = d / lipschitz
-        if self_distance is not None:
-            ds, la, lb = self_distance(q)
-            # Both links of a self pair move: their distance changes at most twice as fast.
-            if ds / (2 * lipschitz) < d_c:
-                d, link, other, d_c = ds, la, lb, ds / (2 * lipschitz)
+        c = exact.closest(q)
         state["n"] += 1
-        if d < state["best"][0]:
-            state["best"] = (d, q.copy(), k, (link, other))
-        return -1.0 if d <= tolerance else d_c
+        if c.distance < state["best"][0]:
+            state["best"] = (c.distance, q.copy(), k, (c.first, c.second))
+        return -1.0 if c.distance <= tolerance else c.distance / lipschitz
 
     collisions: list[int] = []
     segments = [(w[0], w[0])] if len(w) == 1 else list(itertools.pairwise(w))
@@ -183,17 +245,30 @@ def verify_waypoints(
         if hit:
             collisions.append(k)
     best = state["best"]
-    n_checked = state["n"]
+    problems = []
+    if collisions:
+        problems.append(f"in collision on segments {collisions} (clearance {best[0]:.3g} m)")
+    if outside:
+        k = outside[0]
+        j = int(np.flatnonzero((w[k] < robot.lower) | (w[k] > robot.upper))[0])
+        problems.append(
+            f"{len(outside)} waypoint(s) outside the joint limits, first {k}: joint "
+            f"{robot.planning_joints[j]!r} = {w[k, j]:.4f} not in [{robot.lower[j]:.4f}, "
+            f"{robot.upper[j]:.4f}]"
+        )
     return VerifyReport(
         collision_free=not collisions,
         min_clearance=float(best[0]),
         where=best[1],
         segment=best[2],
         pair=best[3],
-        n_checked=n_checked,
+        n_checked=int(state["n"]),
         resolution=resolution,
         tolerance=tolerance,
         collisions=tuple(collisions),
+        within_limits=not outside,
+        outside_limits=outside,
+        problems=tuple(problems),
     )
 
 
@@ -215,12 +290,3 @@ def _certify(qa, da, qb, db, check, k: int) -> bool:
         dm = check(qm, k)
         stack += [(qa, da, qm, dm, depth + 1), (qm, dm, qb, db, depth + 1)]
     return True
-
-
-def _self_distance_fn(robot):
-    """Exact self-distance over the allowed pairs, if the robot has any (None otherwise)."""
-    from .robot.distance import closest_self_pair
-
-    if len(robot.collision_model.collisionPairs) == 0:
-        return None
-    return lambda q: closest_self_pair(robot, q)

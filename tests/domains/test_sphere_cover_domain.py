@@ -355,7 +355,7 @@ def test_packed_obstacles_are_exact_signed_distances(geometry):
 
 def test_mesh_obstacles_are_measured_through_their_bounding_box(robots):
     """A mesh obstacle enters as its box: conservative, never farther than the mesh."""
-    from wosmanip.domains.spheres import _pack_bounding_box
+    from wosmanip.scene.sdf import _pack_bounding_box
 
     mesh = robots["xarm7"].collision_model.geometryObjects[3].geometry
     rng = np.random.default_rng(1)

@@ -3,7 +3,14 @@
 Importing this package imports Pinocchio and Coal; the walk engine never does.
 """
 
-from .distance import closest_pair, closest_self_pair, task_distance, task_distances
+from .distance import (
+    Closest,
+    ExactDistance,
+    closest_pair,
+    closest_self_pair,
+    task_distance,
+    task_distances,
+)
 from .kinematics import axis_distance_bounds, forward_kinematics, pack_kinematics
 from .lipschitz import (
     fk_lipschitz_constant,
@@ -16,6 +23,8 @@ from .spheres import SphereCover, robot_sphere_cover
 
 __all__ = [
     "ROBOTS_DIR",
+    "Closest",
+    "ExactDistance",
     "Robot",
     "SphereCover",
     "available_robots",

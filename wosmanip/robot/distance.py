@@ -1,13 +1,41 @@
-"""Task-space distance between a robot's collision geometry and a static scene, with Coal.
+"""Exact task-space distances of a robot among static obstacles and itself, with Coal.
 
-d_τ(q) = min over (robot geometry, obstacle) pairs of Coal's signed distance [m] (negative when
-penetrating). For primitive pairs with a closed-form Coal routine (sphere-cylinder, sphere-capsule,
-sphere-sphere, ...) it is exact to rounding; pairs that go through GJK/EPA (meshes, boxes) are exact
-up to Coal's GJK tolerance (1e-6 m by default). Coal measures a mesh (BVH) as a triangle soup, not a
-solid, so an obstacle entirely inside a mesh link reads as a positive distance.
+``ExactDistance(robot, scene)`` is the one exact distance of wosmanip: planners, ``verify``, the
+validity check of start and goal and the benchmarks all go through it. For a configuration q it
+measures every (robot geometry, obstacle) pair and every allowed self-collision pair (the robot's
+``collision_model.collisionPairs``: for a named arm the pairs its SRDF leaves enabled, minus a
+scene's allowed collisions) with Coal's signed distance [m] (negative when penetrating). Pairs of
+primitives with a closed-form Coal routine are exact to rounding; pairs that go through GJK/EPA
+(meshes, boxes) are exact up to Coal's GJK tolerance (1e-6 m by default). Coal measures a mesh
+(BVH) as a triangle soup, not a solid, so an obstacle entirely inside a mesh link reads as a
+positive distance.
+
+Two questions are answered:
+
+- ``task_distance(q)``: the smallest signed distance over all pairs [m], with the closest pair
+  (``closest``);
+- ``clearance(q)``: a certified lower bound on the C-space distance to collision [rad],
+  min over pairs of d_p(q) / K_p. K_g = ‖r_g‖₂ bounds the speed of geometry g per unit joint speed
+  (``geometry_lipschitz_radii``); a self pair (a, b) moves apart no faster than
+  K_ab = sqrt(Σ_{j moves a only} r_aj² + Σ_{j moves b only} r_bj²), since a joint that moves both
+  moves them rigidly together. So no pair closes its distance before ‖Δq‖ reaches d_p / K_p.
+
+Both skip pairs that cannot lower the minimum: a geometry inside its bounding sphere B(c_g, ρ_g)
+is at least sd_o(c_g) - ρ_g from a convex obstacle o (sd_o exact, ``wosmanip.scene.sdf``; an
+obstacle without a packer is bounded by its AABB box), and two bounding spheres bound a self
+pair by |c_a - c_b| - ρ_a - ρ_b; pairs are measured in increasing order of that bound
+until it exceeds the best value found. A mesh is first measured by its convex hull (GJK on a
+convex shape is ~100x faster than a BVH query): the hull contains the mesh, so a positive hull
+distance is a lower bound on the mesh's, which skips the mesh whenever that bound cannot lower
+the minimum. The skips are exact: the result is the same minimum as measuring every pair. For
+``clearance`` a positive hull distance is also used in place of the mesh's, which keeps the
+result a certified lower bound (and is equal to it whenever the closest mesh point is a hull
+point, the common case for convex obstacles).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import coal
 import numpy as np
@@ -15,49 +43,337 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
 from ..scene.scene import Scene
+from ..scene.sdf import obstacle_rows, obstacle_signed_distance
 from .model import Robot
 
-__all__ = ["closest_pair", "closest_self_pair", "task_distance", "task_distances"]
+__all__ = [
+    "Closest",
+    "ExactDistance",
+    "Witness",
+    "closest_pair",
+    "closest_self_pair",
+    "task_distance",
+    "task_distances",
+]
 
 
-class _Pairs:
-    """Coal objects for one (robot, scene): built once, reused over many configurations."""
+@dataclass(frozen=True)
+class Closest:
+    """The pair that decides a distance query.
 
-    def __init__(self, robot: Robot, scene: Scene) -> None:
+    Attributes:
+        distance: its signed task-space distance [m] (+inf with no pair).
+        clearance: the pair's distance over its Lipschitz constant [rad] (its share of the C-space
+            clearance; +inf with no pair).
+        first: robot geometry name ("" with no pair).
+        second: obstacle name, or the other robot geometry of a self pair.
+        self_pair: whether ``second`` is a robot geometry.
+    """
+
+    distance: float
+    clearance: float
+    first: str
+    second: str
+    self_pair: bool
+
+
+@dataclass(frozen=True)
+class Witness:
+    """A measured pair with its closest points, at one configuration.
+
+    Attributes:
+        distance: signed distance [m].
+        first: robot geometry index.
+        second: obstacle index, or the other robot geometry's index for a self pair.
+        self_pair: whether ``second`` is a robot geometry.
+        point_first: (3,) closest point on the first member, world frame [m].
+        point_second: (3,) closest point on the second member, world frame [m].
+    """
+
+    distance: float
+    first: int
+    second: int
+    self_pair: bool
+    point_first: NDArray[np.float64]
+    point_second: NDArray[np.float64]
+
+
+class ExactDistance:
+    """Exact Coal distances of one robot in one scene, built once, queried many times.
+
+    Not thread-safe (it reuses the robot's cached Pinocchio data and one Coal result).
+
+    Attributes:
+        robot: the robot.
+        scene: the obstacles.
+        self_collision: whether the robot's allowed self pairs are measured.
+        pair_lipschitz: (n_pairs,) K_p of every measured pair [m/rad], obstacle pairs first.
+    """
+
+    def __init__(self, robot: Robot, scene: Scene, *, self_collision: bool = True) -> None:
+        from .lipschitz import geometry_hull, geometry_lipschitz_radii
+
         self.robot = robot
-        self.geoms = [g.geometry for g in robot.collision_model.geometryObjects]
-        self.geom_names = [g.name for g in robot.collision_model.geometryObjects]
-        self.obstacles = scene.geometries()
-        self.obstacle_names = [o.name for o in scene.obstacles]
-        self.request = coal.DistanceRequest()
-        self.request.enable_signed_distance = True
-        self.result = coal.DistanceResult()
+        self.scene = scene
+        self.self_collision = bool(self_collision)
+        objects = list(robot.collision_model.geometryObjects)
+        self._geoms = [g.geometry for g in objects]
+        self._hulls = [_hull(g) for g in self._geoms]
+        self._geom_names = [g.name for g in objects]
+        self._obstacles = scene.geometries()
+        self._obstacle_hulls = [_hull(g) for g, _ in self._obstacles]
+        self._obstacle_names = [o.name for o in scene.obstacles]
+        self._request = coal.DistanceRequest()
+        self._request.enable_signed_distance = True
+        self._result = coal.DistanceResult()
 
-    def distance(self, q: NDArray[np.float64]) -> float:
-        return self.closest(q)[0]
+        # Bounding spheres: geometry g in its own frame (centre, radius), obstacles in the world.
+        g_centre, g_radius = [], []
+        for g in objects:
+            verts, rho = geometry_hull(g)  # in the parent joint frame
+            pl = g.placement
+            local = (verts - np.asarray(pl.translation)) @ np.asarray(pl.rotation)
+            c = 0.5 * (local.min(axis=0) + local.max(axis=0))
+            g_centre.append(c)
+            g_radius.append(float(np.max(np.linalg.norm(local - c, axis=1))) + rho)
+        self._g_centre = np.array(g_centre).reshape(-1, 3)
+        self._g_radius = np.array(g_radius)
+        self._obstacle_rows = obstacle_rows(scene)
 
-    def closest(self, q: NDArray[np.float64]) -> tuple[float, int, int]:
-        """(distance [m], robot geometry index, obstacle index) of the closest pair."""
-        if not self.obstacles or not self.geoms:
-            return float("inf"), -1, -1  # nothing to hit: the joint limits alone bound the walk
-        gdata = self.robot.geometry_data(q)
-        best, bi, bj = float("inf"), -1, -1
-        for i, geom in enumerate(self.geoms):
-            om = gdata.oMg[i]
-            tf = coal.Transform3s(om.rotation, om.translation)
-            for j, (obs, obs_tf) in enumerate(self.obstacles):
-                self.result.clear()
-                d = coal.distance(geom, tf, obs, obs_tf, self.request, self.result)
-                if d < best:
-                    best, bi, bj = d, i, j
-        return best, bi, bj
+        radii = geometry_lipschitz_radii(robot)
+        k_geom = np.linalg.norm(radii, axis=1)
+        moves = radii > 0
+        n_geoms, n_obs = len(objects), len(self._obstacles)
+        # Pair table: (a, b, is_self); obstacle pairs index the obstacle as b.
+        pairs = [(g, o, False) for g in range(n_geoms) for o in range(n_obs)]
+        k_pairs = [k_geom[g] for g in range(n_geoms) for _ in range(n_obs)]
+        if self.self_collision:
+            for p in robot.collision_model.collisionPairs:
+                a, b = int(p.first), int(p.second)
+                only_a, only_b = moves[a] & ~moves[b], moves[b] & ~moves[a]
+                k = float(np.sqrt(np.sum(radii[a, only_a] ** 2) + np.sum(radii[b, only_b] ** 2)))
+                pairs.append((a, b, True))
+                k_pairs.append(k)
+        self._pairs = np.array([(a, b) for a, b, _ in pairs], dtype=np.intp).reshape(-1, 2)
+        self._is_self = np.array([s for _, _, s in pairs], dtype=bool)
+        self._obstacle_pair = np.flatnonzero(~self._is_self)
+        self._self_pair = np.flatnonzero(self._is_self)
+        self.pair_lipschitz = np.array(k_pairs, dtype=float)
+        # A pair that no joint moves has a constant distance: K = 0 (clearance ±inf).
+        self._inv_k = np.where(
+            self.pair_lipschitz > 0, 1.0 / np.maximum(self.pair_lipschitz, 1e-300), np.inf
+        )
+
+    @property
+    def dim(self) -> int:
+        return self.robot.dim
+
+    @property
+    def n_pairs(self) -> int:
+        return len(self._pairs)
+
+    # ------------------------------------------------------------------------------- queries
+    def closest(self, q: ArrayLike, *, objective: str = "distance") -> Closest:
+        """The deciding pair at one configuration.
+
+        Args:
+            q: (n,) planning joint values [rad].
+            objective: "distance" (smallest task-space distance) or "clearance" (smallest
+                distance over the pair's Lipschitz constant).
+        """
+        if objective not in ("distance", "clearance"):
+            raise InvalidInputError(
+                f"objective must be 'distance' or 'clearance', got {objective!r}",
+                name="objective",
+                value=objective,
+            )
+        arr = self._configuration(q)
+        if not len(self._pairs):
+            return Closest(np.inf, np.inf, "", "", False)
+        gdata = self.robot.geometry_data(arr)
+        gap = self._gaps(gdata)
+        weight = self._inv_k if objective == "clearance" else np.ones(len(gap))
+        key = np.where(gap > 0, gap * weight, -np.inf)  # a non-positive bound skips nothing
+        order = np.argsort(key, kind="stable")
+        best_key, best = np.inf, -1
+        best_d = np.inf
+        for p in order:
+            if key[p] >= best_key:
+                break
+            d = self._pair_distance(gdata, int(p), hull=True)
+            if d is not None and d > 0:
+                if _weighted(d, weight[p]) >= best_key:
+                    continue  # the hull bound already rules the pair out
+                if objective == "distance":
+                    d = None  # the exact mesh distance decides
+            if d is None or d <= 0:
+                d = self._pair_distance(gdata, int(p), hull=False)
+            k = _weighted(d, weight[p])
+            if k < best_key:
+                best_key, best, best_d = k, int(p), d
+        if best < 0:
+            return Closest(np.inf, np.inf, "", "", False)
+        ia, ib = (int(i) for i in self._pairs[best])
+        selfp = bool(self._is_self[best])
+        clearance = _weighted(best_d, self._inv_k[best])
+        return Closest(
+            distance=float(best_d),
+            clearance=float(clearance),
+            first=self._geom_names[ia],
+            second=self._geom_names[ib] if selfp else self._obstacle_names[ib],
+            self_pair=selfp,
+        )
+
+    def witnesses(self, q: ArrayLike, within: float) -> list[Witness]:
+        """Every pair whose distance is at most ``within`` above the smallest, with its closest
+        points (exact Coal; meshes are measured as meshes).
+
+        Args:
+            q: (n,) planning joint values [rad].
+            within: band above the smallest distance [m], >= 0.
+
+        Returns:
+            The pairs, closest first.
+        """
+        arr = self._configuration(q)
+        if not len(self._pairs):
+            return []
+        gdata = self.robot.geometry_data(arr)
+        gap = self._gaps(gdata)
+        order = np.argsort(gap, kind="stable")
+        found: list[tuple[float, int, NDArray[np.float64], NDArray[np.float64]]] = []
+        best = np.inf
+        for p in order:
+            if gap[p] > best + within:
+                break
+            d = self._pair_distance(gdata, int(p))
+            if d <= best + within:
+                res = self._result
+                found.append((d, int(p), np.array(res.getNearestPoint1()),
+                              np.array(res.getNearestPoint2())))  # fmt: skip
+                best = min(best, d)
+        out = []
+        for d, p, p1, p2 in sorted(found, key=lambda f: f[0]):
+            if d > best + within:
+                continue
+            a, b = (int(i) for i in self._pairs[p])
+            out.append(
+                Witness(
+                    distance=d,
+                    first=a,
+                    second=b,
+                    self_pair=bool(self._is_self[p]),
+                    point_first=p1,
+                    point_second=p2,
+                )
+            )
+        return out
+
+    def task_distance(self, q: ArrayLike) -> float:
+        """Smallest signed distance over all measured pairs [m] at q (n,); +inf with none."""
+        return self.closest(q).distance
+
+    def clearance(self, q: ArrayLike) -> float:
+        """Certified C-space clearance [rad] at q (n,): min over pairs of d_p / K_p."""
+        return self.closest(q, objective="clearance").clearance
+
+    def task_distances(self, q: ArrayLike) -> NDArray[np.float64]:
+        """``task_distance`` of each row of q (m, n) [m]."""
+        return np.array([self.task_distance(row) for row in self._rows(q)], dtype=float)
+
+    def clearances(self, q: ArrayLike) -> NDArray[np.float64]:
+        """``clearance`` of each row of q (m, n) [rad]."""
+        return np.array([self.clearance(row) for row in self._rows(q)], dtype=float)
+
+    # ------------------------------------------------------------------------------ helpers
+    def _gaps(self, gdata) -> NDArray[np.float64]:
+        """Per pair, a lower bound on its distance [m]: the exact signed distance from the
+        geometry's bounding-sphere centre to the obstacle minus the sphere's radius, or the gap
+        between two bounding spheres."""
+        centres = np.array(
+            [
+                np.asarray(gdata.oMg[i].rotation) @ self._g_centre[i]
+                + np.asarray(gdata.oMg[i].translation)
+                for i in range(len(self._geoms))
+            ]
+        ).reshape(-1, 3)
+        gap = np.empty(len(self._pairs))
+        a, b = self._pairs[:, 0], self._pairs[:, 1]
+        p = self._obstacle_pair
+        if len(p):
+            sd = obstacle_signed_distance(self._obstacle_rows, centres)  # (n_geoms, n_obstacles)
+            gap[p] = sd[a[p], b[p]] - self._g_radius[a[p]]
+        p = self._self_pair
+        gap[p] = (
+            np.linalg.norm(centres[a[p]] - centres[b[p]], axis=1)
+            - self._g_radius[a[p]]
+            - self._g_radius[b[p]]
+        )
+        return gap
+
+    def _pair_distance(self, gdata, p: int, *, hull: bool = False) -> float | None:
+        """Coal's distance of pair p [m]; with ``hull``, of the convex hulls of its meshes (a
+        lower bound when positive), or None when neither member is a mesh."""
+        a, b = (int(i) for i in self._pairs[p])
+        ma = gdata.oMg[a]
+        tf_a = coal.Transform3s(ma.rotation, ma.translation)
+        geom_a = self._geoms[a]
+        if self._is_self[p]:
+            mb = gdata.oMg[b]
+            geom_b, tf_b = self._geoms[b], coal.Transform3s(mb.rotation, mb.translation)
+            hull_b = self._hulls[b]
+        else:
+            geom_b, tf_b = self._obstacles[b]
+            hull_b = self._obstacle_hulls[b]
+        if hull:
+            if self._hulls[a] is None and hull_b is None:
+                return None
+            geom_a = self._hulls[a] or geom_a
+            geom_b = hull_b or geom_b
+        self._result.clear()
+        return float(coal.distance(geom_a, tf_a, geom_b, tf_b, self._request, self._result))
+
+    def _configuration(self, q: ArrayLike) -> NDArray[np.float64]:
+        arr = np.asarray(q, dtype=float)
+        if arr.shape != (self.robot.dim,):
+            raise InvalidInputError(
+                f"q must have shape ({self.robot.dim},), got {arr.shape}", name="q", value=q
+            )
+        if not np.all(np.isfinite(arr)):
+            raise InvalidInputError(
+                f"q must be finite, got {arr.tolist()} (NaN or inf)", name="q", value=q
+            )
+        return arr
+
+    def _rows(self, q: ArrayLike) -> NDArray[np.float64]:
+        arr = np.atleast_2d(np.asarray(q, dtype=float))
+        if arr.ndim != 2 or arr.shape[1] != self.robot.dim:
+            raise InvalidInputError(
+                f"q must have shape (m, {self.robot.dim}), got {np.shape(q)}", name="q", value=q
+            )
+        return arr
+
+
+def _weighted(d: float, weight: float) -> float:
+    """d·weight, where an infinite weight (a pair no joint moves) maps d to ±inf by its sign."""
+    if np.isfinite(weight):
+        return d * weight
+    return np.inf if d > 0 else -np.inf
+
+
+def _hull(geometry) -> coal.Convex | None:
+    """The convex hull of a mesh (BVH) geometry, None for any other shape."""
+    if not isinstance(geometry, coal.BVHModelBase):
+        return None
+    geometry.buildConvexRepresentation(False)
+    return geometry.convex
 
 
 def task_distance(robot: Robot, scene: Scene, q: ArrayLike) -> float:
-    """Task-space distance d_τ(q) between the robot and the obstacles.
+    """Task-space distance d_τ(q) between the robot and the obstacles (no self pairs).
 
     Args:
-        robot: the robot (its collision geometry is placed with ``pin.updateGeometryPlacements``).
+        robot: the robot.
         scene: the obstacles.
         q: (n,) planning joint values [rad].
 
@@ -65,16 +381,11 @@ def task_distance(robot: Robot, scene: Scene, q: ArrayLike) -> float:
         The smallest signed Coal distance over all (link geometry, obstacle) pairs [m]; +inf for an
         empty scene.
     """
-    arr = np.asarray(q, dtype=float)
-    if arr.shape != (robot.dim,):
-        raise InvalidInputError(
-            f"q must have shape ({robot.dim},), got {arr.shape}", name="q", value=q
-        )
-    return _Pairs(robot, scene).distance(arr)
+    return ExactDistance(robot, scene, self_collision=False).task_distance(q)
 
 
 def closest_pair(robot: Robot, scene: Scene, q: ArrayLike) -> tuple[float, str, str]:
-    """The closest (robot geometry, obstacle) pair at q.
+    """The closest (robot geometry, obstacle) pair at q (no self pairs).
 
     Args:
         robot: the robot.
@@ -84,36 +395,13 @@ def closest_pair(robot: Robot, scene: Scene, q: ArrayLike) -> tuple[float, str, 
     Returns:
         (signed distance [m], robot geometry name, obstacle name); names are "" for an empty scene.
     """
-    arr = np.asarray(q, dtype=float)
-    if arr.shape != (robot.dim,):
-        raise InvalidInputError(
-            f"q must have shape ({robot.dim},), got {arr.shape}", name="q", value=q
-        )
-    pairs = _Pairs(robot, scene)
-    d, i, j = pairs.closest(arr)
-    if i < 0:
-        return d, "", ""
-    return d, pairs.geom_names[i], pairs.obstacle_names[j]
+    c = ExactDistance(robot, scene, self_collision=False).closest(q)
+    return c.distance, c.first, c.second
 
 
 def task_distances(robot: Robot, scene: Scene, q: ArrayLike) -> NDArray[np.float64]:
-    """Batched ``task_distance``: one Coal query per (configuration, geometry, obstacle).
-
-    Args:
-        robot: the robot.
-        scene: the obstacles.
-        q: (m, n) planning joint values [rad].
-
-    Returns:
-        (m,) task-space distances [m].
-    """
-    arr = np.atleast_2d(np.asarray(q, dtype=float))
-    if arr.ndim != 2 or arr.shape[1] != robot.dim:
-        raise InvalidInputError(
-            f"q must have shape (m, {robot.dim}), got {np.shape(q)}", name="q", value=q
-        )
-    pairs = _Pairs(robot, scene)
-    return np.array([pairs.distance(row) for row in arr], dtype=float)
+    """Batched ``task_distance``: q (m, n) [rad] -> (m,) [m] (no self pairs)."""
+    return ExactDistance(robot, scene, self_collision=False).task_distances(q)
 
 
 def closest_self_pair(robot: Robot, q: ArrayLike) -> tuple[float, str, str]:
@@ -129,26 +417,5 @@ def closest_self_pair(robot: Robot, q: ArrayLike) -> tuple[float, str, str]:
     Returns:
         (signed distance [m], geometry name, geometry name); (inf, "", "") without pairs.
     """
-    arr = np.asarray(q, dtype=float)
-    if arr.shape != (robot.dim,):
-        raise InvalidInputError(
-            f"q must have shape ({robot.dim},), got {arr.shape}", name="q", value=q
-        )
-    objects = robot.collision_model.geometryObjects
-    pairs = robot.collision_model.collisionPairs
-    if len(pairs) == 0:
-        return float("inf"), "", ""
-    gdata = robot.geometry_data(arr)
-    request = coal.DistanceRequest()
-    request.enable_signed_distance = True
-    result = coal.DistanceResult()
-    best, names = float("inf"), ("", "")
-    for pair in pairs:
-        i, j = int(pair.first), int(pair.second)
-        ti = coal.Transform3s(gdata.oMg[i].rotation, gdata.oMg[i].translation)
-        tj = coal.Transform3s(gdata.oMg[j].rotation, gdata.oMg[j].translation)
-        result.clear()
-        d = coal.distance(objects[i].geometry, ti, objects[j].geometry, tj, request, result)
-        if d < best:
-            best, names = d, (objects[i].name, objects[j].name)
-    return best, names[0], names[1]
+    c = ExactDistance(robot, Scene(obstacles=())).closest(q)
+    return c.distance, c.first, c.second

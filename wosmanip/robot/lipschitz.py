@@ -38,6 +38,7 @@ __all__ = [
     "HULLS",
     "fk_lipschitz_constant",
     "geometry_hull",
+    "geometry_lipschitz_radii",
     "joint_lipschitz_radii",
     "sampled_jacobian_norm",
 ]
@@ -125,15 +126,16 @@ def _joint_axes(robot: Robot) -> dict[int, tuple[str, NDArray[np.float64]]]:
     return out
 
 
-def joint_lipschitz_radii(robot: Robot) -> NDArray[np.float64]:
-    """Per planning joint, a bound r_j on the speed of any collision point per unit joint speed.
+def geometry_lipschitz_radii(robot: Robot) -> NDArray[np.float64]:
+    """Per collision geometry and planning joint, a bound on the geometry's speed per joint speed.
 
     Args:
         robot: the robot.
 
     Returns:
-        (n,) r_j: the largest distance from joint j's axis to the collision geometry distal to it
-        [m/rad]; 1 for a prismatic joint [m/m]; 0 if nothing that collides moves with joint j.
+        (n_geometries, n) r_gj: the largest distance from joint j's axis to geometry g, if g is
+        distal to joint j [m/rad]; 1 for a prismatic joint above g [m/m]; 0 if joint j does not
+        move g. Row g bounds g's point Jacobians: ‖∂p/∂q‖₂ ≤ ‖r_g‖₂ for every p of g.
 
     Raises:
         InvalidInputError: a planning joint, or a joint between a planning joint and a geometry,
@@ -163,18 +165,18 @@ def joint_lipschitz_radii(robot: Robot) -> NDArray[np.float64]:
             value=model.names[jid],
         )
 
-    radii = np.zeros(robot.dim)
+    radii = np.zeros((len(hulls), robot.dim))
     for col, jid in enumerate(robot.joint_ids):
         kind, axis = axes[jid]
+        subtree = set(model.subtrees[jid])
         if kind == "prismatic":
-            radii[col] = 1.0 if any(k in set(model.subtrees[jid]) for k, _, _ in hulls) else 0.0
+            for g, (k, _, _) in enumerate(hulls):
+                radii[g, col] = 1.0 if k in subtree else 0.0
             continue
         if kind != "revolute":
             travel(jid)  # raises
         proj = np.eye(3) - np.outer(axis, axis)
-        subtree = set(model.subtrees[jid])
-        best = 0.0
-        for k, verts, rho in hulls:
+        for g, (k, verts, rho) in enumerate(hulls):
             if k not in subtree:
                 continue
             if k == jid:
@@ -189,9 +191,26 @@ def joint_lipschitz_radii(robot: Robot) -> NDArray[np.float64]:
                 for a in path[1:]:
                     r += float(np.linalg.norm(model.jointPlacements[a].translation)) + travel(a)
                 r += float(np.max(np.linalg.norm(verts, axis=1))) + rho
-            best = max(best, r)
-        radii[col] = best
+            radii[g, col] = r
     return radii
+
+
+def joint_lipschitz_radii(robot: Robot) -> NDArray[np.float64]:
+    """Per planning joint, a bound r_j on the speed of any collision point per unit joint speed.
+
+    Args:
+        robot: the robot.
+
+    Returns:
+        (n,) r_j: the largest distance from joint j's axis to the collision geometry distal to it
+        [m/rad]; 1 for a prismatic joint [m/m]; 0 if nothing that collides moves with joint j.
+        It is the column maximum of ``geometry_lipschitz_radii``.
+
+    Raises:
+        InvalidInputError: as ``geometry_lipschitz_radii``.
+    """
+    radii = geometry_lipschitz_radii(robot)
+    return radii.max(axis=0) if len(radii) else np.zeros(robot.dim)
 
 
 def fk_lipschitz_constant(robot: Robot) -> float:

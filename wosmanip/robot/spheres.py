@@ -585,8 +585,8 @@ def geometry_cover(gobj: pin.GeometryObject, index: int = -1, *, max_spheres: in
 
 
 def robot_sphere_cover(robot, *, max_spheres: int = 64, tolerance: float = 0.0,
-                       geometries: Sequence[int] | None = None,
-                       subdivision: float = 0.01) -> tuple[SphereCover, ...]:  # fmt: skip
+                       geometries: Sequence[int] | None = None, subdivision: float = 0.01,
+                       cache: bool = True) -> tuple[SphereCover, ...]:  # fmt: skip
     """Covers of a robot's collision geometries, refined together (module docstring).
 
     Args:
@@ -596,10 +596,14 @@ def robot_sphere_cover(robot, *, max_spheres: int = 64, tolerance: float = 0.0,
         tolerance: stop refining once every excess is at most this [m].
         geometries: indices of the geometry objects to cover (default: all).
         subdivision: mesh sub-triangle edge [m].
+        cache: read and write the on-disk cover cache (``wosmanip.robot.cover_cache``), keyed
+            by the geometries and these parameters.
 
     Returns:
         One ``SphereCover`` per covered geometry, in the order of ``geometries``.
     """
+    from .cover_cache import cached_covers
+
     cap = positive_int(max_spheres, "max_spheres")
     tol = positive(tolerance, "tolerance", allow_zero=True)
     sub = positive(subdivision, "subdivision")
@@ -609,12 +613,19 @@ def robot_sphere_cover(robot, *, max_spheres: int = 64, tolerance: float = 0.0,
         if not 0 <= i < len(objs):
             raise InvalidInputError(f"geometry index {i} out of range [0, {len(objs)})",
                                     name="geometries", value=i)  # fmt: skip
-    covs = [coverer(objs[i].geometry, sub) for i in idx]
-    counts = _allocate(covs, tol, cap)
-    out = []
-    for i, cov, n in zip(idx, covs, counts, strict=True):
-        c, r, x = _placed(_finish(cov, n), objs[i].placement)
-        out.append(SphereCover(geometry_index=i, name=objs[i].name,
-                               joint_id=int(objs[i].parentJoint), centres=c, radii=r,
-                               excess=x))  # fmt: skip
-    return tuple(out)
+
+    def build() -> list[dict[str, NDArray[np.float64]]]:
+        covs = [coverer(objs[i].geometry, sub) for i in idx]
+        counts = _allocate(covs, tol, cap)
+        out = []
+        for i, cov, n in zip(idx, covs, counts, strict=True):
+            c, r, x = _placed(_finish(cov, n), objs[i].placement)
+            out.append({"centres": c, "radii": r, "excess": x})
+        return out
+
+    params = {"max_spheres": cap, "tolerance": tol, "subdivision": sub}
+    built = cached_covers(robot, idx, params, build, use_cache=cache)
+    return tuple(SphereCover(geometry_index=i, name=objs[i].name,
+                             joint_id=int(objs[i].parentJoint), centres=b["centres"],
+                             radii=b["radii"], excess=b["excess"])
+                 for i, b in zip(idx, built, strict=True))  # fmt: skip
