@@ -1,4 +1,8 @@
-"""The main job (`make demo`): plan the RR reference path and a Panda table-top path.
+"""The main job (`make demo`): plan the RR reference path and a Panda shelf grasp.
+
+The RR arm plans with the paper's settings (Table I of arXiv:2406.01713); the Panda plans a
+MotionBenchMaker problem (a grasp inside a bookshelf, every straight line blocked) with the
+defaults of `wosmanip plan` for 7-DoF arms: guided ascent on a certified ball-tree guide.
 
 For each problem it writes, under out/demo/<name>/: path.json, replay.html (standalone, offline),
 joint_space.png, and verify.json (the certified dense re-check); then it prints a summary table and
@@ -21,7 +25,7 @@ from matplotlib.figure import Figure
 
 from wosmanip.errors import WosmanipWarning
 from wosmanip.planner import PlannerSettings, PlanResult
-from wosmanip.planning import RobotProblem, plan_robot
+from wosmanip.planning import RobotProblem, default_settings, plan_robot
 from wosmanip.replay import write_replay
 from wosmanip.robot import load_robot
 from wosmanip.robot.model import ROBOTS_DIR
@@ -55,22 +59,28 @@ def _rr_problem(quick: bool):
 
 def _panda_problem(quick: bool):
     robot = load_robot("panda")
-    scene_path = ROBOTS_DIR / "scenes" / "table.yaml"
-    request = load_motion_request(ROBOTS_DIR / "scenes" / "panda_request.yaml")
+    folder = ROBOTS_DIR / "mbm" / "panda" / "bookshelf_small"
+    scene_path = folder / "scene0001.yaml"
+    request = load_motion_request(folder / "request0001.yaml")
     start, goals = request.to_vectors(robot.planning_joints, ignore=robot.locked)
     problem = RobotProblem(
         robot=robot, scene=load_scene(scene_path), scene_path=scene_path, start=start, goals=goals
     )
-    # The settings of `wosmanip bench plan`: goal ball 0.3 rad, c = 10, eps = 0.02, importance.
+    d = default_settings(robot)  # what `wosmanip plan --robot panda` uses with no tuning flag
     walk = WalkSettings(
-        n_walks=1_000 if quick else 2_000, eps=0.02, screening=10.0, seed=0, importance=True
+        n_walks=d["n_walks"], eps=d["eps"], screening=d["screening"], seed=0, importance=True
     )
     kwargs = dict(
-        distance="spheres",
-        goal_model="ball",
-        goal_radius=0.3,
+        goal_model=d["goal_model"],
+        goal_radius=d["goal_radius"],
         walk=walk,
-        planner=PlannerSettings(step_max=0.5, step_fraction=0.9, time_budget=120, progress=True),
+        planner=PlannerSettings(
+            strategy=d["strategy"],
+            step_max=d["step_max"],
+            step_fraction=d["step_fraction"],
+            time_budget=d["time_budget"],
+            progress=True,
+        ),
     )
     return problem, kwargs
 
@@ -127,7 +137,7 @@ def main(argv=None) -> int:
                 len(result.waypoints) - 1,
                 seconds,
                 result.n_walks,
-                report.collision_free,
+                report.ok,
                 report.min_clearance,
             )
         )
@@ -139,7 +149,7 @@ def main(argv=None) -> int:
     for name, status, length, steps, sec, walks, free, clear in rows:
         print(
             f"{name:8s} {status:9s} {length:8.3f} {steps:6d} {sec:7.1f} {walks:9d} "
-            f"{'free' if free else 'COLLIDES':>9s} {clear:12.4f}"
+            f"{'passed' if free else 'FAILED':>9s} {clear:12.4f}"
         )
     print()
     for f in files:

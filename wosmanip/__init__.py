@@ -1,11 +1,71 @@
-"""wosmanip: walk-on-spheres path planning for robot manipulators."""
+"""wosmanip: walk-on-spheres path planning for robot manipulators (arXiv:2406.01713).
 
-from .domains import BallDomain, Box, CompiledDistance, Domain, PlanarEnvironment, SlabDomain
+A navigation potential u solves the screened Poisson equation -Δu + c·u = f in the free
+configuration space (u = 0 on obstacles; a point source or goal balls at the goal); u has no local
+minima, so climbing ∇u reaches the goal. Walk-on-Spheres estimates u and ∇u at one configuration
+with no grid, in any dimension.
+
+The API, by layer (every name below is importable from ``wosmanip`` directly; the heavy modules
+load on first use, so ``import wosmanip`` stays fast):
+
+- **Estimating** u and ∇u: ``estimate`` (one point), ``WalkSettings``, ``Estimate``,
+  ``WalkStats``, ``WalkOutcome``, ``safe_radius``; goal models ``PointSource`` and ``GoalBall``;
+  domains ``Domain`` (the protocol: certified clearance lower bounds), ``Box`` (joint limits),
+  ``BallDomain``, ``SlabDomain``, ``PlanarEnvironment`` (the paper's planar environment),
+  ``CompiledDistance``.
+- **Planning** in any domain: ``plan`` (gradient ascent, the paper's planner), ``plan_guided``
+  (WoS ascent along a certified ball-tree guide, for goals behind obstacles),
+  ``PlannerSettings``, ``TreeSettings``, ``PlanResult``, ``PlanStatus``, ``PlanMethod``.
+- **Robots and scenes**: ``load_robot`` (URDF, or "rr", "panda", "xarm7"), ``load_scene``
+  (our YAML or a MoveIt planning scene), ``load_motion_request`` (a MoveIt request),
+  ``ExactDistance`` (exact Coal distances and clearances), ``RobotProblem`` and ``plan_robot``
+  (plan for a robot in a scene, recording what ``verify`` and ``replay`` need),
+  ``verify_path`` (the independent certified re-check).
+- **Errors**: ``WosmanipError`` (the base class), ``InvalidInputError``, ``WosmanipWarning``.
+
+The command line ``wosmanip`` (``wosmanip --help``) wraps the same calls.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
 from .errors import InvalidInputError, WosmanipError, WosmanipWarning
-from .pde import GoalBall, PointSource
-from .walk import Estimate, WalkOutcome, WalkSettings, WalkStats, estimate, safe_radius
 
 __version__ = "0.1.0"
+
+#: Public name -> module that defines it (imported on first access).
+_LAZY = {
+    "BallDomain": ".domains",
+    "Box": ".domains",
+    "CompiledDistance": ".domains",
+    "Domain": ".domains",
+    "PlanarEnvironment": ".domains",
+    "SlabDomain": ".domains",
+    "GoalBall": ".pde",
+    "PointSource": ".pde",
+    "Estimate": ".walk",
+    "WalkOutcome": ".walk",
+    "WalkSettings": ".walk",
+    "WalkStats": ".walk",
+    "estimate": ".walk",
+    "safe_radius": ".walk",
+    "PlanMethod": ".planner",
+    "PlanResult": ".planner",
+    "PlanStatus": ".planner",
+    "PlannerSettings": ".planner",
+    "TreeSettings": ".planner",
+    "plan": ".planner",
+    "plan_guided": ".planner",
+    "ExactDistance": ".robot",
+    "load_robot": ".robot",
+    "load_motion_request": ".scene",
+    "load_scene": ".scene",
+    "RobotProblem": ".planning",
+    "plan_robot": ".planning",
+    "verify_path": ".verify",
+}
 
 __all__ = [
     "BallDomain",
@@ -13,16 +73,43 @@ __all__ = [
     "CompiledDistance",
     "Domain",
     "Estimate",
+    "ExactDistance",
     "GoalBall",
     "InvalidInputError",
+    "PlanMethod",
+    "PlanResult",
+    "PlanStatus",
     "PlanarEnvironment",
+    "PlannerSettings",
     "PointSource",
+    "RobotProblem",
     "SlabDomain",
+    "TreeSettings",
     "WalkOutcome",
     "WalkSettings",
     "WalkStats",
     "WosmanipError",
     "WosmanipWarning",
     "estimate",
+    "load_motion_request",
+    "load_robot",
+    "load_scene",
+    "plan",
+    "plan_guided",
+    "plan_robot",
     "safe_radius",
+    "verify_path",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'wosmanip' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value  # later lookups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return __all__

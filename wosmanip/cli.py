@@ -219,6 +219,111 @@ def _run_bench_plan(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# --------------------------------------------------------------------------- bench mbm, startup
+def _bench_mbm_arguments(p: argparse.ArgumentParser) -> None:
+    from .bench.mbm import DEFAULT_FOLDER
+
+    p.add_argument(
+        "folder",
+        nargs="?",
+        type=Path,
+        default=DEFAULT_FOLDER,
+        help="folder of scene folders with sceneNNNN.yaml/requestNNNN.yaml pairs (default: the "
+        "shipped MotionBenchMaker Panda development subset)",
+    )
+    p.add_argument("--json", metavar="PATH", type=Path, default=None, help="write JSON to PATH")
+    p.add_argument("--robot", default="panda", help="robot name (default panda)")
+    p.add_argument(
+        "--planners",
+        nargs="+",
+        choices=("wos", "rrt_connect"),
+        default=["wos", "rrt_connect"],
+        help="planners to run side by side (default both)",
+    )
+    p.add_argument(
+        "--time-budget",
+        type=_positive_seconds,
+        default=30.0,
+        help="per plan and planner [s] (default 30; 0 is not allowed, use --request-budget)",
+    )
+    p.add_argument(
+        "--request-budget",
+        action="store_true",
+        help="use each request's allowed_planning_time as the budget instead",
+    )
+    p.add_argument("--scenes", nargs="+", default=None, help="only these scene folders")
+    p.add_argument("--limit", type=int, default=None, help="first N problems of each scene")
+    p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    p.add_argument(
+        "--cluster",
+        metavar="ADDRESS",
+        default=None,
+        help="run the problems on a Dask scheduler at ADDRESS (pip install 'wosmanip[cluster]')",
+    )
+    p.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+
+
+def _run_bench_mbm(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from .bench import mbm as bench
+
+    if args.json is not None:
+        _check_writable(args.json)
+    if args.limit is not None and args.limit < 1:
+        raise UsageError(f"--limit must be >= 1, got {args.limit}")
+    config = bench.MbmConfig(
+        folder=args.folder,
+        robot=args.robot,
+        planners=tuple(args.planners),
+        time_budget=None if args.request_budget else args.time_budget,
+        scenes=tuple(args.scenes) if args.scenes else None,
+        limit=args.limit,
+        workers=args.workers,
+        seed=args.seed,
+    )
+    bar = tqdm(total=1, file=sys.stderr, disable=args.quiet, unit="problem", leave=False)
+
+    def progress(done: int, total: int, label: str) -> None:
+        bar.total = total
+        bar.update(done - bar.n)
+        bar.set_description_str(label)
+
+    try:
+        doc = bench.run_mbm_benchmark(config, progress=progress, cluster=args.cluster)
+    finally:
+        bar.close()
+    print(bench.format_report(doc))
+    if args.json is not None:
+        _write_json(args.json, doc)
+        print(f"wrote {args.json}")
+    return EXIT_OK
+
+
+def _bench_startup_arguments(p: argparse.ArgumentParser) -> None:
+    from .bench.mbm import DEFAULT_FOLDER
+
+    p.add_argument("--robot", default="panda", help="robot name (default panda)")
+    p.add_argument("--scene", type=Path, default=DEFAULT_FOLDER / "box" / "scene0001.yaml")
+    p.add_argument("--request", type=Path, default=DEFAULT_FOLDER / "box" / "request0001.yaml")
+    p.add_argument("--json", metavar="PATH", type=Path, default=None, help="write JSON to PATH")
+
+
+def _run_bench_startup(args: argparse.Namespace) -> int:
+    from .bench.startup import startup_times
+
+    if args.json is not None:
+        _check_writable(args.json)
+    doc = startup_times(args.robot, args.scene, args.request)
+    print(f"import wosmanip              {doc['import_s']:.2f} s")
+    print(f"plan command to first walk   {doc['first_walk_s']:.2f} s ({args.robot}, warm caches)")
+    if args.json is not None:
+        _write_json(args.json, doc)
+        print(f"wrote {args.json}")
+    return EXIT_OK
+
+
 def _json_default(obj):
     import numpy as np
 
@@ -231,7 +336,14 @@ def _json_default(obj):
 
 # --------------------------------------------------------------------------- plan
 def _plan_arguments(p: argparse.ArgumentParser) -> None:
-    from .planning import DISTANCES, GOAL_MODELS
+    from .planner.settings import STRATEGIES
+    from .planning import ARM_DEFAULTS, DISTANCES, GOAL_MODELS, PAPER_DEFAULTS
+
+    def both(key: str, unit: str = "") -> str:
+        return (
+            f"(default {PAPER_DEFAULTS[key]:g}{unit} for the RR arm, "
+            f"{ARM_DEFAULTS[key]:g}{unit} for 7-DoF arms)"
+        )
 
     p.add_argument(
         "--robot", required=True, help="robot name (see 'wosmanip robots') or a URDF path"
@@ -248,7 +360,16 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
         "--request",
         type=Path,
         default=None,
-        help="MoveIt motion-plan request YAML, in place of --start and --goal",
+        help="MoveIt motion-plan request YAML, in place of --start and --goal; its "
+        "allowed_planning_time is the time budget unless --time-budget is given",
+    )
+    p.add_argument(
+        "--strategy",
+        choices=STRATEGIES,
+        default=None,
+        help="ascent: gradient ascent on the goal's potential (the paper's; default for the RR "
+        "arm); guided: WoS ascent through sub-goals on a certified ball-tree guide, for goals "
+        "behind obstacles (default for 7-DoF arms)",
     )
     p.add_argument(
         "--distance",
@@ -260,13 +381,24 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
         "--goal-model",
         choices=GOAL_MODELS,
         default=None,
-        help="point source (the paper's; default for 2-D) or goal ball "
-        "(default in higher dimension)",
+        help="point source (the paper's; default for the RR arm) or goal ball (default for "
+        "7-DoF arms)",
     )
-    p.add_argument("--goal-radius", type=float, default=0.1, help="goal-ball radius [rad]")
-    p.add_argument("--screening", type=float, default=0.0, help="screening c >= 0 (default 0)")
-    p.add_argument("--walks", type=_walk_count, default=100_000, help="walks per estimate")
-    p.add_argument("--eps", type=float, default=0.02, help="epsilon-shell width [rad]")
+    p.add_argument(
+        "--goal-radius",
+        type=float,
+        default=None,
+        help="goal-ball radius [rad] " + both("goal_radius"),
+    )
+    p.add_argument(
+        "--screening", type=float, default=None, help="screening c >= 0 " + both("screening")
+    )
+    p.add_argument(
+        "--walks", type=_walk_count, default=None, help="walks per estimate " + both("n_walks")
+    )
+    p.add_argument(
+        "--eps", type=float, default=None, help="epsilon-shell width [rad] " + both("eps")
+    )
     p.add_argument(
         "--importance",
         action=argparse.BooleanOptionalAction,
@@ -274,19 +406,37 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
         help="importance sampling toward the goal (default: on with a goal ball)",
     )
     p.add_argument("--reflecting", action="store_true", help="reflecting (Neumann) joint limits")
-    p.add_argument("--step-max", type=float, default=0.1, help="nominal step s_ub [rad]")
+    p.add_argument(
+        "--step-max", type=float, default=None, help="nominal step s_ub [rad] " + both("step_max")
+    )
     p.add_argument(
         "--step-fraction",
         type=float,
-        default=0.5,
-        help="largest step as a fraction of the safe radius, in (0, 1)",
+        default=None,
+        help="largest step as a fraction of the safe radius, in (0, 1) " + both("step_fraction"),
     )
     p.add_argument("--max-steps", type=int, default=2000, help="planner step budget")
     p.add_argument(
         "--time-budget",
         type=_positive_seconds,
-        default=float("inf"),
-        help="planner time budget [s]",
+        default=None,
+        help="planner time budget [s] (default: the request's allowed_planning_time, else none "
+        "for the RR arm and 60 s for 7-DoF arms)",
+    )
+    p.add_argument(
+        "--simplify",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="certified shortcutting of the guided path (default on)",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        metavar="KEY=VALUE",
+        action="append",
+        default=[],
+        help="any other planner setting, e.g. --set lookahead=0.3 --set tree.max_nodes=20000 "
+        "(the fields of PlannerSettings and TreeSettings, see 'wosmanip.planner')",
     )
     p.add_argument("--threads", type=int, default=None, help="walk threads (default: all)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
@@ -300,9 +450,49 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def _planner_overrides(items: Sequence[str]) -> dict:
+    """``--set KEY=VALUE`` items as PlannerSettings keyword arguments (``tree.KEY`` nested)."""
+    import dataclasses
+
+    from .planner.ball_tree import TreeSettings
+    from .planner.settings import PlannerSettings
+
+    fields = {f.name: f for f in dataclasses.fields(PlannerSettings)}
+    tree_fields = {f.name: f for f in dataclasses.fields(TreeSettings)}
+    out: dict = {}
+    tree: dict = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        table, name = (tree_fields, key[5:]) if key.startswith("tree.") else (fields, key)
+        if not sep or name not in table or name == "tree":
+            valid = sorted(k for k in fields if k != "tree") + [f"tree.{k}" for k in tree_fields]
+            raise UsageError(f"--set {item!r}: expected KEY=VALUE with KEY one of {valid}")
+        kind = type(table[name].default)
+        try:
+            if kind is bool:
+                if text.lower() not in ("true", "false", "1", "0", "yes", "no"):
+                    raise ValueError(text)
+                value = text.lower() in ("true", "1", "yes")
+            elif kind is int:
+                value = int(_parse_number(text))
+            elif kind is float:
+                value = float(_parse_number(text))
+            else:
+                value = text
+        except ValueError:
+            raise UsageError(
+                f"--set {item!r}: {name} takes a {kind.__name__}, got {text!r}"
+            ) from None
+        (tree if table is tree_fields else out)[name] = value
+    if tree:
+        out["tree"] = TreeSettings(**tree)
+    return out
+
+
 def _run_plan(args: argparse.Namespace) -> int:
     from .planner import PlannerSettings
-    from .planning import RobotProblem, configuration_vector, plan_robot
+    from .planning import RobotProblem, configuration_vector, default_settings, plan_robot
     from .robot import load_robot
     from .robot.model import ROBOTS_DIR
     from .scene import load_scene
@@ -314,6 +504,7 @@ def _run_plan(args: argparse.Namespace) -> int:
             raise UsageError(f"--scene is required for robot {robot.name!r}")
         scene_path = ROBOTS_DIR / "rr_scene.yaml"
     scene = load_scene(scene_path)
+    request_time = None
     if args.request is not None:
         if args.start is not None or args.goal is not None:
             raise UsageError("give either --request or --start and --goal, not both")
@@ -321,6 +512,7 @@ def _run_plan(args: argparse.Namespace) -> int:
 
         request = load_motion_request(args.request)
         start, goals = request.to_vectors(robot.planning_joints, ignore=robot.locked)
+        request_time = request.allowed_planning_time or None
     else:
         if args.start is None or args.goal is None:
             raise UsageError("--start and --goal are required (or --request)")
@@ -329,22 +521,33 @@ def _run_plan(args: argparse.Namespace) -> int:
     problem = RobotProblem(
         robot=robot, scene=scene, scene_path=scene_path, start=start, goals=goals
     )
-    goal_model = args.goal_model or ("source" if robot.dim == 2 else "ball")
+    d = default_settings(robot)
+
+    def pick(value, key):
+        return d[key] if value is None else value
+
+    goal_model = pick(args.goal_model, "goal_model")
     importance = args.importance if args.importance is not None else goal_model == "ball"
     walk = WalkSettings(
-        n_walks=args.walks,
-        eps=args.eps,
-        screening=args.screening,
+        n_walks=pick(args.walks, "n_walks"),
+        eps=pick(args.eps, "eps"),
+        screening=pick(args.screening, "screening"),
         seed=args.seed,
         importance=importance,
         n_threads=args.threads,
     )
+    time_budget = args.time_budget or request_time or d["time_budget"]
+    overrides = _planner_overrides(args.overrides)
+    if args.simplify is not None:
+        overrides["simplify"] = args.simplify
     planner = PlannerSettings(
-        step_max=args.step_max,
-        step_fraction=args.step_fraction,
+        strategy=pick(args.strategy, "strategy"),
+        step_max=pick(args.step_max, "step_max"),
+        step_fraction=pick(args.step_fraction, "step_fraction"),
         max_steps=args.max_steps,
-        time_budget=args.time_budget,
+        time_budget=time_budget,
         progress=not args.quiet,
+        **overrides,
     )
     out = args.out / "path.json"
     _check_writable(out)
@@ -352,7 +555,7 @@ def _run_plan(args: argparse.Namespace) -> int:
         problem,
         distance=args.distance,
         goal_model=goal_model,
-        goal_radius=args.goal_radius,
+        goal_radius=pick(args.goal_radius, "goal_radius"),
         reflecting=args.reflecting,
         walk=walk,
         planner=planner,
@@ -366,8 +569,11 @@ def _run_plan(args: argparse.Namespace) -> int:
     print(f"status     {result.status}: {result.reason}")
     print(
         f"length     {result.length:.4f} rad over {len(result.waypoints) - 1} segments "
-        f"(certified: {result.certified})"
+        f"(certified: {result.certified}; found by {result.method})"
     )
+    raw = result.metadata.get("stats", {}).get("raw_length")
+    if raw is not None:
+        print(f"raw        {raw:.4f} rad before certified shortcutting")
     print(
         f"time       {t['total_s']:.2f} s ({t['walks_s']:.2f} s in walks, "
         f"{t['per_step_s'] * 1e3:.1f} ms per step)"
@@ -400,20 +606,22 @@ def _run_verify(args: argparse.Namespace) -> int:
     if args.json is not None:
         _check_writable(args.json)
     report = verify_path(args.path, resolution=args.resolution)
-    verdict = "collision-free" if report.collision_free else "IN COLLISION"
+    verdict = "passed" if report.ok else "FAILED"
+    collision = "collision-free" if report.collision_free else "IN COLLISION"
     print(
-        f"verdict        {verdict} ({report.n_checked} configurations, spacing <= "
-        f"{report.resolution:g} rad)"
+        f"verdict        {verdict}: {collision} ({report.n_checked} configurations, spacing <= "
+        f"{report.resolution:g} rad), within limits: {report.within_limits}, certified: "
+        f"{report.certified}, reaches goal: {report.reaches_goal}"
     )
     print(
         f"min clearance  {report.min_clearance:.6f} m on segment {report.segment} "
         f"between {report.pair[0]!r} and {report.pair[1]!r}"
     )
-    if report.collisions:
-        print(f"collisions     segments {list(report.collisions)}")
+    for problem in report.problems:
+        print(f"problem        {problem}")
     if args.json is not None:
         _write_json(args.json, report.to_dict())
-    return EXIT_OK if report.collision_free else EXIT_FAILED
+    return EXIT_OK if report.ok else EXIT_FAILED
 
 
 def _robots_arguments(p: argparse.ArgumentParser) -> None:
@@ -568,6 +776,20 @@ COMMANDS: dict[str, Command | Group] = {
                 "all threads and for the plain-numpy reference, and check the speed targets.",
                 add_arguments=_bench_engine_arguments,
                 run=_run_bench_engine,
+            ),
+            "mbm": Command(
+                help="WoS against RRT-Connect on MotionBenchMaker problems, every path verified",
+                description="Decide each problem's validity by exact Coal, plan it with WoS "
+                "(the robot's default settings) and OMPL's RRT-Connect under the same collision "
+                "model and time budget, and verify every path; print per-scene and overall "
+                "success, time, length, clearance, how each path was found and the failures.",
+                add_arguments=_bench_mbm_arguments,
+                run=_run_bench_mbm,
+            ),
+            "startup": Command(
+                help="time 'import wosmanip' and a plan command up to its first walk",
+                add_arguments=_bench_startup_arguments,
+                run=_run_bench_startup,
             ),
             "plan": Command(
                 help="WoS against RRT-Connect on seeded Panda and xArm7 table-top problems",

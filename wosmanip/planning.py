@@ -7,6 +7,7 @@ objects of the engine and planner, and stores what it used in the result's metad
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -21,16 +22,21 @@ from .walk import WalkSettings
 
 if TYPE_CHECKING:
     from .domains.base import Domain
+    from .robot.distance import ExactDistance
     from .robot.model import Robot
     from .scene.scene import Scene
 
 __all__ = [
+    "ARM_DEFAULTS",
     "DISTANCES",
     "GOAL_MODELS",
+    "PAPER_DEFAULTS",
     "RobotProblem",
     "default_distance",
+    "default_settings",
     "make_domain",
     "plan_robot",
+    "robot_in_scene",
 ]
 
 #: C-space distance backends: name -> what it is.
@@ -41,6 +47,41 @@ DISTANCES: dict[str, str] = {
 }
 
 GOAL_MODELS = ("source", "ball")
+
+#: Defaults of ``wosmanip plan`` for a robot with two planning joints: the paper's RR validation
+#: (Table I of arXiv:2406.01713): gradient ascent on the point-source potential.
+PAPER_DEFAULTS: dict[str, Any] = {
+    "strategy": "ascent",
+    "goal_model": "source",
+    "n_walks": 100_000,
+    "eps": 0.02,
+    "screening": 0.0,
+    "goal_radius": 0.1,
+    "step_max": 0.1,
+    "step_fraction": 0.5,
+    "time_budget": float("inf"),
+}
+
+#: Defaults for arms with more joints (7-DoF): guided ascent on a certified ball-tree guide,
+#: with the settings ``wosmanip bench mbm`` was tuned with on the shared MotionBenchMaker
+#: problems, and a finite time budget (a MoveIt request's allowed_planning_time replaces it).
+ARM_DEFAULTS: dict[str, Any] = {
+    "strategy": "guided",
+    "goal_model": "ball",
+    "n_walks": 64,
+    "eps": 2e-3,
+    "screening": 10.0,
+    "goal_radius": 0.1,
+    "step_max": 0.5,
+    "step_fraction": 0.9,
+    "time_budget": 60.0,
+}
+
+
+def default_settings(robot: Robot) -> dict[str, Any]:
+    """The defaults that apply to ``robot``: ``PAPER_DEFAULTS`` for two planning joints (the
+    RR arm), ``ARM_DEFAULTS`` otherwise."""
+    return dict(PAPER_DEFAULTS if robot.dim == 2 else ARM_DEFAULTS)
 
 
 def default_distance(robot: Robot) -> str:
@@ -173,8 +214,8 @@ def plan_robot(
     Returns:
         The plan; its metadata holds the robot, the scene file and the distance backend.
     """
-    robot = problem.robot
-    check_free(problem)
+    robot = robot_in_scene(problem.robot, problem.scene)
+    exact = check_free(dataclasses.replace(problem, robot=robot))
     distance = default_distance(robot) if distance is None else distance
     if distance not in DISTANCES:
         raise InvalidInputError(
@@ -183,6 +224,14 @@ def plan_robot(
             value=distance,
         )
     domain = make_domain(robot, problem.scene, distance) if domain is None else domain
+    planner = PlannerSettings() if planner is None else planner
+    if planner.strategy == "guided" and goal_model != "ball":
+        raise InvalidInputError(
+            f"the guided strategy climbs goal balls; goal model {goal_model!r} needs the "
+            "ascent strategy",
+            name="goal_model",
+            value=goal_model,
+        )
     goal = _goal_model(problem.goals, goal_model, goal_radius)
     meta = {
         "robot": robot.name if robot.name in _registry_names() else str(robot.urdf_path),
@@ -191,8 +240,23 @@ def plan_robot(
         "scene": None if problem.scene_path is None else str(Path(problem.scene_path).resolve()),
         "distance": distance,
         "goal_model": goal_model,
+        "strategy": planner.strategy,
     }
     meta.update(metadata or {})
+    if planner.strategy == "guided":
+        from .planner.guided import plan_guided
+
+        return plan_guided(
+            domain,
+            problem.start,
+            goal,
+            box=robot.joint_box(),
+            walk=walk,
+            planner=planner,
+            exact=exact,
+            escape_guides=[g for g in (_retreat_guide(robot),) if g is not None],
+            metadata=meta,
+        )
     return plan(
         domain,
         problem.start,
@@ -204,24 +268,67 @@ def plan_robot(
     )
 
 
+def _retreat_guide(robot: Robot):
+    """q -> the joint direction that backs the end effector out along its approach axis (its
+    frame's -z, orientation kept), or None without an end-effector frame.
+
+    Grasps approach along the gripper's z axis, so backing out along it is how a hand leaves
+    a shelf; the escape chains follow it without closing any near pair.
+    """
+    if robot.ee_frame is None or not robot.model.existFrame(robot.ee_frame):
+        return None
+    import pinocchio as pin
+
+    fid = robot.frame_id(robot.ee_frame)
+    data = robot.model.createData()
+    twist = np.array([0.0, 0.0, -1.0, 0.0, 0.0, 0.0])
+
+    def retreat(q: np.ndarray) -> np.ndarray:
+        pin.computeJointJacobians(robot.model, data, robot.configuration(q))
+        pin.updateFramePlacements(robot.model, data)
+        jac = pin.getFrameJacobian(robot.model, data, fid, pin.LOCAL)[:, robot.v_index]
+        return np.linalg.lstsq(jac, twist, rcond=None)[0]
+
+    return retreat
+
+
 #: Task-space clearance below which a configuration counts as in collision, [m].
 COLLISION_TOLERANCE = 1e-6
 
 
-def check_free(problem: RobotProblem) -> None:
+def check_free(problem: RobotProblem) -> ExactDistance:
     """Reject a start or goal outside the joint limits or in collision, with the exact numbers.
+
+    Validity is decided by exact Coal on the robot's own geometry: a configuration is valid when
+    it lies in the closed joint box (a value on a limit is legal) and every obstacle and allowed
+    self pair is more than ``COLLISION_TOLERANCE`` apart. Near-contact configurations (a grasp a
+    few millimetres from the object) are valid; the planner reaches them through certified
+    chains of exact safe balls.
+
+    Returns:
+        The exact distance of the problem's robot and scene, for the planner to reuse.
 
     Raises:
         InvalidInputError: naming the configuration, the violated limits or the clearance [m] and
-            the closest (link geometry, obstacle) pair by the exact Coal distance.
+            the closest pair by the exact Coal distance.
     """
-    from .robot.distance import closest_pair
+    from .robot.distance import ExactDistance
 
     robot = problem.robot
+    exact = ExactDistance(robot, problem.scene)
     named = [("start", problem.start)] + [
         (f"goal[{k}]" if len(problem.goals) > 1 else "goal", g) for k, g in enumerate(problem.goals)
     ]
     for name, q in named:
+        nan = np.flatnonzero(~np.isfinite(q))
+        if nan.size:
+            j = int(nan[0])
+            raise InvalidInputError(
+                f"{name} joint {robot.planning_joints[j]!r} is {q[j]} (NaN or inf); joint values "
+                "must be finite numbers",
+                name=name,
+                value=q,
+            )
         bad = np.flatnonzero((q < robot.lower) | (q > robot.upper))
         if bad.size:
             j = int(bad[0])
@@ -231,14 +338,48 @@ def check_free(problem: RobotProblem) -> None:
                 name=name,
                 value=q,
             )
-        d, link, obstacle = closest_pair(robot, problem.scene, q)
-        if d <= COLLISION_TOLERANCE:
+        closest = exact.closest(q)
+        if closest.distance <= COLLISION_TOLERANCE:
+            what = "robot link" if closest.self_pair else "obstacle"
             raise InvalidInputError(
-                f"{name} {np.round(q, 4).tolist()} is in collision: clearance {d:.4g} m between "
-                f"{link!r} and obstacle {obstacle!r}",
+                f"{name} {np.round(q, 4).tolist()} is in collision: clearance "
+                f"{closest.distance:.4g} m between {closest.first!r} and {what} "
+                f"{closest.second!r}",
                 name=name,
                 value=q,
             )
+    return exact
+
+
+def robot_in_scene(robot: Robot, scene: Scene) -> Robot:
+    """The robot with the scene's allowed collisions applied (a MoveIt scene's ACM).
+
+    Pairs of two robot links leave the self-collision check, next to the SRDF's. A pair allowing
+    a robot link to touch an obstacle is refused: the distances never skip obstacles. Pairs
+    naming neither a link with geometry nor an obstacle are ignored, as MoveIt does.
+
+    Raises:
+        InvalidInputError: a link-obstacle pair, naming both.
+    """
+    if not scene.allowed_collisions:
+        return robot
+    links = set(robot.link_names())
+    objects = {o.name.split("/", 1)[0] for o in scene.obstacles}
+    mixed = sorted(
+        p
+        for p in scene.allowed_collisions
+        if (p[0] in links and p[1] in objects) or (p[1] in links and p[0] in objects)
+    )
+    if mixed:
+        raise InvalidInputError(
+            f"scene {scene.name!r}: the allowed collision matrix lets robot links touch "
+            f"obstacles {mixed}; only robot-robot pairs are supported (remove those obstacles "
+            "instead)",
+            name="allowed_collision_matrix",
+            value=mixed,
+        )
+    pairs = [p for p in scene.allowed_collisions if p[0] in links and p[1] in links]
+    return robot.allow_collisions(pairs) if pairs else robot
 
 
 def _registry_names() -> list[str]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import enum
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -12,32 +13,49 @@ from numpy.typing import NDArray
 
 from ..errors import InvalidInputError
 
-__all__ = ["PlanResult", "PlanStatus"]
+__all__ = ["PlanMethod", "PlanResult", "PlanStatus"]
 
 
-class PlanStatus:
-    """Values of ``PlanResult.status``."""
+class PlanStatus(str, enum.Enum):
+    """Values of ``PlanResult.status`` (strings: ``status == "reached"`` holds)."""
 
     REACHED = "reached"  #: the goal entered a safe ball; the path ends exactly at the goal
     STALLED = "stalled"  #: the distance to the goal stopped improving over the stall window
     NO_GRADIENT = "no_gradient"  #: the gradient estimate stayed zero or non-finite after redraws
-    MAX_STEPS = "max_steps"  #: the step budget ran out
+    MAX_STEPS = "max_steps"  #: the step (or tree node) budget ran out
     TIMEOUT = "timeout"  #: the time budget ran out
+    INTERRUPTED = "interrupted"  #: stopped by Ctrl-C (SIGINT)
 
-    ALL = (REACHED, STALLED, NO_GRADIENT, MAX_STEPS, TIMEOUT)
+    def __str__(self) -> str:
+        return self.value
+
+
+class PlanMethod(str, enum.Enum):
+    """How a path was found (``PlanResult.method``)."""
+
+    ASCENT = "ascent"  #: gradient ascent on the WoS potential of the goal
+    GUIDED_ASCENT = "guided_ascent"  #: WoS ascent through sub-goals on a certified guide
+    TREE = "tree"  #: the certified ball-tree guide, where an ascent failed (a fallback)
+    NONE = "none"  #: no path
+
+    def __str__(self) -> str:
+        return self.value
 
 
 #: Documentation of every JSON field, written into path.json under "fields".
 FIELD_DOCS: dict[str, str] = {
-    "status": "why planning ended: " + ", ".join(PlanStatus.ALL),
+    "status": "why planning ended: " + ", ".join(s.value for s in PlanStatus),
+    "method": "how the path was found: " + ", ".join(m.value for m in PlanMethod),
     "reason": "human-readable explanation of the status",
     "length": "path length in joint space, sum of segment lengths [rad]",
     "waypoints": "joint configurations q_0 = start, ..., q_K (= goal if reached), shape (K+1, n)",
     "safe_radii": "certified safe radius d(q_k) at each waypoint [rad], shape (K+1,)",
-    "gradients": "WoS estimate of grad u at each waypoint but the last, shape (K, n)",
+    "gradients": "WoS estimate of grad u at each waypoint but the last, shape (K, n) "
+    "(zeros for segments that are not gradient steps)",
     "gradient_se": "standard error of each gradient component, shape (K, n)",
     "direction_se": "angular standard error of each step direction [rad], shape (K,)",
-    "certified": "True when every segment q_k -> q_k+1 lies inside the safe ball of q_k",
+    "certified": "True when every segment q_k -> q_k+1 lies in the union of the safe balls of "
+    "its two ends (|q_k+1 - q_k| < d(q_k) + d(q_k+1)) and every waypoint in the joint box",
     "start": "start configuration, shape (n,)",
     "goal": "goal configuration(s), shape (k, n)",
     "goal_index": "index of the goal reached (-1 if none)",
@@ -68,6 +86,11 @@ class PlanResult:
     n_distance_queries: int
     settings: dict[str, Any]
     metadata: dict[str, Any] = field(default_factory=dict)
+    method: PlanMethod = PlanMethod.ASCENT
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "status", PlanStatus(self.status))
+        object.__setattr__(self, "method", PlanMethod(self.method))
 
     @property
     def success(self) -> bool:
@@ -89,13 +112,32 @@ class PlanResult:
 
     @property
     def certified(self) -> bool:
-        """Every segment lies strictly inside the safe ball of the waypoint it starts from."""
+        """Every segment lies in the union of the safe balls of its two ends, and every waypoint
+        lies in the joint box (when one was recorded).
+
+        Two balls B(a, r_a), B(b, r_b) with |b - a| < r_a + r_b cover the segment between their
+        centres; a step inside the ball it starts from is the special case |b - a| < r_a.
+        """
         seg = self.segment_lengths
-        return bool(np.all(seg < self.safe_radii[: seg.shape[0]]))
+        r = self.safe_radii
+        if len(r) != len(self.waypoints) or np.any(np.isnan(r)):
+            return False
+        # A radius <= 0 (an end on a limit face, for a radius that counts the faces) covers
+        # nothing: the other ball must then hold the whole segment.
+        r = np.maximum(r, 0.0)
+        if not np.all(seg < r[:-1] + r[1:]):
+            return False
+        box = self.settings.get("box") if isinstance(self.settings, dict) else None
+        if box:
+            lo, hi = np.asarray(box["lower"], float), np.asarray(box["upper"], float)
+            if not np.all((self.waypoints >= lo) & (self.waypoints <= hi)):
+                return False
+        return True
 
     def to_dict(self) -> dict[str, Any]:
         return {
-            "status": self.status,
+            "status": self.status.value,
+            "method": self.method.value,
             "reason": self.reason,
             "length": self.length,
             "certified": self.certified,
@@ -142,6 +184,7 @@ class PlanResult:
                 n_distance_queries=int(data["n_distance_queries"]),
                 settings=dict(data["settings"]),
                 metadata=dict(data.get("metadata", {})),
+                method=str(data.get("method", PlanMethod.ASCENT.value)),
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise InvalidInputError(

@@ -1,24 +1,35 @@
-"""Planner settings: step sizes, stopping rules and budgets."""
+"""Planner settings: the strategy, step sizes, stopping rules, the guide and budgets."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .._validate import positive, positive_int
 from ..errors import InvalidInputError
+from .ball_tree import TreeSettings
 
 __all__ = ["PlannerSettings"]
 
 
+#: Planning strategies (``PlannerSettings.strategy``).
+STRATEGIES = ("ascent", "guided")
+
+
 @dataclass(frozen=True, kw_only=True)
 class PlannerSettings:
-    """Settings of gradient-ascent planning on the WoS potential.
+    """Settings of planning on the WoS potential.
 
     The step is q_{k+1} = q_k + s·∇u/|∇u| with s = min(step_max, step_fraction·d(q_k)), where d is
     the safe radius at q_k (obstacles and every joint-limit face). step_fraction < 1 keeps every
     segment strictly inside the safe ball it starts from.
 
+    ``strategy`` "ascent" climbs the potential of the goal itself (``wosmanip.planner.plan``, the
+    paper's planner); "guided" climbs it through sub-goals on a certified ball-tree guide, for
+    goals hidden behind obstacles (``wosmanip.planner.guided``). The guided strategy keeps the
+    joint limits by clipping the steps, so there d is the obstacle clearance alone.
+
     Attributes:
+        strategy: "ascent" or "guided".
         step_max: nominal step s_ub, [rad] (or the configuration unit).
         step_fraction: fraction of the safe radius a step may take, in (0, 1).
         max_steps: gradient steps before giving up with status "max_steps".
@@ -32,8 +43,32 @@ class PlannerSettings:
             the budget is spent. None means no adaptation.
         target_direction_se: angular standard error a direction must reach, [rad].
         progress: show a progress bar (steps done, distance to the goal) on stderr.
+        tree: settings of the certified ball-tree guide ("guided").
+        open_radius: a start or goal whose safe radius is below this gets escape chains, which
+            stop once a node reaches it, [rad] ("guided").
+        escape_steps: most steps of one escape chain ("guided").
+        exact_below: compiled radius under which the exact distance is asked in certified
+            chains and shortcuts, [rad] ("guided").
+        max_exact: exact queries allowed to chains and shortcuts ("guided").
+        wos_min_radius: the ascent runs where the guide's safe radius is at least this; closer
+            to contact the path follows the guide's balls, [rad] ("guided").
+        lookahead: a sub-goal lies at most this far ahead along the guide, [rad] ("guided").
+        lookahead_radii: ... and at most this many safe radii of the guide node the ascent
+            leaves from: walks that must cross many balls take many steps ("guided").
+        step_radii: a guided-ascent step is this many safe radii long, certified by a chain of
+            balls (else ``step_fraction`` of one radius) ("guided").
+        subgoal_fraction: radius of a sub-goal ball over its guide node's safe radius, in
+            (0, 1] ("guided").
+        ascent_steps: gradient steps toward one sub-goal before the fallback ("guided").
+        wos_share: a guided path counts as found by the ascent (``PlanMethod.GUIDED_ASCENT``)
+            when gradient steps make at least this share of its length outside near contact;
+            else by the tree (``PlanMethod.TREE``), the fallback ("guided").
+        simplify: certified shortcutting of the guide and of the path ("guided").
+        simplify_attempts: shortcut tries per pass.
+        simplify_time: wall-clock budget of one shortcut pass, [s].
     """
 
+    strategy: str = "ascent"
     step_max: float = 0.1
     step_fraction: float = 0.5
     max_steps: int = 2_000
@@ -44,8 +79,54 @@ class PlannerSettings:
     max_walks: int | None = None
     target_direction_se: float = 0.35
     progress: bool = False
+    tree: TreeSettings = field(default_factory=TreeSettings)
+    open_radius: float = 0.02
+    escape_steps: int = 150
+    exact_below: float = 5e-3
+    max_exact: int = 2_000
+    wos_min_radius: float = 6e-3
+    lookahead: float = 0.5
+    lookahead_radii: float = 4.0
+    step_radii: float = 2.0
+    subgoal_fraction: float = 0.9
+    ascent_steps: int = 40
+    wos_share: float = 0.9
+    simplify: bool = True
+    simplify_attempts: int = 150
+    simplify_time: float = 1.0
 
     def __post_init__(self) -> None:
+        if self.strategy not in STRATEGIES:
+            raise InvalidInputError(
+                f"strategy must be one of {list(STRATEGIES)}, got {self.strategy!r}",
+                name="strategy",
+                value=self.strategy,
+            )
+        if not isinstance(self.tree, TreeSettings):
+            raise InvalidInputError(
+                f"tree must be a TreeSettings, got {type(self.tree).__name__}",
+                name="tree",
+                value=self.tree,
+            )
+        for name in ("open_radius", "exact_below", "wos_min_radius", "lookahead",
+                     "lookahead_radii", "step_radii", "simplify_time"):  # fmt: skip
+            positive(getattr(self, name), name, allow_zero=name == "exact_below")
+        positive_int(self.escape_steps, "escape_steps", minimum=0)
+        positive_int(self.max_exact, "max_exact", minimum=0)
+        positive_int(self.ascent_steps, "ascent_steps")
+        positive_int(self.simplify_attempts, "simplify_attempts", minimum=0)
+        if not 0.0 <= self.wos_share <= 1.0:
+            raise InvalidInputError(
+                f"wos_share must lie in [0, 1], got {self.wos_share!r}",
+                name="wos_share",
+                value=self.wos_share,
+            )
+        if not 0.0 < self.subgoal_fraction <= 1.0:
+            raise InvalidInputError(
+                f"subgoal_fraction must lie in (0, 1], got {self.subgoal_fraction!r}",
+                name="subgoal_fraction",
+                value=self.subgoal_fraction,
+            )
         positive(self.step_max, "step_max")
         if not 0.0 < self.step_fraction < 1.0:
             raise InvalidInputError(

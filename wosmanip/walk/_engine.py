@@ -31,6 +31,7 @@ import numba
 import numpy as np
 
 from ..domains.base import DISTANCE_SIGNATURE
+from ._random import next_uniform, stream_seed, uniform_direction
 from ._tables import log_mass, log_psi
 
 # Walk outcomes (codes shared with wosmanip.walk.stats.WalkOutcome).
@@ -53,86 +54,6 @@ N_IP = 4
 # Rejection tries of the screened importance sampler before the exact fallback correction.
 _IS_TRIES = 64
 _LOG_UNDERFLOW = -700.0
-
-
-_U64_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
-_U64_M1 = np.uint64(0xBF58476D1CE4E5B9)
-_U64_M2 = np.uint64(0x94D049BB133111EB)
-_S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
-_INV_2_53 = 1.0 / 9007199254740992.0
-
-
-# --------------------------------------------------------------------------- random streams
-@numba.njit(cache=True, inline="always")
-def _mix(z):
-    z = (z ^ (z >> _S30)) * _U64_M1
-    z = (z ^ (z >> _S27)) * _U64_M2
-    return z ^ (z >> _S31)
-
-
-@numba.njit(cache=True)
-def stream_seed(seed, walk_index):
-    """Initial state of walk ``walk_index``'s random stream: independent of threads and batches."""
-    return _mix(_mix(np.uint64(seed) + _U64_GOLDEN) + np.uint64(walk_index) * _U64_GOLDEN)
-
-
-@numba.njit(cache=True, inline="always")
-def _uniform(state):
-    state = state + _U64_GOLDEN
-    return state, np.float64(_mix(state) >> _S11) * _INV_2_53
-
-
-@numba.njit(cache=True, inline="always")
-def _polar_pair(state):
-    """A point uniform in the unit disk by rejection from the square (π/4 acceptance), no trig.
-
-    Returns (state, x, y, r²). After 64 rejections (probability 1e-43) it falls back to (1, 0).
-    """
-    for _ in range(64):
-        state, u1 = _uniform(state)
-        state, u2 = _uniform(state)
-        a = 2.0 * u1 - 1.0
-        b = 2.0 * u2 - 1.0
-        r2 = a * a + b * b
-        if 0.0 < r2 <= 1.0:
-            return state, a, b, r2
-    return state, 1.0, 0.0, 1.0
-
-
-@numba.njit(cache=True, inline="always")
-def _uniform_direction(state, out):
-    """Fill ``out`` (shape (n,)) with a uniform unit vector; returns the new stream state."""
-    n = out.shape[0]
-    if n == 2:
-        state, a, b, r2 = _polar_pair(state)
-        inv = 1.0 / np.sqrt(r2)
-        out[0] = a * inv
-        out[1] = b * inv
-        return state
-    if n == 3:
-        # Marsaglia (1972): (2a√(1-r²), 2b√(1-r²), 1-2r²) is uniform on the sphere.
-        state, a, b, r2 = _polar_pair(state)
-        f = 2.0 * np.sqrt(1.0 - r2)
-        out[0] = a * f
-        out[1] = b * f
-        out[2] = 1.0 - 2.0 * r2
-        return state
-    # Normal pairs by Marsaglia's polar method, then normalise.
-    norm2 = 0.0
-    k = 0
-    while k < n:
-        state, a, b, r2 = _polar_pair(state)
-        f = np.sqrt(-2.0 * np.log(r2) / r2)
-        out[k] = a * f
-        norm2 += out[k] * out[k]
-        if k + 1 < n:
-            out[k + 1] = b * f
-            norm2 += out[k + 1] * out[k + 1]
-        k += 2
-    inv = 1.0 / np.sqrt(norm2)
-    for k in range(n):
-        out[k] *= inv
-    return state
 
 
 # --------------------------------------------------------------------------- kernels (scalar)
@@ -249,7 +170,7 @@ def _sample_toward(state, x, zc, radius, n, out, udir):
         d2 += diff * diff
     dist = np.sqrt(d2)
     a = radius / dist
-    state = _uniform_direction(state, udir)
+    state = uniform_direction(state, udir)
     sig = 0.0
     for k in range(n):
         sig += udir[k] * (zc[k] - x[k]) / dist
@@ -257,7 +178,7 @@ def _sample_toward(state, x, zc, radius, n, out, udir):
     perp = np.sqrt(max(0.0, 1.0 - sig * sig))
     m = abs(sig)
     q = np.sqrt(1.0 - a * a * (1.0 - m * m))
-    state, u = _uniform(state)
+    state, u = next_uniform(state)
     sgn = 1.0 if u < 0.5 * (1.0 + a * m / q) else -1.0
     s_sig = sgn * m
     tau = 1.0 - m * m
@@ -377,7 +298,7 @@ def _advance(
         k_goals = goals.shape[0]
         j = 0
         if k_goals > 1:
-            state, u = _uniform(rng[i])
+            state, u = next_uniform(rng[i])
             rng[i] = state
             target = u
             cum = 0.0
@@ -411,7 +332,7 @@ def _advance(
                     diff = ybuf[a] - zc[a]
                     d2 += diff * diff
                 rho = np.exp(log_psi(tab_psi, mu * np.sqrt(d2)) - psi_max)
-                state, u = _uniform(rng[i])
+                state, u = next_uniform(rng[i])
                 rng[i] = state
                 if u < rho:
                     accepted = True
@@ -426,7 +347,7 @@ def _advance(
         log_hy = _log_h(ybuf, goals, mu, nu, tab_psi)
         lw[i] += hx[i] - log_hy + correction
     else:
-        rng[i] = _uniform_direction(rng[i], udir)
+        rng[i] = uniform_direction(rng[i], udir)
         for a in range(n):
             ybuf[a] = x[a] + full * udir[a]
         if mu > 0.0:

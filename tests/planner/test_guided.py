@@ -1,0 +1,203 @@
+"""The guided planner and its parts: certified ball trees, certified chains and shortcuts, and
+guided ascent, each checked against the exact distance of an analytic domain."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wosmanip.domains import Box, PlanarEnvironment, batched, distance_function
+from wosmanip.domains.base import CompiledDistance
+from wosmanip.errors import InvalidInputError
+from wosmanip.pde import GoalBall
+from wosmanip.planner import PlanMethod, PlannerSettings, PlanStatus, TreeSettings, grow_trees
+from wosmanip.planner.certify import RadiusFunction, certified_chain, shortcut
+from wosmanip.planner.guided import plan_guided
+from wosmanip.walk import WalkSettings
+
+ENV = PlanarEnvironment(k_r=0.3, dim=3)  # obstacles touch at the origin: the x axis is blocked
+BOX = Box([-10.0, -10.0, -1.0], [10.0, 10.0, 1.0])
+START, GOAL = np.array([-8.0, 0.0, 0.0]), np.array([8.0, 0.0, 0.0])
+
+
+@distance_function
+def _under_read(x, data):
+    """The planar distance minus data[3]: a lower bound that reads <= 0 near contact."""
+    x0, x1 = x[0], x[1]
+    outer = data[0] - np.sqrt(x0 * x0 + x1 * x1)
+    du = x1 - data[1]
+    dl = x1 + data[2]
+    upper = np.sqrt(x0 * x0 + du * du) - data[1]
+    lower = np.sqrt(x0 * x0 + dl * dl) - data[2]
+    return min(outer, upper, lower) - data[3]
+
+
+class _UnderReading:
+    """A compiled distance that under-reads by ``slack`` and an exact one (the true distance)."""
+
+    def __init__(self, slack: float) -> None:
+        self.compiled = CompiledDistance(_under_read, np.append(ENV.params, slack))
+        self.dim = 3
+        self.n_exact = 0
+
+    def clearance(self, points):
+        return batched(self.compiled)(np.atleast_2d(points))
+
+    def exact(self, q) -> float:
+        self.n_exact += 1
+        return float(ENV.clearance(np.asarray(q)[None])[0])
+
+
+def _assert_certified_free(path, radii, *, dense: int = 50):
+    """Every segment is covered by its end balls, every radius is a true lower bound, and a
+    dense sampling of the path is free by the analytic distance."""
+    true = ENV.clearance(path)
+    assert np.all(radii <= true + 1e-12), "a radius exceeds the true distance"
+    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    assert np.all(seg < radii[:-1] + radii[1:]), "a segment is not covered by its two balls"
+    t = np.linspace(0, 1, dense)[:, None]
+    for a, b in zip(path[:-1], path[1:], strict=True):
+        assert np.all(ENV.clearance(a + t * (b - a)) > 0)
+    assert np.all(BOX.contains(path))
+
+
+def test_ball_trees_connect_around_the_obstacle_with_certified_balls():
+    """The straight line is blocked; the trees' path goes around it, every edge in safe balls."""
+    r0, r1 = (float(ENV.clearance(q[None])[0]) for q in (START, GOAL))
+    res = grow_trees(ENV.compiled, START, GOAL, BOX.lower, BOX.upper, start_radius=r0,
+                     goal_radius=r1, time_budget=20.0, seed=0)  # fmt: skip
+    assert res.status == "reached", res
+    np.testing.assert_array_equal(res.path[0], START)
+    np.testing.assert_array_equal(res.path[-1], GOAL)
+    _assert_certified_free(res.path, res.radii)
+    assert np.min(ENV.clearance(np.linspace(START, GOAL, 101))) <= 0  # the direct line collides
+
+
+def test_ball_trees_are_reproducible_for_a_seed():
+    """The same seed gives the same path; another seed explores differently."""
+    r0, r1 = (float(ENV.clearance(q[None])[0]) for q in (START, GOAL))
+
+    def run(seed):
+        return grow_trees(ENV.compiled, START, GOAL, BOX.lower, BOX.upper, start_radius=r0,
+                          goal_radius=r1, time_budget=20.0, seed=seed)  # fmt: skip
+
+    a, b, c = run(3), run(3), run(4)
+    np.testing.assert_array_equal(a.path, b.path)
+    assert a.nodes == b.nodes and (len(a.path) != len(c.path) or not np.array_equal(a.path, c.path))
+
+
+def test_near_contact_goal_needs_the_exact_oracle():
+    """A goal 0.03 from an obstacle, where the compiled distance under-reads by 0.2: no node
+    within the goal's ball reads positive, so the goal tree cannot grow without exact radii,
+    and connects with them."""
+    goal = np.array([0.0, 6.03, 0.0])
+    dom = _UnderReading(0.2)
+    assert dom.clearance(goal[None])[0] < 0 < dom.exact(goal)
+    r0 = float(dom.clearance(START[None])[0])
+    settings = TreeSettings(exact_below=0.2, exact_near=2.0, max_nodes=5_000, min_radius=1e-3)
+    blind = grow_trees(dom.compiled, START, goal, BOX.lower, BOX.upper, start_radius=r0,
+                       goal_radius=dom.exact(goal), settings=settings, time_budget=3.0)  # fmt: skip
+    assert blind.status != "reached" and blind.nodes[1] == 1  # no goal-tree node was added
+    seeing = grow_trees(dom.compiled, START, goal, BOX.lower, BOX.upper, start_radius=r0,
+                        goal_radius=dom.exact(goal), settings=settings, exact=dom.exact,
+                        time_budget=20.0)  # fmt: skip
+    assert seeing.status == "reached" and seeing.exact_queries > 0
+    _assert_certified_free(seeing.path, seeing.radii)
+
+
+def test_ball_tree_budget_ends_an_impossible_search():
+    """A goal enclosed by obstacles ends by the time budget, not a hang, with the status."""
+    walled = np.array([0.0, 3.0, 0.0])  # the centre of the upper obstacle: inside it
+    with pytest.raises(InvalidInputError, match="goal_radius"):
+        grow_trees(ENV.compiled, START, walled, BOX.lower, BOX.upper, start_radius=1.0,
+                   goal_radius=float(ENV.clearance(walled[None])[0]))  # fmt: skip
+    # A free goal in a pocket too narrow for min_radius: unreachable for the tree.
+    pocket = np.array([0.3, 0.0, 0.0])  # in the cusp where the disks touch: clearance 0.015
+    assert 0 < ENV.clearance(pocket[None])[0] < 0.02
+    res = grow_trees(ENV.compiled, START, pocket, BOX.lower, BOX.upper, start_radius=1.0,
+                     goal_radius=float(ENV.clearance(pocket[None])[0]),
+                     settings=TreeSettings(min_radius=0.05), time_budget=1.0)  # fmt: skip
+    assert res.status == "timeout" and res.seconds < 5.0 and len(res.path) == 0
+
+
+def test_a_chain_that_leaves_its_ball_is_refused():
+    """A seeded branch must step inside the safe ball of each node: a proof, not a hint."""
+    r0 = float(ENV.clearance(START[None])[0])
+    bad = (np.array([START, START + [3.0, 0, 0]]), np.array([r0, 0.1]))
+    with pytest.raises(InvalidInputError, match="inside the safe ball"):
+        grow_trees(ENV.compiled, START, GOAL, BOX.lower, BOX.upper, start_radius=r0,
+                   goal_radius=1.0, start_chains=[bad])  # fmt: skip
+
+
+def test_certified_chain_covers_free_segments_and_refuses_blocked_ones():
+    radius = RadiusFunction(ENV.clearance)
+    a, b = np.array([-8.0, 2.0, 0.0]), np.array([-2.0, 7.0, 0.0])
+    chain = certified_chain(radius, a, b)
+    assert chain is not None
+    _assert_certified_free(*chain)
+    assert certified_chain(radius, START, GOAL) is None  # through the touching point
+
+
+def test_shortcut_keeps_the_certificate_ends_and_clearance():
+    """Shortcutting shortens, keeps both ends, stays certified and never comes closer to the
+    obstacles than the piece it replaced."""
+    r0, r1 = (float(ENV.clearance(q[None])[0]) for q in (START, GOAL))
+    res = grow_trees(ENV.compiled, START, GOAL, BOX.lower, BOX.upper, start_radius=r0,
+                     goal_radius=r1, time_budget=20.0, seed=1)  # fmt: skip
+    radius = RadiusFunction(ENV.clearance)
+    w, r = shortcut(radius, res.path, res.radii, attempts=300, time_budget=10.0)
+    length = lambda p: float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())  # noqa: E731
+    assert length(w) < length(res.path)
+    np.testing.assert_array_equal(w[[0, -1]], res.path[[0, -1]])
+    _assert_certified_free(w, r)
+    assert np.min(r) >= np.min(res.radii) - 1e-12
+
+
+def test_guided_ascent_reaches_a_hidden_goal_with_a_certified_path():
+    """The potential of the goal is blind behind the touching disks; guided ascent reaches it,
+    most of the way by WoS gradient steps, and the path is certified and free."""
+    walk = WalkSettings(n_walks=256, eps=1e-2, screening=1.0, importance=True, seed=0)
+    planner = PlannerSettings(strategy="guided", time_budget=60.0, step_max=1.0,
+                              step_fraction=0.9, lookahead=3.0)  # fmt: skip
+    res = plan_guided(ENV, START, GoalBall(GOAL, 0.5), box=BOX, walk=walk, planner=planner)
+    assert res.status == PlanStatus.REACHED, res.reason
+    assert res.method in (PlanMethod.GUIDED_ASCENT, PlanMethod.ASCENT, PlanMethod.TREE)
+    assert res.certified
+    np.testing.assert_array_equal(res.waypoints[-1], GOAL)
+    _assert_certified_free(res.waypoints, res.safe_radii)
+    stats = res.metadata["stats"]
+    assert stats["wos_fraction"] > 0.5 and res.n_walks > 0
+    assert stats["raw_length"] >= res.length - 1e-9
+
+
+def test_guided_ascent_to_a_near_contact_goal_follows_exact_balls():
+    """A goal closer to the obstacle than the compiled distance can see is reached through
+    exact radii (escape chains and tree requests), and the path is still certified."""
+    goal = np.array([0.0, 6.03, 0.0])
+    dom = _UnderReading(0.2)
+
+    class Exact:  # the ExactDistance interface the planner uses, without witnesses
+        def clearance(self, q):
+            return dom.exact(q)
+
+    walk = WalkSettings(n_walks=128, eps=1e-2, screening=1.0, importance=True, seed=0)
+    planner = PlannerSettings(strategy="guided", time_budget=60.0, step_max=1.0,
+                              tree=TreeSettings(exact_below=0.2, exact_near=2.0),
+                              escape_steps=0)  # fmt: skip
+    res = plan_guided(dom, START, GoalBall(goal, 0.01), box=BOX, walk=walk, planner=planner,
+                      exact=Exact())  # fmt: skip
+    assert res.status == PlanStatus.REACHED, res.reason
+    np.testing.assert_array_equal(res.waypoints[-1], goal)
+    _assert_certified_free(res.waypoints, res.safe_radii)
+    assert res.metadata["exact_queries"] > 0
+
+
+def test_guided_planner_refuses_a_goal_set_and_an_unbounded_box():
+    walk = WalkSettings(n_walks=64, importance=True)
+    planner = PlannerSettings(strategy="guided")
+    with pytest.raises(InvalidInputError, match="one goal configuration"):
+        plan_guided(ENV, START, GoalBall([GOAL, -GOAL], 0.5), box=BOX, walk=walk,
+                    planner=planner)  # fmt: skip
+    with pytest.raises(InvalidInputError, match="finite joint limits"):
+        plan_guided(ENV, START, GoalBall(GOAL, 0.5), box=Box([-10, -10, -np.inf],
+                    [10, 10, np.inf]), walk=walk, planner=planner)  # fmt: skip

@@ -1,0 +1,112 @@
+"""Real pick-and-place problems (MotionBenchMaker, the shipped development subset): validity is
+decided by exact Coal, near-contact and on-limit configurations are accepted, and the default
+7-DoF planner returns paths that the independent verifier passes."""
+
+from __future__ import annotations
+
+import coal
+import numpy as np
+import pytest
+
+from wosmanip.domains.spheres import SphereCoverDomain
+from wosmanip.errors import InvalidInputError
+from wosmanip.planner import PlannerSettings, PlanStatus
+from wosmanip.planning import (
+    COLLISION_TOLERANCE,
+    RobotProblem,
+    check_free,
+    default_settings,
+    plan_robot,
+    robot_in_scene,
+)
+from wosmanip.robot import ROBOTS_DIR, load_robot
+from wosmanip.scene import load_motion_request, load_scene
+from wosmanip.verify import verify_path
+from wosmanip.walk import WalkSettings
+
+MBM = ROBOTS_DIR / "mbm" / "panda"
+
+
+def _problem(panda, scene_file):
+    scene = load_scene(scene_file)
+    request = load_motion_request(scene_file.with_name(scene_file.name.replace("scene", "request")))
+    start, goals = request.to_vectors(panda.planning_joints, ignore=panda.locked)
+    robot = robot_in_scene(panda, scene)
+    return RobotProblem(robot=robot, scene=scene, scene_path=scene_file, start=start, goals=goals)
+
+
+def _brute_force_distance(robot, scene, q) -> float:
+    """Every robot-obstacle pair and every allowed self pair, with plain Coal calls."""
+    gdata = robot.geometry_data(q)
+    objs = robot.collision_model.geometryObjects
+    req = coal.DistanceRequest()
+    req.enable_signed_distance = True
+    res = coal.DistanceResult()
+
+    def tf(i):
+        return coal.Transform3s(gdata.oMg[i].rotation, gdata.oMg[i].translation)
+
+    best = np.inf
+    for i, g in enumerate(objs):
+        for obs, obs_tf in scene.geometries():
+            res.clear()
+            best = min(best, coal.distance(g.geometry, tf(i), obs, obs_tf, req, res))
+    for p in robot.collision_model.collisionPairs:
+        a, b = int(p.first), int(p.second)
+        res.clear()
+        best = min(best, coal.distance(objs[a].geometry, tf(a), objs[b].geometry, tf(b), req, res))
+    return best
+
+
+@pytest.mark.slow
+def test_validity_is_exact_coal_in_the_closed_limits_for_every_shared_problem():
+    """A problem is refused iff brute-force Coal finds contact or a value lies outside the closed
+    limits; near-contact goals (the compiled cover reads <= 0) and values on a limit are valid."""
+    panda = load_robot("panda")
+    covers = None
+    n_valid = near_contact = on_limit = 0
+    for scene_file in sorted(MBM.glob("*/scene*.yaml")):
+        problem = _problem(panda, scene_file)
+        robot = problem.robot
+        qs = [problem.start, problem.goals[0]]
+        expected = all(
+            robot.within_limits(q)
+            and _brute_force_distance(robot, problem.scene, q) > COLLISION_TOLERANCE
+            for q in qs
+        )
+        try:
+            check_free(problem)
+            accepted = True
+        except InvalidInputError:
+            accepted = False
+        assert accepted == expected, scene_file
+        if accepted:
+            n_valid += 1
+            dom = SphereCoverDomain(robot, problem.scene, covers=covers)
+            covers = dom.covers
+            near_contact += int(dom.clearance(problem.goals)[0] <= 1e-3)
+            on_limit += int(
+                np.any(np.isclose(qs, robot.lower, atol=1e-4) | np.isclose(qs, robot.upper, atol=1e-4))
+            )
+    assert n_valid > 0 and near_contact > 0 and on_limit > 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["bookshelf_small/scene0009", "table_under_pick/scene0008"])
+def test_default_7dof_planner_solves_shared_problems_and_verify_passes(name):
+    """With the robot's defaults (no tuning flag) a shelf grasp whose goal the cover reads in
+    collision, and a start under a table on a joint limit, are planned; the independent
+    verifier passes (limits, dense exact check, certificate, goal)."""
+    panda = load_robot("panda")
+    problem = _problem(panda, MBM / f"{name}.yaml")
+    d = default_settings(panda)
+    walk = WalkSettings(n_walks=d["n_walks"], eps=d["eps"], screening=d["screening"],
+                        importance=True, seed=0)  # fmt: skip
+    planner = PlannerSettings(strategy=d["strategy"], step_max=d["step_max"],
+                              step_fraction=d["step_fraction"], time_budget=d["time_budget"])  # fmt: skip
+    result = plan_robot(problem, goal_model="ball", walk=walk, planner=planner)
+    assert result.status == PlanStatus.REACHED, result.reason
+    assert result.certified
+    report = verify_path(result, resolution=0.01)
+    assert report.ok, report.problems
+    assert report.min_clearance > 0

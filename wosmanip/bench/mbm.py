@@ -1,0 +1,430 @@
+"""``wosmanip bench mbm``: WoS and RRT-Connect on MotionBenchMaker problems, every path verified.
+
+Each problem is a MoveIt planning scene (``sceneNNNN.yaml``) and motion-plan request
+(``requestNNNN.yaml``) in a scene folder (default: the shared development subset shipped under
+``robots/mbm/panda``). For each problem, in this order:
+
+1. **Validity**, decided by exact Coal on the robot's own meshes with the scene's allowed
+   collisions (``wosmanip.planning.check_free``): start and goal in the closed joint limits and
+   clear of every obstacle and allowed self pair. Invalid problems are listed with the reason and
+   not counted.
+2. **WoS** with the defaults of ``wosmanip plan`` for the robot (``default_settings``), no
+   tuning flag, and the time budget of the benchmark.
+3. **RRT-Connect** (OMPL) with the same collision model (the same ``ExactDistance``, the same
+   allowed pairs and tolerance), the same time budget, discrete edge checks at
+   ``edge_resolution`` and OMPL's simplifier.
+4. **Verification** of every returned path by ``wosmanip.verify`` (limits, dense exact check
+   certified between samples). A WoS success counts only when it also passes; RRT-Connect does
+   not certify its edges, so its paths count when the verification passes.
+
+Per scene and overall the report gives valid problems, solved, verified, median and p95 time,
+raw and simplified length, minimum clearance, how each WoS path was found, and the failure
+statuses. ``--workers N`` spreads problems over processes; ``--cluster ADDRESS`` over a Dask
+cluster (the ``cluster`` extra). Rows are the same however they are run: each problem's seeds
+depend on the problem only.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import InvalidInputError, WosmanipWarning
+from ..robot.model import ROBOTS_DIR
+
+__all__ = [
+    "MbmConfig",
+    "discover",
+    "format_report",
+    "run_mbm_benchmark",
+    "run_problem",
+    "summarize",
+]
+
+#: The shipped development subset (problems 1-10 of each scene).
+DEFAULT_FOLDER = ROBOTS_DIR / "mbm" / "panda"
+
+
+@dataclass(frozen=True, kw_only=True)
+class MbmConfig:
+    """What to run.
+
+    Attributes:
+        folder: a folder of scene folders (or one scene folder) holding sceneNNNN.yaml and
+            requestNNNN.yaml pairs.
+        robot: robot name.
+        planners: "wos" and/or "rrt_connect".
+        time_budget: per plan and planner [s]; None takes each request's allowed_planning_time.
+        edge_resolution: RRT-Connect's discrete edge-check spacing [rad].
+        verify_resolution: spacing of the dense re-check of every path [rad].
+        seed: base seed; problem k of a scene plans with seed + k.
+        scenes: only these scene folders (None: all).
+        limit: only the first ``limit`` problems of each scene (None: all).
+        workers: processes (1: in this process).
+    """
+
+    folder: Path = DEFAULT_FOLDER
+    robot: str = "panda"
+    planners: tuple[str, ...] = ("wos", "rrt_connect")
+    time_budget: float | None = 30.0
+    edge_resolution: float = 0.05
+    verify_resolution: float = 0.01
+    seed: int = 0
+    scenes: tuple[str, ...] | None = None
+    limit: int | None = None
+    workers: int = 1
+
+    def __post_init__(self) -> None:
+        bad = [p for p in self.planners if p not in ("wos", "rrt_connect")]
+        if bad or not self.planners:
+            raise InvalidInputError(
+                f"planners must be 'wos' and/or 'rrt_connect', got {list(self.planners)}",
+                name="planners",
+                value=self.planners,
+            )
+        if self.workers < 1:
+            raise InvalidInputError(
+                f"workers must be >= 1, got {self.workers}", name="workers", value=self.workers
+            )
+
+
+@dataclass(frozen=True)
+class ProblemSpec:
+    """One problem: its scene folder name, index and files."""
+
+    scene_name: str
+    index: int
+    scene: Path
+    request: Path
+
+
+def discover(config: MbmConfig) -> list[ProblemSpec]:
+    """Every scene/request pair under ``config.folder``, sorted by scene and number.
+
+    Raises:
+        InvalidInputError: a missing folder, a scene without its request, or no problem at all.
+    """
+    root = Path(config.folder)
+    if not root.is_dir():
+        raise InvalidInputError(
+            f"benchmark folder {str(root)!r} does not exist", name="folder", value=str(root)
+        )
+    scene_files = sorted(root.glob("*/scene*.yaml")) or sorted(root.glob("scene*.yaml"))
+    specs = []
+    for path in scene_files:
+        name = path.parent.name
+        if config.scenes is not None and name not in config.scenes:
+            continue
+        request = path.with_name(path.name.replace("scene", "request", 1))
+        if not request.is_file():
+            raise InvalidInputError(
+                f"{path} has no request file {request.name} beside it",
+                name="folder",
+                value=str(path),
+            )
+        digits = "".join(c for c in path.stem if c.isdigit())
+        specs.append(ProblemSpec(name, int(digits) if digits else 0, path, request))
+    if config.limit is not None:
+        counts: dict[str, int] = {}
+        kept = []
+        for spec in specs:
+            counts[spec.scene_name] = counts.get(spec.scene_name, 0) + 1
+            if counts[spec.scene_name] <= config.limit:
+                kept.append(spec)
+        specs = kept
+    if not specs:
+        raise InvalidInputError(
+            f"no sceneNNNN.yaml/requestNNNN.yaml pairs under {str(root)!r}"
+            + (f" for scenes {list(config.scenes)}" if config.scenes else ""),
+            name="folder",
+            value=str(root),
+        )
+    return specs
+
+
+# ------------------------------------------------------------------------------ one problem
+def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
+    """Validity, then each planner and the verification of its path; one row per planner."""
+    from ..planning import COLLISION_TOLERANCE, RobotProblem, check_free, robot_in_scene
+    from ..robot import load_robot
+    from ..scene import load_motion_request, load_scene
+
+    base = {"scene": spec.scene_name, "problem": spec.index, "file": str(spec.scene)}
+    robot = load_robot(config.robot)
+    scene = load_scene(spec.scene)
+    request = load_motion_request(spec.request)
+    start, goals = request.to_vectors(robot.planning_joints, ignore=robot.locked)
+    robot = robot_in_scene(robot, scene)
+    problem = RobotProblem(
+        robot=robot, scene=scene, scene_path=spec.scene, start=start, goals=goals
+    )
+    try:
+        exact = check_free(problem)
+    except InvalidInputError as exc:
+        return {**base, "valid": False, "invalid_reason": str(exc), "rows": []}
+    budget = config.time_budget or request.allowed_planning_time or 60.0
+    seed = config.seed + spec.index
+    rows = []
+    for planner in config.planners:
+        if planner == "wos":
+            row = _run_wos(problem, budget, seed)
+        else:
+
+            def is_valid(q, exact=exact):
+                return exact.task_distance(q) > COLLISION_TOLERANCE
+
+            row = _run_rrt(problem, is_valid, budget, seed, config.edge_resolution)
+        waypoints = row.pop("waypoints")
+        row.update(_verify(robot, scene, waypoints, row, config.verify_resolution))
+        rows.append({"planner": planner, **row})
+    return {**base, "valid": True, "invalid_reason": None, "time_budget": budget, "rows": rows}
+
+
+def _run_wos(problem, budget: float, seed: int) -> dict[str, Any]:
+    from ..planner import PlannerSettings
+    from ..planning import default_settings, plan_robot
+    from ..walk import WalkSettings
+
+    d = default_settings(problem.robot)
+    walk = WalkSettings(n_walks=d["n_walks"], eps=d["eps"], screening=d["screening"], seed=seed,
+                        importance=d["goal_model"] == "ball")  # fmt: skip
+    planner = PlannerSettings(strategy=d["strategy"], step_max=d["step_max"],
+                              step_fraction=d["step_fraction"], time_budget=budget)  # fmt: skip
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", WosmanipWarning)
+        result = plan_robot(problem, goal_model=d["goal_model"], goal_radius=d["goal_radius"],
+                            walk=walk, planner=planner)  # fmt: skip
+    seconds = time.perf_counter() - t0
+    stats = result.metadata.get("stats", {})
+    return {
+        "status": str(result.status),
+        "reason": result.reason,
+        "method": str(result.method),
+        "seconds": seconds,
+        "length": result.length if result.success else None,
+        "raw_length": stats.get("raw_length") if result.success else None,
+        "wos_fraction": stats.get("wos_fraction"),
+        "wos_fraction_open": stats.get("wos_fraction_open"),
+        "ascent_fallbacks": stats.get("ascent_fallbacks"),
+        "certified": bool(result.certified) if result.success else False,
+        "distance_queries": result.n_distance_queries,
+        "timings": result.timings,
+        "waypoints": result.waypoints if result.success else None,
+    }
+
+
+def _run_rrt(problem, is_valid, budget: float, seed: int, edge_resolution: float) -> dict:
+    from ..baselines import rrt_connect
+
+    t0 = time.perf_counter()
+    res = rrt_connect(is_valid, problem.robot.lower, problem.robot.upper, problem.start,
+                      problem.goals[0], time_budget=budget, edge_resolution=edge_resolution,
+                      seed=seed, simplify=True)  # fmt: skip
+    seconds = time.perf_counter() - t0
+    return {
+        "status": res.status,
+        "reason": res.reason,
+        "method": "rrt_connect",
+        "seconds": seconds,
+        "length": res.length if res.success else None,
+        "raw_length": res.raw_length if res.success else None,
+        "certified": False,
+        "distance_queries": res.n_validity_checks,
+        "waypoints": res.waypoints if res.success else None,
+    }
+
+
+def _verify(robot, scene, waypoints, row, resolution: float) -> dict[str, Any]:
+    from ..verify import verify_waypoints
+
+    if waypoints is None or row["status"] != "reached":
+        return {"verified": False, "min_clearance": None, "verify_problems": []}
+    report = verify_waypoints(robot, scene, waypoints, resolution=resolution)
+    return {
+        "verified": report.ok,
+        "min_clearance": report.min_clearance,
+        "verify_problems": list(report.problems),
+    }
+
+
+# ---------------------------------------------------------------------------------- driver
+def run_mbm_benchmark(
+    config: MbmConfig,
+    progress: Callable[[int, int, str], None] | None = None,
+    *,
+    cluster: str | None = None,
+) -> dict[str, Any]:
+    """Run every problem; returns the JSON document (problems, summary, start-up times).
+
+    Args:
+        config: what to run.
+        progress: called as progress(done, total, label) after each problem.
+        cluster: address of a Dask scheduler to run the problems on (``pip install
+            "wosmanip[cluster]"``); None runs them here (``config.workers`` processes).
+    """
+    from .startup import startup_times
+
+    t0 = time.perf_counter()
+    specs = discover(config)
+    total = len(specs)
+    results: list[dict[str, Any]] = []
+    if cluster is not None:
+        results = _run_on_cluster(cluster, specs, config, progress)
+    elif config.workers == 1:
+        for k, spec in enumerate(specs):
+            results.append(run_problem(spec, config))
+            if progress is not None:
+                progress(k + 1, total, f"{spec.scene_name}#{spec.index}")
+    else:
+        with ProcessPoolExecutor(max_workers=config.workers) as pool:
+            futures = [pool.submit(run_problem, spec, config) for spec in specs]
+            for k, (spec, fut) in enumerate(zip(specs, futures, strict=True)):
+                results.append(fut.result())
+                if progress is not None:
+                    progress(k + 1, total, f"{spec.scene_name}#{spec.index}")
+    doc = {
+        "config": json.loads(json.dumps(dataclasses.asdict(config), default=str)),
+        "problems": results,
+        "summary": summarize(results, config.planners),
+        "startup": startup_times(config.robot, specs[0].scene, specs[0].request),
+        "wall_seconds": time.perf_counter() - t0,
+        "cpu_count": os.cpu_count(),
+    }
+    return json.loads(json.dumps(doc, default=_jsonable, allow_nan=False))
+
+
+def _run_on_cluster(address, specs, config, progress) -> list[dict[str, Any]]:
+    try:
+        from distributed import Client
+    except ImportError as exc:
+        raise InvalidInputError(
+            "--cluster needs Dask's distributed scheduler: pip install 'wosmanip[cluster]'",
+            name="cluster",
+            value=address,
+        ) from exc
+    with Client(address) as client:
+        futures = client.map(run_problem, specs, config=config, pure=False)
+        results = []
+        for k, fut in enumerate(futures):
+            results.append(fut.result())
+            if progress is not None:
+                progress(k + 1, len(specs), f"{specs[k].scene_name}#{specs[k].index}")
+    return results
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    return str(obj)
+
+
+# --------------------------------------------------------------------------------- summary
+def summarize(results: Sequence[dict[str, Any]], planners: Sequence[str]) -> list[dict[str, Any]]:
+    """One row per (scene, planner) and per planner over all scenes ("all")."""
+    scenes = sorted({r["scene"] for r in results})
+    out = []
+    for planner in planners:
+        for scene in [*scenes, "all"]:
+            probs = [r for r in results if scene in ("all", r["scene"])]
+            valid = [r for r in probs if r["valid"]]
+            rows = [row for r in valid for row in r["rows"] if row["planner"] == planner]
+            out.append(_summary_row(scene, planner, len(probs), rows))
+    return out
+
+
+def _stat(values, fn) -> float | None:
+    vals = [v for v in values if v is not None]
+    return float(fn(vals)) if vals else None
+
+
+def _summary_row(scene: str, planner: str, n_problems: int, rows: list[dict]) -> dict[str, Any]:
+    solved = [r for r in rows if r["status"] == "reached"]
+    verified = [r for r in solved if r["verified"] and (planner != "wos" or r["certified"])]
+    times = [r["seconds"] for r in rows]
+    statuses: dict[str, int] = {}
+    for r in rows:
+        if not (r["status"] == "reached" and r["verified"]):
+            key = r["status"] if r["status"] != "reached" else "not verified"
+            statuses[key] = statuses.get(key, 0) + 1
+    methods: dict[str, int] = {}
+    for r in verified:
+        methods[r["method"]] = methods.get(r["method"], 0) + 1
+    return {
+        "scene": scene,
+        "planner": planner,
+        "problems": n_problems,
+        "valid": len(rows),
+        "solved": len(solved),
+        "verified": len(verified),
+        "success_rate": len(verified) / len(rows) if rows else None,
+        "median_time_s": _stat(times, np.median),
+        "p95_time_s": _stat(times, lambda v: np.percentile(v, 95)),
+        "median_raw_length": _stat([r["raw_length"] for r in verified], np.median),
+        "median_length": _stat([r["length"] for r in verified], np.median),
+        "median_min_clearance_m": _stat([r["min_clearance"] for r in verified], np.median),
+        "worst_min_clearance_m": _stat([r["min_clearance"] for r in verified], np.min),
+        "methods": methods,
+        "median_wos_fraction": _stat([r.get("wos_fraction") for r in verified], np.median),
+        "failures": statuses,
+    }
+
+
+def format_report(doc: dict[str, Any]) -> str:
+    """The printed table."""
+    cols = ("scene", "planner", "valid", "verified", "median s", "p95 s", "raw len", "len",
+            "clear mm", "how found / failures")  # fmt: skip
+    widths = (17, 11, 5, 8, 8, 8, 7, 6, 8, 0)
+    lines = ["  ".join(f"{c:>{w}s}" if w else c for c, w in zip(cols, widths, strict=True))]
+
+    def fmt(v, spec, scale=1.0):
+        return f"{v * scale:{spec}}" if v is not None else "-"
+
+    for s in doc["summary"]:
+        how = ", ".join(f"{k} {v}" for k, v in sorted(s["methods"].items()))
+        fail = ", ".join(f"{k} {v}" for k, v in sorted(s["failures"].items()))
+        text = "; ".join(t for t in (how, fail and f"failed: {fail}") if t)
+        cells = (
+            s["scene"],
+            s["planner"],
+            str(s["valid"]),
+            f"{s['verified']}/{s['valid']}",
+            fmt(s["median_time_s"], ".2f"),
+            fmt(s["p95_time_s"], ".2f"),
+            fmt(s["median_raw_length"], ".2f"),
+            fmt(s["median_length"], ".2f"),
+            fmt(s["median_min_clearance_m"], ".1f", 1000.0),
+            text,
+        )
+        lines.append(
+            "  ".join(f"{c:>{w}s}" if w else c for c, w in zip(cells, widths, strict=True))
+        )
+    invalid = [p for p in doc["problems"] if not p["valid"]]
+    if invalid:
+        lines.append(f"invalid problems (not counted): {len(invalid)}")
+        lines += [f"  {p['scene']}#{p['problem']}: {p['invalid_reason']}" for p in invalid]
+    st = doc.get("startup") or {}
+    if st:
+        lines.append(
+            f"start-up: import wosmanip {st['import_s']:.2f} s; plan command to first walk "
+            f"{st['first_walk_s']:.2f} s (warm cache)"
+        )
+    lines.append(
+        f"wall time {doc['wall_seconds']:.0f} s on {doc['cpu_count']} cores; verified = the path "
+        "passed wosmanip verify (WoS: and is certified); clear = median minimum clearance"
+    )
+    return "\n".join(lines)

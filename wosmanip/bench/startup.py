@@ -1,0 +1,68 @@
+"""Start-up times: ``import wosmanip``, and a plan command up to its first walk.
+
+Both run in fresh interpreters (``subprocess``), so nothing this process has imported or cached
+in memory helps them; the disk caches (numba's compiled code, the sphere covers) are warm after
+the first run, which is the case a user sees on a warm machine.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+__all__ = ["startup_times"]
+
+_IMPORT = """
+import time
+t = time.perf_counter()
+import wosmanip
+print(time.perf_counter() - t)
+"""
+
+# What `wosmanip plan --robot R --scene S --request Q` does before its first walk: load the
+# robot, scene and request, check start and goal exactly, build the sphere-cover domain, and
+# run one gradient estimate. Timed from the launch of the interpreter.
+_FIRST_WALK = """
+import sys, time
+launched = float(sys.argv[1])
+from wosmanip.cli import main  # the CLI's own imports
+from wosmanip.planning import RobotProblem, check_free, make_domain, robot_in_scene
+from wosmanip.pde import GoalBall
+from wosmanip.robot import load_robot
+from wosmanip.scene import load_motion_request, load_scene
+from wosmanip.walk import WalkSettings, estimate
+robot = load_robot(sys.argv[2])
+scene = load_scene(sys.argv[3])
+start, goals = load_motion_request(sys.argv[4]).to_vectors(robot.planning_joints,
+                                                             ignore=robot.locked)
+robot = robot_in_scene(robot, scene)
+check_free(RobotProblem(robot=robot, scene=scene, scene_path=None, start=start, goals=goals))
+domain = make_domain(robot, scene, "spheres")
+walk = WalkSettings(n_walks=64, eps=2e-3, screening=10.0, importance=True)
+estimate(domain, start, GoalBall(goals[0], 0.1), walk, box=robot.joint_box(reflecting=True))
+print(time.time() - launched)
+"""
+
+
+def _run(code: str, *args: str) -> float:
+    out = subprocess.run(
+        [sys.executable, "-c", code, *args], capture_output=True, text=True, check=False
+    )
+    if out.returncode != 0:
+        raise RuntimeError(f"start-up probe failed: {out.stderr.strip().splitlines()[-1:]}")
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def startup_times(robot: str, scene: str | Path, request: str | Path) -> dict[str, Any]:
+    """Seconds to ``import wosmanip`` and from launch to the first walk of a plan, each the
+    best of two runs after a warm-up run (which fills the disk caches)."""
+    _run(_FIRST_WALK, str(time.time()), robot, str(scene), str(request))  # warm the caches
+    imports = [_run(_IMPORT) for _ in range(2)]
+    walks = [_run(_FIRST_WALK, str(time.time()), robot, str(scene), str(request)) for _ in range(2)]
+    return json.loads(
+        json.dumps({"import_s": min(imports), "first_walk_s": min(walks), "robot": robot})
+    )

@@ -1,0 +1,439 @@
+"""Planning when the goal is hidden behind obstacles: a certified guide, then WoS ascent along it.
+
+Gradient ascent on u toward a goal behind a shelf board fails: the h-transform draws walks along
+the straight line to the goal, which collides, and no walk reaches it. The guided planner splits
+the problem where the walks can do their job:
+
+1. **Leave near contact.** A start or goal within a few millimetres of an obstacle (a grasp) gets
+   certified escape chains (``wosmanip.planner.escape``) out to where the balls are wider.
+2. **Guide.** Two certified ball trees (``wosmanip.planner.ball_tree``) connect start and goal;
+   their path is a chain of safe balls, then shortcut where a straight chain certifies it
+   (``wosmanip.planner.certify``).
+3. **Guided ascent.** From the start, the WoS potential of a sub-goal ball on the guide, at most
+   ``lookahead`` ahead, is climbed by certified gradient steps, as in ``plan``; entering the ball
+   of a guide node moves the sub-goal on. Each sub-goal is in sight of the walks, so importance
+   sampling toward it works, and the potential keeps the path away from the obstacles instead of
+   grazing them like the guide's straight pieces. Where the guide runs through near contact
+   (compiled radius below ``wos_min_radius``, where the walks' ε-shell would swallow them) the
+   path follows the guide's own certified balls. A sub-goal the ascent cannot reach within
+   ``ascent_steps`` is joined by a certified straight chain, or, failing that, the guide is
+   followed from the last guide node: a fallback, counted in ``stats["ascent_fallbacks"]``.
+   The path counts as found by guided ascent when gradient steps make at least ``wos_share``
+   of its length outside near contact (``stats["wos_fraction_open"]``), else by the tree.
+4. **Shortcut** the result (``simplify``), keeping the certificate.
+
+Every segment of the result is certified by the safe balls of its two ends (``PlanResult``
+checks ``|w_{k+1} - w_k| < r_k + r_{k+1}``), and every waypoint lies in the closed joint box.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validate import as_point
+from ..domains.box import Box
+from ..errors import InvalidInputError, WosmanipWarning
+from ..pde import GoalBall
+from ..walk.engine import estimate
+from ..walk.settings import WalkSettings
+from .ball_tree import grow_trees
+from .certify import RadiusFunction, certified_chain, shortcut
+from .escape import escape_chain
+from .result import PlanMethod, PlanResult, PlanStatus
+from .settings import PlannerSettings
+
+__all__ = ["plan_guided"]
+
+log = logging.getLogger(__name__)
+
+#: Guide-following sections: the guide runs through near contact, or an ascent fell back.
+_NEAR, _FALLBACK, _WOS, _JOIN = "near_contact", "fallback", "wos", "join"
+
+
+def plan_guided(
+    domain,
+    start: ArrayLike,
+    goal: GoalBall,
+    *,
+    box: Box,
+    walk: WalkSettings | None = None,
+    planner: PlannerSettings | None = None,
+    exact=None,
+    escape_guides: Sequence[Callable[[NDArray[np.float64]], NDArray[np.float64]]] = (),
+    metadata: dict[str, Any] | None = None,
+) -> PlanResult:
+    """Plan from ``start`` to a goal hidden behind obstacles (module docstring).
+
+    Args:
+        domain: the compiled free space: ``clearance(points)`` and ``compiled`` (e.g. the sphere
+            cover), a lower bound on the C-space distance to collision [rad].
+        start: start configuration, shape (n,), in the closed box [rad].
+        goal: the goal, a ``GoalBall`` with one centre (the goal configuration); its radius is
+            not used for reaching (the path ends exactly at the centre).
+        box: the joint limits (finite); the path stays in the closed box.
+        walk: walk settings of the ascent's gradient estimates (importance sampling is used).
+        planner: planner settings (``strategy``, tree and ascent settings, time budget).
+        exact: exact distances of the robot in its scene (``wosmanip.robot.ExactDistance``),
+            used near contact: at the start and goal, in escape chains and tree nodes near them.
+            None plans with the compiled distance alone.
+        escape_guides: joint directions q -> c (n,) to leave near contact along (say, backing
+            the gripper out along its approach axis), besides opening every near pair.
+        metadata: context stored in the result.
+    """
+    walk = WalkSettings() if walk is None else walk
+    planner = PlannerSettings() if planner is None else planner
+    t0 = time.perf_counter()
+    q0 = as_point(start, "start", box.dim)
+    goals = np.asarray(goal.centers, dtype=float)
+    if goals.shape[0] != 1:
+        raise InvalidInputError(
+            f"the guided planner takes one goal configuration, got {goals.shape[0]}",
+            name="goal",
+            value=goal,
+        )
+    q1 = goals[0]
+    if not np.all(np.isfinite(box.lower) & np.isfinite(box.upper)):
+        raise InvalidInputError(
+            "the guided planner needs finite joint limits on every axis", name="box", value=box
+        )
+    radius = RadiusFunction(
+        domain.clearance,
+        None if exact is None else exact.clearance,
+        exact_below=planner.exact_below,
+        max_exact=planner.max_exact,
+    )
+    r0, r1 = _root_radius(domain, exact, q0), _root_radius(domain, exact, q1)
+    n_exact = 2 if exact is not None else 0
+    lo, hi = np.asarray(box.lower, float), np.asarray(box.upper, float)
+
+    def budget_left() -> float:
+        return planner.time_budget - (time.perf_counter() - t0)
+
+    # 1. Escape chains out of near contact.
+    chains: list[list[tuple[NDArray[np.float64], NDArray[np.float64]]]] = [[], []]
+    if exact is not None:
+        for side, (q, r, other) in enumerate(((q0, r0, q1), (q1, r1, q0))):
+            if r >= planner.open_radius:
+                continue
+            for guide in (None, *escape_guides, lambda x, o=other: o - x):
+                ch = escape_chain(exact, domain.clearance, q, lo, hi, radius0=r, guide=guide,
+                                  open_radius=planner.open_radius,
+                                  max_steps=planner.escape_steps)  # fmt: skip
+                n_exact += ch.exact_queries
+                if len(ch.nodes) > 1:
+                    chains[side].append((ch.nodes, ch.radii))
+    t_escape = time.perf_counter() - t0
+
+    # 2. The guide.
+    tree = grow_trees(
+        domain.compiled,
+        q0,
+        q1,
+        lo,
+        hi,
+        start_radius=r0,
+        goal_radius=r1,
+        settings=planner.tree,
+        exact=None if exact is None else exact.clearance,
+        time_budget=max(budget_left(), 0.0),
+        seed=walk.seed,
+        start_chains=chains[0],
+        goal_chains=chains[1],
+    )
+    n_exact += tree.exact_queries
+    timings = {"escape_s": t_escape, "tree_s": tree.seconds}
+    stats: dict[str, Any] = {
+        "tree_nodes": list(tree.nodes),
+        "tree_fast_queries": tree.fast_queries,
+        "escape_chains": [len(c) for c in chains],
+    }
+    if not tree.success:
+        status = {"interrupted": PlanStatus.INTERRUPTED, "max_nodes": PlanStatus.MAX_STEPS}.get(
+            tree.status, PlanStatus.TIMEOUT
+        )
+        reason = (
+            f"the certified guide did not connect start and goal: {tree.status} after "
+            f"{tree.iterations} iterations ({tree.nodes[0]} + {tree.nodes[1]} nodes, "
+            f"{tree.seconds:.1f} s)"
+        )
+        return _result(status, reason, np.array([q0]), np.array([r0]), q0, goals, -1, t0,
+                       timings, 0, radius, n_exact, walk, planner, box, goal, metadata, stats,
+                       PlanMethod.NONE)  # fmt: skip
+
+    guide_w, guide_r = tree.path, tree.radii
+    if planner.simplify and budget_left() > 0:
+        t = time.perf_counter()
+        guide_w, guide_r = shortcut(radius, guide_w, guide_r, attempts=planner.simplify_attempts,
+                                    time_budget=min(planner.simplify_time, budget_left()),
+                                    seed=walk.seed)  # fmt: skip
+        timings["guide_shortcut_s"] = time.perf_counter() - t
+    stats["guide_raw_length"] = _length(tree.path)
+    stats["guide_length"] = _length(guide_w)
+
+    # 3. Guided ascent along the guide.
+    t = time.perf_counter()
+    ascent = _GuidedAscent(domain, radius, guide_w, guide_r, box, walk, planner, budget_left)
+    path, radii, kinds = ascent.run()
+    timings["ascent_s"] = time.perf_counter() - t
+    timings["walks_s"] = ascent.walk_seconds
+    stats["n_estimates"] = ascent.n_estimates
+    stats["ascent_fallbacks"] = ascent.n_fallbacks
+    stats["fallback_reasons"] = ascent.fallback_reasons
+
+    lengths = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    wos_length = float(sum(s for s, k in zip(lengths, kinds, strict=True) if k == _WOS))
+    open_length = float(sum(s for s, k in zip(lengths, kinds, strict=True) if k != _NEAR))
+    stats["wos_fraction"] = wos_length / max(float(lengths.sum()), 1e-300)
+    stats["wos_fraction_open"] = wos_length / max(open_length, 1e-300)
+    if len(guide_w) == 2 and ascent.n_fallbacks == 0:
+        method = PlanMethod.ASCENT  # start and goal balls overlap: no guide was needed
+    elif stats["wos_fraction_open"] >= planner.wos_share:
+        method = PlanMethod.GUIDED_ASCENT
+    else:
+        method = PlanMethod.TREE
+    stats["raw_length"] = float(lengths.sum())
+
+    # 4. Certified shortcutting of the result.
+    if planner.simplify and budget_left() > 0:
+        t = time.perf_counter()
+        path, radii = shortcut(radius, path, radii, attempts=planner.simplify_attempts,
+                               time_budget=min(planner.simplify_time, max(budget_left(), 0.0)),
+                               seed=walk.seed + 1)  # fmt: skip
+        timings["shortcut_s"] = time.perf_counter() - t
+    n_walks = ascent.n_walks
+    reason = (
+        f"goal reached along a certified guide of {len(guide_w)} balls "
+        f"({method.value}; WoS made {stats['wos_fraction']:.0%} of the raw path)"
+    )
+    return _result(PlanStatus.REACHED, reason, path, radii, q0, goals, 0, t0, timings, n_walks,
+                   radius, n_exact, walk, planner, box, goal, metadata, stats, method)  # fmt: skip
+
+
+def _root_radius(domain, exact, q: NDArray[np.float64]) -> float:
+    r = float(domain.clearance(q[None])[0])
+    if exact is not None:
+        r = max(r, float(exact.clearance(q)))
+    if not r > 0:
+        raise InvalidInputError(
+            f"configuration {np.round(q, 4).tolist()} has no certified clearance (radius "
+            f"{r:.3g} <= 0): in collision or touching",
+            name="start",
+            value=q,
+        )
+    return r
+
+
+def _length(w: NDArray[np.float64]) -> float:
+    return float(np.linalg.norm(np.diff(w, axis=0), axis=1).sum()) if len(w) > 1 else 0.0
+
+
+class _GuidedAscent:
+    """WoS gradient ascent through sub-goal balls on a certified guide (module docstring)."""
+
+    def __init__(self, domain, radius, guide_w, guide_r, box, walk, planner, budget_left):
+        self.domain, self.radius = domain, radius
+        self.guide_w, self.guide_r = guide_w, guide_r
+        # What the walks see: the compiled distance alone (the guide's radii may be exact ones).
+        self.guide_fast = np.asarray(domain.clearance(guide_w), dtype=float)
+        self.lo, self.hi = np.asarray(box.lower, float), np.asarray(box.upper, float)
+        # The walks see the joint limits as Neumann walls: the limits are kept by clipping the
+        # steps, not by u = 0 there.
+        self.walk_box = Box(box.lower, box.upper, reflecting=True)
+        self.walk = dataclasses.replace(walk, importance=True)
+        self.planner = planner
+        self.budget_left = budget_left
+        cum = np.linalg.norm(np.diff(guide_w, axis=0), axis=1)
+        self.cum = np.concatenate([[0.0], np.cumsum(cum)])
+        self.n_estimates = self.n_walks = self.n_fallbacks = 0
+        self.fallback_reasons: dict[str, int] = {}
+        self.walk_seconds = 0.0
+
+    def run(self) -> tuple[NDArray[np.float64], NDArray[np.float64], list[str]]:
+        g, gr = self.guide_w, self.guide_r
+        last = len(g) - 1
+        path, radii, kinds = [g[0].copy()], [float(gr[0])], []
+        p = 0  # the path is at guide node p
+        gf, wmin = self.guide_fast, self.planner.wos_min_radius
+        while p < last:
+            if gf[p] < wmin or gf[p + 1] < wmin:
+                p = self._follow(p, p + 1, path, radii, kinds, _NEAR)
+                continue
+            j = self._subgoal(p)
+            reached = None
+            # A sub-goal the walks cannot reach (none arrives, or the ascent runs into near
+            # contact) is replaced by one halfway to it, down to the next guide node.
+            while reached is None and self.budget_left() > 0:
+                reached = self._ascend(p, j, path, radii, kinds)
+                if reached is None and j == p + 1:
+                    break
+                j = p + max(1, (j - p) // 2)
+            if reached is not None:
+                p = reached
+                continue
+            self.n_fallbacks += 1
+            p = self._rejoin(p, j, path, radii, kinds)
+        return np.array(path), np.array(radii), kinds
+
+    def _subgoal(self, p: int) -> int:
+        """The farthest guide node within ``lookahead`` of node p along the guide (at most
+        ``lookahead_radii`` safe radii of node p: walks that must cross many balls are slow),
+        before the guide enters near contact again."""
+        reach = min(self.planner.lookahead, self.planner.lookahead_radii * self.guide_fast[p])
+        j = p + 1
+        while (
+            j + 1 < len(self.guide_w)
+            and self.cum[j + 1] - self.cum[p] <= reach
+            and self.guide_fast[j + 1] >= self.planner.wos_min_radius
+        ):
+            j += 1
+        return j
+
+    def _follow(self, p, j, path, radii, kinds, kind) -> int:
+        for k in range(p + 1, j + 1):
+            path.append(self.guide_w[k].copy())
+            radii.append(float(self.guide_r[k]))
+            kinds.append(kind)
+        return j
+
+    def _ascend(self, p, j, path, radii, kinds) -> int | None:
+        """Climb u of the sub-goal ball of node j from guide node p; the guide node whose ball
+        the path entered, or None (the steps taken are then undone)."""
+        g, gr = self.guide_w, self.guide_r
+        target = GoalBall(g[j], self.planner.subgoal_fraction * gr[j])
+        why = "ascent_steps spent"
+        mark = len(path)  # kinds has one entry fewer: one per segment
+        q, d = path[-1].copy(), radii[-1]
+        for step in range(self.planner.ascent_steps):
+            # Entering the ball of a guide node at or beyond the sub-goal: join it straight.
+            ahead = np.arange(j, len(g))
+            inside = ahead[np.linalg.norm(g[ahead] - q, axis=1) < gr[ahead]]
+            if inside.size:
+                k = int(inside.max())
+                path.append(g[k].copy())
+                radii.append(float(gr[k]))
+                kinds.append(_WOS if step else _JOIN)
+                return k
+            if d < self.planner.wos_min_radius:
+                why = "near contact"
+                break
+            if self.budget_left() <= 0:
+                why = "time budget"
+                break
+            direction, why = self._direction(q, target)
+            if direction is None:
+                break
+            step = self._step(q, d, direction)
+            if step is None:
+                why = "step not certified"
+                break
+            for x, r in zip(*step, strict=True):
+                path.append(x)
+                radii.append(r)
+                kinds.append(_WOS)
+            q, d = path[-1].copy(), radii[-1]
+        del path[mark:], radii[mark:], kinds[mark - 1 :]
+        self.fallback_reasons[why] = self.fallback_reasons.get(why, 0) + 1
+        return None
+
+    def _step(self, q, d, direction):
+        """A certified gradient step from q: ``step_radii`` safe radii long, certified by a
+        chain of balls, else ``step_fraction`` of the radius (inside q's own ball); returns the
+        points after q and their radii, or None."""
+        for length in (self.planner.step_radii * d, self.planner.step_fraction * d):
+            s = min(self.planner.step_max, length)
+            x = np.clip(q + s * direction, self.lo, self.hi)
+            if s < d:
+                r = float(self.radius(x[None])[0])
+                if r > 0:  # cannot fail for a lower-bound distance; guards a wrong one
+                    return [x], [r]
+                return None
+            chain = certified_chain(self.radius, q, x, d, None, max_points=16)
+            if chain is not None:
+                return list(chain[0][1:]), [float(r) for r in chain[1][1:]]
+        return None
+
+    def _direction(self, q, target) -> tuple[NDArray[np.float64] | None, str]:
+        """Unit WoS gradient of the sub-goal's potential at q, or None and why not."""
+        # The walks see the compiled distance only; near contact (where the path's radius
+        # comes from the exact distance) their shell would end them at once.
+        if float(self.domain.clearance(q[None])[0]) < self.planner.wos_min_radius:
+            return None, "near contact"
+        t = time.perf_counter()
+        est = None
+        # A zero gradient (no walk reached the sub-goal) gets more walks, merged, up to
+        # ``max_walks`` (default 4 batches): the estimate stays unbiased, only its variance falls.
+        budget = self.planner.max_walks or 4 * self.walk.n_walks
+        while est is None or est.stats.n_walks < budget:
+            offset = self.n_estimates * self.walk.n_walks
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", WosmanipWarning)
+                est = estimate(self.domain, q, target, self.walk, box=self.walk_box,
+                               walk_offset=offset, previous=est)  # fmt: skip
+            self.n_estimates += 1
+            self.n_walks += self.walk.n_walks
+            norm = float(np.linalg.norm(est.gradient))
+            if np.isfinite(norm) and norm > 0:
+                break
+        self.walk_seconds += time.perf_counter() - t
+        if not (np.isfinite(norm) and norm > 0):
+            return None, "no walk reached the sub-goal"
+        return est.gradient / norm, ""
+
+    def _rejoin(self, p, j, path, radii, kinds) -> int:
+        """After a failed ascent (the path is back at guide node p): a straight certified chain
+        to node j, else the guide itself."""
+        chain = certified_chain(self.radius, path[-1], self.guide_w[j], radii[-1],
+                                float(self.guide_r[j]))  # fmt: skip
+        if chain is not None:
+            pts, rad = chain
+            for x, r in zip(pts[1:], rad[1:], strict=True):
+                path.append(x.copy())
+                radii.append(float(r))
+                kinds.append(_FALLBACK)
+            return j
+        return self._follow(p, j, path, radii, kinds, _FALLBACK)
+
+
+def _result(status, reason, path, radii, q0, goals, goal_index, t0, timings, n_walks, radius,
+            n_exact, walk, planner, box, goal, metadata, stats, method) -> PlanResult:  # fmt: skip
+    total = time.perf_counter() - t0
+    n = len(q0)
+    timings = {"total_s": total, **timings}
+    timings.setdefault("walks_s", 0.0)
+    timings["per_step_s"] = total / max(len(path) - 1, 1)
+    return PlanResult(
+        status=status,
+        reason=reason,
+        waypoints=np.asarray(path, dtype=float).reshape(-1, n),
+        safe_radii=np.asarray(radii, dtype=float),
+        gradients=np.zeros((max(len(path) - 1, 0), n)),
+        gradient_se=np.zeros((max(len(path) - 1, 0), n)),
+        direction_se=np.zeros(max(len(path) - 1, 0)),
+        start=q0,
+        goal=goals,
+        goal_index=goal_index,
+        timings=timings,
+        n_walks=n_walks,
+        n_distance_queries=radius.n_fast + n_exact + int(stats.get("tree_fast_queries", 0)),
+        settings={
+            "walk": dataclasses.asdict(walk),
+            "planner": dataclasses.asdict(planner),
+            "goal_model": type(goal).__name__,
+            "goal_radius": goal.radius,
+            "box": {
+                "lower": box.lower.tolist(),
+                "upper": box.upper.tolist(),
+                "reflecting": box.reflecting.tolist(),
+            },
+        },
+        metadata={**dict(metadata or {}), "stats": stats, "exact_queries": n_exact},
+        method=method,
+    )
