@@ -236,9 +236,10 @@ def _bench_mbm_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--planners",
         nargs="+",
-        choices=("wos", "rrt_connect"),
+        choices=("wos", "tree", "rrt_connect"),
         default=["wos", "rrt_connect"],
-        help="planners to run side by side (default both)",
+        help="planners to run side by side (default wos rrt_connect); tree is the certified "
+        "ball-tree guide without the WoS ascent",
     )
     p.add_argument(
         "--time-budget",

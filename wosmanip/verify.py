@@ -62,6 +62,8 @@ class VerifyReport:
         reaches_goal: the path ends at one of its goals (None when not claimed: a failed plan
             or a bare polyline).
         problems: one line per failed check.
+        segment_min_clearance: smallest exact clearance found on each segment [m], shape (K,)
+            (for a single configuration, its clearance).
     """
 
     collision_free: bool
@@ -78,6 +80,7 @@ class VerifyReport:
     certified: bool | None = None
     reaches_goal: bool | None = None
     problems: tuple[str, ...] = field(default_factory=tuple)
+    segment_min_clearance: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
 
     @property
     def ok(self) -> bool:
@@ -101,7 +104,22 @@ class VerifyReport:
             "resolution": self.resolution,
             "tolerance": self.tolerance,
             "collisions": list(self.collisions),
+            "segment_min_clearance": [
+                float(v) if np.isfinite(v) else None for v in self.segment_min_clearance
+            ],
         }
+
+    def clearance_between(self, waypoints: NDArray[np.float64], lo: float, hi: float) -> float:
+        """Smallest clearance [m] over the segments that lie between fractions ``lo`` and ``hi``
+        of the path's length (0: start, 1: goal); inf when none does."""
+        w = np.asarray(waypoints, dtype=float)
+        seg = np.linalg.norm(np.diff(w, axis=0), axis=1)
+        if not len(seg) or not len(self.segment_min_clearance):
+            return float("inf")
+        s = np.concatenate([[0.0], np.cumsum(seg)]) / max(float(seg.sum()), 1e-300)
+        inside = (s[:-1] >= lo) & (s[1:] <= hi)
+        vals = self.segment_min_clearance[inside]
+        return float(vals.min()) if vals.size else float("inf")
 
 
 def _robot_and_scene(result: PlanResult):
@@ -223,10 +241,13 @@ def verify_waypoints(
     lipschitz = fk_lipschitz_constant(robot)
     exact = ExactDistance(robot, scene)
     state = {"best": (np.inf, np.zeros(robot.dim), -1, ("", "")), "n": 0}
+    n_seg = max(len(w) - 1, 1)
+    per_segment = np.full(n_seg, np.inf)
 
     def check(q: NDArray[np.float64], k: int) -> float:
         c = exact.closest(q)
         state["n"] += 1
+        per_segment[k] = min(per_segment[k], c.distance)
         if c.distance < state["best"][0]:
             state["best"] = (c.distance, q.copy(), k, (c.first, c.second))
         return -1.0 if c.distance <= tolerance else c.distance / lipschitz
@@ -269,6 +290,7 @@ def verify_waypoints(
         within_limits=not outside,
         outside_limits=outside,
         problems=tuple(problems),
+        segment_min_clearance=per_segment,
     )
 
 

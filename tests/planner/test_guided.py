@@ -3,6 +3,8 @@ guided ascent, each checked against the exact distance of an analytic domain."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -56,7 +58,7 @@ def _assert_certified_free(path, radii, *, dense: int = 50):
     seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
     assert np.all(seg < radii[:-1] + radii[1:]), "a segment is not covered by its two balls"
     t = np.linspace(0, 1, dense)[:, None]
-    for a, b in zip(path[:-1], path[1:], strict=True):
+    for a, b in itertools.pairwise(path):
         assert np.all(ENV.clearance(a + t * (b - a)) > 0)
     assert np.all(BOX.contains(path))
 
@@ -120,10 +122,29 @@ def test_ball_tree_budget_ends_an_impossible_search():
     assert res.status == "timeout" and res.seconds < 5.0 and len(res.path) == 0
 
 
+def test_kd_tree_finds_the_ball_nearest_to_a_target_like_a_scan():
+    """The KD-tree query returns the exact minimiser of |t - c| - r, with an unindexed tail."""
+    from wosmanip.planner import ball_tree as bt
+
+    rng = np.random.default_rng(0)
+    size, built, n = 3000, 2500, 7
+    nodes = rng.uniform(-1, 1, size=(size, n))
+    radii = rng.uniform(0.0, 0.3, size=size)
+    n_heap = 4 * size // bt._LEAF + 8
+    perm = np.zeros(size, dtype=np.int64)
+    meta = np.zeros((n_heap, 3), dtype=np.int64)
+    box, rmax = np.zeros((n_heap, 2, n)), np.zeros(n_heap)
+    bt._kd_build(nodes, radii, built, perm, meta, box, rmax)
+    for target in rng.uniform(-1.5, 1.5, size=(200, n)):
+        got = bt._kd_nearest(nodes, radii, size, built, perm, meta, box, rmax, target)
+        want = int(np.argmin(np.linalg.norm(nodes - target, axis=1) - radii))
+        assert got == want
+
+
 def test_a_chain_that_leaves_its_ball_is_refused():
     """A seeded branch must step inside the safe ball of each node: a proof, not a hint."""
     r0 = float(ENV.clearance(START[None])[0])
-    bad = (np.array([START, START + [3.0, 0, 0]]), np.array([r0, 0.1]))
+    bad = (np.array([START, START + np.array([3.0, 0, 0])]), np.array([r0, 0.1]))
     with pytest.raises(InvalidInputError, match="inside the safe ball"):
         grow_trees(ENV.compiled, START, GOAL, BOX.lower, BOX.upper, start_radius=r0,
                    goal_radius=1.0, start_chains=[bad])  # fmt: skip

@@ -54,6 +54,9 @@ __all__ = [
 #: The shipped development subset (problems 1-10 of each scene).
 DEFAULT_FOLDER = ROBOTS_DIR / "mbm" / "panda"
 
+#: The "middle" of a path for ``mid_clearance``: between these fractions of its length.
+MID_PATH = (0.1, 0.9)
+
 
 @dataclass(frozen=True, kw_only=True)
 class MbmConfig:
@@ -63,7 +66,9 @@ class MbmConfig:
         folder: a folder of scene folders (or one scene folder) holding sceneNNNN.yaml and
             requestNNNN.yaml pairs.
         robot: robot name.
-        planners: "wos" and/or "rrt_connect".
+        planners: "wos" (the default planner), "tree" (the same certified ball-tree guide and
+            shortcutting without the WoS ascent: the design it is compared with) and/or
+            "rrt_connect".
         time_budget: per plan and planner [s]; None takes each request's allowed_planning_time.
         edge_resolution: RRT-Connect's discrete edge-check spacing [rad].
         verify_resolution: spacing of the dense re-check of every path [rad].
@@ -76,6 +81,8 @@ class MbmConfig:
     folder: Path = DEFAULT_FOLDER
     robot: str = "panda"
     planners: tuple[str, ...] = ("wos", "rrt_connect")
+    #: Every planner the benchmark knows.
+    KNOWN = ("wos", "tree", "rrt_connect")
     time_budget: float | None = 30.0
     edge_resolution: float = 0.05
     verify_resolution: float = 0.01
@@ -85,10 +92,10 @@ class MbmConfig:
     workers: int = 1
 
     def __post_init__(self) -> None:
-        bad = [p for p in self.planners if p not in ("wos", "rrt_connect")]
+        bad = [p for p in self.planners if p not in self.KNOWN]
         if bad or not self.planners:
             raise InvalidInputError(
-                f"planners must be 'wos' and/or 'rrt_connect', got {list(self.planners)}",
+                f"planners must be among {list(self.KNOWN)}, got {list(self.planners)}",
                 name="planners",
                 value=self.planners,
             )
@@ -176,8 +183,8 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
     seed = config.seed + spec.index
     rows = []
     for planner in config.planners:
-        if planner == "wos":
-            row = _run_wos(problem, budget, seed)
+        if planner in ("wos", "tree"):
+            row = _run_wos(problem, budget, seed, ascent=planner == "wos")
         else:
 
             def is_valid(q, exact=exact):
@@ -190,7 +197,7 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
     return {**base, "valid": True, "invalid_reason": None, "time_budget": budget, "rows": rows}
 
 
-def _run_wos(problem, budget: float, seed: int) -> dict[str, Any]:
+def _run_wos(problem, budget: float, seed: int, *, ascent: bool = True) -> dict[str, Any]:
     from ..planner import PlannerSettings
     from ..planning import default_settings, plan_robot
     from ..walk import WalkSettings
@@ -199,7 +206,8 @@ def _run_wos(problem, budget: float, seed: int) -> dict[str, Any]:
     walk = WalkSettings(n_walks=d["n_walks"], eps=d["eps"], screening=d["screening"], seed=seed,
                         importance=d["goal_model"] == "ball")  # fmt: skip
     planner = PlannerSettings(strategy=d["strategy"], step_max=d["step_max"],
-                              step_fraction=d["step_fraction"], time_budget=budget)  # fmt: skip
+                              step_fraction=d["step_fraction"], time_budget=budget,
+                              ascent=ascent)  # fmt: skip
     t0 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", WosmanipWarning)
@@ -249,11 +257,16 @@ def _verify(robot, scene, waypoints, row, resolution: float) -> dict[str, Any]:
     from ..verify import verify_waypoints
 
     if waypoints is None or row["status"] != "reached":
-        return {"verified": False, "min_clearance": None, "verify_problems": []}
+        return {"verified": False, "min_clearance": None, "mid_clearance": None,
+                "verify_problems": []}  # fmt: skip
     report = verify_waypoints(robot, scene, waypoints, resolution=resolution)
+    mid = report.clearance_between(waypoints, MID_PATH[0], MID_PATH[1])
     return {
         "verified": report.ok,
         "min_clearance": report.min_clearance,
+        # The ends of every planner's path are the same near-contact grasp and start; the middle
+        # is where planners differ.
+        "mid_clearance": mid if np.isfinite(mid) else None,
         "verify_problems": list(report.problems),
     }
 
@@ -354,7 +367,7 @@ def _stat(values, fn) -> float | None:
 
 def _summary_row(scene: str, planner: str, n_problems: int, rows: list[dict]) -> dict[str, Any]:
     solved = [r for r in rows if r["status"] == "reached"]
-    verified = [r for r in solved if r["verified"] and (planner != "wos" or r["certified"])]
+    verified = [r for r in solved if r["verified"] and (planner == "rrt_connect" or r["certified"])]
     times = [r["seconds"] for r in rows]
     statuses: dict[str, int] = {}
     for r in rows:
@@ -378,6 +391,7 @@ def _summary_row(scene: str, planner: str, n_problems: int, rows: list[dict]) ->
         "median_length": _stat([r["length"] for r in verified], np.median),
         "median_min_clearance_m": _stat([r["min_clearance"] for r in verified], np.median),
         "worst_min_clearance_m": _stat([r["min_clearance"] for r in verified], np.min),
+        "median_mid_clearance_m": _stat([r.get("mid_clearance") for r in verified], np.median),
         "methods": methods,
         "median_wos_fraction": _stat([r.get("wos_fraction") for r in verified], np.median),
         "failures": statuses,
@@ -387,8 +401,8 @@ def _summary_row(scene: str, planner: str, n_problems: int, rows: list[dict]) ->
 def format_report(doc: dict[str, Any]) -> str:
     """The printed table."""
     cols = ("scene", "planner", "valid", "verified", "median s", "p95 s", "raw len", "len",
-            "clear mm", "how found / failures")  # fmt: skip
-    widths = (17, 11, 5, 8, 8, 8, 7, 6, 8, 0)
+            "clear mm", "mid mm", "how found / failures")  # fmt: skip
+    widths = (17, 11, 5, 8, 8, 8, 7, 6, 8, 6, 0)
     lines = ["  ".join(f"{c:>{w}s}" if w else c for c, w in zip(cols, widths, strict=True))]
 
     def fmt(v, spec, scale=1.0):
@@ -408,6 +422,7 @@ def format_report(doc: dict[str, Any]) -> str:
             fmt(s["median_raw_length"], ".2f"),
             fmt(s["median_length"], ".2f"),
             fmt(s["median_min_clearance_m"], ".1f", 1000.0),
+            fmt(s["median_mid_clearance_m"], ".1f", 1000.0),
             text,
         )
         lines.append(
@@ -425,6 +440,7 @@ def format_report(doc: dict[str, Any]) -> str:
         )
     lines.append(
         f"wall time {doc['wall_seconds']:.0f} s on {doc['cpu_count']} cores; verified = the path "
-        "passed wosmanip verify (WoS: and is certified); clear = median minimum clearance"
+        "passed wosmanip verify (WoS and tree: and is certified); clear = median minimum "
+        "clearance; mid = the same over the middle 80 % of the path's length"
     )
     return "\n".join(lines)

@@ -58,18 +58,27 @@ class PlanProblem:
 
 @dataclass(frozen=True, kw_only=True)
 class WosConfig:
-    """WoS planner settings of the benchmark (see ``WalkSettings`` and ``PlannerSettings``)."""
+    """WoS settings of the benchmark; None takes the robot's default of ``wosmanip plan``
+    (``wosmanip.planning.default_settings``: guided ascent for 7-DoF arms)."""
 
-    n_walks: int = 2_000
-    max_walks: int | None = None
-    target_direction_se: float = 0.35
-    eps: float = 0.02
-    screening: float = 10.0
-    goal_radius: float = 0.3
-    step_max: float = 0.5
-    step_fraction: float = 0.9
-    importance: bool = True
-    max_steps: int = 2_000
+    strategy: str | None = None
+    n_walks: int | None = None
+    eps: float | None = None
+    screening: float | None = None
+    goal_radius: float | None = None
+    step_max: float | None = None
+    step_fraction: float | None = None
+
+    def resolved(self, robot) -> dict[str, Any]:
+        """The settings for ``robot``: these fields where given, its defaults elsewhere."""
+        from ..planning import default_settings
+
+        d = default_settings(robot)
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if value is not None:
+                d[f.name] = value
+        return d
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -159,16 +168,14 @@ def make_problems(
 
 
 def _exact_validity(robot, scene) -> Callable[[NDArray[np.float64]], bool]:
+    """RRT-Connect's state check: exact Coal, obstacles and allowed self pairs."""
     from ..planning import COLLISION_TOLERANCE
-    from ..robot.distance import closest_pair
-    from ..verify import _self_distance_fn
+    from ..robot.distance import ExactDistance
 
-    self_distance = _self_distance_fn(robot)
+    exact = ExactDistance(robot, scene)
 
     def is_valid(q: NDArray[np.float64]) -> bool:
-        if closest_pair(robot, scene, q)[0] <= COLLISION_TOLERANCE:
-            return False
-        return self_distance is None or self_distance(q)[0] > COLLISION_TOLERANCE
+        return exact.task_distance(q) > COLLISION_TOLERANCE
 
     return is_valid
 
@@ -178,22 +185,11 @@ def _run_wos(problem: PlanProblem, robot, scene, domain, config: PlanBenchConfig
     from ..planning import RobotProblem, plan_robot
     from ..walk import WalkSettings
 
-    w = config.wos
-    walk = WalkSettings(
-        n_walks=w.n_walks,
-        eps=w.eps,
-        screening=w.screening,
-        seed=config.seed,
-        importance=w.importance,
-    )
-    planner = PlannerSettings(
-        step_max=w.step_max,
-        step_fraction=w.step_fraction,
-        max_steps=w.max_steps,
-        time_budget=config.time_budget,
-        max_walks=w.max_walks,
-        target_direction_se=w.target_direction_se,
-    )
+    d = config.wos.resolved(robot)
+    walk = WalkSettings(n_walks=d["n_walks"], eps=d["eps"], screening=d["screening"],
+                        seed=config.seed, importance=True)  # fmt: skip
+    planner = PlannerSettings(strategy=d["strategy"], step_max=d["step_max"],
+                              step_fraction=d["step_fraction"], time_budget=config.time_budget)  # fmt: skip
     rp = RobotProblem(
         robot=robot,
         scene=scene,
@@ -204,21 +200,16 @@ def _run_wos(problem: PlanProblem, robot, scene, domain, config: PlanBenchConfig
     t0 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", WosmanipWarning)
-        result = plan_robot(
-            rp,
-            distance="spheres",
-            goal_model="ball",
-            goal_radius=w.goal_radius,
-            walk=walk,
-            planner=planner,
-            domain=domain,
-        )
+        result = plan_robot(rp, distance="spheres", goal_model="ball", goal_radius=d["goal_radius"],
+                            walk=walk, planner=planner, domain=domain)  # fmt: skip
     seconds = time.perf_counter() - t0
     return {
-        "status": result.status,
+        "status": str(result.status),
         "reason": result.reason,
+        "method": str(result.method),
         "seconds": seconds,
         "length": result.length if result.success else None,
+        "raw_length": result.metadata.get("stats", {}).get("raw_length"),
         "waypoints": result.waypoints,
         "distance_queries": result.n_distance_queries,
         "steps": len(result.waypoints) - 1,
@@ -296,7 +287,8 @@ def run_plan_benchmark(
                 report = verify_waypoints(
                     robot, scene, waypoints, resolution=config.verify_resolution
                 )
-                out["verified_free"] = report.collision_free
+                # A WoS path counts only when certified; RRT-Connect does not certify its edges.
+                out["verified_free"] = report.ok and (planner != "wos" or out["certified"])
                 out["min_clearance"] = report.min_clearance
             else:
                 out["verified_free"] = None
@@ -398,6 +390,13 @@ def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                 "worst_min_clearance_m": float(np.min(clear)) if clear.size else None,
                 "median_distance_queries": float(np.median(queries)) if sel else None,
                 "verified_free": sum(bool(r["verified_free"]) for r in ok),
+                "verified_rate": sum(bool(r["verified_free"]) for r in ok) / len(sel)
+                if sel
+                else None,
+                "methods": {
+                    m: sum(r.get("method") == m for r in ok)
+                    for m in sorted({r.get("method") for r in ok if r.get("method")})
+                },
                 "straight_line_collides": sum(r["straight_line_collides"] for r in sel),
             }
         )
@@ -437,7 +436,7 @@ def format_report(doc: dict[str, Any]) -> str:
                     fmt(s["median_length"], ".2f"),
                     fmt(s["worst_min_clearance_m"], ".4f"),
                     fmt(s["median_distance_queries"], ".3g"),
-                    f"{s['verified_free']}/{round(s['success_rate'] * s['problems'])}",
+                    f"{s['verified_free']}/{s['problems']}",
                 )
             )
         )

@@ -37,7 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 from .._validate import as_point, positive, positive_int
 from ..domains.base import DISTANCE_SIGNATURE, CompiledDistance
 from ..errors import InvalidInputError
-from ..walk._random import next_uniform, stream_seed
+from ..walk._random import next_uniform, stream_seed, uniform_direction
 
 __all__ = ["TreeResult", "TreeSettings", "grow_trees"]
 
@@ -53,11 +53,15 @@ class TreeSettings:
     """Settings of the certified ball-tree search.
 
     Attributes:
-        max_nodes: nodes per tree; the search ends with status "max_nodes" when one is full.
+        max_nodes: nodes per tree; a full tree stops growing, and the search ends with status
+            "max_nodes" when both are full.
         step_fraction: largest step as a fraction of the parent's safe radius, in (0, 1).
         min_radius: a node with a smaller safe radius is not added, [rad].
         goal_bias: probability of growing toward the other tree's root instead of a uniform
             sample.
+        local_bias: probability of growing toward a point near a random node of the growing
+            tree (within ``local_reach`` of its safe radii) instead of a uniform sample.
+        local_reach: how far local targets lie, in safe radii of their node.
         connect_steps: greedy steps of the other tree toward a new node (RRT-Connect's CONNECT).
         exact_below: compiled radius below which the exact oracle is asked, [rad].
         exact_near: the oracle is asked only within this distance of the node's own root, where
@@ -66,14 +70,16 @@ class TreeSettings:
         chunk: iterations per compiled call (the budget and Ctrl-C are checked between calls).
     """
 
-    max_nodes: int = 40_000
+    max_nodes: int = 200_000
     step_fraction: float = 0.9
     min_radius: float = 1e-3
     goal_bias: float = 0.05
+    local_bias: float = 0.3
+    local_reach: float = 4.0
     connect_steps: int = 200
     exact_below: float = 2e-3
-    exact_near: float = 0.3
-    max_exact: int = 1_000
+    exact_near: float = 1.0
+    max_exact: int = 10_000
     chunk: int = 2_000
 
     def __post_init__(self) -> None:
@@ -85,12 +91,15 @@ class TreeSettings:
                 value=self.step_fraction,
             )
         positive(self.min_radius, "min_radius")
-        if not 0.0 <= self.goal_bias <= 1.0:
+        if not (0.0 <= self.goal_bias and 0.0 <= self.local_bias
+                and self.goal_bias + self.local_bias <= 1.0):  # fmt: skip
             raise InvalidInputError(
-                f"goal_bias must lie in [0, 1], got {self.goal_bias!r}",
+                f"goal_bias and local_bias must be >= 0 with a sum <= 1, got {self.goal_bias!r} "
+                f"and {self.local_bias!r}",
                 name="goal_bias",
                 value=self.goal_bias,
             )
+        positive(self.local_reach, "local_reach")
         positive_int(self.connect_steps, "connect_steps")
         positive(self.exact_below, "exact_below", allow_zero=True)
         positive(self.exact_near, "exact_near", allow_zero=True)
@@ -128,12 +137,70 @@ class TreeResult:
 
 
 # ----------------------------------------------------------------------------- compiled core
+#: Nodes per KD-tree leaf, and the heap nodes allotted per tree node.
+_LEAF = 16
+
+
 @numba.njit(cache=True)
-def _nearest(nodes, radii, size, target):
-    """Index of the node whose ball comes closest to target (least |t - c| - r)."""
+def _kd_build(nodes, radii, size, perm, meta, box, rmax):
+    """A balanced KD-tree (heap layout, median splits on the widest axis) over nodes[:size].
+
+    meta[h] = [start, end, split axis or -1 for a leaf] over ``perm``; box[h] = the node's
+    bounding box of centres; rmax[h] = the largest radius below it.
+    """
+    n = nodes.shape[1]
+    cap_h = meta.shape[0]
+    for i in range(size):
+        perm[i] = i
+    hs = np.empty(128, dtype=np.int64)
+    ss = np.empty(128, dtype=np.int64)
+    es = np.empty(128, dtype=np.int64)
+    top = 0
+    hs[0], ss[0], es[0] = 0, 0, size
+    top = 1
+    while top > 0:
+        top -= 1
+        h, s0, e0 = hs[top], ss[top], es[top]
+        meta[h, 0], meta[h, 1] = s0, e0
+        r = 0.0
+        for k in range(n):
+            box[h, 0, k] = np.inf
+            box[h, 1, k] = -np.inf
+        for i in range(s0, e0):
+            j = perm[i]
+            r = max(r, radii[j])
+            for k in range(n):
+                box[h, 0, k] = min(box[h, 0, k], nodes[j, k])
+                box[h, 1, k] = max(box[h, 1, k], nodes[j, k])
+        rmax[h] = r
+        if e0 - s0 <= _LEAF or 2 * h + 2 >= cap_h:
+            meta[h, 2] = -1
+            continue
+        axis, width = 0, -1.0
+        for k in range(n):
+            if box[h, 1, k] - box[h, 0, k] > width:
+                axis, width = k, box[h, 1, k] - box[h, 0, k]
+        idx = perm[s0:e0].copy()
+        order = np.argsort(nodes[idx, axis])
+        for i in range(e0 - s0):
+            perm[s0 + i] = idx[order[i]]
+        meta[h, 2] = axis
+        mid = (s0 + e0) // 2
+        hs[top], ss[top], es[top] = 2 * h + 1, s0, mid
+        hs[top + 1], ss[top + 1], es[top + 1] = 2 * h + 2, mid, e0
+        top += 2
+
+
+@numba.njit(cache=True)
+def _kd_nearest(nodes, radii, size, built, perm, meta, box, rmax, target):
+    """``_nearest`` through the KD-tree over nodes[:built], plus a scan of nodes[built:size].
+
+    A subtree whose box is at distance D from the target holds no node with |t - c| - r below
+    D - rmax: such subtrees are skipped, so the result is the exact minimiser.
+    """
     n = target.shape[0]
     best, best_i = np.inf, -1
-    for i in range(size):
+    for i in range(built, size):
         d2 = 0.0
         for k in range(n):
             diff = target[k] - nodes[i, k]
@@ -141,12 +208,60 @@ def _nearest(nodes, radii, size, target):
         v = np.sqrt(d2) - radii[i]
         if v < best:
             best, best_i = v, i
+    if built == 0:
+        return best_i
+    stack = np.empty(128, dtype=np.int64)
+    stack[0] = 0
+    top = 1
+    while top > 0:
+        top -= 1
+        h = stack[top]
+        d2 = 0.0
+        for k in range(n):
+            if target[k] < box[h, 0, k]:
+                diff = box[h, 0, k] - target[k]
+                d2 += diff * diff
+            elif target[k] > box[h, 1, k]:
+                diff = target[k] - box[h, 1, k]
+                d2 += diff * diff
+        if np.sqrt(d2) - rmax[h] >= best:
+            continue
+        axis = meta[h, 2]
+        if axis < 0:
+            for i in range(meta[h, 0], meta[h, 1]):
+                j = perm[i]
+                d2 = 0.0
+                for k in range(n):
+                    diff = target[k] - nodes[j, k]
+                    d2 += diff * diff
+                v = np.sqrt(d2) - radii[j]
+                if v < best:
+                    best, best_i = v, j
+            continue
+        # The child holding the target's side of the split is searched first (pushed last).
+        left, right = 2 * h + 1, 2 * h + 2
+        split = nodes[perm[meta[right, 0]], axis] if meta[right, 1] > meta[right, 0] else 0.0
+        if target[axis] < split:
+            stack[top], stack[top + 1] = right, left
+        else:
+            stack[top], stack[top + 1] = left, right
+        top += 2
     return best_i
 
 
 @numba.njit(cache=True)
+def _kd_refresh(t, nodes, radii, sizes, kd_perm, kd_meta, kd_box, kd_rmax, kd_built):
+    """Rebuild tree t's KD-tree once its unindexed tail outgrows max(512, built/8)."""
+    tail = sizes[t] - kd_built[t]
+    if tail > max(512, kd_built[t] // 8):
+        _kd_build(nodes[t], radii[t], sizes[t], kd_perm[t], kd_meta[t], kd_box[t], kd_rmax[t])
+        kd_built[t] = sizes[t]
+
+
+@numba.njit(cache=True)
 def _extend(dist_fn, dist_data, nodes, radii, parents, sizes, t, target, lo, hi, counters,
-            settings, buf, pending, pending_meta, n_pending):  # fmt: skip
+            settings, buf, pending, pending_meta, n_pending, kd_perm, kd_meta, kd_box,
+            kd_rmax, kd_built):  # fmt: skip
     """Grow tree t one step toward target; returns the new node's index or -1.
 
     A node whose compiled radius is below ``exact_below``, near its root, is filed as a request
@@ -156,7 +271,9 @@ def _extend(dist_fn, dist_data, nodes, radii, parents, sizes, t, target, lo, hi,
     size = sizes[t]
     if size >= nodes.shape[1]:
         return -2
-    j = _nearest(nodes[t], radii[t], size, target)
+    _kd_refresh(t, nodes, radii, sizes, kd_perm, kd_meta, kd_box, kd_rmax, kd_built)
+    j = _kd_nearest(nodes[t], radii[t], size, kd_built[t], kd_perm[t], kd_meta[t], kd_box[t],
+                    kd_rmax[t], target)  # fmt: skip
     c = nodes[t, j]
     d2 = 0.0
     for k in range(n):
@@ -212,6 +329,11 @@ _SEARCH_SIGNATURE = numba.types.int64(
     numba.types.float64[:, ::1],
     numba.types.int64[:, ::1],
     numba.types.int64[::1],
+    numba.types.int64[:, ::1],
+    numba.types.int64[:, :, ::1],
+    numba.types.float64[:, :, :, ::1],
+    numba.types.float64[:, ::1],
+    numba.types.int64[::1],
 )
 
 
@@ -219,12 +341,13 @@ _SEARCH_SIGNATURE = numba.types.int64(
 # every distance function (typed by dispatcher, each would be compiled into its own copy).
 @numba.njit(_SEARCH_SIGNATURE, cache=True)
 def _search(dist_fn, dist_data, nodes, radii, parents, sizes, lo, hi, rng, counters, settings,
-            link, iterations, pending, pending_meta, n_pending):  # fmt: skip
+            link, iterations, pending, pending_meta, n_pending, kd_perm, kd_meta, kd_box,
+            kd_rmax, kd_built):  # fmt: skip
     """Run RRT-Connect iterations; returns SEARCHING, CONNECTED (``link`` = node pair), FULL, or
     PENDING when every request slot is filed.
 
     settings: [step_fraction, min_radius, goal_bias, connect_steps, exact_below, exact_near,
-    max_exact]. counters: [fast queries, exact queries, iterations].
+    max_exact, local_bias, local_reach]. counters: [fast queries, exact queries, iterations].
     """
     n = lo.shape[0]
     target = np.empty(n)
@@ -248,12 +371,24 @@ def _search(dist_fn, dist_data, nodes, radii, parents, sizes, lo, hi, rng, count
         if u < settings[2]:
             for k in range(n):
                 target[k] = nodes[o, 0, k]
+        elif u < settings[2] + settings[7]:
+            # Local: a point a few radii from a random node of the growing tree. In a pocket
+            # (an arm under a table) almost every far target pulls into the walls; near ones
+            # explore the pocket's free space.
+            state, u = next_uniform(state)
+            i = min(int(u * sizes[t]), sizes[t] - 1)
+            state = uniform_direction(state, buf)
+            state, u = next_uniform(state)
+            reach = settings[8] * radii[t, i] * u
+            for k in range(n):
+                target[k] = min(max(nodes[t, i, k] + reach * buf[k], lo[k]), hi[k])
         else:
             for k in range(n):
                 state, u = next_uniform(state)
                 target[k] = lo[k] + u * (hi[k] - lo[k])
         a = _extend(dist_fn, dist_data, nodes, radii, parents, sizes, t, target, lo, hi, counters,
-                    settings, buf, pending, pending_meta, n_pending)  # fmt: skip
+                    settings, buf, pending, pending_meta, n_pending, kd_perm, kd_meta, kd_box,
+                    kd_rmax, kd_built)  # fmt: skip
         if n_pending[0] >= pending.shape[0]:
             rng[0] = state
             return PENDING
@@ -262,7 +397,9 @@ def _search(dist_fn, dist_data, nodes, radii, parents, sizes, lo, hi, rng, count
             for k in range(n):
                 target[k] = nodes[t, a, k]
             for _step in range(int(settings[3])):
-                b = _nearest(nodes[o], radii[o], sizes[o], target)
+                _kd_refresh(o, nodes, radii, sizes, kd_perm, kd_meta, kd_box, kd_rmax, kd_built)
+                b = _kd_nearest(nodes[o], radii[o], sizes[o], kd_built[o], kd_perm[o],
+                                kd_meta[o], kd_box[o], kd_rmax[o], target)  # fmt: skip
                 d2 = 0.0
                 for k in range(n):
                     diff = target[k] - nodes[o, b, k]
@@ -273,7 +410,8 @@ def _search(dist_fn, dist_data, nodes, radii, parents, sizes, lo, hi, rng, count
                     rng[0] = state
                     return CONNECTED
                 b = _extend(dist_fn, dist_data, nodes, radii, parents, sizes, o, target, lo, hi,
-                            counters, settings, buf, pending, pending_meta, n_pending)  # fmt: skip
+                            counters, settings, buf, pending, pending_meta, n_pending, kd_perm,
+                            kd_meta, kd_box, kd_rmax, kd_built)  # fmt: skip
                 if b < 0:  # blocked, or tree o is full
                     break
     rng[0] = state
@@ -362,9 +500,17 @@ def grow_trees(
             settings.exact_below if exact is not None else -np.inf,
             settings.exact_near,
             settings.max_exact,
+            settings.local_bias,
+            settings.local_reach,
         ]
     )
 
+    n_heap = 4 * cap // _LEAF + 8
+    kd_perm = np.zeros((2, cap), dtype=np.int64)
+    kd_meta = np.zeros((2, n_heap, 3), dtype=np.int64)
+    kd_box = np.zeros((2, n_heap, 2, n))
+    kd_rmax = np.zeros((2, n_heap))
+    kd_built = np.zeros(2, dtype=np.int64)
     pending = np.zeros((_MAX_PENDING, n))
     pending_meta = np.zeros((_MAX_PENDING, 2), dtype=np.int64)
     n_pending = np.zeros(1, dtype=np.int64)
@@ -378,7 +524,8 @@ def grow_trees(
             while True:
                 code = _search(distance.fn, distance.data, nodes, radii, parents, sizes, lo, hi,
                                rng, counters, packed, link, settings.chunk, pending,
-                               pending_meta, n_pending)  # fmt: skip
+                               pending_meta, n_pending, kd_perm, kd_meta, kd_box, kd_rmax,
+                               kd_built)  # fmt: skip
                 if code == CONNECTED:
                     status = "reached"
                     break

@@ -178,10 +178,14 @@ def plan_guided(
     stats["guide_raw_length"] = _length(tree.path)
     stats["guide_length"] = _length(guide_w)
 
-    # 3. Guided ascent along the guide.
+    # 3. Guided ascent along the guide (or, for comparison, the guide itself).
     t = time.perf_counter()
     ascent = _GuidedAscent(domain, radius, guide_w, guide_r, box, walk, planner, budget_left)
-    path, radii, kinds = ascent.run()
+    if planner.ascent:
+        path, radii, kinds = ascent.run()
+    else:
+        path, radii = np.array(guide_w), np.array(guide_r)
+        kinds = [_FALLBACK] * (len(path) - 1)
     timings["ascent_s"] = time.perf_counter() - t
     timings["walks_s"] = ascent.walk_seconds
     stats["n_estimates"] = ascent.n_estimates

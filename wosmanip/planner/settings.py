@@ -63,9 +63,12 @@ class PlannerSettings:
         wos_share: a guided path counts as found by the ascent (``PlanMethod.GUIDED_ASCENT``)
             when gradient steps make at least this share of its length outside near contact;
             else by the tree (``PlanMethod.TREE``), the fallback ("guided").
+        ascent: climb the WoS potential along the guide; False returns the shortcut guide
+            itself, the certified ball-tree design without WoS, for comparison ("guided").
         simplify: certified shortcutting of the guide and of the path ("guided").
         simplify_attempts: shortcut tries per pass.
-        simplify_time: wall-clock budget of one shortcut pass, [s].
+        simplify_time: wall-clock bound of one shortcut pass, [s]; the attempts, not the
+            clock, end it normally, so a seed gives the same path on any machine.
     """
 
     strategy: str = "ascent"
@@ -91,9 +94,10 @@ class PlannerSettings:
     subgoal_fraction: float = 0.9
     ascent_steps: int = 40
     wos_share: float = 0.9
+    ascent: bool = True
     simplify: bool = True
     simplify_attempts: int = 150
-    simplify_time: float = 1.0
+    simplify_time: float = 10.0
 
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:
