@@ -236,10 +236,11 @@ def _bench_mbm_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--planners",
         nargs="+",
-        choices=("wos", "tree", "rrt_connect"),
+        choices=("wos", "tree", "ascent", "rrt_connect"),
         default=["wos", "rrt_connect"],
         help="planners to run side by side (default wos rrt_connect); tree is the certified "
-        "ball-tree guide without the WoS ascent",
+        "ball-tree guide without the WoS ascent, ascent the plain ascent on the goal's "
+        "potential with the former 7-DoF settings",
     )
     p.add_argument(
         "--time-budget",

@@ -54,6 +54,19 @@ __all__ = [
 #: The shipped development subset (problems 1-10 of each scene).
 DEFAULT_FOLDER = ROBOTS_DIR / "mbm" / "panda"
 
+#: Plain ascent on the goal's potential with the 7-DoF settings wosmanip used before the guided
+#: planner (the README's former Panda example): the baseline of the comparison.
+ASCENT_SETTINGS = {
+    "strategy": "ascent",
+    "goal_model": "ball",
+    "n_walks": 2_000,
+    "eps": 0.02,
+    "screening": 10.0,
+    "goal_radius": 0.3,
+    "step_max": 0.5,
+    "step_fraction": 0.9,
+}
+
 #: The "middle" of a path for ``mid_clearance``: between these fractions of its length.
 MID_PATH = (0.1, 0.9)
 
@@ -67,8 +80,9 @@ class MbmConfig:
             requestNNNN.yaml pairs.
         robot: robot name.
         planners: "wos" (the default planner), "tree" (the same certified ball-tree guide and
-            shortcutting without the WoS ascent: the design it is compared with) and/or
-            "rrt_connect".
+            shortcutting without the WoS ascent: the design it is compared with), "ascent"
+            (plain gradient ascent on the goal's potential with the former 7-DoF settings,
+            ``ASCENT_SETTINGS``) and/or "rrt_connect".
         time_budget: per plan and planner [s]; None takes each request's allowed_planning_time.
         edge_resolution: RRT-Connect's discrete edge-check spacing [rad].
         verify_resolution: spacing of the dense re-check of every path [rad].
@@ -82,7 +96,7 @@ class MbmConfig:
     robot: str = "panda"
     planners: tuple[str, ...] = ("wos", "rrt_connect")
     #: Every planner the benchmark knows.
-    KNOWN = ("wos", "tree", "rrt_connect")
+    KNOWN = ("wos", "tree", "ascent", "rrt_connect")
     time_budget: float | None = 30.0
     edge_resolution: float = 0.05
     verify_resolution: float = 0.01
@@ -183,8 +197,8 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
     seed = config.seed + spec.index
     rows = []
     for planner in config.planners:
-        if planner in ("wos", "tree"):
-            row = _run_wos(problem, budget, seed, ascent=planner == "wos")
+        if planner in ("wos", "tree", "ascent"):
+            row = _run_wos(problem, budget, seed, variant=planner)
         else:
 
             def is_valid(q, exact=exact):
@@ -197,22 +211,29 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
     return {**base, "valid": True, "invalid_reason": None, "time_budget": budget, "rows": rows}
 
 
-def _run_wos(problem, budget: float, seed: int, *, ascent: bool = True) -> dict[str, Any]:
+def _run_wos(problem, budget: float, seed: int, *, variant: str = "wos") -> dict[str, Any]:
     from ..planner import PlannerSettings
     from ..planning import default_settings, plan_robot
     from ..walk import WalkSettings
 
-    d = default_settings(problem.robot)
+    d = dict(ASCENT_SETTINGS) if variant == "ascent" else default_settings(problem.robot)
     walk = WalkSettings(n_walks=d["n_walks"], eps=d["eps"], screening=d["screening"], seed=seed,
                         importance=d["goal_model"] == "ball")  # fmt: skip
     planner = PlannerSettings(strategy=d["strategy"], step_max=d["step_max"],
                               step_fraction=d["step_fraction"], time_budget=budget,
-                              ascent=ascent)  # fmt: skip
+                              ascent=variant != "tree")  # fmt: skip
     t0 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", WosmanipWarning)
-        result = plan_robot(problem, goal_model=d["goal_model"], goal_radius=d["goal_radius"],
-                            walk=walk, planner=planner)  # fmt: skip
+        try:
+            result = plan_robot(problem, goal_model=d["goal_model"],
+                                goal_radius=d["goal_radius"], walk=walk, planner=planner)  # fmt: skip
+        except InvalidInputError as exc:
+            # The plain ascent counts the limit faces in its radius: a start or goal on a limit
+            # is refused there (the guided planner takes them).
+            return {"status": "refused", "reason": str(exc), "method": "none",
+                    "seconds": time.perf_counter() - t0, "length": None, "raw_length": None,
+                    "certified": False, "distance_queries": 0, "waypoints": None}  # fmt: skip
     seconds = time.perf_counter() - t0
     stats = result.metadata.get("stats", {})
     return {

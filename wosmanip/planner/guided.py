@@ -189,6 +189,7 @@ def plan_guided(
     timings["ascent_s"] = time.perf_counter() - t
     timings["walks_s"] = ascent.walk_seconds
     stats["n_estimates"] = ascent.n_estimates
+    stats["walk_steps"] = ascent.n_walk_steps
     stats["ascent_fallbacks"] = ascent.n_fallbacks
     stats["fallback_reasons"] = ascent.fallback_reasons
 
@@ -256,7 +257,7 @@ class _GuidedAscent:
         self.budget_left = budget_left
         cum = np.linalg.norm(np.diff(guide_w, axis=0), axis=1)
         self.cum = np.concatenate([[0.0], np.cumsum(cum)])
-        self.n_estimates = self.n_walks = self.n_fallbacks = 0
+        self.n_estimates = self.n_walks = self.n_fallbacks = self.n_walk_steps = 0
         self.fallback_reasons: dict[str, int] = {}
         self.walk_seconds = 0.0
 
@@ -387,6 +388,7 @@ class _GuidedAscent:
             if np.isfinite(norm) and norm > 0:
                 break
         self.walk_seconds += time.perf_counter() - t
+        self.n_walk_steps += est.stats.total_steps
         if not (np.isfinite(norm) and norm > 0):
             return None, "no walk reached the sub-goal"
         return est.gradient / norm, ""
@@ -426,7 +428,10 @@ def _result(status, reason, path, radii, q0, goals, goal_index, t0, timings, n_w
         goal_index=goal_index,
         timings=timings,
         n_walks=n_walks,
-        n_distance_queries=radius.n_fast + n_exact + int(stats.get("tree_fast_queries", 0)),
+        n_distance_queries=radius.n_fast
+        + n_exact
+        + int(stats.get("tree_fast_queries", 0))
+        + int(stats.get("walk_steps", 0)),
         settings={
             "walk": dataclasses.asdict(walk),
             "planner": dataclasses.asdict(planner),
