@@ -537,8 +537,8 @@ def test_example_request_file():
         (
             "goal_constraints:\n  - {position_constraints: [{link_name: hand}], joint_constraints:"
             " [{joint_name: j, position: 0}]}\n",
-            "position_constraints",
-            ["goal_constraints[0]", "only joint-space goals"],
+            "joint_constraints",
+            ["goal_constraints[0]", "cannot be combined with other constraints"],
         ),
         (
             "goal_constraints:\n  - {joint_constraints: []}\n",

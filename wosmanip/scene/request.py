@@ -9,16 +9,41 @@ Read fields (the rest of the message is checked to be empty or ignored, see belo
       joint_state:
         name: [panda_joint1, ..., panda_joint7]
         position: [0.0, ..., 0.785]        # [rad] (or [m] for prismatic joints)
-    goal_constraints:                      # one goal per entry, joint constraints only
+    goal_constraints:                      # one goal per entry: joint constraints ...
       - joint_constraints:
           - {joint_name: panda_joint1, position: 0.9, tolerance_above: 0.01,
              tolerance_below: 0.01, weight: 1.0}
           - ...
+    goal_constraints:                      # ... or one pose goal (the only entry)
+      - position_constraints:
+          - header: {frame_id: panda_link0}
+            link_name: panda_hand_tcp
+            target_point_offset: {x: 0, y: 0, z: 0}
+            constraint_region:
+              primitives: [{type: 2, dimensions: [0.0001]}]   # SPHERE of radius 0.1 mm
+              primitive_poses: [{position: {x: 0.15, y: -0.66, z: 0.35},
+                                 orientation: {x: 0, y: 0, z: 0, w: 1}}]
+            weight: 1.0
+        orientation_constraints:
+          - header: {frame_id: panda_link0}
+            link_name: panda_hand_tcp
+            orientation: {x: 0.368, y: 0.602, z: -0.370, w: 0.605}
+            absolute_x_axis_tolerance: 0.001
+            absolute_y_axis_tolerance: 0.001
+            absolute_z_axis_tolerance: 0.001
+            parameterization: 0            # 0: XYZ Euler angles (MoveIt's default), 1: rotation vector
+            weight: 1.0
+
+A pose goal is one position constraint and one orientation constraint on the same link, in the
+robot's root frame (``wosmanip.pose.PoseGoal``): the region is one SPHERE (its radius is the
+position tolerance) or one BOX (its inscribed ball is used, which is conservative: a point in the
+ball lies in the box), at the primitive pose's position; ``target_point_offset`` must be zero.
 
 The request may be wrapped as ``motion_plan_request: {...}`` or ``request: {...}`` (the MoveGroup
-action goal; its ``planning_options`` are ignored). Goals with position, orientation or visibility
-constraints, path or trajectory constraints and attached objects are errors rather than silently
-dropped. A ``multi_dof_joint_state`` may hold MoveIt's virtual joint at the identity transform
+action goal; its ``planning_options`` are ignored). Visibility constraints, a goal that mixes joint
+and pose constraints, a position constraint without an orientation constraint (or the reverse),
+several pose goals, path or trajectory constraints and attached objects are errors rather than
+silently dropped. A ``multi_dof_joint_state`` may hold MoveIt's virtual joint at the identity transform
 (MoveIt writes it in every exported start state); any other transform is an error that names it.
 Fields that do not change a geometric plan are read and ignored: ``planner_id``,
 ``workspace_parameters``, ``num_planning_attempts``, the velocity and acceleration scaling
@@ -38,7 +63,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidInputError
-from .moveit import _check_fields, _is_empty, check_virtual_joints
+from ..pose import PoseGoal
+from .moveit import PRIMITIVE_TYPES, _check_fields, _is_empty, check_virtual_joints
 from .scene import read_yaml
 
 __all__ = ["MotionRequest", "load_motion_request", "motion_request_from_dict"]
@@ -80,6 +106,26 @@ _JOINT_CONSTRAINT_FIELDS = (
     "tolerance_below",
     "weight",
 )
+_POSITION_CONSTRAINT_FIELDS = (
+    "header",
+    "link_name",
+    "target_point_offset",
+    "constraint_region",
+    "weight",
+)
+_REGION_FIELDS = ("primitives", "primitive_poses", "meshes", "mesh_poses")
+_ORIENTATION_CONSTRAINT_FIELDS = (
+    "header",
+    "orientation",
+    "link_name",
+    "absolute_x_axis_tolerance",
+    "absolute_y_axis_tolerance",
+    "absolute_z_axis_tolerance",
+    "parameterization",
+    "weight",
+)
+#: moveit_msgs/OrientationConstraint parameterization codes.
+_PARAMETERIZATIONS = {0: "xyz_euler", 1: "rotation_vector"}
 
 
 @dataclass(frozen=True)
@@ -89,9 +135,12 @@ class MotionRequest:
     Attributes:
         start: joint name -> start value [rad] (or [m]); empty if the request has no start state
             (MoveIt then starts from the current state).
-        goals: one mapping joint name -> goal value per ``goal_constraints`` entry.
+        goals: one mapping joint name -> goal value per ``goal_constraints`` entry of joint
+            constraints; empty for a pose goal.
         tolerances: per goal, joint name -> (tolerance_below, tolerance_above) as given, each
             None when absent.
+        pose_goal: the pose goal of a request whose goal is a position and an orientation
+            constraint, else None.
         group_name: the MoveIt planning group, or None.
         planner_id: the requested planner, or None.
         allowed_planning_time: [s], or None.
@@ -105,6 +154,7 @@ class MotionRequest:
     planner_id: str | None = None
     allowed_planning_time: float | None = None
     source: Path | None = None
+    pose_goal: PoseGoal | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", MappingProxyType(dict(self.start)))
@@ -112,9 +162,15 @@ class MotionRequest:
         object.__setattr__(
             self, "tolerances", tuple(MappingProxyType(dict(t)) for t in self.tolerances)
         )
-        if not self.goals:
+        if not self.goals and self.pose_goal is None:
             raise InvalidInputError(
                 "a motion request needs at least one goal", name="goals", value=self.goals
+            )
+        if self.goals and self.pose_goal is not None:
+            raise InvalidInputError(
+                "a motion request has joint goals or a pose goal, not both",
+                name="pose_goal",
+                value=self.pose_goal,
             )
 
     def to_vectors(
@@ -128,7 +184,7 @@ class MotionRequest:
                 dropped, e.g. ``robot.locked`` (Panda's fingers, which MoveIt start states list).
 
         Returns:
-            start (n,) and goals (k, n), k = ``len(goals)``.
+            start (n,) and goals (k, n), k = ``len(goals)`` (0 for a pose goal).
 
         Raises:
             InvalidInputError: a joint of the request that is neither a planning joint nor
@@ -219,7 +275,16 @@ def motion_request_from_dict(doc: Any, source: str | Path = "<motion request>") 
             value=goals_doc,
         )
     goals, tolerances = [], []
-    for i, entry in enumerate(goals_doc):
+    poses = [i for i, e in enumerate(goals_doc) if _is_pose_goal(e)]
+    if poses and len(goals_doc) > 1:
+        raise InvalidInputError(
+            f"{src}: goal_constraints[{poses[0]}] is a pose goal; a pose goal must be the only "
+            f"entry of 'goal_constraints' (got {len(goals_doc)} entries)",
+            name="goal_constraints",
+            value=None,
+        )
+    pose_goal = _pose_goal(goals_doc[0], f"{src}: goal_constraints[0]") if poses else None
+    for i, entry in enumerate([] if poses else goals_doc):
         goal, tol = _goal(entry, f"{src}: goal_constraints[{i}]")
         goals.append(goal)
         tolerances.append(tol)
@@ -227,6 +292,7 @@ def motion_request_from_dict(doc: Any, source: str | Path = "<motion request>") 
         start=start,
         goals=tuple(goals),
         tolerances=tuple(tolerances),
+        pose_goal=pose_goal,
         group_name=_string(doc, "group_name", src),
         planner_id=_string(doc, "planner_id", src),
         allowed_planning_time=_time(doc, src),
@@ -379,3 +445,204 @@ def _goal(entry: Any, where: str) -> tuple[dict[str, float], dict[str, _Toleranc
         if jc.get("weight") is not None:
             _number(jc["weight"], f"{at} ({name!r})", "weight", minimum=0.0)
     return goal, tol
+
+
+def _is_pose_goal(entry: Any) -> bool:
+    return isinstance(entry, Mapping) and not (
+        _is_empty(entry.get("position_constraints"))
+        and _is_empty(entry.get("orientation_constraints"))
+    )
+
+
+def _one(entry: Mapping[str, Any], key: str, where: str) -> Mapping[str, Any]:
+    items = entry.get(key)
+    if not isinstance(items, list) or len(items) != 1 or not isinstance(items[0], Mapping):
+        other = "orientation" if key.startswith("position") else "position"
+        raise InvalidInputError(
+            f"{where}: field {key!r} must hold exactly one constraint for a pose goal (one "
+            f"position and one {other} constraint on the same link), got {items!r}",
+            name=key,
+            value=items,
+        )
+    return items[0]
+
+
+def _xyz(value: Any, keys: str, where: str, field: str) -> list[float]:
+    """A geometry_msgs Point/Quaternion given as a mapping ({x: .., y: ..}) or a list."""
+    if isinstance(value, Mapping):
+        missing = [k for k in keys if k not in value]
+        if missing:
+            raise InvalidInputError(
+                f"{where}: field {field!r} is missing {missing} (expected keys {list(keys)})",
+                name=field,
+                value=value,
+            )
+        unknown = sorted(str(k) for k in value if k not in keys)
+        if unknown:
+            raise InvalidInputError(
+                f"{where}: field {field!r} has unknown key(s) {unknown}; expected {list(keys)}",
+                name=field,
+                value=value,
+            )
+        return [_number(value[k], where, f"{field}.{k}") for k in keys]
+    if isinstance(value, list) and len(value) == len(keys):
+        return [_number(v, where, f"{field}[{i}]") for i, v in enumerate(value)]
+    raise InvalidInputError(
+        f"{where}: field {field!r} must be a mapping with keys {list(keys)} (or a list of "
+        f"{len(keys)} numbers), got {value!r}",
+        name=field,
+        value=value,
+    )
+
+
+def _frame_id(doc: Mapping[str, Any], where: str) -> str:
+    header = doc.get("header") or {}
+    if not isinstance(header, Mapping):
+        raise InvalidInputError(
+            f"{where}: field 'header' must be a mapping, got {header!r}",
+            name="header",
+            value=header,
+        )
+    frame = header.get("frame_id") or ""
+    if not isinstance(frame, str):
+        raise InvalidInputError(
+            f"{where}: field 'header.frame_id' must be a string, got {frame!r}",
+            name="frame_id",
+            value=frame,
+        )
+    return frame
+
+
+def _link(doc: Mapping[str, Any], where: str) -> str:
+    link = doc.get("link_name")
+    if not isinstance(link, str) or not link:
+        raise InvalidInputError(
+            f"{where}: field 'link_name' must be a nonempty string, got {link!r}",
+            name="link_name",
+            value=link,
+        )
+    return link
+
+
+def _pose_goal(entry: Mapping[str, Any], where: str) -> PoseGoal:
+    """A PoseGoal from one Constraints entry with a position and an orientation constraint."""
+    _check_fields(entry, _CONSTRAINTS_FIELDS, where)
+    for key in ("joint_constraints", "visibility_constraints"):
+        if not _is_empty(entry.get(key)):
+            raise InvalidInputError(
+                f"{where}: field {key!r}: a pose goal (position and orientation constraints) "
+                "cannot be combined with other constraints",
+                name=key,
+                value=None,
+            )
+    at_p = f"{where}.position_constraints[0]"
+    pos = _one(entry, "position_constraints", where)
+    _check_fields(pos, _POSITION_CONSTRAINT_FIELDS, at_p)
+    at_o = f"{where}.orientation_constraints[0]"
+    ori = _one(entry, "orientation_constraints", where)
+    _check_fields(ori, _ORIENTATION_CONSTRAINT_FIELDS, at_o)
+    link, link_o = _link(pos, at_p), _link(ori, at_o)
+    if link != link_o:
+        raise InvalidInputError(
+            f"{where}: the position constraint is on link {link!r} and the orientation "
+            f"constraint on {link_o!r}; a pose goal constrains one link",
+            name="link_name",
+            value=link_o,
+        )
+    frame, frame_o = _frame_id(pos, at_p), _frame_id(ori, at_o)
+    if frame != frame_o:
+        raise InvalidInputError(
+            f"{where}: the position constraint is in frame {frame!r} and the orientation "
+            f"constraint in {frame_o!r}; give both in the same frame",
+            name="frame_id",
+            value=frame_o,
+        )
+    offset = pos.get("target_point_offset")
+    if offset is not None and any(_xyz(offset, "xyz", at_p, "target_point_offset")):
+        raise InvalidInputError(
+            f"{at_p}: field 'target_point_offset' must be zero, got {offset!r} (constrain a "
+            "frame at that point instead)",
+            name="target_point_offset",
+            value=offset,
+        )
+    center, radius = _region(pos.get("constraint_region"), f"{at_p}.constraint_region")
+    quat = _xyz(ori.get("orientation"), "xyzw", at_o, "orientation")
+    tol = [
+        _number(ori.get(f"absolute_{a}_axis_tolerance"), at_o, f"absolute_{a}_axis_tolerance")
+        for a in "xyz"
+    ]
+    code = ori.get("parameterization", 0)
+    if code not in _PARAMETERIZATIONS or isinstance(code, bool):
+        raise InvalidInputError(
+            f"{at_o}: field 'parameterization' must be 0 (XYZ Euler angles) or 1 (rotation "
+            f"vector), got {code!r}",
+            name="parameterization",
+            value=code,
+        )
+    for w, at in ((pos.get("weight"), at_p), (ori.get("weight"), at_o)):
+        if w is not None:
+            _number(w, at, "weight", minimum=0.0)
+    try:
+        return PoseGoal(
+            position=center,
+            quaternion=quat,
+            frame=link,
+            reference_frame=frame,
+            position_tolerance=radius,
+            orientation_tolerance=tol,
+            orientation_error=_PARAMETERIZATIONS[code],
+        )
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"{where}: {exc}", name=exc.name, value=exc.value) from exc
+
+
+def _region(region: Any, where: str) -> tuple[list[float], float]:
+    """Centre [m] and radius [m] of a constraint region of one SPHERE or BOX primitive."""
+    if not isinstance(region, Mapping):
+        raise InvalidInputError(
+            f"{where} must be a mapping (moveit_msgs/BoundingVolume), got {region!r}",
+            name="constraint_region",
+            value=region,
+        )
+    _check_fields(region, _REGION_FIELDS, where)
+    if not _is_empty(region.get("meshes")) or not _is_empty(region.get("mesh_poses")):
+        raise InvalidInputError(
+            f"{where}: mesh regions are not supported; use one SPHERE or BOX primitive",
+            name="meshes",
+            value=None,
+        )
+    prims, poses = region.get("primitives"), region.get("primitive_poses")
+    if not (isinstance(prims, list) and isinstance(poses, list) and len(prims) == len(poses) == 1):
+        raise InvalidInputError(
+            f"{where}: expected exactly one primitive and one primitive pose, got "
+            f"{prims!r} and {poses!r}",
+            name="primitives",
+            value=prims,
+        )
+    prim, pose = prims[0], poses[0]
+    if not isinstance(prim, Mapping) or not isinstance(pose, Mapping):
+        raise InvalidInputError(
+            f"{where}: a primitive and its pose must be mappings, got {prim!r} and {pose!r}",
+            name="primitives",
+            value=prim,
+        )
+    kind = PRIMITIVE_TYPES.get(prim.get("type")) if not isinstance(prim.get("type"), bool) else None
+    dims = prim.get("dimensions")
+    if kind not in ("SPHERE", "BOX"):
+        raise InvalidInputError(
+            f"{where}.primitives[0]: type {prim.get('type')!r} is not supported for a goal "
+            "region; use 1 (BOX) or 2 (SPHERE)",
+            name="type",
+            value=prim.get("type"),
+        )
+    need = 1 if kind == "SPHERE" else 3
+    if not isinstance(dims, list) or len(dims) != need:
+        raise InvalidInputError(
+            f"{where}.primitives[0]: a {kind} takes {need} dimension(s), got {dims!r}",
+            name="dimensions",
+            value=dims,
+        )
+    size = [_number(d, f"{where}.primitives[0]", f"dimensions[{i}]") for i, d in enumerate(dims)]
+    radius = size[0] if kind == "SPHERE" else min(size) / 2.0  # the box's inscribed ball
+    center = _xyz(pose.get("position"), "xyz", f"{where}.primitive_poses[0]", "position")
+    return center, radius
