@@ -22,6 +22,8 @@ from .walk import WalkSettings
 
 if TYPE_CHECKING:
     from .domains.base import Domain
+    from .goal_set import GoalSetSettings
+    from .pose import PoseGoal
     from .robot.distance import ExactDistance
     from .robot.model import Robot
     from .scene.scene import Scene
@@ -135,19 +137,21 @@ class RobotProblem:
         scene: the obstacles.
         scene_path: the scene file, recorded for replay and verification (None if built in code).
         start: start configuration, shape (n,), [rad].
-        goals: goal configuration(s), shape (k, n), [rad].
+        goals: goal configuration(s), shape (k, n), [rad]; None (or k = 0) when the goal is a
+            pose (``plan_robot(..., goal_pose=...)``).
     """
 
     robot: Robot
     scene: Scene
     scene_path: Path | None
     start: np.ndarray
-    goals: np.ndarray
+    goals: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = self.robot.dim
         start = np.asarray(self.start, dtype=float)
-        goals = np.atleast_2d(np.asarray(self.goals, dtype=float))
+        raw = np.zeros((0, n)) if self.goals is None else np.asarray(self.goals, dtype=float)
+        goals = raw.reshape(0, n) if raw.size == 0 and raw.ndim <= 2 else np.atleast_2d(raw)
         if start.shape != (n,):
             raise InvalidInputError(
                 f"start has {start.size} joint values, robot {self.robot.name!r} plans {n} "
@@ -196,6 +200,8 @@ def plan_robot(
     planner: PlannerSettings | None = None,
     domain: Domain | None = None,
     metadata: dict[str, Any] | None = None,
+    goal_pose: PoseGoal | None = None,
+    goal_set: GoalSetSettings | None = None,
 ) -> PlanResult:
     """Plan a path for ``problem`` and record the context needed to replay and verify it.
 
@@ -210,12 +216,51 @@ def plan_robot(
         planner: planner settings.
         domain: a prebuilt domain (skips building one; ``distance`` is then only recorded).
         metadata: extra context to store.
+        goal_pose: a pose goal in place of the problem's goal configurations (which must then
+            be empty): its collision-free IK solutions become the goal set
+            (``wosmanip.goal_set``); the guided strategy plans to them one at a time, in
+            order, and stops at the first reached.
+        goal_set: how the pose goal becomes a goal set (IK seeds, order, attempts).
 
     Returns:
-        The plan; its metadata holds the robot, the scene file and the distance backend.
+        The plan; its metadata holds the robot, the scene file and the distance backend, and
+        for a pose goal ``metadata["pose_goal"]``: the goal, the IK counts (found, in
+        collision, kept), the time in IK, the attempts, and the pose error at the goal reached
+        by forward kinematics. ``goal_index`` is the index of the goal reached in ``goal``.
+
+    Raises:
+        InvalidInputError: a bad start or goal (``check_free``), both joint goals and a pose
+            goal, or neither, an unknown backend or goal model, or a pose goal with no
+            collision-free IK solution (with the best residual).
     """
     robot = robot_in_scene(problem.robot, problem.scene)
+    if goal_pose is not None and len(problem.goals):
+        raise InvalidInputError(
+            f"give goal configurations or a pose goal, not both ({len(problem.goals)} goal "
+            "configuration(s) and a pose goal given)",
+            name="goal_pose",
+            value=goal_pose,
+        )
+    if goal_pose is None and not len(problem.goals):
+        raise InvalidInputError(
+            "the problem has no goal: give goal configurations or a pose goal",
+            name="goals",
+            value=problem.goals,
+        )
     exact = check_free(dataclasses.replace(problem, robot=robot))
+    pose_info: dict[str, Any] | None = None
+    if goal_pose is not None:
+        from .goal_set import GoalSetSettings, pose_goal_set
+
+        goal_set = GoalSetSettings() if goal_set is None else goal_set
+        found = pose_goal_set(robot, exact, problem.start, goal_pose, goal_set)
+        problem = dataclasses.replace(problem, goals=found.goals)
+        goal_pose = goal_pose.with_frame(found.ik.frame)
+        pose_info = {
+            "goal": goal_pose.to_dict(),
+            **found.summary(goal_set.order),
+            "max_attempts": goal_set.attempts,
+        }
     distance = default_distance(robot) if distance is None else distance
     if distance not in DISTANCES:
         raise InvalidInputError(
@@ -246,25 +291,62 @@ def plan_robot(
     if planner.strategy == "guided":
         from .planner.guided import plan_guided
 
-        return plan_guided(
+        guides = [g for g in (_retreat_guide(robot),) if g is not None]
+
+        def plan_one(goals: np.ndarray, settings: PlannerSettings) -> PlanResult:
+            return plan_guided(
+                domain,
+                problem.start,
+                _goal_model(goals, goal_model, goal_radius),
+                box=robot.joint_box(),
+                walk=walk,
+                planner=settings,
+                exact=exact,
+                escape_guides=guides,
+                metadata=meta,
+            )
+
+        if pose_info is None:
+            return plan_one(problem.goals, planner)
+        from .goal_set import plan_goal_set
+
+        result, attempts = plan_goal_set(
+            plan_one, problem.goals, planner, pose_info["max_attempts"]
+        )
+        pose_info["attempts"] = attempts
+    else:
+        result = plan(
             domain,
             problem.start,
             goal,
-            box=robot.joint_box(),
             walk=walk,
             planner=planner,
-            exact=exact,
-            escape_guides=[g for g in (_retreat_guide(robot),) if g is not None],
+            box=robot.joint_box(reflecting=reflecting),
             metadata=meta,
         )
-    return plan(
-        domain,
-        problem.start,
-        goal,
-        walk=walk,
-        planner=planner,
-        box=robot.joint_box(reflecting=reflecting),
-        metadata=meta,
+        if pose_info is None:
+            return result
+        pose_info["attempts"] = [
+            {"goal": "all", "status": result.status.value, "seconds": result.timings["total_s"]}
+        ]
+    return _with_pose_info(result, robot, goal_pose, pose_info)
+
+
+def _with_pose_info(
+    result: PlanResult, robot: Robot, goal_pose: PoseGoal, info: dict[str, Any]
+) -> PlanResult:
+    """The result with ``metadata["pose_goal"]``: IK counts, attempts, and the pose error at
+    the goal reached, by forward kinematics (None when no goal was reached)."""
+    from .robot.ik import pose_residual
+
+    info["reached"] = result.goal_index if result.success else None
+    if result.success:
+        dp, do = pose_residual(robot, result.waypoints[-1], goal_pose)
+        info["reached_position_error_m"] = dp
+        info["reached_orientation_error_rad"] = [float(x) for x in do]
+    timings = {**result.timings, "ik_s": info["goal_set_s"]}
+    return dataclasses.replace(
+        result, timings=timings, metadata={**result.metadata, "pose_goal": info}
     )
 
 
