@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidInputError
+from ..trajectory.core import Trajectory
 
 __all__ = ["PlanMethod", "PlanResult", "PlanStatus"]
 
@@ -64,6 +65,9 @@ FIELD_DOCS: dict[str, str] = {
     "n_distance_queries": "clearance evaluations: walk steps plus the planner's own queries",
     "settings": "walk and planner settings used",
     "metadata": "free-form context: robot, scene, distance backend, command line",
+    "trajectory": "null, or a time law along the same waypoints (wosmanip time / plan --timing): "
+    "times [s], positions [rad], velocities [rad/s], accelerations [rad/s^2] at every sample, "
+    "the limits obeyed, the time of each waypoint and the trapezoidal baseline's duration",
 }
 
 
@@ -87,10 +91,18 @@ class PlanResult:
     settings: dict[str, Any]
     metadata: dict[str, Any] = field(default_factory=dict)
     method: PlanMethod = PlanMethod.ASCENT
+    trajectory: Trajectory | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "status", PlanStatus(self.status))
         object.__setattr__(self, "method", PlanMethod(self.method))
+        if self.trajectory is not None and self.trajectory.positions.shape[1] != self.dim:
+            raise InvalidInputError(
+                f"the trajectory has {self.trajectory.positions.shape[1]} joints, the path "
+                f"{self.dim}",
+                name="trajectory",
+                value=None,
+            )
 
     @property
     def success(self) -> bool:
@@ -154,6 +166,7 @@ class PlanResult:
             "n_distance_queries": self.n_distance_queries,
             "settings": self.settings,
             "metadata": self.metadata,
+            "trajectory": None if self.trajectory is None else self.trajectory.to_dict(),
             "fields": FIELD_DOCS,
         }
 
@@ -185,6 +198,11 @@ class PlanResult:
                 settings=dict(data["settings"]),
                 metadata=dict(data.get("metadata", {})),
                 method=str(data.get("method", PlanMethod.ASCENT.value)),
+                trajectory=(
+                    None
+                    if data.get("trajectory") is None
+                    else Trajectory.from_dict(data["trajectory"])
+                ),
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise InvalidInputError(
