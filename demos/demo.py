@@ -6,7 +6,10 @@ defaults of `wosmanip plan` for 7-DoF arms: guided ascent on a certified ball-tr
 
 For each problem it writes, under out/demo/<name>/: path.json, replay.html (standalone, offline),
 joint_space.png, and verify.json (the certified dense re-check); then it prints a summary table and
-the paths of the files.
+the paths of the files. The Panda path is also timed (toppra within the URDF's velocity limits
+and MoveIt's Panda acceleration limits): its path.json holds the trajectory, the replay plays in
+real time, joint_space.png has velocity and acceleration panels, and trajectory.yaml (a MoveIt
+RobotTrajectory) and trajectory.csv are written next to it.
 
     .venv/bin/python demos/demo.py [--quick] [--out out/demo]
 """
@@ -21,15 +24,17 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from wosmanip.errors import WosmanipWarning
-from wosmanip.planner import PlannerSettings, PlanResult
+from wosmanip.planner import PlannerSettings
 from wosmanip.planning import RobotProblem, default_settings, plan_robot
+from wosmanip.plot import joint_space_png
 from wosmanip.replay import write_replay
 from wosmanip.robot import load_robot
 from wosmanip.robot.model import ROBOTS_DIR
 from wosmanip.scene import load_motion_request, load_scene
+from wosmanip.trajectory.export import write_csv, write_moveit_yaml
+from wosmanip.trajectory.timing import time_result
 from wosmanip.verify import verify_path
 from wosmanip.walk import WalkSettings
 
@@ -85,27 +90,6 @@ def _panda_problem(quick: bool):
     return problem, kwargs
 
 
-def joint_space_png(result: PlanResult, path: Path, robot_name: str) -> Path:
-    """RR: the path in the (q1, q2) plane over the collision curve; others: q_i against arc length."""
-    fig = Figure(figsize=(7, 4.5), layout="constrained")
-    ax = fig.subplots()
-    w = result.waypoints
-    if robot_name == "rr":
-        RR.draw_joint_space(ax)
-        ax.plot(w[:, 0], w[:, 1], color="tab:blue", lw=1.8, label=f"path ({result.length:.2f} rad)")
-        ax.legend(fontsize=8, loc="upper right")
-    else:
-        s = np.r_[0.0, np.cumsum(result.segment_lengths)]
-        for j in range(w.shape[1]):
-            ax.plot(s, w[:, j], marker=".", ms=3, label=f"$q_{j + 1}$")
-        ax.set_xlabel("arc length in joint space [rad]")
-        ax.set_ylabel("joint value [rad]")
-        ax.legend(fontsize=8, ncol=4)
-    ax.set_title(f"{robot_name}: {result.status}, length {result.length:.3f} rad")
-    fig.savefig(path, dpi=120)
-    return path
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer walks (a smoke run)")
@@ -122,9 +106,19 @@ def main(argv=None) -> int:
             warnings.simplefilter("ignore", WosmanipWarning)
             result = plan_robot(problem, **kwargs)
         seconds = time.perf_counter() - t0
-        written = [result.to_json(out / "path.json")]
+        written = []
+        if name == "panda" and result.success:
+            result = time_result(result, problem.robot)
+            written.append(write_moveit_yaml(result.trajectory, out / "trajectory.yaml"))
+            written.append(write_csv(result.trajectory, out / "trajectory.csv"))
+        written.append(result.to_json(out / "path.json"))
         written.append(write_replay(result, out / "replay.html"))
-        written.append(joint_space_png(result, out / "joint_space.png", problem.robot.name))
+        plane = RR.draw_joint_space if name == "rr" else None
+        written.append(
+            joint_space_png(
+                result, out / "joint_space.png", robot_name=problem.robot.name, draw_plane=plane
+            )
+        )
         report = verify_path(result)
         (out / "verify.json").write_text(json.dumps(report.to_dict(), indent=1))
         written.append(out / "verify.json")
@@ -139,17 +133,19 @@ def main(argv=None) -> int:
                 result.n_walks,
                 report.ok,
                 report.min_clearance,
+                None if result.trajectory is None else result.trajectory.duration,
             )
         )
     print()
     print(
         f"{'robot':8s} {'status':9s} {'length':>8s} {'steps':>6s} {'time s':>7s} {'walks':>9s}"
-        f" {'verified':>9s} {'min clear m':>12s}"
+        f" {'verified':>9s} {'min clear m':>12s} {'motion s':>9s}"
     )
-    for name, status, length, steps, sec, walks, free, clear in rows:
+    for name, status, length, steps, sec, walks, free, clear, motion in rows:
+        timed = "-" if motion is None else f"{motion:.2f}"
         print(
             f"{name:8s} {status:9s} {length:8.3f} {steps:6d} {sec:7.1f} {walks:9d} "
-            f"{'passed' if free else 'FAILED':>9s} {clear:12.4f}"
+            f"{'passed' if free else 'FAILED':>9s} {clear:12.4f} {timed:>9s}"
         )
     print()
     for f in files:

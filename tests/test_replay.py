@@ -438,3 +438,29 @@ def test_halfspace_and_mesh_obstacles_are_drawn_as_finite_geometry(tmp_path, rr_
     assert "Infinity" not in text and "NaN" not in text and "e+30" not in text
     names = " ".join(by_path(cmds, "set_object"))
     assert "floor" in names and "cube" in names
+
+
+def test_a_timed_path_plays_in_real_time(tmp_path, rr_result, rr):
+    """Frame k shows the trajectory at k/fps: slow at the ends of a rest-to-rest motion, and
+    the whole replay lasts the trajectory's duration (to a frame)."""
+    import dataclasses
+    import math
+
+    from wosmanip.trajectory.timing import time_waypoints
+
+    traj = time_waypoints(rr_result.waypoints, [2.0, 2.0], [2.0, 2.0], joint_names=("j1", "j2"))
+    timed = dataclasses.replace(rr_result, trajectory=traj)
+    text = write_replay(timed, tmp_path / "timed.html", fps=30).read_text(encoding="utf-8")
+    assert view(text)["duration"] == pytest.approx(math.ceil(traj.duration * 30) / 30)
+    anim = next(c for c in commands(text) if c["type"] == "set_animation")
+    clips = {a["path"]: a["clip"] for a in anim["animations"]}
+    track = {t["name"]: t for t in clips["/meshcat/wosmanip/robot/joint2"]["tracks"]}
+    keys = track[".position"]["keys"]
+    assert len(keys) == math.ceil(traj.duration * 30) + 1
+    for k in (0, len(keys) // 5, len(keys) // 2, len(keys) - 1):
+        elbow = rr.forward(traj.at(k / 30)).oMi[2].translation
+        np.testing.assert_allclose(keys[k]["value"], elbow, atol=1e-9)
+    # A fifth of the time covers less than a fifth of the way (it is still accelerating).
+    s = np.linalg.norm(traj.at(traj.duration / 5) - RR_START)
+    assert s < 0.2 * np.linalg.norm(RR_GOAL - RR_START)
+    assert "played in real time" in text

@@ -29,6 +29,11 @@ The replay shows
 - meshcat's animation player (Animations folder of the control panel, open on load: play, pause,
   reset, a time scrubber and the playback speed), and a small legend.
 
+A timed path (``PlanResult.trajectory``, from ``wosmanip time`` or ``plan --timing``) plays in
+real time: frame k shows the trajectory at k/fps seconds, so the replay lasts the trajectory's
+duration (rounded up to whole frames) and slows down where the robot does. An untimed path plays
+at a constant joint-space speed.
+
 The default camera looks at the bounding box of everything drawn and is just far enough for all of
 it to fit left of the control panel: straight down onto the plane for a planar robot (all of it
 within a thin z slab, e.g. the RR arm), a 3/4 view from the front right and above otherwise (e.g.
@@ -77,6 +82,7 @@ from .errors import InvalidInputError, WosmanipError, WosmanipWarning
 from .planner.result import PlanResult
 from .robot import ROBOTS_DIR, Robot, available_robots, load_robot
 from .scene import Obstacle, Scene, load_scene
+from .trajectory.core import Trajectory
 
 with warnings.catch_warnings():
     # Importing meshcat imports its ZMQ server module, which uses a deprecated pyzmq module; the
@@ -143,7 +149,8 @@ def write_replay(
             boundary).
         fps: key frames per second of the animation (> 0).
         duration: playback time of the whole path [s] (> 0, rounded to whole frames); None:
-            path length / 0.75 rad/s, clipped to [2, 20] s.
+            the trajectory's duration for a timed path (real time), else path length /
+            0.75 rad/s clipped to [2, 20] s.
         robot: the robot (a ``Robot``, a name or a URDF path); None: ``metadata["robot"]``.
         scene: the obstacles (a ``Scene`` or a YAML path); None: ``metadata["scene"]``, if any.
         safe_ball_samples: configurations per safe ball (>= 3).
@@ -178,9 +185,10 @@ def write_replay(
         safe_balls=safe_balls,
         safe_ball_samples=int(safe_ball_samples),
         max_triangles=int(max_triangles),
+        trajectory=result.trajectory if duration is None else None,
     )
     builder.build()
-    info = _info_lines(result, rob, scn, metadata, geometry, builder.duration)
+    info = _info_lines(result, rob, scn, metadata, geometry, builder.duration, builder.timed)
     if title is None:
         title = f"wosmanip replay: {rob.name}" + (f" in {scn.name}" if scn.obstacles else "")
     page = _render_html(builder.commands(), builder.view(), title, info, safe_balls)
@@ -604,6 +612,7 @@ class _ReplayBuilder:
         safe_balls: bool,
         safe_ball_samples: int,
         max_triangles: int,
+        trajectory: Trajectory | None = None,
     ) -> None:
         self.robot = robot
         self.scene = scene
@@ -627,8 +636,14 @@ class _ReplayBuilder:
             if duration is not None
             else float(np.clip(length / _DEFAULT_SPEED, 2.0, 20.0))
         )
-        self.frames = self._resample(max(2, round(wanted * fps) + 1))
+        if trajectory is not None and trajectory.duration > 0:
+            # Real time: frame k is the trajectory at k / fps (the last one at its end).
+            count = max(2, math.ceil(trajectory.duration * fps - 1e-9) + 1)
+            self.frames = trajectory.at(np.arange(count) / fps)
+        else:
+            self.frames = self._resample(max(2, round(wanted * fps) + 1))
         self.duration = (self.frames.shape[0] - 1) / fps  # whole frames
+        self.timed = trajectory is not None
         self.reach = self._reach()
 
     # -------------------------------------------------------------------- kinematics helpers
@@ -1047,6 +1062,7 @@ def _info_lines(
     metadata: Mapping[str, Any],
     geometry: str,
     duration: float,
+    timed: bool = False,
 ) -> list[str]:
     k = int(np.asarray(result.waypoints).shape[0])
     lines = [
@@ -1054,6 +1070,10 @@ def _info_lines(
         f"scene {scene.name} ({len(scene.obstacles)} obstacles)",
         f"status {result.status}, {k} waypoints, length {result.length:.3g} rad, {duration:.3g} s",
     ]
+    if result.trajectory is not None:
+        traj = result.trajectory
+        how = "played in real time" if timed else "played at the requested duration"
+        lines.append(f"timed ({traj.method}): {traj.duration:.3g} s, {how}")
     if metadata.get("distance") is not None:
         lines.append(f"distance backend {metadata['distance']}")
     return lines
