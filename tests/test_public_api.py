@@ -16,6 +16,7 @@ MODULES = [
     "wosmanip.robot",
     "wosmanip.scene",
     "wosmanip.baselines",
+    "wosmanip.trajectory",
 ]
 
 

@@ -21,6 +21,10 @@ load on first use, so ``import wosmanip`` stays fast):
   ``ExactDistance`` (exact Coal distances and clearances), ``RobotProblem`` and ``plan_robot``
   (plan for a robot in a scene, recording what ``verify`` and ``replay`` need),
   ``verify_path`` (the independent certified re-check).
+- **Pose goals and motion**: ``PoseGoal`` (a frame's target pose, solved by IK into a goal
+  set: ``plan_robot(..., goal_pose=...)``), ``GoalSetSettings``, ``IKSettings``; ``time_result``
+  (a time law along the certified path within the joint limits), ``TimingSettings``,
+  ``Trajectory`` (MoveIt YAML and CSV in ``wosmanip.trajectory.export``).
 - **Errors**: ``WosmanipError`` (the base class), ``InvalidInputError``, ``WosmanipWarning``.
 
 The command line ``wosmanip`` (``wosmanip --help``) wraps the same calls.
@@ -64,6 +68,12 @@ _LAZY = {
     "load_scene": ".scene",
     "RobotProblem": ".planning",
     "plan_robot": ".planning",
+    "PoseGoal": ".pose",
+    "GoalSetSettings": ".goal_set",
+    "IKSettings": ".robot.ik",
+    "TimingSettings": ".trajectory.timing",
+    "Trajectory": ".trajectory",
+    "time_result": ".trajectory.timing",
     "verify_path": ".verify",
 }
 
@@ -75,6 +85,8 @@ __all__ = [
     "Estimate",
     "ExactDistance",
     "GoalBall",
+    "GoalSetSettings",
+    "IKSettings",
     "InvalidInputError",
     "PlanMethod",
     "PlanResult",
@@ -82,8 +94,11 @@ __all__ = [
     "PlanarEnvironment",
     "PlannerSettings",
     "PointSource",
+    "PoseGoal",
     "RobotProblem",
     "SlabDomain",
+    "TimingSettings",
+    "Trajectory",
     "TreeSettings",
     "WalkOutcome",
     "WalkSettings",
@@ -98,6 +113,7 @@ __all__ = [
     "plan_guided",
     "plan_robot",
     "safe_radius",
+    "time_result",
     "verify_path",
 ]
 

@@ -3,7 +3,8 @@
 Every subcommand is a ``Command``: a function that adds its arguments and a function that runs it
 and returns the exit code. ``COMMANDS`` maps names to commands, or to a ``Group`` of them for
 two-word commands such as ``bench engine``; ``main`` builds the parser from it. Adding ``plan``,
-``replay``, ``verify``, ``robots``, ``figures`` or ``bench plan`` is one entry and two functions.
+``time``, ``replay``, ``verify``, ``robots``, ``figures`` or ``bench plan`` is one entry and two
+functions.
 
 Exit codes: 0 success; 1 a run failed (with a traceback: it is a bug or an environment problem);
 2 bad input (bad options, invalid values, an output path that cannot be written: OSErrors there are
@@ -358,6 +359,50 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--start", type=float, nargs="+", metavar="Q", help="start joint values [rad]")
     p.add_argument("--goal", type=float, nargs="+", metavar="Q", help="goal joint values [rad]")
     p.add_argument(
+        "--goal-pose",
+        type=float,
+        nargs=7,
+        metavar=("X", "Y", "Z", "QX", "QY", "QZ", "QW"),
+        default=None,
+        help="a pose goal in place of --goal: position [m] and quaternion of --goal-frame in the "
+        "robot's root frame; its collision-free IK solutions become the goal set",
+    )
+    p.add_argument(
+        "--goal-frame",
+        default=None,
+        help="the frame --goal-pose places (default: the robot's end-effector frame, "
+        "panda_hand_tcp for the Panda)",
+    )
+    p.add_argument(
+        "--goal-position-tolerance",
+        type=float,
+        default=1e-4,
+        metavar="M",
+        help="pose goal: radius the frame origin must reach [m] (default 1e-4)",
+    )
+    p.add_argument(
+        "--goal-orientation-tolerance",
+        type=float,
+        default=1e-3,
+        metavar="RAD",
+        help="pose goal: bound on each rotation-vector component of the orientation error "
+        "[rad] (default 1e-3)",
+    )
+    p.add_argument(
+        "--ik-seeds",
+        type=int,
+        default=64,
+        metavar="N",
+        help="pose goal: random IK seeds besides the start (default 64)",
+    )
+    p.add_argument(
+        "--goal-order",
+        choices=("distance", "clearance"),
+        default="distance",
+        help="pose goal: the IK solution planned to first: nearest the start in joint space "
+        "(default) or with the largest exact clearance",
+    )
+    p.add_argument(
         "--request",
         type=Path,
         default=None,
@@ -449,6 +494,111 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--html", action="store_true", help="also write replay.html next to path.json")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--timing",
+        action="store_true",
+        help="also time the path (as 'wosmanip time' does): path.json gains the trajectory, "
+        "and trajectory.yaml, trajectory.csv and joint_space.png are written next to it",
+    )
+    _timing_arguments(p)
+
+
+def _timing_arguments(p: argparse.ArgumentParser) -> None:
+    """Options shared by ``time`` and ``plan --timing``."""
+    p.add_argument(
+        "--timing-method",
+        choices=("toppra", "trapezoid"),
+        default="toppra",
+        help="toppra: TOPP-RA along the path (default); trapezoid: the baseline, a synchronized "
+        "trapezoid per segment stopping at every waypoint",
+    )
+    p.add_argument(
+        "--velocity-limits",
+        type=float,
+        nargs="+",
+        metavar="V",
+        default=None,
+        help="joint velocity limits [rad/s], one for all joints or one per joint (default: the "
+        "URDF's)",
+    )
+    p.add_argument(
+        "--acceleration-limits",
+        type=float,
+        nargs="+",
+        metavar="A",
+        default=None,
+        help="joint acceleration limits [rad/s^2], one for all joints or one per joint (default: "
+        "the robot's, see README; the Panda's are MoveIt's panda_moveit_config values)",
+    )
+    p.add_argument(
+        "--velocity-scale",
+        type=float,
+        default=1.0,
+        help="factor in (0, 1] on the velocity limits (default 1)",
+    )
+    p.add_argument(
+        "--acceleration-scale",
+        type=float,
+        default=1.0,
+        help="factor in (0, 1] on the acceleration limits (default 1)",
+    )
+    p.add_argument(
+        "--dt", type=float, default=0.01, help="sample period of the trajectory [s] (default 0.01)"
+    )
+    p.add_argument(
+        "--corner-tolerance",
+        type=float,
+        default=1e-6,
+        metavar="RAD_PER_S",
+        help="largest joint velocity jump where the path turns [rad/s]: sharper corners are "
+        "stops, nearly collinear ones are passed (default 1e-6)",
+    )
+
+
+def _timing_settings(args: argparse.Namespace, robot):
+    """TimingSettings from the options, checked against the robot before any long run."""
+    from .trajectory.timing import TimingSettings, joint_limits
+
+    settings = TimingSettings(
+        method=args.timing_method,
+        velocity_limits=None if args.velocity_limits is None else tuple(args.velocity_limits),
+        acceleration_limits=(
+            None if args.acceleration_limits is None else tuple(args.acceleration_limits)
+        ),
+        velocity_scale=args.velocity_scale,
+        acceleration_scale=args.acceleration_scale,
+        dt=args.dt,
+        corner_tolerance=args.corner_tolerance,
+    )
+    joint_limits(robot, settings)  # raises on missing or bad limits
+    return settings
+
+
+def _write_timed(result, robot, folder: Path) -> list[Path]:
+    """Write trajectory.yaml, trajectory.csv and joint_space.png of a timed result."""
+    from .plot import joint_space_png
+    from .trajectory.export import write_csv, write_moveit_yaml
+
+    root = robot.model.frames[1].name if len(robot.model.frames) > 1 else ""
+    return [
+        write_moveit_yaml(result.trajectory, folder / "trajectory.yaml", frame_id=root),
+        write_csv(result.trajectory, folder / "trajectory.csv"),
+        joint_space_png(result, folder / "joint_space.png", robot_name=robot.name),
+    ]
+
+
+def _print_timing(traj) -> None:
+    v_use, a_use = traj.limit_usage()
+    dv, da = traj.limit_excess()
+    print(
+        f"timing     {traj.method}: {traj.duration:.3f} s (trapezoid baseline "
+        f"{traj.baseline_duration:.3f} s, stopping at every waypoint); {traj.info['stops']} "
+        f"stops, {len(traj.times)} samples every <= {traj.info['dt']:g} s"
+    )
+    print(
+        f"limits     peak {v_use:.1%} of a velocity limit, {a_use:.1%} of an acceleration "
+        f"limit (largest excess {max(dv, 0.0):.2g} rad/s, {max(da, 0.0):.2g} rad/s^2)"
+    )
 
 
 def _planner_overrides(items: Sequence[str]) -> dict:
@@ -499,6 +649,7 @@ def _run_plan(args: argparse.Namespace) -> int:
     from .scene import load_scene
 
     robot = load_robot(args.robot)
+    timing = _timing_settings(args, robot) if args.timing else None
     scene_path = args.scene
     if scene_path is None:
         if robot.name != "rr":
@@ -506,22 +657,50 @@ def _run_plan(args: argparse.Namespace) -> int:
         scene_path = ROBOTS_DIR / "rr_scene.yaml"
     scene = load_scene(scene_path)
     request_time = None
+    goal_pose = None
+    if args.goal_frame is not None and args.goal_pose is None:
+        raise UsageError("--goal-frame names the frame of --goal-pose; give --goal-pose too")
     if args.request is not None:
-        if args.start is not None or args.goal is not None:
-            raise UsageError("give either --request or --start and --goal, not both")
+        if args.start is not None or args.goal is not None or args.goal_pose is not None:
+            raise UsageError(
+                "give either --request or --start with --goal or --goal-pose, not both"
+            )
         from .scene import load_motion_request
 
         request = load_motion_request(args.request)
         start, goals = request.to_vectors(robot.planning_joints, ignore=robot.locked)
+        goal_pose = request.pose_goal
         request_time = request.allowed_planning_time or None
     else:
-        if args.start is None or args.goal is None:
-            raise UsageError("--start and --goal are required (or --request)")
+        if args.goal is not None and args.goal_pose is not None:
+            raise UsageError("give --goal or --goal-pose, not both")
+        if args.start is None or (args.goal is None and args.goal_pose is None):
+            raise UsageError("--start and --goal are required (or --goal-pose, or --request)")
         start = configuration_vector(args.start, "start")
-        goals = configuration_vector(args.goal, "goal")[None, :]
+        if args.goal_pose is not None:
+            from .pose import PoseGoal
+
+            goals = None
+            goal_pose = PoseGoal(
+                position=args.goal_pose[:3],
+                quaternion=args.goal_pose[3:],
+                frame=args.goal_frame,
+                position_tolerance=args.goal_position_tolerance,
+                orientation_tolerance=args.goal_orientation_tolerance,
+            )
+        else:
+            goals = configuration_vector(args.goal, "goal")[None, :]
     problem = RobotProblem(
         robot=robot, scene=scene, scene_path=scene_path, start=start, goals=goals
     )
+    goal_set = None
+    if goal_pose is not None:
+        from .goal_set import GoalSetSettings
+        from .robot.ik import IKSettings
+
+        goal_set = GoalSetSettings(
+            ik=IKSettings(n_seeds=args.ik_seeds, seed=args.seed), order=args.goal_order
+        )
     d = default_settings(robot)
 
     def pick(value, key):
@@ -561,7 +740,13 @@ def _run_plan(args: argparse.Namespace) -> int:
         walk=walk,
         planner=planner,
         metadata={"command": " ".join(sys.argv)},
+        goal_pose=goal_pose,
+        goal_set=goal_set,
     )
+    if timing is not None and result.success:
+        from .trajectory.timing import time_result
+
+        result = time_result(result, robot, timing)
     try:
         result.to_json(out)
     except OSError as exc:
@@ -580,13 +765,76 @@ def _run_plan(args: argparse.Namespace) -> int:
         f"{t['per_step_s'] * 1e3:.1f} ms per step)"
     )
     print(f"cost       {result.n_walks} walks, {result.n_distance_queries} distance queries")
+    pose = result.metadata.get("pose_goal")
+    if pose is not None:
+        _print_pose_goal(pose, result)
     print(f"wrote      {out}")
+    if result.trajectory is not None:
+        _print_timing(result.trajectory)
+        for written in _write_timed(result, robot, out.parent):
+            print(f"wrote      {written}")
+    elif timing is not None:
+        print("timing     skipped: the plan did not reach its goal")
     if args.html:
         from .replay import write_replay
 
         html = write_replay(result, out.with_name("replay.html"))
         print(f"wrote      {html}")
     return EXIT_OK if result.success else EXIT_FAILED
+
+
+def _print_pose_goal(pose: dict, result) -> None:
+    print(
+        f"pose goal  {pose['frame']}: {pose['n_found']} distinct IK solutions from "
+        f"{pose['n_seeds']} seeds, {pose['n_in_collision']} in collision, {pose['n_kept']} kept "
+        f"(ordered by {pose['order']}); IK and checks {pose['goal_set_s']:.2f} s, planning "
+        f"{result.timings['total_s']:.2f} s"
+    )
+    if pose.get("reached") is not None:
+        k = pose["reached"]
+        err = max(abs(x) for x in pose["reached_orientation_error_rad"])
+        print(
+            f"reached    goal {k} of {pose['n_kept']} ({pose['distances_rad'][k]:.3f} rad from "
+            f"the start, clearance {pose['clearances_m'][k] * 1e3:.2f} mm); pose error by FK "
+            f"{pose['reached_position_error_m']:.2g} m, {err:.2g} rad"
+        )
+
+
+# --------------------------------------------------------------------------- time
+def _time_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("path", type=Path, help="path.json written by 'wosmanip plan'")
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="output folder (default: the folder of path.json, whose path.json is updated)",
+    )
+    _timing_arguments(p)
+
+
+def _run_time(args: argparse.Namespace) -> int:
+    from .planner import PlanResult
+    from .robot import load_robot
+    from .trajectory.timing import time_result
+
+    result = PlanResult.from_json(args.path)
+    if "robot" not in result.metadata:
+        raise UsageError(f"{args.path} names no robot (metadata['robot']); plan it with wosmanip")
+    robot = load_robot(result.metadata["robot"], locked=result.metadata.get("locked"))
+    settings = _timing_settings(args, robot)
+    folder = args.path.parent if args.out is None else args.out
+    out = folder / "path.json"
+    _check_writable(out)
+    timed = time_result(result, robot, settings)
+    try:
+        timed.to_json(out)
+    except OSError as exc:
+        raise UsageError(f"cannot write {out}: {exc}") from exc
+    _print_timing(timed.trajectory)
+    print(f"wrote      {out}")
+    for written in _write_timed(timed, robot, folder):
+        print(f"wrote      {written}")
+    return EXIT_OK
 
 
 # --------------------------------------------------------------------------- verify, robots
@@ -736,11 +984,21 @@ def _run_figures(args: argparse.Namespace) -> int:
 COMMANDS: dict[str, Command | Group] = {
     "plan": Command(
         help="plan a path for a robot and write path.json",
-        description="Plan from --start to --goal by gradient ascent on the WoS potential and "
-        "write OUT/path.json. Exit 0 when the goal is reached, 1 when planning failed (with the "
-        "reason), 2 on bad input.",
+        description="Plan from --start to --goal (joint values), --goal-pose (a pose of a "
+        "frame, solved by IK into a goal set) or a MoveIt --request, with WoS, and write "
+        "OUT/path.json; --timing also writes the trajectory. Exit 0 when the goal is reached, 1 "
+        "when planning failed (with the reason), 2 on bad input.",
         add_arguments=_plan_arguments,
         run=_run_plan,
+    ),
+    "time": Command(
+        help="time a path.json: a trajectory within the joint limits, as MoveIt YAML and CSV",
+        description="Time the certified path of a path.json along the same polyline (toppra by "
+        "default) within the URDF's velocity limits and the robot's acceleration limits; "
+        "path.json gains the trajectory, and trajectory.yaml (a MoveIt RobotTrajectory), "
+        "trajectory.csv and joint_space.png are written next to it. Exit 2 on bad input.",
+        add_arguments=_time_arguments,
+        run=_run_time,
     ),
     "replay": Command(
         help="write a standalone offline HTML replay of a path.json",
