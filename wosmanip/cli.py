@@ -550,8 +550,8 @@ def _timing_arguments(p: argparse.ArgumentParser) -> None:
         type=float,
         default=1e-6,
         metavar="RAD_PER_S",
-        help="largest joint velocity jump where the path turns [rad/s]: sharper corners are "
-        "stops, nearly collinear ones are passed (default 1e-6)",
+        help="largest joint velocity jump where the path turns [rad/s], > 0: sharper corners "
+        "are stops, nearly collinear ones are passed (default 1e-6)",
     )
 
 

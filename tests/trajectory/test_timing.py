@@ -149,6 +149,7 @@ def test_a_path_that_does_not_move_takes_no_time():
         ({"acceleration_scale": 0.0}, "acceleration_scale must be a finite number > 0"),
         ({"method": "linear"}, "timing method must be one of ['toppra', 'trapezoid']"),
         ({"dt": -0.01}, "dt must be a finite number > 0"),
+        ({"corner_tolerance": 0.0}, "corner_tolerance must be a finite number > 0"),
     ],
 )
 def test_bad_timing_settings_name_the_value(kwargs, message):
@@ -179,3 +180,26 @@ def test_a_robot_without_default_acceleration_limits_asks_for_them():
         joint_limits(load_robot("xarm7"))
     _, acc, _ = joint_limits(load_robot("xarm7"), TimingSettings(acceleration_limits=(3.0,)))
     np.testing.assert_array_equal(acc, np.full(7, 3.0))
+
+
+def test_a_grid_toppra_fails_on_is_retried_finer_then_reported(monkeypatch):
+    """toppra's reachability passes can fail numerically on a path with many stops."""
+    from wosmanip.errors import WosmanipError
+    from wosmanip.trajectory import timing
+
+    real = timing._toppra_on_grid
+    sizes = []
+
+    def flaky(line, acc, settings, size):
+        sizes.append(size)
+        return None if len(sizes) == 1 else real(line, acc, settings, size)
+
+    monkeypatch.setattr(timing, "_toppra_on_grid", flaky)
+    w = _random_path(5, k=3)
+    traj = time_waypoints(w, VEL, ACC, settings=TimingSettings(grid=100))
+    assert sizes == [100, 201] and traj.info["grid"] == 201
+    assert max(traj.limit_excess()) <= 1e-6
+
+    monkeypatch.setattr(timing, "_toppra_on_grid", lambda *args: None)
+    with pytest.raises(WosmanipError, match=r"toppra found no time law .* method 'trapezoid'"):
+        time_waypoints(w, VEL, ACC)

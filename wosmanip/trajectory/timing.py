@@ -51,7 +51,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import positive, positive_int
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, WosmanipError
 from .core import Trajectory
 
 if TYPE_CHECKING:
@@ -102,9 +102,11 @@ class TimingSettings:
             max_velocity_scaling_factor).
         acceleration_scale: factor in (0, 1] on the acceleration limits.
         dt: sample period [s] (every waypoint is a sample as well).
-        grid: toppra grid intervals along the whole path (each segment gets at least two).
-        corner_tolerance: largest joint velocity jump allowed where the path turns [rad/s]
-            (module docstring); 0 stops at every corner that is not exactly collinear.
+        grid: toppra grid intervals along the whole path (each segment gets at least two;
+            a grid toppra fails on is retried about twice and four times finer).
+        corner_tolerance: largest joint velocity jump allowed where the path turns [rad/s],
+            > 0 (module docstring); 1e-12 stops wherever the direction changes beyond
+            rounding.
     """
 
     method: str = "toppra"
@@ -135,7 +137,7 @@ class TimingSettings:
                 )
         positive(self.dt, "dt")
         positive_int(self.grid, "grid", minimum=2)
-        positive(self.corner_tolerance, "corner_tolerance", allow_zero=True)
+        positive(self.corner_tolerance, "corner_tolerance")
 
 
 def _limit_values(value: Any, name: str, unit: str) -> tuple[float, ...]:
@@ -317,10 +319,33 @@ def _baseline_pieces(line: _Polyline) -> list[tuple[int, float, float]]:
 
 
 def _toppra_pieces(
-    line: _Polyline, vel: NDArray[np.float64], acc: NDArray[np.float64],
-    settings: TimingSettings,
-) -> list[tuple[int, float, float]]:  # fmt: skip
-    """(segment, duration, s̈) per grid interval of TOPP-RA's rest-to-rest law."""
+    line: _Polyline, acc: NDArray[np.float64], settings: TimingSettings
+) -> tuple[list[tuple[int, float, float]], int]:
+    """(segment, duration, s̈) per grid interval of TOPP-RA's rest-to-rest law, and the grid
+    size used.
+
+    toppra's reachability passes are numerically fragile where many grid points are pinned at
+    rest (a polyline with hundreds of corners); a grid it cannot solve is retried finer, twice.
+
+    Raises:
+        WosmanipError: toppra found no law on any of the grids.
+    """
+    sizes = (settings.grid, 2 * settings.grid + 1, 4 * settings.grid + 3)
+    for size in sizes:
+        pieces = _toppra_on_grid(line, acc, settings, size)
+        if pieces is not None:
+            return pieces, size
+    raise WosmanipError(
+        f"toppra found no time law along this path of {float(line.cum[-1]):.4g} rad on grids of "
+        f"{list(sizes)} intervals (a numerical failure of its reachability passes); time it "
+        "with method 'trapezoid', or a larger corner_tolerance"
+    )
+
+
+def _toppra_on_grid(
+    line: _Polyline, acc: NDArray[np.float64], settings: TimingSettings, size: int
+) -> list[tuple[int, float, float]] | None:
+    """One TOPP-RA solve on a grid of about ``size`` intervals; None when toppra fails."""
     import toppra.algorithm
 
     mov = line.moving
@@ -330,7 +355,7 @@ def _toppra_pieces(
     grid, owner = [], []
     for k in mov:
         length = float(line.cum[k + 1] - line.cum[k])
-        m = max(2, int(np.ceil(settings.grid * length / total)))
+        m = max(2, int(np.ceil(size * length / total)))
         grid.append(np.linspace(line.cum[k], line.cum[k + 1], m + 1)[:-1])
         owner.append(np.full(m, k))
     s = np.concatenate([*grid, [total]])
@@ -346,19 +371,16 @@ def _toppra_pieces(
     xmax[0] = xmax[-1] = 0.0
     speed_bounds, segment_acceleration = _constraint_classes()
     instance = toppra.algorithm.TOPPRA(
-        [speed_bounds(xmax, len(vel)), segment_acceleration(line.direction[seg], acc)],
+        [speed_bounds(xmax, acc.size), segment_acceleration(line.direction[seg], acc)],
         _PolylinePath(line, seg, s),
         gridpoints=s,
         solver_wrapper="seidel",
     )
-    _, sd, _ = instance.compute_parameterization(0.0, 0.0)
+    with np.errstate(invalid="ignore"):  # toppra takes sqrt of its NaNs when it fails
+        _, sd, _ = instance.compute_parameterization(0.0, 0.0)
     if sd is None or not np.all(np.isfinite(sd)):
-        raise InvalidInputError(
-            f"toppra found no time law along this path of {total:.4g} rad (velocity and "
-            "acceleration limits must be > 0)",
-            name="limits",
-            value=None,
-        )
+        log.info("toppra failed on a grid of %d intervals", len(s) - 1)
+        return None
     # Between grid points, ṡ² is linear in s (toppra's discretization): a constant s̈.
     x = np.minimum(np.maximum(np.asarray(sd, dtype=float), 0.0) ** 2, xmax)
     ds = np.diff(s)
@@ -479,6 +501,7 @@ def time_waypoints(
 
     Raises:
         InvalidInputError: non-finite waypoints, limits of the wrong size or not > 0.
+        WosmanipError: toppra found no law (``_toppra_pieces``); the trapezoid always does.
     """
     settings = TimingSettings() if settings is None else settings
     t_start = time.perf_counter()
@@ -501,10 +524,11 @@ def time_waypoints(
 
     line = _Polyline.build(w, vel, acc)
     moves = len(line.moving) > 0
+    grid_used = None
     if not moves:
         pieces = []
     elif settings.method == "toppra":
-        pieces = _toppra_pieces(line, vel, acc, settings)
+        pieces, grid_used = _toppra_pieces(line, acc, settings)
     else:
         pieces = _baseline_pieces(line)
     pieces = [p for p in pieces if p[1] > 0]
@@ -521,7 +545,7 @@ def time_waypoints(
     q, dq, ddq = law.evaluate(times)
     traj_info = {
         "dt": settings.dt,
-        "grid": settings.grid if settings.method == "toppra" else None,
+        "grid": grid_used,
         "corner_tolerance": settings.corner_tolerance,
         "time_scale": scale,
         "stops": _stops(line, settings),
