@@ -117,3 +117,21 @@ def test_a_nonzero_target_point_offset_is_refused(tmp_path):
     path.write_text(path.read_text().replace("{x: 0, y: 0, z: 0}", "{x: 0, y: 0, z: 0.1}"))
     with pytest.raises(InvalidInputError, match="'target_point_offset' must be zero"):
         load_motion_request(path)
+
+
+def test_the_shipped_pose_request_is_the_fk_pose_of_the_mbm_goal():
+    """robots/scenes/panda_pose_request.yaml is MotionBenchMaker's bookshelf_small problem 1
+    with its goal configuration replaced by that configuration's hand pose."""
+
+    from wosmanip.robot import ROBOTS_DIR, load_robot
+    from wosmanip.robot.ik import pose_residual
+
+    panda = load_robot("panda")
+    req = load_motion_request(ROBOTS_DIR / "scenes" / "panda_pose_request.yaml")
+    mbm = load_motion_request(ROBOTS_DIR / "mbm" / "panda" / "bookshelf_small" / "request0001.yaml")
+    start, goals = mbm.to_vectors(panda.planning_joints, ignore=panda.locked)
+    np.testing.assert_array_equal(
+        req.to_vectors(panda.planning_joints, ignore=panda.locked)[0], start
+    )
+    dp, do = pose_residual(panda, goals[0], req.pose_goal)
+    assert dp < 1e-12 and np.max(np.abs(do)) < 1e-9
