@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["InvalidInputError", "WosmanipError", "WosmanipWarning"]
+__all__ = ["InvalidInputError", "TimeBudgetExceeded", "WosmanipError", "WosmanipWarning"]
 
 
 class WosmanipError(Exception):
@@ -21,6 +21,19 @@ class InvalidInputError(WosmanipError, ValueError):
         super().__init__(message)
         self.name = name
         self.value = value
+
+
+class TimeBudgetExceeded(WosmanipError):
+    """A deadline passed inside a long computation, which stopped between two batches.
+
+    Attributes:
+        partial: what was computed before it stopped (an ``Estimate`` of the walks run so far,
+            unbiased with fewer walks), or None.
+    """
+
+    def __init__(self, message: str, *, partial: object = None) -> None:
+        super().__init__(message)
+        self.partial = partial
 
 
 class WosmanipWarning(UserWarning):

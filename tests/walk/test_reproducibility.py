@@ -140,8 +140,24 @@ def test_disjoint_walk_ranges_merge_into_the_single_run(kind, python_driver):
     single = _run(kind, domain=domain, n_walks=2 * n_walks)
     merged = first.batch.merge(second.batch)
     np.testing.assert_allclose(merged.total(), single.batch.total(), rtol=1e-12, atol=0.0)
-    assert np.array_equal(merged.sums, single.batch.sums)
-    assert WalkStats.from_batch(merged) == single.stats
+    # Counts match exactly; ratios of sums added in another order, to rounding.
+    got, want = WalkStats.from_batch(merged), single.stats
+    assert (got.n_walks, got.max_steps, got.outcomes) == (
+        want.n_walks,
+        want.max_steps,
+        want.outcomes,
+    )
+    for name in ("mean_steps", "contributed_fraction", "truncated_fraction", "max_weight_share"):
+        assert getattr(got, name) == pytest.approx(getattr(want, name), rel=1e-12, abs=0.0), name
+    # Merging through the estimate (the planner's adaptive budgets) keeps the bits.
+    dom_, x0, goal, kw, box = _problem(kind)
+    settings = wosmanip.WalkSettings(n_walks=n_walks, eps=1e-4, seed=3, **kw)
+    chained = wosmanip.estimate(
+        dom_ if domain is None else domain, x0, goal, settings, box=box, walk_offset=n_walks,
+        previous=first,
+    )  # fmt: skip
+    assert np.array_equal(chained.batch.total(), single.batch.total())
+    assert chained.value == single.value and np.array_equal(chained.gradient, single.gradient)
     # and a shifted offset really draws other walks
     assert second.value != first.value
 
@@ -152,3 +168,27 @@ def test_merge_refuses_batches_of_different_dimension():
     b = _run("goal ball 5-D importance c=1", n_walks=256)
     with pytest.raises(ValueError, match="dimension"):
         a.batch.merge(b.batch)
+
+
+@pytest.mark.parametrize("kind", PROBLEMS)
+@pytest.mark.parametrize("python_driver", [False, True])
+def test_batches_inside_an_estimate_do_not_change_the_bits(kind, python_driver, monkeypatch):
+    """Walks run in batches of whole blocks, folded as they go: one block per batch gives the
+    bits of one batch for all (memory stays constant without changing any result)."""
+    from wosmanip.walk import engine
+
+    dom = _problem(kind)[0]
+    domain = (lambda p: dom.clearance(p)) if python_driver else None
+    whole = _run(kind, domain=domain, n_walks=5 * 256 + 17)
+    monkeypatch.setattr(engine, "_FIRST_BATCH", 256)
+    monkeypatch.setattr(engine, "_MAX_BATCH", 256)
+    calls = []
+    run = engine._run_batches
+
+    def counting(run_batch, *args):
+        return run(lambda start, m: calls.append(m) or run_batch(start, m), *args)
+
+    monkeypatch.setattr(engine, "_run_batches", counting)
+    batched = _run(kind, domain=domain, n_walks=5 * 256 + 17, batch_size=256)
+    assert calls == [256] * 5 + [17]
+    _assert_identical(whole, batched)

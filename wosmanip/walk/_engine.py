@@ -434,10 +434,11 @@ _RUN_SIGNATURE = numba.types.float64[:, ::1](
     numba.types.float64[:, ::1],
     _F8,
     _F8,
+    numba.types.int64[::1],
 )
 
 
-@numba.njit(_RUN_SIGNATURE, cache=True, parallel=True)
+@numba.njit(_RUN_SIGNATURE, cache=True, parallel=True, nogil=True)
 def run_compiled(
     dist_fn,
     dist_data,
@@ -455,8 +456,13 @@ def run_compiled(
     goals,
     tab_mass,
     tab_psi,
+    stop,
 ):
-    """Run ``n_walks`` walks from x0 with a compiled distance; returns per-block sums."""
+    """Run ``n_walks`` walks from x0 with a compiled distance; returns per-block sums.
+
+    It holds no GIL, so another thread can watch the clock and Ctrl-C: once it sets ``stop[0]``
+    to nonzero every walk ends at its next step, and the sums are incomplete (to be discarded).
+    """
     n = x0.shape[0]
     n_blocks = (n_walks + block - 1) // block
     out = np.zeros((n_blocks, block_width(n)))
@@ -479,6 +485,8 @@ def run_compiled(
         )
         for i in range(m):
             while status[i] == ACTIVE:
+                if stop[0] != 0:
+                    break
                 r_obs = dist_fn(pos[i], dist_data)
                 _advance(
                     i,

@@ -15,10 +15,13 @@ weight (zero-mean control variate ω·v) and β the per-axis regression coeffici
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import logging
+import time
 import warnings
 from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numba
@@ -29,7 +32,7 @@ from .. import kernels
 from .._validate import as_point
 from ..domains.base import CompiledDistance, Domain
 from ..domains.box import Box
-from ..errors import InvalidInputError, WosmanipWarning
+from ..errors import InvalidInputError, TimeBudgetExceeded, WosmanipWarning
 from ..pde import GoalBall, GoalModel, PointSource
 from . import _engine as E
 from ._tables import log_mass_table, log_psi_table
@@ -42,6 +45,13 @@ log = logging.getLogger(__name__)
 
 _BLOCK = 256  # walks per accumulation block; fixed, so results do not depend on threads or batches
 _WEIGHT_SHARE_WARN = 0.2
+# Large walk counts run in batches of whole blocks, each folded into the running sums at once,
+# so memory stays constant. Batches grow or shrink to about _BATCH_SECONDS each; their size
+# never changes the result. Compiled walks run on a worker thread without the GIL while the
+# calling thread keeps the deadline and Ctrl-C (``_watched``).
+_FIRST_BATCH = 16 * _BLOCK  # walks
+_MAX_BATCH = 2**22  # walks
+_BATCH_SECONDS = 0.2
 
 DistanceLike = Domain | Callable[[NDArray[np.float64]], NDArray[np.float64]]
 
@@ -274,33 +284,122 @@ def _threads(n_threads: int | None) -> Iterator[None]:
         numba.set_num_threads(old)
 
 
-def _run_python(clearance, x0, settings, prob, walk_offset, log_h0) -> NDArray[np.float64]:
-    """Lockstep driver for a Python distance function: one batched call per step."""
-    n = x0.shape[0]
+def _fold(total: NDArray[np.float64] | None, rows: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Add block sums ``rows`` (m, width) to the running ``total`` (width,), in walk order.
+
+    numpy reduces axis 0 row after row, so folding batch after batch gives the same bits as
+    summing every block row at once: batch boundaries never change a result.
+    """
+    stacked = rows if total is None else np.vstack([total[None, :], rows])
+    out = stacked.sum(axis=0)
+    out[E.S_MAX_STEPS] = stacked[:, E.S_MAX_STEPS].max()
+    out[E.S_MAX_ABS_U] = stacked[:, E.S_MAX_ABS_U].max()
+    return out
+
+
+def _next_batch(size: int, seconds: float) -> int:
+    """The next batch size [walks]: whole blocks, about ``_BATCH_SECONDS`` long."""
+    if seconds <= 0:
+        want = 2 * size
+    else:
+        want = int(size * min(max(_BATCH_SECONDS / seconds, 0.25), 4.0))
+    return int(min(max(want // _BLOCK, 1) * _BLOCK, _MAX_BATCH))
+
+
+def _run_batches(run_batch, n_walks: int, total, deadline: float | None, first: int):
+    """Run ``n_walks`` walks as ``run_batch(start, m)`` over batches of whole blocks, folding the
+    block sums of each into ``total``.
+
+    ``run_batch`` returns None when the deadline (``time.monotonic()`` [s]) stopped it; that
+    batch is dropped whole, so the walks kept are [0, done) and their estimate is unbiased.
+    Returns (total, walks done).
+    """
+    done = 0
+    size = max(_BLOCK, (first // _BLOCK) * _BLOCK)
+    while done < n_walks:
+        if deadline is not None and time.monotonic() >= deadline:
+            break
+        m = min(size, n_walks - done)
+        t0 = time.perf_counter()
+        rows = run_batch(done, m)
+        if rows is None:
+            break
+        total = _fold(total, rows)
+        done += m
+        size = _next_batch(size, time.perf_counter() - t0)
+    return total, done
+
+
+_POLL = 0.05  # [s] how often the calling thread looks at the clock while walks run
+_pool: ThreadPoolExecutor | None = None
+
+
+def _walk_thread() -> ThreadPoolExecutor:
+    """The one thread compiled walks run on (one, so its OpenMP team is made once)."""
+    global _pool
+    if _pool is None:
+        _pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="wosmanip-walks")
+    return _pool
+
+
+def _watched(job: Callable[[], NDArray[np.float64]], stop, deadline: float | None):
+    """Run ``job`` (compiled walks that poll ``stop[0]``) on the walk thread while this thread
+    keeps the clock and Ctrl-C: past the deadline, or on KeyboardInterrupt (re-raised once the
+    walks have stopped, within one walk step), it sets ``stop[0]``."""
+    future = _walk_thread().submit(job)
+    try:
+        while True:
+            try:
+                return future.result(timeout=_POLL)
+            except concurrent.futures.TimeoutError:
+                if deadline is not None and time.monotonic() >= deadline:
+                    stop[0] = 1
+    except KeyboardInterrupt:
+        stop[0] = 1
+        concurrent.futures.wait([future])
+        raise
+
+
+def _run_python(clearance, x0, settings, prob, walk_offset, log_h0, start, m, deadline):
+    """Lockstep driver for a Python distance function: one batched call per step.
+
+    Runs walks [start, start + m) of the estimate; returns their block sums, or None when the
+    deadline passed first.
+    """
     rows = []
     batch = max(_BLOCK, (settings.batch_size // _BLOCK) * _BLOCK)
-    for start in range(0, settings.n_walks, batch):
-        m = min(batch, settings.n_walks - start)
-        pos = np.empty((m, n))
-        lw, hx, acc = np.empty(m), np.empty(m), np.empty(m)
-        steps = np.empty(m, dtype=np.int64)
-        status = np.empty(m, dtype=np.int8)
-        rng = np.empty(m, dtype=np.uint64)
-        first_dir, omega = np.zeros((m, n)), np.zeros(m)
-        E.init_batch(
-            x0, settings.seed, walk_offset + start, pos, lw, hx, acc, steps, status, rng, log_h0
-        )
-        # Each pass advances every active walk by one step or ends it; max_steps + 2 passes suffice.
-        for _ in range(settings.max_steps + 2):
-            active = np.flatnonzero(status == E.ACTIVE)
-            if active.size == 0:
-                break
-            radii = _clearance_checked(clearance, pos[active])
-            E.advance_batch(
-                active, radii, pos, lw, hx, acc, steps, status, rng, first_dir, omega, *prob.args()
-            )
-        rows.append(E.accumulate_blocks(acc, steps, status, first_dir, omega, _BLOCK))
+    for first in range(start, start + m, batch):
+        m_b = min(batch, start + m - first)
+        part = _run_python_batch(clearance, x0, settings, prob, walk_offset + first, m_b, log_h0,
+                                 deadline)  # fmt: skip
+        if part is None:
+            return None
+        rows.append(part)
     return np.vstack(rows)
+
+
+def _run_python_batch(clearance, x0, settings, prob, offset, m, log_h0, deadline):
+    """Walks [offset, offset + m) in lockstep; returns their block sums (None: deadline)."""
+    n = x0.shape[0]
+    pos = np.empty((m, n))
+    lw, hx, acc = np.empty(m), np.empty(m), np.empty(m)
+    steps = np.empty(m, dtype=np.int64)
+    status = np.empty(m, dtype=np.int8)
+    rng = np.empty(m, dtype=np.uint64)
+    first_dir, omega = np.zeros((m, n)), np.zeros(m)
+    E.init_batch(x0, settings.seed, offset, pos, lw, hx, acc, steps, status, rng, log_h0)
+    # Each pass advances every active walk by one step or ends it; max_steps + 2 passes suffice.
+    for _ in range(settings.max_steps + 2):
+        active = np.flatnonzero(status == E.ACTIVE)
+        if active.size == 0:
+            break
+        if deadline is not None and time.monotonic() >= deadline:
+            return None
+        radii = _clearance_checked(clearance, pos[active])
+        E.advance_batch(
+            active, radii, pos, lw, hx, acc, steps, status, rng, first_dir, omega, *prob.args()
+        )
+    return E.accumulate_blocks(acc, steps, status, first_dir, omega, _BLOCK)
 
 
 def estimate(
@@ -312,8 +411,15 @@ def estimate(
     box: Box | None = None,
     walk_offset: int = 0,
     previous: Estimate | None = None,
+    deadline: float | None = None,
 ) -> Estimate:
     """Estimate u(x0) and ∇u(x0) for -Δu + c·u = f with walk-on-spheres.
+
+    Walks run in batches of whole 256-walk blocks, each folded into the running sums, so memory
+    does not grow with ``settings.n_walks`` and the result has the same bits however the walks
+    are batched. The deadline and Ctrl-C are honoured within about 0.05 s, even inside one
+    batch: compiled walks run on a worker thread that stops at its next step when asked, and
+    the batch it was in is dropped.
 
     Args:
         domain: an object with ``clearance(points)`` (and, for speed, ``compiled``), or a batched
@@ -325,7 +431,9 @@ def estimate(
         walk_offset: index of the first walk's random stream. Estimates with disjoint walk ranges
             are independent and their ``batch`` objects merge.
         previous: an estimate at the same x0 with the same goal and settings, from a disjoint walk
-            range; its walks are merged in (for adaptive walk budgets).
+            range; its walks are merged in (for adaptive walk budgets), with the same bits as
+            one estimate over both ranges.
+        deadline: a ``time.monotonic()`` time [s]; once it has passed the walks stop.
 
     Returns:
         The estimate, with standard errors and walk statistics.
@@ -333,6 +441,9 @@ def estimate(
     Raises:
         InvalidInputError: on a wrong dimension, non-finite input, or a query point with safe
             radius ≤ 0 (outside the domain or on its boundary).
+        TimeBudgetExceeded: the deadline passed before every walk ran; its ``partial`` is the
+            estimate of the walks run so far.
+        KeyboardInterrupt: Ctrl-C, raised once the walks have stopped.
     """
     settings = WalkSettings() if settings is None else settings
     x, clearance, compiled = _check(domain, x0, goal, settings, box)
@@ -360,39 +471,67 @@ def estimate(
     if settings.importance:
         log_h0 = float(E._log_h(x, prob.goals, prob.fp[E.FP_MU], n / 2 - 1, prob.tab_psi))
 
-    with _threads(settings.n_threads):
-        if compiled is not None:
-            sums = E.run_compiled(
-                compiled.fn,
-                compiled.data,
-                x,
-                settings.n_walks,
-                _BLOCK,
-                np.uint64(settings.seed),
-                walk_offset,
-                log_h0,
-                *prob.args(),
-            )
-        else:
-            sums = _run_python(clearance, x, settings, prob, walk_offset, log_h0)
-    batch = WalkBatch(sums, n)
-    if previous is not None:
-        if not np.array_equal(previous.point, x):
-            raise InvalidInputError(
-                f"previous estimate is at {previous.point.tolist()}, not at x0 = {x.tolist()}",
-                name="previous",
-                value=previous,
-            )
-        batch = previous.batch.merge(batch)
+    if previous is not None and not np.array_equal(previous.point, x):
+        raise InvalidInputError(
+            f"previous estimate is at {previous.point.tolist()}, not at x0 = {x.tolist()}",
+            name="previous",
+            value=previous,
+        )
+    if compiled is not None:
+
+        def run_batch(start: int, m: int) -> NDArray[np.float64] | None:
+            stop = np.zeros(1, dtype=np.int64)
+
+            def job() -> NDArray[np.float64]:
+                with _threads(settings.n_threads):  # thread-local in numba: set on the walk thread
+                    return E.run_compiled(
+                        compiled.fn,
+                        compiled.data,
+                        x,
+                        m,
+                        _BLOCK,
+                        np.uint64(settings.seed),
+                        walk_offset + start,
+                        log_h0,
+                        *prob.args(),
+                        stop,
+                    )
+
+            rows = _watched(job, stop, deadline)
+            return None if stop[0] else rows
+
+        first = _FIRST_BATCH
+    else:
+
+        def run_batch(start: int, m: int) -> NDArray[np.float64] | None:
+            with _threads(settings.n_threads):
+                return _run_python(
+                    clearance, x, settings, prob, walk_offset, log_h0, start, m, deadline
+                )
+
+        first = max(_FIRST_BATCH, settings.batch_size)
+    start_total = None if previous is None else previous.batch.total()
+    total, done = _run_batches(run_batch, settings.n_walks, start_total, deadline, first)
+    if total is None:
+        raise TimeBudgetExceeded(
+            f"deadline passed before the first walks at x0 = {x.tolist()}", partial=None
+        )
+    batch = WalkBatch(total[None, :], n)
     bad = int(batch.total()[E.S_OUTCOMES + E.BAD_DISTANCE])
     if bad:
         raise InvalidInputError(
             f"the distance function returned NaN for {bad} of "
-            f"{settings.n_walks} walks started at x0 = {x.tolist()}",
+            f"{done} walks started at x0 = {x.tolist()}",
             name="domain",
             value=domain,
         )
-    return _finish(batch, x, goal, settings, r0, box)
+    result = _finish(batch, x, goal, settings, r0, box)
+    if done < settings.n_walks:
+        raise TimeBudgetExceeded(
+            f"deadline passed after {done} of {settings.n_walks} walks at x0 = {x.tolist()}",
+            partial=result,
+        )
+    return result
 
 
 def _source_images(

@@ -7,7 +7,13 @@ from dataclasses import dataclass
 from .._validate import positive, positive_int
 from ..errors import InvalidInputError
 
-__all__ = ["WalkSettings"]
+__all__ = ["MAX_WALKS", "WalkSettings"]
+
+#: Most walks one estimate runs. The engine runs them in batches in constant memory, so only time
+#: bounds the count: 10^10 walks take hours on any backend (the RR arm runs about 10^7 walks/s per
+#: core), and the float64 sums of walk and step counts stay exact integers (n_walks * max_steps
+#: < 2^53 for max_steps up to 9*10^5). A larger count is a typo, refused up front.
+MAX_WALKS = 10**10
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -15,7 +21,7 @@ class WalkSettings:
     """Settings of one WoS estimate.
 
     Attributes:
-        n_walks: number of walks N (the standard error falls like 1/√N).
+        n_walks: number of walks N (the standard error falls like 1/√N), at most ``MAX_WALKS``.
         eps: width of the ε-shell: a walk ends when its safe radius drops below eps, [length].
         max_steps: steps after which a walk is truncated (its boundary term counts as 0).
         screening: c ≥ 0 of -Δu + c·u = f, [1/length²]. 0 gives the harmonic potential.
@@ -43,6 +49,13 @@ class WalkSettings:
 
     def __post_init__(self) -> None:
         positive_int(self.n_walks, "n_walks")
+        if self.n_walks > MAX_WALKS:
+            raise InvalidInputError(
+                f"n_walks must be at most {MAX_WALKS:.0e} walks per estimate (the engine's limit), "
+                f"got {self.n_walks:.3g}",
+                name="n_walks",
+                value=self.n_walks,
+            )
         positive(self.eps, "eps")
         positive_int(self.max_steps, "max_steps")
         positive(self.screening, "screening", allow_zero=True)

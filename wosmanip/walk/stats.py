@@ -26,10 +26,14 @@ class WalkOutcome(enum.IntEnum):
 
 @dataclass(frozen=True)
 class WalkBatch:
-    """Raw per-block sums of a set of walks; batches from disjoint walk indices merge exactly.
+    """Raw sums of a set of walks; batches from disjoint walk indices merge.
+
+    ``estimate`` folds its 256-walk blocks into one row as it runs (constant memory); ``merge``
+    stacks rows, and ``total`` adds them in order. Merged totals agree with one estimate over
+    both walk ranges to rounding; ``estimate(..., previous=...)`` gives the same bits.
 
     Attributes:
-        sums: shape (n_blocks, width), see ``_engine`` for the column layout.
+        sums: shape (n_rows, width), see ``_engine`` for the column layout.
         dim: dimension n.
     """
 
