@@ -235,7 +235,7 @@ def plan_goal_set(
         walks += result.n_walks
         queries += result.n_distance_queries
         log.info("goal %d of %d: %s", k, len(goals), result.status.value)
-        if result.success:
+        if result.success or result.status == "interrupted":  # Ctrl-C ends the whole set
             break
     if result is None:  # unreachable: the first attempt always runs
         raise InvalidInputError("no goal was tried", name="goals", value=goals)

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .domains.base import is_lower_bound
 from .errors import InvalidInputError
 from .pde import GoalBall, GoalModel, PointSource
 from .planner import PlannerSettings, PlanResult, plan
@@ -33,6 +34,7 @@ __all__ = [
     "DISTANCES",
     "GOAL_MODELS",
     "PAPER_DEFAULTS",
+    "DistanceBackend",
     "RobotProblem",
     "default_distance",
     "default_settings",
@@ -41,11 +43,41 @@ __all__ = [
     "robot_in_scene",
 ]
 
-#: C-space distance backends: name -> what it is.
-DISTANCES: dict[str, str] = {
-    "ik": "RR arm and point obstacles only: distance to 200 IK points on the collision curve",
-    "lipschitz": "exact Coal task distance divided by the global Lipschitz constant K",
-    "spheres": "compiled conservative sphere cover with per-sphere Lipschitz bounds",
+
+@dataclass(frozen=True, kw_only=True)
+class DistanceBackend:
+    """A C-space distance backend of ``plan_robot``.
+
+    Attributes:
+        description: what it computes.
+        lower_bound: whether its clearance is a proven lower bound on the C-space distance to
+            collision [rad]. Only then can a path be certified (``PlanResult.certified``).
+    """
+
+    description: str
+    lower_bound: bool
+
+
+#: C-space distance backends: name -> what it is and whether it is a proven lower bound.
+DISTANCES: dict[str, DistanceBackend] = {
+    "ik": DistanceBackend(
+        description="the paper's: distance to 200 IK points on the RR arm's collision curve "
+        "(point obstacles only); overestimates by up to half the point spacing",
+        lower_bound=False,
+    ),
+    "ik-conservative": DistanceBackend(
+        description="the same 200 IK points less half their largest arc spacing: a proven "
+        "lower bound (RR arm and point obstacles only)",
+        lower_bound=True,
+    ),
+    "lipschitz": DistanceBackend(
+        description="exact Coal task distance divided by the global Lipschitz constant K",
+        lower_bound=True,
+    ),
+    "spheres": DistanceBackend(
+        description="compiled conservative sphere cover with per-sphere Lipschitz bounds",
+        lower_bound=True,
+    ),
 }
 
 GOAL_MODELS = ("source", "ball")
@@ -86,9 +118,18 @@ def default_settings(robot: Robot) -> dict[str, Any]:
     return dict(PAPER_DEFAULTS if robot.dim == 2 else ARM_DEFAULTS)
 
 
-def default_distance(robot: Robot) -> str:
-    """The backend a robot plans with by default: IK points for the RR arm, spheres otherwise."""
-    return "ik" if robot.name == "rr" else "spheres"
+def default_distance(robot: Robot, scene: Scene | None = None) -> str:
+    """The backend a robot plans with by default.
+
+    The conservative IK points for a planar RR arm among one point obstacle (the paper's set-up;
+    with ``scene`` None, for the RR arm by name), the sphere cover otherwise. The choice depends
+    on the model, not on how it was named: robots/rr.urdf by path gets the same default as "rr".
+    """
+    if scene is None:
+        return "ik-conservative" if robot.name == "rr" else "spheres"
+    from .domains.ik_points import IKPointsDomain
+
+    return "ik-conservative" if IKPointsDomain.applies(robot, scene) else "spheres"
 
 
 def make_domain(robot: Robot, scene: Scene, distance: str) -> Domain:
@@ -102,17 +143,17 @@ def make_domain(robot: Robot, scene: Scene, distance: str) -> Domain:
     Raises:
         InvalidInputError: for an unknown backend, or "ik" on a robot other than the RR arm.
     """
-    if distance == "ik":
+    if distance in ("ik", "ik-conservative"):
         from .domains.ik_points import IKPointsDomain
 
-        if robot.name != "rr":
+        if robot.dim != 2:
             raise InvalidInputError(
-                f"distance 'ik' exists for the RR arm only, not {robot.name!r}"
+                f"distance {distance!r} exists for the RR arm only, not {robot.name!r}"
                 "; use 'spheres' or 'lipschitz'",
                 name="distance",
                 value=distance,
             )
-        return IKPointsDomain.from_robot(robot, scene)
+        return IKPointsDomain.from_robot(robot, scene, conservative=distance == "ik-conservative")
     if distance == "lipschitz":
         from .domains.lipschitz import LipschitzDomain
 
@@ -139,6 +180,9 @@ class RobotProblem:
         start: start configuration, shape (n,), [rad].
         goals: goal configuration(s), shape (k, n), [rad]; None (or k = 0) when the goal is a
             pose (``plan_robot(..., goal_pose=...)``).
+        goal_tolerances: per goal and joint, (below, above) >= 0, shape (k, n, 2), [rad]: the
+            goal region is the box goal - below <= q <= goal + above (a MoveIt request's joint
+            tolerances); None for exact goals.
     """
 
     robot: Robot
@@ -146,6 +190,7 @@ class RobotProblem:
     scene_path: Path | None
     start: np.ndarray
     goals: np.ndarray | None = None
+    goal_tolerances: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = self.robot.dim
@@ -168,9 +213,61 @@ class RobotProblem:
             )
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "goals", goals)
+        if self.goal_tolerances is not None:
+            tol = np.asarray(self.goal_tolerances, dtype=float)
+            if tol.shape != (*goals.shape, 2):
+                raise InvalidInputError(
+                    f"goal_tolerances must have shape {(*goals.shape, 2)} (below, above per goal "
+                    f"and joint), got {tol.shape}",
+                    name="goal_tolerances",
+                    value=self.goal_tolerances,
+                )
+            if not np.all(np.isfinite(tol) & (tol >= 0)):
+                raise InvalidInputError(
+                    f"goal tolerances must be finite numbers >= 0 [rad], got {tol.tolist()}",
+                    name="goal_tolerances",
+                    value=self.goal_tolerances,
+                )
+            object.__setattr__(self, "goal_tolerances", tol)
+
+    def goal_region(self) -> list[dict[str, Any]] | None:
+        """The goal region as recorded in path.json: per goal its centre, the tolerance box
+        (clipped to the joint limits) and the radius of the ball inscribed in it, [rad]; None
+        for exact goals."""
+        if self.goal_tolerances is None or not len(self.goals):
+            return None
+        lo, hi = self.robot.lower, self.robot.upper
+        out = []
+        for g, tol in zip(self.goals, self.goal_tolerances, strict=True):
+            out.append(
+                {
+                    "center": g.tolist(),
+                    "lower": np.maximum(g - tol[:, 0], lo).tolist(),
+                    "upper": np.minimum(g + tol[:, 1], hi).tolist(),
+                    "inscribed_radius": float(np.min(tol)),
+                }
+            )
+        return out
 
 
-def _goal_model(goals: np.ndarray, model: str, radius: float) -> GoalModel:
+def _goal_model(
+    goals: np.ndarray,
+    model: str,
+    radius: float,
+    start: np.ndarray,
+    robot: Robot,
+    strategy: str = "ascent",
+) -> GoalModel:
+    """The goal model; ``strategy`` "ascent" also refuses a goal ball that holds the start or
+    outgrows the joint box (``check_goal_radius``). The guided planner ends exactly at the
+    ball's centre along a certified guide, so the radius does not decide where it goes."""
+    # Checked with either model: a bad radius is a typo even where the point source ignores it.
+    if not (np.isfinite(float(radius)) and float(radius) > 0):
+        raise InvalidInputError(
+            f"goal_radius must be a finite number > 0 [rad], got {radius!r}",
+            name="goal_radius",
+            value=radius,
+        )
     if model == "source":
         if goals.shape[0] != 1:
             raise InvalidInputError(
@@ -181,12 +278,60 @@ def _goal_model(goals: np.ndarray, model: str, radius: float) -> GoalModel:
             )
         return PointSource(goals[0])
     if model == "ball":
+        if strategy == "ascent":
+            check_goal_radius(radius, start, goals, robot.lower, robot.upper)
         return GoalBall(goals, radius)
     raise InvalidInputError(
         f"unknown goal model {model!r}; choose one of {list(GOAL_MODELS)}",
         name="goal_model",
         value=model,
     )
+
+
+def check_goal_radius(
+    radius: float,
+    start: np.ndarray,
+    goals: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+) -> None:
+    """Refuse a goal ball that cannot be planned to honestly.
+
+    A ball that holds the start leaves nothing to plan (u is constant on it, so the walks carry
+    no direction), and one wider than the joint box along some axis no longer marks a goal.
+
+    Args:
+        radius: goal-ball radius [rad].
+        start: (n,) start [rad]; goals: (k, n) goal centres [rad].
+        lower, upper: (n,) joint limits [rad].
+
+    Raises:
+        InvalidInputError: naming the radius and the bound it breaks.
+    """
+    radius = float(radius)
+    if not (np.isfinite(radius) and radius > 0):
+        raise InvalidInputError(
+            f"goal_radius must be a finite number > 0 [rad], got {radius!r}",
+            name="goal_radius",
+            value=radius,
+        )
+    gap = float(np.min(np.linalg.norm(goals - start, axis=1)))
+    if radius >= gap:
+        raise InvalidInputError(
+            f"goal_radius {radius:g} rad holds the start ({gap:.4g} rad from the goal): the goal "
+            f"ball must not contain the start; use a radius below {gap:.4g}",
+            name="goal_radius",
+            value=radius,
+        )
+    widths = np.asarray(upper, float) - np.asarray(lower, float)
+    narrow = float(np.min(widths))
+    if 2.0 * radius > narrow:
+        raise InvalidInputError(
+            f"goal_radius {radius:g} rad is wider than the joint box (its narrowest joint range "
+            f"is {narrow:.4g} rad): use a radius of at most {narrow / 2:.4g}",
+            name="goal_radius",
+            value=radius,
+        )
 
 
 def plan_robot(
@@ -206,7 +351,7 @@ def plan_robot(
     """Plan a path for ``problem`` and record the context needed to replay and verify it.
 
     Args:
-        problem: robot, scene, start and goal(s).
+        problem: robot, scene, start and goal(s), and the goal tolerances if any.
         distance: C-space distance backend (``DISTANCES``); None picks ``default_distance``.
         goal_model: "source" (the paper's point source) or "ball" (goal ball(s) of
             ``goal_radius``, the model to use with importance sampling in high dimension).
@@ -223,15 +368,18 @@ def plan_robot(
         goal_set: how the pose goal becomes a goal set (IK seeds, order, attempts).
 
     Returns:
-        The plan; its metadata holds the robot, the scene file and the distance backend, and
-        for a pose goal ``metadata["pose_goal"]``: the goal, the IK counts (found, in
-        collision, kept), the time in IK, the attempts, and the pose error at the goal reached
-        by forward kinematics. ``goal_index`` is the index of the goal reached in ``goal``.
+        The plan; its metadata holds the robot, the scene file, the distance backend and
+        whether it is a proven lower bound (``lower_bound``: without it nothing is certified),
+        the goal region (``goal_region``) when the goals have tolerances, and for a pose goal
+        ``metadata["pose_goal"]``: the goal, the IK counts (found, in collision, kept), the
+        time in IK, the attempts, and the pose error at the goal reached by forward
+        kinematics. ``goal_index`` is the index of the goal reached in ``goal``.
 
     Raises:
         InvalidInputError: a bad start or goal (``check_free``), both joint goals and a pose
-            goal, or neither, an unknown backend or goal model, or a pose goal with no
-            collision-free IK solution (with the best residual).
+            goal, or neither, an unknown backend or goal model, a goal ball that holds the
+            start or is wider than the joint box, or a pose goal with no collision-free IK
+            solution (with the best residual).
     """
     robot = robot_in_scene(problem.robot, problem.scene)
     if goal_pose is not None and len(problem.goals):
@@ -254,21 +402,21 @@ def plan_robot(
 
         goal_set = GoalSetSettings() if goal_set is None else goal_set
         found = pose_goal_set(robot, exact, problem.start, goal_pose, goal_set)
-        problem = dataclasses.replace(problem, goals=found.goals)
+        # the pose's own tolerances made the goal set: no joint tolerance box
+        problem = dataclasses.replace(problem, goals=found.goals, goal_tolerances=None)
         goal_pose = goal_pose.with_frame(found.ik.frame)
         pose_info = {
             "goal": goal_pose.to_dict(),
             **found.summary(goal_set.order),
             "max_attempts": goal_set.attempts,
         }
-    distance = default_distance(robot) if distance is None else distance
+    distance = default_distance(robot, problem.scene) if distance is None else distance
     if distance not in DISTANCES:
         raise InvalidInputError(
             f"unknown distance {distance!r}; choose one of {sorted(DISTANCES)}",
             name="distance",
             value=distance,
         )
-    domain = make_domain(robot, problem.scene, distance) if domain is None else domain
     planner = PlannerSettings() if planner is None else planner
     if planner.strategy == "guided" and goal_model != "ball":
         raise InvalidInputError(
@@ -277,27 +425,36 @@ def plan_robot(
             name="goal_model",
             value=goal_model,
         )
-    goal = _goal_model(problem.goals, goal_model, goal_radius)
+    goal = _goal_model(
+        problem.goals, goal_model, goal_radius, problem.start, robot, planner.strategy
+    )
+    domain = make_domain(robot, problem.scene, distance) if domain is None else domain
+    lower_bound = DISTANCES[distance].lower_bound and is_lower_bound(domain)
+    region = problem.goal_region()
     meta = {
         "robot": robot.name if robot.name in _registry_names() else str(robot.urdf_path),
         "planning_joints": list(robot.planning_joints),
         "locked": dict(robot.locked),
         "scene": None if problem.scene_path is None else str(Path(problem.scene_path).resolve()),
         "distance": distance,
+        "lower_bound": lower_bound,
         "goal_model": goal_model,
         "strategy": planner.strategy,
     }
+    if region is not None:
+        meta["goal_region"] = region
     meta.update(metadata or {})
     if planner.strategy == "guided":
         from .planner.guided import plan_guided
 
         guides = [g for g in (_retreat_guide(robot),) if g is not None]
 
+        # The guided planner ends exactly at a goal configuration, inside any tolerance box.
         def plan_one(goals: np.ndarray, settings: PlannerSettings) -> PlanResult:
             return plan_guided(
                 domain,
                 problem.start,
-                _goal_model(goals, goal_model, goal_radius),
+                _goal_model(goals, goal_model, goal_radius, problem.start, robot, "guided"),
                 box=robot.joint_box(),
                 walk=walk,
                 planner=settings,
@@ -323,6 +480,8 @@ def plan_robot(
             planner=planner,
             box=robot.joint_box(reflecting=reflecting),
             metadata=meta,
+            # the ascent stops on entering the ball inscribed in the tolerance box
+            goal_tolerance=0.0 if region is None else min(r["inscribed_radius"] for r in region),
         )
         if pose_info is None:
             return result
@@ -405,9 +564,10 @@ def check_free(problem: RobotProblem) -> ExactDistance:
         nan = np.flatnonzero(~np.isfinite(q))
         if nan.size:
             j = int(nan[0])
+            what = "NaN" if np.isnan(q[j]) else f"{q[j]} (infinite)"
             raise InvalidInputError(
-                f"{name} joint {robot.planning_joints[j]!r} is {q[j]} (NaN or inf); joint values "
-                "must be finite numbers",
+                f"{name} joint {robot.planning_joints[j]!r} is {what}; joint values must be "
+                "finite numbers",
                 name=name,
                 value=q,
             )

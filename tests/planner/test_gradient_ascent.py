@@ -131,7 +131,8 @@ def test_result_round_trips_through_json_with_every_field_documented(tmp_path):
     assert back.status == result.status
     assert np.array_equal(back.waypoints, result.waypoints)
     assert back.length == pytest.approx(result.length)
-    assert back.metadata == {"robot": "none"}
+    # plan adds whether the distance is a proven lower bound (the ball's is exact)
+    assert back.metadata == result.metadata == {"robot": "none", "lower_bound": True}
     with pytest.raises(wm.InvalidInputError, match="not valid JSON"):
         (tmp_path / "bad.json").write_text("{oops")
         PlanResult.from_json(tmp_path / "bad.json")

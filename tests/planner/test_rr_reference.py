@@ -34,7 +34,9 @@ def _robot():
 def reference_path(distance: str, screening: float) -> PlanResult:
     robot = _robot()
     if distance == "ik":
-        domain = IKPointsDomain()
+        domain = IKPointsDomain()  # the paper's: approximate, no certificate
+    elif distance == "ik-conservative":
+        domain = IKPointsDomain(conservative=True)  # less half the spacing: a proven bound
     else:
         domain = LipschitzDomain(robot, load_scene(ROBOTS_DIR / "rr_scene.yaml"))
     return plan(
@@ -71,16 +73,29 @@ def _q2_where_it_passes_the_curve(path: PlanResult) -> float:
     return float(w[inside, 1].min()) if np.any(inside) else float("nan")
 
 
-@pytest.mark.parametrize(("distance", "screening"), [("ik", 0.0), ("ik", 5.0), ("lipschitz", 0.0)])
-def test_reference_path_reaches_the_goal_with_every_segment_certified(distance, screening):
-    """Table I: each configuration of the paper reaches q_goal, inside safe balls all the way."""
+CASES = [
+    ("ik", 0.0),
+    ("ik", 5.0),
+    ("ik-conservative", 0.0),
+    ("ik-conservative", 5.0),
+    ("lipschitz", 0.0),
+]
+
+
+@pytest.mark.parametrize(("distance", "screening"), CASES)
+def test_reference_path_reaches_the_goal_inside_safe_balls_certified_by_a_proven_bound(
+    distance, screening
+):
+    """Table I: each configuration of the paper reaches q_goal, inside safe balls all the way;
+    only the proven lower bounds certify it (the paper's IK points claim no certificate)."""
     path = reference_path(distance, screening)
     assert path.status == PlanStatus.REACHED, path.reason
     assert np.allclose(path.waypoints[-1], GOAL)
-    assert path.certified
+    assert path.balls_cover
+    assert path.certified is (distance != "ik")
 
 
-@pytest.mark.parametrize(("distance", "screening"), [("ik", 0.0), ("ik", 5.0), ("lipschitz", 0.0)])
+@pytest.mark.parametrize(("distance", "screening"), CASES)
 def test_reference_path_is_collision_free_by_an_independent_exact_check(distance, screening):
     """Waypoints and points every 0.005 rad along each segment clear the obstacle point."""
     path = reference_path(distance, screening)
@@ -92,18 +107,27 @@ def test_reference_path_is_collision_free_by_an_independent_exact_check(distance
     assert worst > 1e-4, f"path comes within {worst:.2e} m of the obstacle"
 
 
-def test_harmonic_path_length_matches_the_paper_and_goes_around_the_upper_end():
+@pytest.mark.parametrize("distance", ["ik", "ik-conservative"])
+def test_harmonic_path_length_matches_the_paper_and_goes_around_the_upper_end(distance):
     """c = 0, IK-based: the paper reports 4.5; the path passes above q2 ≈ 1.7."""
-    path = reference_path("ik", 0.0)
+    path = reference_path(distance, 0.0)
     assert 4.2 <= path.length <= 4.9
     assert _q2_where_it_passes_the_curve(path) > 1.7
 
 
-def test_screened_path_is_shorter_as_in_the_paper():
+@pytest.mark.parametrize("distance", ["ik", "ik-conservative"])
+def test_screened_path_is_shorter_as_in_the_paper(distance):
     """c = 5, IK-based: the paper reports 3.8, and at least 0.3 shorter than c = 0."""
-    screened, harmonic = reference_path("ik", 5.0), reference_path("ik", 0.0)
+    screened, harmonic = reference_path(distance, 5.0), reference_path(distance, 0.0)
     assert 3.65 <= screened.length <= 4.05
     assert screened.length <= harmonic.length - 0.3
+
+
+@pytest.mark.parametrize("screening", [0.0, 5.0])
+def test_conservative_ik_path_stays_within_a_few_percent_of_the_papers(screening):
+    """Taking off half the point spacing (about 0.005 rad) barely moves the path."""
+    cons, paper = reference_path("ik-conservative", screening), reference_path("ik", screening)
+    assert abs(cons.length - paper.length) <= 0.05 * paper.length
 
 
 def test_lipschitz_path_coincides_with_the_ik_path():

@@ -67,6 +67,11 @@ class BallDomain:
     def dim(self) -> int:
         return int(self.center.shape[0])
 
+    @property
+    def lower_bound(self) -> bool:
+        """The clearance is a proven lower bound (exact distance)."""
+        return True
+
     def clearance(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
         return batched(self.compiled)(points)
 

@@ -19,7 +19,14 @@ from numpy.typing import NDArray
 
 from ..errors import InvalidInputError
 
-__all__ = ["DISTANCE_SIGNATURE", "CompiledDistance", "Domain", "batched", "distance_function"]
+__all__ = [
+    "DISTANCE_SIGNATURE",
+    "CompiledDistance",
+    "Domain",
+    "batched",
+    "distance_function",
+    "is_lower_bound",
+]
 
 #: Signature of every compiled distance: (point (n,), packed data) -> lower bound on the distance.
 #: A fixed signature makes the function a first-class value, so the engine compiled against it is
@@ -60,7 +67,12 @@ class CompiledDistance:
 
 @runtime_checkable
 class Domain(Protocol):
-    """A region given by a distance-to-boundary function that never overestimates."""
+    """A region given by a distance-to-boundary function that never overestimates.
+
+    A domain whose clearance is only an estimate (the paper's IK points) says so with a
+    ``lower_bound`` attribute that is False; planners then claim no certificate
+    (``is_lower_bound``).
+    """
 
     @property
     def dim(self) -> int:
@@ -107,3 +119,12 @@ def batched(compiled: CompiledDistance) -> Callable[[NDArray[np.float64]], NDArr
         return run(compiled.fn, compiled.data, pts)
 
     return clearance
+
+
+def is_lower_bound(domain: object) -> bool:
+    """Whether ``domain``'s clearance is a proven lower bound on the distance to the obstacles.
+
+    A domain declares it with a boolean ``lower_bound`` attribute; one without the attribute (a
+    bare function, a user's class) is taken at the word of the ``Domain`` protocol: True.
+    """
+    return bool(getattr(domain, "lower_bound", True))

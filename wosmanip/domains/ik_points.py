@@ -376,39 +376,26 @@ class IKPointsDomain:
             scene: exactly one sphere obstacle of radius 0 in the arm's plane.
             **kwargs: ``n_points``, ``conservative``.
         """
-        from .lipschitz import planar_chain
+        point, lengths = _rr_setup(robot, scene)
+        return cls(point, lengths=lengths, lower=robot.lower, upper=robot.upper, **kwargs)
 
-        chain = planar_chain(robot)
-        if robot.dim != 2 or chain is None or len(chain.parents) != 2 or robot.ee_frame is None:
-            raise InvalidInputError(
-                f"robot {robot.name!r} is not a planar RR arm with an end-effector frame",
-                name="robot",
-                value=robot.name,
-            )
-        l1 = float(np.linalg.norm(chain.offsets[1, :3]))
-        tip = robot.model.frames[robot.frame_id(robot.ee_frame)].placement.translation
-        l2 = float(np.linalg.norm(tip))
-        obs = scene.obstacles
-        if len(obs) != 1 or obs[0].type != "sphere" or obs[0].radius != 0.0:
-            raise InvalidInputError(
-                f"scene {scene.name!r}: the IK-points domain needs exactly one "
-                "point obstacle (a sphere of radius 0)",
-                name="scene",
-                value=scene.name,
-            )
-        x, y, z = obs[0].position
-        if abs(z) > 1e-12:
-            raise InvalidInputError(
-                f"scene {scene.name!r}: the point obstacle must lie in the "
-                f"arm's plane z = 0, got z = {z}",
-                name="scene",
-                value=z,
-            )
-        return cls((x, y), lengths=(l1, l2), lower=robot.lower, upper=robot.upper, **kwargs)
+    @staticmethod
+    def applies(robot: Robot, scene: Scene) -> bool:
+        """Whether ``from_robot`` can build the domain of ``robot`` in ``scene``."""
+        try:
+            _rr_setup(robot, scene)
+        except InvalidInputError:
+            return False
+        return True
 
     @property
     def dim(self) -> int:
         return 2
+
+    @property
+    def lower_bound(self) -> bool:
+        """True when ``conservative``: only then is the clearance a proven lower bound."""
+        return self.conservative
 
     @property
     def spacing(self) -> NDArray[np.float64]:
@@ -429,3 +416,37 @@ class IKPointsDomain:
     def clearance(self, points: ArrayLike) -> NDArray[np.float64]:
         """Distance to the nearest collision point minus ``margin``; (m, 2) -> (m,) [rad]."""
         return batched(self.compiled)(points)
+
+
+def _rr_setup(robot: Robot, scene: Scene) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(point obstacle (x, y) [m], link lengths (l1, l2) [m]) of a planar RR arm in a one-point
+    scene; raises ``InvalidInputError`` saying why it is not one."""
+    from .lipschitz import planar_chain
+
+    chain = planar_chain(robot) if robot.dim == 2 else None
+    if chain is None or len(chain.parents) != 2 or robot.ee_frame is None:
+        raise InvalidInputError(
+            f"robot {robot.name!r} is not a planar RR arm with an end-effector frame",
+            name="robot",
+            value=robot.name,
+        )
+    l1 = float(np.linalg.norm(chain.offsets[1, :3]))
+    tip = robot.model.frames[robot.frame_id(robot.ee_frame)].placement.translation
+    l2 = float(np.linalg.norm(tip))
+    obs = scene.obstacles
+    if len(obs) != 1 or obs[0].type != "sphere" or obs[0].radius != 0.0:
+        raise InvalidInputError(
+            f"scene {scene.name!r}: the IK-points domain needs exactly one "
+            "point obstacle (a sphere of radius 0)",
+            name="scene",
+            value=scene.name,
+        )
+    x, y, z = obs[0].position
+    if abs(z) > 1e-12:
+        raise InvalidInputError(
+            f"scene {scene.name!r}: the point obstacle must lie in the "
+            f"arm's plane z = 0, got z = {z}",
+            name="scene",
+            value=z,
+        )
+    return (float(x), float(y)), (l1, l2)

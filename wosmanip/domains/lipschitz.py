@@ -268,6 +268,11 @@ class LipschitzDomain:
     def dim(self) -> int:
         return self.robot.dim
 
+    @property
+    def lower_bound(self) -> bool:
+        """The clearance is a proven lower bound (d_τ/K with K bounding the FK Lipschitz constant)."""
+        return True
+
     def clearance(self, points: ArrayLike) -> NDArray[np.float64]:
         """Certified clearance d_τ/K; points (m, n) [rad] -> (m,) [rad]."""
         if self.compiled is not None:

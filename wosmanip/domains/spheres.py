@@ -654,6 +654,11 @@ class SphereCoverDomain:
         return self.robot.dim
 
     @property
+    def lower_bound(self) -> bool:
+        """The clearance is a proven lower bound (covers contain the geometry; per-ball Lipschitz bounds)."""
+        return True
+
+    @property
     def n_spheres(self) -> int:
         """Number of balls (moving and world-fixed)."""
         return int(sum(len(g.radii) for g in self.groups))

@@ -18,16 +18,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from tqdm.auto import tqdm
 
-from .._validate import as_point
+from .._validate import as_point, positive
+from ..domains.base import is_lower_bound
 from ..domains.box import Box
-from ..errors import InvalidInputError, WosmanipWarning
+from ..errors import InvalidInputError, TimeBudgetExceeded, WosmanipWarning
 from ..pde import GoalBall, GoalModel
 from ..walk.engine import DistanceLike, Estimate, _clearance_checked, estimate
 from ..walk.settings import WalkSettings
 from .result import PlanResult, PlanStatus
 from .settings import PlannerSettings
 
-__all__ = ["plan", "planning_radius"]
+__all__ = ["check_endpoints", "plan", "planning_radius"]
 
 log = logging.getLogger(__name__)
 
@@ -68,6 +69,32 @@ def _check_configuration(
     return q, d
 
 
+def check_endpoints(
+    domain: DistanceLike, start: ArrayLike, goal: GoalModel, box: Box | None
+) -> tuple[NDArray[np.float64], float, NDArray[np.float64]]:
+    """Check that the start and every goal lie in the box with a positive safe radius.
+
+    Returns:
+        (start (n,) [rad], its safe radius [rad], goals (k, n) [rad]).
+
+    Raises:
+        InvalidInputError: a configuration outside the limits, in collision or on the boundary
+            (by ``domain``'s clearance), or of the wrong size.
+    """
+    q, d = _check_configuration(domain, start, "start", getattr(domain, "dim", None), box)
+    n = q.shape[0]
+    goals = np.asarray(goal.centers, dtype=float)
+    if goals.shape[1] != n:
+        raise InvalidInputError(
+            f"goal has dimension {goals.shape[1]}, expected {n} (that of start)",
+            name="goal",
+            value=goal,
+        )
+    for j, g in enumerate(goals):
+        _check_configuration(domain, g, f"goal[{j}]" if len(goals) > 1 else "goal", n, box)
+    return q, d, goals
+
+
 def _stalled(distances: list[float], window: int, tolerance: float) -> bool:
     if len(distances) <= window:
         return False
@@ -84,8 +111,13 @@ def plan(
     planner: PlannerSettings | None = None,
     box: Box | None = None,
     metadata: dict[str, Any] | None = None,
+    goal_tolerance: float = 0.0,
 ) -> PlanResult:
     """Plan from ``start`` to the goal by following the WoS gradient of u.
+
+    The time budget holds inside a gradient estimate too (its walks run in batches, and none
+    starts after the deadline), and Ctrl-C ends the plan with status "interrupted" and the path
+    so far.
 
     Args:
         domain: the free configuration space (``clearance(points)``, optionally compiled).
@@ -95,6 +127,11 @@ def plan(
         planner: step and stopping settings.
         box: joint limits; their kind (absorbing or reflecting) is the PDE boundary condition.
         metadata: free-form context stored in the result (robot, scene, distance backend).
+            ``lower_bound`` is added: whether the domain's clearance is a proven lower bound
+            (``wosmanip.domains.base.is_lower_bound``), without which nothing is certified.
+        goal_tolerance: radius of the goal region around each goal, [rad] (a ball inscribed in
+            a request's tolerance box): the goal is reached once the safe ball meets it, and the
+            path ends at the region's point nearest the last waypoint. 0 ends exactly at a goal.
 
     Returns:
         The result; ``status`` says whether the goal was reached, and ``reason`` why not.
@@ -104,18 +141,11 @@ def plan(
     """
     walk = WalkSettings() if walk is None else walk
     planner = PlannerSettings() if planner is None else planner
-    dim = getattr(domain, "dim", None)
-    q, d = _check_configuration(domain, start, "start", dim, box)
+    q, d, goals = check_endpoints(domain, start, goal, box)
     n = q.shape[0]
-    goals = np.asarray(goal.centers, dtype=float)
-    if goals.shape[1] != n:
-        raise InvalidInputError(
-            f"goal has dimension {goals.shape[1]}, expected {n} (that of start)",
-            name="goal",
-            value=goal,
-        )
-    for j, g in enumerate(goals):
-        _check_configuration(domain, g, f"goal[{j}]" if len(goals) > 1 else "goal", n, box)
+    tol = positive(goal_tolerance, "goal_tolerance", allow_zero=True)
+    meta = dict(metadata or {})
+    meta["lower_bound"] = bool(meta.get("lower_bound", True)) and is_lower_bound(domain)
 
     waypoints, radii = [q.copy()], [d]
     grads, grad_se, dir_se = [], [], []
@@ -124,20 +154,33 @@ def plan(
     n_queries = 1 + len(goals)
     n_estimates = 0
     t_start = time.perf_counter()
+    deadline = time.monotonic() + planner.time_budget if np.isfinite(planner.time_budget) else None
     t_walks = 0.0
     status, reason, goal_index = PlanStatus.MAX_STEPS, "", -1
 
-    bar = tqdm(total=planner.max_steps, disable=not planner.progress, unit="step", leave=False)
+    budget = "no time budget" if deadline is None else f"budget {planner.time_budget:g} s"
+    bar = tqdm(
+        total=planner.max_steps,
+        disable=not planner.progress,
+        unit="step",
+        leave=False,
+        desc=f"ascent ({budget}, {walk.n_walks:.3g} walks per estimate)",
+    )
+    step = 0
     try:
         for step in range(planner.max_steps):
             dists = np.linalg.norm(goals - q, axis=1)
             j = int(np.argmin(dists))
-            if dists[j] < d:
-                waypoints.append(goals[j].copy())
-                radii.append(planning_radius(domain, goals[j], box))
+            if dists[j] < d or (tol > 0 and dists[j] < d + tol):
+                # The goal (or its tolerance ball) meets the safe ball: end at the goal, or at
+                # the ball's point nearest q, which lies inside the safe ball and the limits.
+                end = goals[j].copy() if dists[j] < d else _nearest_in_ball(q, goals[j], tol)
+                waypoints.append(end)
+                radii.append(planning_radius(domain, end, box))
                 n_queries += 1
                 status, goal_index = PlanStatus.REACHED, j
-                reason = f"goal {j} entered the safe ball after {step} steps"
+                where = "goal" if dists[j] < d else "goal region"
+                reason = f"{where} {j} entered the safe ball after {step} steps"
                 break
             elapsed = time.perf_counter() - t_start
             if elapsed > planner.time_budget:
@@ -150,12 +193,21 @@ def plan(
                 direction = (goals[j] - q) / dists[j]
                 est = None
             else:
-                est, direction, cost = _gradient(domain, q, goal, walk, box, n_estimates, planner)
+                est, direction, cost = _gradient(
+                    domain, q, goal, walk, box, n_estimates, planner, deadline
+                )
                 n_estimates += cost.batches
                 n_walks += cost.walks
                 n_queries += cost.queries
                 t_walks += cost.seconds
                 tries = cost.batches
+                if cost.timed_out:
+                    status = PlanStatus.TIMEOUT
+                    reason = (
+                        f"time budget {planner.time_budget:g} s spent after {step} steps "
+                        f"(inside a gradient estimate, after {cost.walks} walks)"
+                    )
+                    break
                 if direction is None:
                     status = PlanStatus.NO_GRADIENT
                     reason = (
@@ -185,7 +237,10 @@ def plan(
                 dir_se.append(0.0)
             goal_dist.append(float(np.min(np.linalg.norm(goals - q, axis=1))))
             bar.update(1)
-            bar.set_postfix(dist=f"{goal_dist[-1]:.3f}", radius=f"{d:.3f}")
+            postfix = {"dist": f"{goal_dist[-1]:.3f}", "radius": f"{d:.3f}"}
+            if deadline is not None:
+                postfix["left"] = f"{max(deadline - time.monotonic(), 0.0):.1f}s"
+            bar.set_postfix(postfix)
             if _stalled(goal_dist, planner.stall_window, planner.stall_tolerance):
                 status = PlanStatus.STALLED
                 reason = (
@@ -195,6 +250,12 @@ def plan(
                 break
         else:
             reason = f"{planner.max_steps} steps without reaching the goal (distance {goal_dist[-1]:.4f})"
+    except KeyboardInterrupt:
+        status, goal_index = PlanStatus.INTERRUPTED, -1
+        reason = f"interrupted (Ctrl-C) after {step} steps; the path so far is kept"
+        # Keep the whole steps only: Ctrl-C may land between the appends of one step.
+        k = min(len(waypoints), len(radii), *(len(a) + 1 for a in (grads, grad_se, dir_se)))
+        del waypoints[k:], radii[k:], grads[k - 1 :], grad_se[k - 1 :], dir_se[k - 1 :]
     finally:
         bar.close()
 
@@ -227,8 +288,17 @@ def plan(
                 "reflecting": box.reflecting.tolist(),
             },
         },
-        metadata=dict(metadata or {}),
+        metadata=meta,
     )
+
+
+def _nearest_in_ball(
+    q: NDArray[np.float64], center: NDArray[np.float64], radius: float
+) -> NDArray[np.float64]:
+    """The point of the closed ball B(center, radius) nearest q (q outside it), pulled inside by
+    1e-9 of the radius so that rounding cannot put it on the far side of the boundary."""
+    offset = q - center
+    return center + offset * (radius * (1.0 - 1e-9) / float(np.linalg.norm(offset)))
 
 
 def _gradient(
@@ -239,12 +309,14 @@ def _gradient(
     box: Box | None,
     n_done: int,
     planner: PlannerSettings,
+    deadline: float | None = None,
 ) -> tuple[Estimate, NDArray[np.float64] | None, _Cost]:
     """Unit gradient direction at q.
 
     Adds walks to a zero or uncertain estimate up to ``planner.max_walks``, then redraws a zero or
     non-finite one from fresh streams a bounded number of times. Returns the last estimate, the
-    direction (None if no usable one was found) and what it cost.
+    direction (None if no usable one was found) and what it cost; ``cost.timed_out`` when the
+    deadline (``time.monotonic()`` [s]) passed inside an estimate.
     """
     t0 = time.perf_counter()
     budget = max(planner.max_walks or walk.n_walks, walk.n_walks)
@@ -255,10 +327,24 @@ def _gradient(
             # Disjoint walk ranges: every batch of a plan draws fresh, reproducible streams.
             offset = (n_done + cost.batches) * walk.n_walks
             steps_before = 0 if est is None else est.stats.total_steps
-            with warnings.catch_warnings():
-                # Heavy-tailed steps show in direction_se; a warning per step would drown the user.
-                warnings.simplefilter("ignore", WosmanipWarning)
-                est = estimate(domain, q, goal, walk, box=box, walk_offset=offset, previous=est)
+            try:
+                with warnings.catch_warnings():
+                    # Heavy-tailed steps show in direction_se; a warning per step would drown
+                    # the user.
+                    warnings.simplefilter("ignore", WosmanipWarning)
+                    est = estimate(
+                        domain, q, goal, walk, box=box, walk_offset=offset, previous=est,
+                        deadline=deadline,
+                    )  # fmt: skip
+            except TimeBudgetExceeded as exc:
+                partial = est if exc.partial is None else exc.partial
+                if partial is not None:
+                    cost.walks += partial.stats.n_walks - (0 if est is None else est.stats.n_walks)
+                    cost.queries += 1 + partial.stats.total_steps - steps_before
+                cost.batches += 1
+                cost.timed_out = True
+                cost.seconds = time.perf_counter() - t0
+                return partial, None, cost
             cost.batches += 1
             cost.walks += walk.n_walks
             cost.queries += 1 + est.stats.total_steps - steps_before
@@ -281,3 +367,4 @@ class _Cost:
     walks: int = 0
     queries: int = 0
     seconds: float = 0.0
+    timed_out: bool = False

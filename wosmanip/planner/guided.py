@@ -39,8 +39,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import as_point
+from ..domains.base import is_lower_bound
 from ..domains.box import Box
-from ..errors import InvalidInputError, WosmanipWarning
+from ..errors import InvalidInputError, TimeBudgetExceeded, WosmanipWarning
 from ..pde import GoalBall
 from ..walk.engine import estimate
 from ..walk.settings import WalkSettings
@@ -86,11 +87,18 @@ def plan_guided(
             None plans with the compiled distance alone.
         escape_guides: joint directions q -> c (n,) to leave near contact along (say, backing
             the gripper out along its approach axis), besides opening every near pair.
-        metadata: context stored in the result.
+        metadata: context stored in the result; ``lower_bound`` is added (whether ``domain``
+            is a proven lower bound, without which nothing is certified).
+
+    The time budget holds inside each gradient estimate (its walks stop between batches; the
+    ascent then follows the certified guide), and Ctrl-C during the ascent or the shortcutting
+    ends the plan with status "interrupted".
     """
     walk = WalkSettings() if walk is None else walk
     planner = PlannerSettings() if planner is None else planner
     t0 = time.perf_counter()
+    metadata = dict(metadata or {})
+    metadata["lower_bound"] = bool(metadata.get("lower_bound", True)) and is_lower_bound(domain)
     q0 = as_point(start, "start", box.dim)
     goals = np.asarray(goal.centers, dtype=float)
     if goals.shape[0] != 1:
@@ -181,11 +189,22 @@ def plan_guided(
     # 3. Guided ascent along the guide (or, for comparison, the guide itself).
     t = time.perf_counter()
     ascent = _GuidedAscent(domain, radius, guide_w, guide_r, box, walk, planner, budget_left)
-    if planner.ascent:
-        path, radii, kinds = ascent.run()
-    else:
-        path, radii = np.array(guide_w), np.array(guide_r)
-        kinds = [_FALLBACK] * (len(path) - 1)
+    try:
+        if planner.ascent:
+            path, radii, kinds = ascent.run()
+        else:
+            path, radii = np.array(guide_w), np.array(guide_r)
+            kinds = [_FALLBACK] * (len(path) - 1)
+    except KeyboardInterrupt:
+        # The ascent's partial path does not reach the goal: keep the start only, and say so.
+        timings["ascent_s"] = time.perf_counter() - t
+        reason = (
+            f"interrupted (Ctrl-C) during the guided ascent, after {ascent.n_estimates} "
+            "gradient estimates; no path to the goal was kept"
+        )
+        return _result(PlanStatus.INTERRUPTED, reason, np.array([q0]), np.array([r0]), q0,
+                       goals, -1, t0, timings, ascent.n_walks, radius, n_exact, walk, planner,
+                       box, goal, metadata, stats, PlanMethod.NONE)  # fmt: skip
     timings["ascent_s"] = time.perf_counter() - t
     timings["walks_s"] = ascent.walk_seconds
     stats["n_estimates"] = ascent.n_estimates
@@ -376,12 +395,23 @@ class _GuidedAscent:
         # A zero gradient (no walk reached the sub-goal) gets more walks, merged, up to
         # ``max_walks`` (default 4 batches): the estimate stays unbiased, only its variance falls.
         budget = self.planner.max_walks or 4 * self.walk.n_walks
+        # The budget holds inside an estimate too: its walks stop between batches.
+        left = self.budget_left()
+        deadline = time.monotonic() + max(left, 0.0) if np.isfinite(left) else None
         while est is None or est.stats.n_walks < budget:
             offset = self.n_estimates * self.walk.n_walks
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", WosmanipWarning)
-                est = estimate(self.domain, q, target, self.walk, box=self.walk_box,
-                               walk_offset=offset, previous=est)  # fmt: skip
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", WosmanipWarning)
+                    est = estimate(self.domain, q, target, self.walk, box=self.walk_box,
+                                   walk_offset=offset, previous=est,
+                                   deadline=deadline)  # fmt: skip
+            except TimeBudgetExceeded as exc:
+                done = 0 if exc.partial is None else exc.partial.stats.n_walks
+                self.n_estimates += 1
+                self.n_walks += done - (0 if est is None else est.stats.n_walks)
+                self.walk_seconds += time.perf_counter() - t
+                return None, "time budget"
             self.n_estimates += 1
             self.n_walks += self.walk.n_walks
             norm = float(np.linalg.norm(est.gradient))

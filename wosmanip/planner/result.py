@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import enum
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -14,7 +15,7 @@ from numpy.typing import NDArray
 from ..errors import InvalidInputError
 from ..trajectory.core import Trajectory
 
-__all__ = ["PlanMethod", "PlanResult", "PlanStatus"]
+__all__ = ["PlanMethod", "PlanResult", "PlanStatus", "strict_json", "write_atomic"]
 
 
 class PlanStatus(str, enum.Enum):
@@ -55,8 +56,9 @@ FIELD_DOCS: dict[str, str] = {
     "(zeros for segments that are not gradient steps)",
     "gradient_se": "standard error of each gradient component, shape (K, n)",
     "direction_se": "angular standard error of each step direction [rad], shape (K,)",
-    "certified": "True when every segment q_k -> q_k+1 lies in the union of the safe balls of "
-    "its two ends (|q_k+1 - q_k| < d(q_k) + d(q_k+1)) and every waypoint in the joint box",
+    "certified": "True when the distance backend is a proven lower bound (metadata.lower_bound) "
+    "and every segment q_k -> q_k+1 lies in the union of the safe balls of its two ends "
+    "(|q_k+1 - q_k| < d(q_k) + d(q_k+1)) and every waypoint in the joint box",
     "start": "start configuration, shape (n,)",
     "goal": "goal configuration(s), shape (k, n)",
     "goal_index": "index of the goal reached (-1 if none)",
@@ -64,10 +66,13 @@ FIELD_DOCS: dict[str, str] = {
     "n_walks": "walks run in total",
     "n_distance_queries": "clearance evaluations: walk steps plus the planner's own queries",
     "settings": "walk and planner settings used",
-    "metadata": "free-form context: robot, scene, distance backend, command line",
     "trajectory": "null, or a time law along the same waypoints (wosmanip time / plan --timing): "
     "times [s], positions [rad], velocities [rad/s], accelerations [rad/s^2] at every sample, "
     "the limits obeyed, the time of each waypoint and the trapezoidal baseline's duration",
+    "metadata": "context: robot, scene, distance backend and whether it is a proven lower bound "
+    "(lower_bound), goal region of a request's tolerances (goal_region), command line",
+    "null": "a number that is not finite (an unlimited budget, an undefined value) is written "
+    "as null: the file is strict JSON",
 }
 
 
@@ -123,12 +128,29 @@ class PlanResult:
         return float(self.segment_lengths.sum())
 
     @property
+    def lower_bound(self) -> bool:
+        """Whether the path was planned with a distance that is a proven lower bound on the
+        C-space distance (``metadata["lower_bound"]``; True when not recorded, except for the
+        paper's approximate "ik" backend in files written before the flag existed)."""
+        meta = self.metadata if isinstance(self.metadata, dict) else {}
+        if "lower_bound" in meta:
+            return bool(meta["lower_bound"])
+        return meta.get("distance") != "ik"
+
+    @property
     def certified(self) -> bool:
+        """A proof that the path is collision-free: the distance is a proven lower bound
+        (``lower_bound``) and the safe balls cover the path (``balls_cover``)."""
+        return self.lower_bound and self.balls_cover
+
+    @property
+    def balls_cover(self) -> bool:
         """Every segment lies in the union of the safe balls of its two ends, and every waypoint
         lies in the joint box (when one was recorded).
 
         Two balls B(a, r_a), B(b, r_b) with |b - a| < r_a + r_b cover the segment between their
-        centres; a step inside the ball it starts from is the special case |b - a| < r_a.
+        centres; a step inside the ball it starts from is the special case |b - a| < r_a. This
+        proves the path free only when the radii are lower bounds (``certified``).
         """
         seg = self.segment_lengths
         r = self.safe_radii
@@ -171,10 +193,15 @@ class PlanResult:
         }
 
     def to_json(self, path: str | Path) -> Path:
-        """Write the result as JSON; returns the path written."""
+        """Write the result as strict JSON (non-finite numbers become null); returns the path.
+
+        The file is written under a temporary name and renamed into place, so a reader never
+        sees half a file and an interrupted write leaves the previous file or none.
+        """
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.to_dict(), indent=1, default=_jsonable))
+        text = json.dumps(strict_json(self.to_dict()), indent=1, allow_nan=False)
+        write_atomic(path, text)
         return path
 
     @classmethod
@@ -233,9 +260,36 @@ class PlanResult:
             raise InvalidInputError(f"{path}: {exc}", name="path", value=str(path)) from exc
 
 
-def _jsonable(obj: Any) -> Any:
+def strict_json(obj: Any) -> Any:
+    """``obj`` with numpy values made plain and every non-finite float replaced by None, so that
+    ``json.dumps(..., allow_nan=False)`` writes strict JSON (no NaN or Infinity)."""
+    if isinstance(obj, dict):
+        return {str(k): strict_json(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [strict_json(v) for v in obj]
     if isinstance(obj, np.ndarray):
-        return obj.tolist()
+        return strict_json(obj.tolist())
+    if isinstance(obj, enum.Enum):
+        return strict_json(obj.value)
     if isinstance(obj, np.generic):
-        return obj.item()
-    raise TypeError(f"cannot serialize {type(obj).__name__}")
+        obj = obj.item()
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    if obj is None or isinstance(obj, (bool, int, float, str)):
+        return obj
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"cannot serialize {type(obj).__name__} as JSON")
+
+
+def write_atomic(path: str | Path, text: str) -> Path:
+    """Write ``text`` to a temporary file next to ``path`` and rename it onto ``path``."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path

@@ -379,6 +379,14 @@ def _resolve(name_or_path: str | Path) -> tuple[str, Path, RobotSpec | None]:
             raise InvalidInputError(
                 f"URDF file {str(path)!r} does not exist", name="name_or_path", value=str(path)
             )
+        # A registered robot's own URDF, given by path, is that robot (same SRDF, locked
+        # joints, end-effector frame and defaults as by name).
+        for name, spec in _REGISTRY.items():
+            try:
+                if (spec.base() / spec.urdf).resolve() == path.resolve():
+                    return name, spec.base() / spec.urdf, spec
+            except WosmanipError:  # example-robot-data missing: not that robot
+                continue
         return path.stem, path, None
     raise InvalidInputError(
         f"unknown robot {key!r}; available robots are {available_robots()}, "

@@ -225,6 +225,49 @@ class MotionRequest:
         goals = np.array([[g[j] for j in names] for g in self.goals], dtype=float)
         return start, goals.reshape(len(self.goals), len(names))
 
+    def goal_tolerances(
+        self, joint_names: Iterable[str], *, locked: Mapping[str, float] | None = None
+    ) -> NDArray[np.float64]:
+        """The goals' joint tolerances as (below, above) per goal and planning joint.
+
+        A missing tolerance is 0 (the goal value exactly), as in ``moveit_msgs/JointConstraint``.
+        A constraint on a locked joint is honoured only when the locked value lies inside it.
+
+        Args:
+            joint_names: the n planning joints, in order.
+            locked: joints held fixed, name -> value; their constraints are checked, not planned.
+
+        Returns:
+            shape (k, n, 2), [rad] (or [m]), k = ``len(goals)``.
+
+        Raises:
+            InvalidInputError: a locked joint whose value lies outside its goal tolerance, named
+                with the value and the interval (it cannot be honoured).
+        """
+        names = tuple(joint_names)
+        locked = dict(locked or {})
+        where = f"{self.source}: " if self.source is not None else ""
+        out = np.zeros((len(self.goals), len(names), 2))
+        tolerances = self.tolerances or tuple({} for _ in self.goals)
+        for i, (goal, tol) in enumerate(zip(self.goals, tolerances, strict=True)):
+            for j, name in enumerate(names):
+                below, above = tol.get(name, (None, None))
+                out[i, j] = (below or 0.0, above or 0.0)
+            for name, value in locked.items():
+                if name not in goal:
+                    continue
+                below, above = tol.get(name, (None, None))
+                lo, hi = goal[name] - (below or 0.0), goal[name] + (above or 0.0)
+                if not lo - 1e-12 <= value <= hi + 1e-12:
+                    raise InvalidInputError(
+                        f"{where}goal_constraints[{i}]: joint {name!r} is locked at {value:g}, "
+                        f"outside its goal tolerance [{lo:g}, {hi:g}]; this goal cannot be "
+                        "honoured (the joint is not planned)",
+                        name="goal_constraints",
+                        value=name,
+                    )
+        return out
+
 
 def load_motion_request(path: str | Path) -> MotionRequest:
     """Read a MoveIt ``MotionPlanRequest`` YAML file (see the module docstring).
