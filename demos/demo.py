@@ -27,6 +27,7 @@ import numpy as np
 
 from wosmanip.errors import WosmanipWarning
 from wosmanip.planner import PlannerSettings
+from wosmanip.planner.result import strict_json
 from wosmanip.planning import RobotProblem, default_settings, plan_robot
 from wosmanip.plot import joint_space_png
 from wosmanip.replay import write_replay
@@ -54,7 +55,7 @@ def _rr_problem(quick: bool):
     )
     walk = WalkSettings(n_walks=10_000 if quick else 100_000, eps=0.02, screening=0.0, seed=0)
     kwargs = dict(
-        distance="ik",
+        distance="ik-conservative",  # the paper's IK points less half their spacing: a proof
         goal_model="source",
         walk=walk,
         planner=PlannerSettings(step_max=0.1, progress=True),
@@ -120,7 +121,9 @@ def main(argv=None) -> int:
             )
         )
         report = verify_path(result)
-        (out / "verify.json").write_text(json.dumps(report.to_dict(), indent=1))
+        (out / "verify.json").write_text(
+            json.dumps(strict_json(report.to_dict()), indent=1, allow_nan=False)
+        )
         written.append(out / "verify.json")
         files += written
         rows.append(

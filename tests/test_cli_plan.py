@@ -73,3 +73,81 @@ def test_unknown_robot_lists_the_available_ones(tmp_path, capsys):
     )
     assert code == 2
     assert "panda" in capsys.readouterr().err
+
+
+RR = ["plan", "--robot", "rr", "--start", "0.785", "0.8", "--goal", "2.042", "0.2", "--walks",
+      "2000", "--max-steps", "2", "--quiet"]  # fmt: skip
+#: A start and goal 4.3 rad apart, both clear of the obstacle.
+FAR = ["--start", "0.785", "0.8", "--goal", "4.5", "2.9"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--start", "nan", "0.8", "--goal", "2.042", "0.2"], "argument --start: 'nan' is NaN"),
+        (["--start", "0.785", "0.8", "--goal", "inf", "0.2"], "'inf' is infinite"),
+        ([*RR[3:], "--step-fraction", "1.5"], "--step-fraction must lie in (0, 1), got 1.5"),
+        ([*RR[3:], "--threads", "0"], "--threads must be an integer >= 1, got 0"),
+        ([*RR[3:], "--set", "stall_window=0"], "--set stall_window must be an integer >= 1"),
+        ([*RR[3:], "--set", "step_fraction=0.3"], "step_fraction has its own flag, use --step"),
+        (
+            [*RR[3:], "--goal-radius", "-1"],
+            "--goal-radius -1 is the radius of a goal ball; the "
+            "point source (--goal-model source) has none",
+        ),
+        (
+            [*RR[3:], "--goal-model", "ball", "--goal-radius", "-1"],
+            "--goal-radius must be a finite number > 0 [rad], got -1.0",
+        ),
+        (
+            [*FAR, "--goal-model", "ball", "--goal-radius", "1.6"],
+            "--goal-radius 1.6 rad is wider than the joint box (its narrowest joint range is 3.142",
+        ),
+    ],
+)
+def test_errors_name_the_flag_and_nan_as_nan(argv, message, tmp_path, capsys):
+    """The user typed --step-fraction, not step_fraction; NaN is named NaN."""
+    out = tmp_path / "out"
+    code = main(["plan", "--robot", "rr", "--walks", "100", "--quiet", "--out", str(out), *argv])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "\n" not in err
+    assert message in err
+    assert not out.exists()
+
+
+def test_threads_above_the_cores_are_capped_with_a_warning(tmp_path, capsys):
+    """--threads 512 on this machine: a warning naming the cores, and the plan runs."""
+    code = main([*RR, "--threads", "512", "--out", str(tmp_path / "t")])
+    err = capsys.readouterr().err
+    assert code == 1  # max_steps
+    assert "wosmanip: warning: --threads 512 is more than the" in err
+    data = json.loads((tmp_path / "t" / "path.json").read_text())
+    assert data["settings"]["walk"]["n_threads"] < 512
+
+
+def test_the_progress_bar_shows_the_time_budget(tmp_path, capsys):
+    """The bar says which budget the run is under."""
+    argv = [a for a in RR if a != "--quiet"]
+    main([*argv, "--time-budget", "30", "--out", str(tmp_path / "p")])
+    assert "budget 30 s" in capsys.readouterr().err
+
+
+def test_replay_of_a_colliding_path_warns_and_shows_the_verdict(tmp_path, capsys):
+    """A path through the collision curve: a warning on stderr, and the legend says FAILED."""
+    from tests.test_verify import _path_json
+
+    path = _path_json(tmp_path, [[1.0, 0.2], [1.2, 0.2], [1.2, 1.2]])
+    assert main(["replay", str(path), "--html", str(tmp_path / "r.html")]) == 0
+    assert "is IN COLLISION" in capsys.readouterr().err
+    page = (tmp_path / "r.html").read_text()
+    assert "verification FAILED: in collision on segments [1]" in page
+    assert main(["replay", str(path), "--html", str(tmp_path / "n.html"), "--no-verify"]) == 0
+    assert "not verified" in (tmp_path / "n.html").read_text()
+
+
+def test_the_package_docstring_maps_every_public_name():
+    """`help(wosmanip)` is the map of the API: every name of __all__ appears in it."""
+    import wosmanip
+
+    missing = [n for n in wosmanip.__all__ if f"``{n}``" not in wosmanip.__doc__]
+    assert not missing, missing

@@ -75,6 +75,10 @@ def test_a_pose_only_reachable_in_collision_gives_the_best_residual(tmp_path, ca
     assert code == 2 and "no collision-free solution" in err and "best residual" in err
 
 
+def _refuse(token: str):
+    raise ValueError(f"not strict JSON: {token}")
+
+
 @pytest.fixture()
 def panda_path(tmp_path):
     result = make_result(PANDA_START, PANDA_GOAL, 6, {"robot": "panda", "locked": {
@@ -91,7 +95,7 @@ def test_time_writes_the_trajectory_files_within_the_limits(panda_path, capsys):
     for name in ("trajectory.yaml", "trajectory.csv", "joint_space.png"):
         assert (folder / name).is_file() and str(folder / name) in out
     assert (folder / "joint_space.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    data = json.loads(panda_path.read_text())
+    data = json.loads(panda_path.read_text(), parse_constant=_refuse)  # strict JSON
     traj = data["trajectory"]
     assert traj["method"] == "toppra" and traj["duration"] > 0
     assert traj["duration"] <= traj["baseline_duration"] * (1 + 1e-6)

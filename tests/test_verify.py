@@ -82,3 +82,51 @@ def test_verify_cli_errors_are_one_line_with_exit_2(tmp_path, capsys):
     assert main(["verify", str(tmp_path / "bad.json")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and all(line.startswith("wosmanip: error:") for line in err)
+
+
+def test_a_timed_out_plan_does_not_verify_and_the_report_names_it(tmp_path, capsys):
+    """A plan that ran out of time promises no path to the goal: exit 1, status and reason."""
+    out = tmp_path / "rr"
+    code = main(["plan", "--robot", "rr", "--start", "0.785", "0.8", "--goal", "2.042", "0.2",
+                 "--walks", "1e7", "--time-budget", "0.5", "--quiet", "--out", str(out)])  # fmt: skip
+    assert code == 1
+    capsys.readouterr()
+    assert main(["verify", str(out / "path.json")]) == 1
+    printed = capsys.readouterr().out
+    assert "the plan did not reach its goal (status 'timeout': time budget 0.5 s spent" in printed
+
+
+def test_a_waypoint_outside_the_joint_limits_is_named(tmp_path, capsys):
+    """q2 = 9.0 is outside the RR arm's [0, π]: the report names the waypoint, joint and limits."""
+    path = _path_json(tmp_path, [[0.2, 0.3], [0.2, 9.0], [0.3, 0.3]])
+    assert main(["verify", str(path)]) == 1
+    printed = capsys.readouterr().out
+    assert (
+        "1 waypoint(s) outside the joint limits, first 1: joint 'joint2' = 9.0000 not in "
+        "[0.0000, 3.1416]"
+    ) in printed
+
+
+def test_a_nan_waypoint_is_named_as_nan(tmp_path, capsys):
+    """A NaN (or a null in strict JSON) is not a configuration, and the message says NaN."""
+    path = _path_json(tmp_path, [[0.2, 0.3], [0.3, 0.3]])
+    path.write_text(path.read_text().replace("[0.3, 0.3]]", "[0.3, NaN]]", 1))
+    assert main(["verify", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "waypoint 1 joint 'joint2' is NaN (or null): not a configuration" in err
+
+
+def test_a_path_with_an_approximate_distance_claims_and_is_asked_no_certificate(tmp_path, capsys):
+    """The paper's IK points prove nothing: the verdict rests on the dense check alone."""
+    path = _path_json(tmp_path, [[0.2, 0.3], [0.3, 0.3]])
+    doc = json.loads(path.read_text())
+    doc["metadata"].update(distance="ik", lower_bound=False)
+    doc["safe_radii"] = [0.01, 0.01]  # balls that do not cover the segment
+    path.write_text(json.dumps(doc))
+    report = verify_path(path)
+    assert report.ok and report.certified is False and report.lower_bound is False
+    assert main(["verify", str(path)]) == 0
+    assert "certified: False (approximate distance, none claimed)" in capsys.readouterr().out
+    doc["metadata"]["lower_bound"] = True  # the same balls under a proven bound: a problem
+    path.write_text(json.dumps(doc))
+    assert verify_path(path).problems == ("the stored safe radii do not certify every segment",)

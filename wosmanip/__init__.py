@@ -25,7 +25,12 @@ load on first use, so ``import wosmanip`` stays fast):
   set: ``plan_robot(..., goal_pose=...)``), ``GoalSetSettings``, ``IKSettings``; ``time_result``
   (a time law along the certified path within the joint limits), ``TimingSettings``,
   ``Trajectory`` (MoveIt YAML and CSV in ``wosmanip.trajectory.export``).
-- **Errors**: ``WosmanipError`` (the base class), ``InvalidInputError``, ``WosmanipWarning``.
+- **Errors**: ``WosmanipError`` (the base class), ``InvalidInputError``,
+  ``TimeBudgetExceeded`` (a deadline passed inside an estimate), ``WosmanipWarning``.
+
+A path is ``certified`` only when its distance backend is a proven lower bound
+(``wosmanip.planning.DISTANCES``); the paper's IK points are approximate, their conservative
+variant ("ik-conservative") is a proof.
 
 The command line ``wosmanip`` (``wosmanip --help``) wraps the same calls.
 """
@@ -35,7 +40,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from .errors import InvalidInputError, WosmanipError, WosmanipWarning
+from .errors import InvalidInputError, TimeBudgetExceeded, WosmanipError, WosmanipWarning
 
 __version__ = "0.1.0"
 
@@ -97,6 +102,7 @@ __all__ = [
     "PoseGoal",
     "RobotProblem",
     "SlabDomain",
+    "TimeBudgetExceeded",
     "TimingSettings",
     "Trajectory",
     "TreeSettings",

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
 import traceback
 from collections.abc import Callable, Sequence
@@ -71,13 +73,21 @@ class Group:
 
 # --------------------------------------------------------------------------- bench engine
 def _walk_count(text: str) -> int:
-    """argparse type: a walk count written as 1000, 1e5 or 10**5."""
+    """argparse type: a walk count written as 1000, 1e5 or 10**5, at most ``MAX_WALKS``."""
+    from .walk.settings import MAX_WALKS
+
     try:
         value = _parse_number(text)
-    except ValueError:
+    except (ValueError, OverflowError):
         raise argparse.ArgumentTypeError(f"not a walk count: {text!r}") from None
     if not value.is_integer() or value < 1:
         raise argparse.ArgumentTypeError(f"a walk count must be an integer >= 1, got {text!r}")
+    if value > MAX_WALKS:
+        raise argparse.ArgumentTypeError(
+            f"{text} walks is more than the limit of {MAX_WALKS:.0e} walks per estimate (the "
+            "engine runs walks in constant memory, so only time bounds them: that many take "
+            "hours)"
+        )
     return int(value)
 
 
@@ -95,8 +105,21 @@ def _positive_seconds(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    if not value > 0:  # also refuses NaN
+        raise argparse.ArgumentTypeError(f"must be a number of seconds > 0, got {text!r}")
+    return value
+
+
+def _joint_value(text: str) -> float:
+    """argparse type: a joint value [rad]; NaN and infinities are named as such."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a joint value: {text!r}") from None
+    if math.isnan(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is NaN, not a joint value")
+    if math.isinf(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is infinite, not a joint value")
     return value
 
 
@@ -215,7 +238,7 @@ def _run_bench_plan(args: argparse.Namespace) -> int:
         bar.close()
     print(bench.format_report(doc))
     if args.json is not None:
-        _write_json(args.json, json.loads(json.dumps(doc, default=_json_default)))
+        _write_json(args.json, doc)
         print(f"wrote {args.json}")
     return EXIT_OK
 
@@ -357,8 +380,12 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
         default=None,
         help="scene YAML (ours or MoveIt's); the RR arm defaults to robots/rr_scene.yaml",
     )
-    p.add_argument("--start", type=float, nargs="+", metavar="Q", help="start joint values [rad]")
-    p.add_argument("--goal", type=float, nargs="+", metavar="Q", help="goal joint values [rad]")
+    p.add_argument(
+        "--start", type=_joint_value, nargs="+", metavar="Q", help="start joint values [rad]"
+    )
+    p.add_argument(
+        "--goal", type=_joint_value, nargs="+", metavar="Q", help="goal joint values [rad]"
+    )
     p.add_argument(
         "--goal-pose",
         type=float,
@@ -422,7 +449,13 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
         "--distance",
         choices=sorted(DISTANCES),
         default=None,
-        help="C-space distance backend (default: ik for rr, spheres otherwise)",
+        help="C-space distance backend: "
+        + "; ".join(
+            f"{k}: {'a proven lower bound' if v.lower_bound else 'approximate, not certified'}"
+            for k, v in sorted(DISTANCES.items())
+        )
+        + " (default: ik-conservative for the RR arm among one point obstacle, spheres "
+        "otherwise; ik is the paper's)",
     )
     p.add_argument(
         "--goal-model",
@@ -485,7 +518,12 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
         help="any other planner setting, e.g. --set lookahead=0.3 --set tree.max_nodes=20000 "
         "(the fields of PlannerSettings and TreeSettings, see 'wosmanip.planner')",
     )
-    p.add_argument("--threads", type=int, default=None, help="walk threads (default: all)")
+    p.add_argument(
+        "--threads",
+        type=int,
+        default=None,
+        help="walk threads (default: all cores; more than the cores are capped, with a warning)",
+    )
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument(
         "--out",
@@ -494,6 +532,11 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
         help="output folder for path.json (default out/plan)",
     )
     p.add_argument("--html", action="store_true", help="also write replay.html next to path.json")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace the results of another robot (or an unreadable path.json) in --out",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument(
         "--timing",
@@ -620,6 +663,8 @@ def _planner_overrides(items: Sequence[str]) -> dict:
         if not sep or name not in table or name == "tree":
             valid = sorted(k for k in fields if k != "tree") + [f"tree.{k}" for k in tree_fields]
             raise UsageError(f"--set {item!r}: expected KEY=VALUE with KEY one of {valid}")
+        if table is fields and name in _OWN_FLAGS:
+            raise UsageError(f"--set {item!r}: {name} has its own flag, use {_OWN_FLAGS[name]}")
         kind = type(table[name].default)
         try:
             if kind is bool:
@@ -642,7 +687,120 @@ def _planner_overrides(items: Sequence[str]) -> dict:
     return out
 
 
+#: Settings fields -> the ``wosmanip plan`` flag that sets them, for error messages.
+_PLAN_FLAGS = {
+    "n_walks": "--walks",
+    "eps": "--eps",
+    "screening": "--screening",
+    "seed": "--seed",
+    "n_threads": "--threads",
+    "strategy": "--strategy",
+    "step_max": "--step-max",
+    "step_fraction": "--step-fraction",
+    "max_steps": "--max-steps",
+    "time_budget": "--time-budget",
+    "goal_radius": "--goal-radius",
+    "goal_model": "--goal-model",
+    "distance": "--distance",
+}
+
+#: PlannerSettings fields that ``wosmanip plan`` sets with a flag of their own (not ``--set``).
+_OWN_FLAGS = {
+    "strategy": "--strategy",
+    "step_max": "--step-max",
+    "step_fraction": "--step-fraction",
+    "max_steps": "--max-steps",
+    "time_budget": "--time-budget",
+    "progress": "--quiet",
+    "simplify": "--simplify/--no-simplify",
+}
+
+#: Files of a previous ``wosmanip plan`` (or ``make demo``) run, removed when a new run starts.
+_RUN_FILES = (
+    "path.json",
+    "replay.html",
+    "verify.json",
+    "joint_space.png",
+    "trajectory.yaml",
+    "trajectory.csv",
+)
+
+
+def _flagged(exc: WosmanipError, overrides: Sequence[str] = ()) -> WosmanipError | UsageError:
+    """The error with the settings field it names replaced by its command-line flag."""
+    from .errors import InvalidInputError
+
+    name = getattr(exc, "name", None)
+    text = str(exc)
+    if not isinstance(exc, InvalidInputError) or name is None or not text.startswith(name):
+        return exc
+    given = {item.partition("=")[0].strip() for item in overrides}
+    flag = f"--set {name}" if name in given else _PLAN_FLAGS.get(name)
+    if flag is None:
+        return exc
+    return UsageError(flag + text[len(name) :])
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _robot_key(robot) -> str:
+    """How path.json names ``robot`` (``metadata["robot"]``)."""
+    from .robot import available_robots
+
+    return robot.name if robot.name in available_robots() else str(robot.urdf_path)
+
+
+def _clear_out(folder: Path, robot, force: bool) -> None:
+    """Remove the files a previous run left in ``folder`` (``_RUN_FILES``), first of all, so that
+    no failure (bad input included) leaves an older result behind; create nothing.
+
+    Raises:
+        UsageError: the folder cannot be written, or it holds another robot's results (or an
+            unreadable path.json) and ``force`` is not set; nothing is removed then.
+    """
+    _check_dir_creatable(folder)
+    previous = folder / "path.json"
+    if previous.is_file() and not force:
+        try:
+            doc = json.loads(previous.read_text())
+            theirs = doc.get("metadata", {}).get("robot")
+        except (OSError, ValueError, AttributeError):
+            theirs = None
+        if theirs is None:
+            raise UsageError(
+                f"--out {folder} holds a path.json that is not a wosmanip result; give another "
+                "--out, or --force to replace it"
+            )
+        if theirs != _robot_key(robot):
+            raise UsageError(
+                f"--out {folder} holds the results of robot {theirs!r}, not {_robot_key(robot)!r}; "
+                "give another --out, or --force to replace them"
+            )
+    if not folder.is_dir():
+        return
+    try:
+        for name in _RUN_FILES:
+            (folder / name).unlink(missing_ok=True)
+    except OSError as exc:
+        raise UsageError(f"cannot clear {folder}: {exc}") from exc
+
+
 def _run_plan(args: argparse.Namespace) -> int:
+    try:
+        return _plan_command(args)
+    except WosmanipError as exc:
+        flagged = _flagged(exc, args.overrides)
+        if flagged is exc:
+            raise
+        raise flagged from exc
+
+
+def _plan_command(args: argparse.Namespace) -> int:
     from .planner import PlannerSettings
     from .planning import RobotProblem, configuration_vector, default_settings, plan_robot
     from .robot import load_robot
@@ -650,6 +808,8 @@ def _run_plan(args: argparse.Namespace) -> int:
     from .scene import load_scene
 
     robot = load_robot(args.robot)
+    folder = args.out
+    _clear_out(folder, robot, args.force)
     timing = _timing_settings(args, robot) if args.timing else None
     scene_path = args.scene
     if scene_path is None:
@@ -661,6 +821,7 @@ def _run_plan(args: argparse.Namespace) -> int:
     goal_pose = None
     if args.goal_frame is not None and args.goal_pose is None:
         raise UsageError("--goal-frame names the frame of --goal-pose; give --goal-pose too")
+    tolerances = None
     if args.request is not None:
         if args.start is not None or args.goal is not None or args.goal_pose is not None:
             raise UsageError(
@@ -671,6 +832,8 @@ def _run_plan(args: argparse.Namespace) -> int:
         request = load_motion_request(args.request)
         start, goals = request.to_vectors(robot.planning_joints, ignore=robot.locked)
         goal_pose = request.pose_goal
+        if len(goals):  # joint goals: their tolerance box is the goal region
+            tolerances = request.goal_tolerances(robot.planning_joints, locked=robot.locked)
         request_time = request.allowed_planning_time or None
     else:
         if args.goal is not None and args.goal_pose is not None:
@@ -692,7 +855,12 @@ def _run_plan(args: argparse.Namespace) -> int:
         else:
             goals = configuration_vector(args.goal, "goal")[None, :]
     problem = RobotProblem(
-        robot=robot, scene=scene, scene_path=scene_path, start=start, goals=goals
+        robot=robot,
+        scene=scene,
+        scene_path=scene_path,
+        start=start,
+        goals=goals,
+        goal_tolerances=tolerances,
     )
     goal_set = None
     if goal_pose is not None:
@@ -707,7 +875,20 @@ def _run_plan(args: argparse.Namespace) -> int:
     def pick(value, key):
         return d[key] if value is None else value
 
+    threads = args.threads
+    if threads is not None and threads > _cores():
+        print(
+            f"{PROG}: warning: --threads {threads} is more than the {_cores()} cores; "
+            f"using {_cores()}",
+            file=sys.stderr,
+        )
+        threads = _cores()
     goal_model = pick(args.goal_model, "goal_model")
+    if args.goal_radius is not None and goal_model == "source":
+        raise UsageError(
+            f"--goal-radius {args.goal_radius:g} is the radius of a goal ball; the point source "
+            "(--goal-model source) has none: add --goal-model ball, or drop --goal-radius"
+        )
     importance = args.importance if args.importance is not None else goal_model == "ball"
     walk = WalkSettings(
         n_walks=pick(args.walks, "n_walks"),
@@ -715,7 +896,7 @@ def _run_plan(args: argparse.Namespace) -> int:
         screening=pick(args.screening, "screening"),
         seed=args.seed,
         importance=importance,
-        n_threads=args.threads,
+        n_threads=threads,
     )
     time_budget = args.time_budget or request_time or d["time_budget"]
     overrides = _planner_overrides(args.overrides)
@@ -730,8 +911,6 @@ def _run_plan(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         **overrides,
     )
-    out = args.out / "path.json"
-    _check_writable(out)
     result = plan_robot(
         problem,
         distance=args.distance,
@@ -748,15 +927,20 @@ def _run_plan(args: argparse.Namespace) -> int:
         from .trajectory.timing import time_result
 
         result = time_result(result, robot, timing)
-    try:
-        result.to_json(out)
-    except OSError as exc:
-        raise UsageError(f"cannot write {out}: {exc}") from exc
+    out = folder / "path.json"
+    written = _write_run(result, robot, folder, html=args.html)
     t = result.timings
     print(f"status     {result.status}: {result.reason}")
+    if result.certified:
+        certificate = "certified: True"
+    elif not result.lower_bound:
+        certificate = f"certified: False, approximate distance {result.metadata.get('distance')!r}"
+        certificate += ", not certified"
+    else:
+        certificate = "certified: False"
     print(
         f"length     {result.length:.4f} rad over {len(result.waypoints) - 1} segments "
-        f"(certified: {result.certified}; found by {result.method})"
+        f"({certificate}; found by {result.method})"
     )
     raw = result.metadata.get("stats", {}).get("raw_length")
     if raw is not None:
@@ -772,16 +956,40 @@ def _run_plan(args: argparse.Namespace) -> int:
     print(f"wrote      {out}")
     if result.trajectory is not None:
         _print_timing(result.trajectory)
-        for written in _write_timed(result, robot, out.parent):
-            print(f"wrote      {written}")
     elif timing is not None:
         print("timing     skipped: the plan did not reach its goal")
-    if args.html:
-        from .replay import write_replay
-
-        html = write_replay(result, out.with_name("replay.html"))
-        print(f"wrote      {html}")
+    for extra in written[1:]:
+        print(f"wrote      {extra}")
+    if result.status == "interrupted":
+        return EXIT_INTERRUPTED
     return EXIT_OK if result.success else EXIT_FAILED
+
+
+def _write_run(result, robot, folder: Path, *, html: bool) -> list[Path]:
+    """Write path.json (and the timed files, and replay.html) into a staging folder inside
+    ``folder``, then rename each into place: an interrupted or failed write leaves none of
+    them. Returns the paths written, path.json first."""
+    import shutil
+
+    stage = folder / f".wosmanip-{os.getpid()}.partial"
+    try:
+        stage.mkdir(parents=True, exist_ok=True)
+        files = [result.to_json(stage / "path.json")]
+        if result.trajectory is not None:
+            files += _write_timed(result, robot, stage)
+        if html:
+            from .replay import write_replay
+
+            files.append(write_replay(result, stage / "replay.html"))
+        final = []
+        for f in files:
+            os.replace(f, folder / f.name)
+            final.append(folder / f.name)
+        return final
+    except OSError as exc:
+        raise UsageError(f"cannot write {folder}: {exc}") from exc
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
 
 
 def _print_pose_goal(pose: dict, result) -> None:
@@ -858,10 +1066,12 @@ def _run_verify(args: argparse.Namespace) -> int:
     report = verify_path(args.path, resolution=args.resolution)
     verdict = "passed" if report.ok else "FAILED"
     collision = "collision-free" if report.collision_free else "IN COLLISION"
+    certified = str(report.certified) + ("" if report.lower_bound is not False else
+                                         " (approximate distance, none claimed)")  # fmt: skip
     print(
         f"verdict        {verdict}: {collision} ({report.n_checked} configurations, spacing <= "
         f"{report.resolution:g} rad), within limits: {report.within_limits}, certified: "
-        f"{report.certified}, reaches goal: {report.reaches_goal}"
+        f"{certified}, reaches goal: {report.reaches_goal}"
     )
     print(
         f"min clearance  {report.min_clearance:.6f} m on segment {report.segment} "
@@ -910,6 +1120,13 @@ def _replay_arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="draw the safe balls in task space (swept arm over each ball's boundary)",
     )
+    p.add_argument(
+        "--verify",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="verify the path first (as 'wosmanip verify'), warn when it fails and show the "
+        "verdict in the legend (default on)",
+    )
 
 
 def _run_replay(args: argparse.Namespace) -> int:
@@ -917,11 +1134,29 @@ def _run_replay(args: argparse.Namespace) -> int:
 
     html = args.html or args.path.with_name("replay.html")
     _check_writable(html)
+    verification = None
+    if args.verify:
+        from .verify import verify_path
+
+        report = verify_path(args.path)
+        verification = report.summary()
+        if not report.collision_free:
+            print(
+                f"{PROG}: warning: {args.path} is IN COLLISION "
+                f"({'; '.join(report.problems)}); the replay shows it so",
+                file=sys.stderr,
+            )
+        elif not report.ok:
+            print(
+                f"{PROG}: warning: {args.path} failed verification: {'; '.join(report.problems)}",
+                file=sys.stderr,
+            )
     out = write_replay(
         args.path,
         html,
         geometry="visual" if args.visual else "collision",
         safe_balls=args.safe_balls,
+        verification=verification,
     )
     print(
         f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB); open it in a browser, no server needed"
@@ -987,8 +1222,10 @@ COMMANDS: dict[str, Command | Group] = {
         help="plan a path for a robot and write path.json",
         description="Plan from --start to --goal (joint values), --goal-pose (a pose of a "
         "frame, solved by IK into a goal set) or a MoveIt --request, with WoS, and write "
-        "OUT/path.json; --timing also writes the trajectory. Exit 0 when the goal is reached, 1 "
-        "when planning failed (with the reason), 2 on bad input.",
+        "OUT/path.json (a previous run's files in OUT are removed first); --timing also writes "
+        "the trajectory. Exit 0 when the goal is reached, 1 when planning failed or timed out "
+        "(with the reason), 2 on bad input, 130 on Ctrl-C (path.json then holds the path so "
+        "far, or nothing was written).",
         add_arguments=_plan_arguments,
         run=_run_plan,
     ),
@@ -1011,7 +1248,8 @@ COMMANDS: dict[str, Command | Group] = {
     "verify": Command(
         help="re-check a path.json densely with exact Coal distances",
         description="Rebuild the robot and scene named in path.json and check configurations at "
-        "most --resolution apart along every segment. Exit 0 if collision-free, 1 otherwise.",
+        "most --resolution apart along every segment; check the limits, the certificate and the "
+        "goal. Exit 0 if every check passes, 1 otherwise (each failure named).",
         add_arguments=_verify_arguments,
         run=_run_verify,
     ),
@@ -1088,29 +1326,47 @@ def _add_commands(
 
 
 # --------------------------------------------------------------------------- output files
-def _check_writable(path: Path) -> None:
-    """Create the parent folders of ``path`` and check that it can be written, before a long run.
+def _check_dir_creatable(folder: Path) -> None:
+    """Check, without creating anything, that ``folder`` is or can be made a writable folder.
 
     Raises:
-        UsageError: if it cannot (the OSError's message included).
+        UsageError: naming the path and why not.
     """
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        existed = path.exists()
-        with path.open("a"):  # opens for writing without truncating an existing file
-            pass
-        if not existed:
-            path.unlink()
-    except OSError as exc:
-        raise UsageError(f"cannot write {path}: {exc}") from exc
+    if folder.exists() and not folder.is_dir():
+        raise UsageError(f"cannot write into {folder}: it is not a folder")
+    parent = folder
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise UsageError(f"cannot write into {folder}: {parent} is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise UsageError(f"cannot write into {folder}: permission denied in {parent}")
+
+
+def _check_writable(path: Path) -> None:
+    """Check that ``path`` can be written, before a long run, creating nothing (an argument
+    error leaves no empty folder behind).
+
+    Raises:
+        UsageError: if it cannot.
+    """
+    if path.is_dir():
+        raise UsageError(f"cannot write {path}: it is a folder")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise UsageError(f"cannot write {path}: permission denied")
+    _check_dir_creatable(path.parent)
 
 
 def _write_json(path: Path, doc: dict) -> None:
-    """Write ``doc`` as strict JSON; raises UsageError if the file cannot be written."""
-    text = json.dumps(doc, indent=2, allow_nan=False) + "\n"
+    """Write ``doc`` as strict JSON (non-finite numbers as null) under a temporary name, then
+    rename it into place; raises UsageError if the file cannot be written."""
+    from .planner.result import strict_json, write_atomic
+
+    plain = json.loads(json.dumps(doc, default=_json_default))  # numpy values made plain
+    text = json.dumps(strict_json(plain), indent=2, allow_nan=False) + "\n"
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text)
+        write_atomic(path, text)
     except OSError as exc:
         raise UsageError(f"cannot write {path}: {exc}") from exc
 

@@ -79,7 +79,7 @@ import umsgpack
 from numpy.typing import NDArray
 
 from .errors import InvalidInputError, WosmanipError, WosmanipWarning
-from .planner.result import PlanResult
+from .planner.result import PlanResult, strict_json, write_atomic
 from .robot import ROBOTS_DIR, Robot, available_robots, load_robot
 from .scene import Obstacle, Scene, load_scene
 from .trajectory.core import Trajectory
@@ -134,6 +134,7 @@ def write_replay(
     safe_ball_samples: int = 200,
     max_triangles: int = 60_000,
     title: str | None = None,
+    verification: str | None = None,
 ) -> Path:
     """Write a standalone, offline HTML replay of a planned path.
 
@@ -156,6 +157,8 @@ def write_replay(
         safe_ball_samples: configurations per safe ball (>= 3).
         max_triangles: triangle budget of the robot's meshes (decimated beyond it, for display).
         title: page title; None: built from the robot, scene and status.
+        verification: the verdict of ``wosmanip.verify.verify_path`` in one line
+            (``VerifyReport.summary()``), shown in the legend; None: "not verified".
 
     Returns:
         The path written.
@@ -189,12 +192,15 @@ def write_replay(
     )
     builder.build()
     info = _info_lines(result, rob, scn, metadata, geometry, builder.duration, builder.timed)
+    info.append(f"certified: {result.certified}" + ("" if result.lower_bound else
+                " (approximate distance, not certified)"))  # fmt: skip
+    info.append(verification or "not verified (wosmanip verify checks the path)")
     if title is None:
         title = f"wosmanip replay: {rob.name}" + (f" in {scn.name}" if scn.obstacles else "")
     page = _render_html(builder.commands(), builder.view(), title, info, safe_balls)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(page, encoding="utf-8")
+        write_atomic(out, page)
     except OSError as exc:
         raise InvalidInputError(
             f"cannot write replay {str(out)!r}: {exc.strerror or exc}",
@@ -1181,6 +1187,7 @@ def _render_html(
             f"meshcat's viewer script {str(_VIEWER_JS)!r} contains {bad[0]!r}; it cannot be inlined"
         )
     commands = json.dumps([base64.b64encode(b).decode("ascii") for b in blobs])
+    view_json = json.dumps(strict_json(view), allow_nan=False)  # strict: no NaN or Infinity
     legend = list(_LEGEND) + ([("safe balls", _SAFE_BALL_COLOR)] if safe_balls else [])
     swatches = "".join(
         f'<span class="sw" style="background:#{c:06x}"></span>{html.escape(n)}' for n, c in legend
@@ -1193,6 +1200,6 @@ def _render_html(
         f'<div id="wosmanip-info"><b>{html.escape(title)}</b><br>{body}<br>{swatches}</div>\n'
         f"<script>\n{js}\n</script>\n"
         f'<script id="wosmanip-commands" type="application/json">{commands}</script>\n'
-        f'<script id="wosmanip-view" type="application/json">{json.dumps(view)}</script>\n'
+        f'<script id="wosmanip-view" type="application/json">{view_json}</script>\n'
         f"<script>{_BOOTSTRAP}</script>\n</body>\n</html>\n"
     )

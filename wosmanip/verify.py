@@ -14,9 +14,13 @@ the scene's allowed collisions) and checks what the path promises:
   constant being at most K), so d(q) + d(q') > K·|q' - q| proves the whole piece free. Where that
   fails the piece is bisected (to a bounded depth); a piece that can be neither proved free nor
   refined further counts as a collision;
-- **certificate**: a path marked certified has overlapping safe balls on every segment
-  (``PlanResult.certified``, recomputed from the stored radii);
-- **goal**: a path with status "reached" ends exactly at one of its goals.
+- **certificate**: a path planned with a proven lower bound on the distance has overlapping
+  safe balls on every segment (``PlanResult.balls_cover``, recomputed from the stored radii); a
+  path planned with an approximate distance (the paper's "ik") claims no certificate, and the
+  report says so;
+- **goal**: a path with status "reached" ends at one of its goals, or inside its goal region
+  (``metadata["goal_region"]``: a request's tolerance box); any other status is a failure named
+  with its reason (a timed-out or interrupted plan does not verify).
 
 Each failure is named in the report; ``ok`` is the verdict (``wosmanip verify`` exits 1 unless
 it holds).
@@ -58,7 +62,10 @@ class VerifyReport:
         collisions: indices of the segments with a colliding configuration.
         within_limits: every waypoint lies in the closed joint box.
         outside_limits: indices of the waypoints outside it.
-        certified: the stored safe radii certify every segment (None for a bare polyline).
+        certified: the path is certified: a proven lower-bound distance and safe radii that
+            cover every segment (None for a bare polyline).
+        lower_bound: the path was planned with a proven lower bound on the distance (None for a
+            bare polyline); False means it claims no certificate.
         reaches_goal: the path ends at one of its goals (None when not claimed: a failed plan
             or a bare polyline).
         problems: one line per failed check.
@@ -78,6 +85,7 @@ class VerifyReport:
     within_limits: bool = True
     outside_limits: tuple[int, ...] = ()
     certified: bool | None = None
+    lower_bound: bool | None = None
     reaches_goal: bool | None = None
     problems: tuple[str, ...] = field(default_factory=tuple)
     segment_min_clearance: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
@@ -87,6 +95,12 @@ class VerifyReport:
         """Every check passed."""
         return not self.problems
 
+    def summary(self) -> str:
+        """The verdict in one line (for a replay's legend)."""
+        if self.ok:
+            return f"verified: passed (collision-free, min clearance {self.min_clearance:.4g} m)"
+        return "verification FAILED: " + "; ".join(self.problems)
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "ok": self.ok,
@@ -95,6 +109,7 @@ class VerifyReport:
             "within_limits": self.within_limits,
             "outside_limits": list(self.outside_limits),
             "certified": self.certified,
+            "lower_bound": self.lower_bound,
             "reaches_goal": self.reaches_goal,
             "min_clearance": self.min_clearance if np.isfinite(self.min_clearance) else None,
             "where": self.where.tolist(),
@@ -176,25 +191,43 @@ def verify_path(
         robot, scene, result.waypoints, resolution=resolution, tolerance=tolerance
     )
     problems = list(report.problems)
-    certified = result.certified
-    if result.success and not certified:
+    if result.success and result.lower_bound and not result.balls_cover:
         problems.append("the stored safe radii do not certify every segment")
     reaches = None
     if result.success:
-        gap = np.min(np.linalg.norm(result.goal - result.waypoints[-1], axis=1))
-        reaches = bool(gap <= GOAL_TOLERANCE)
+        reaches, why = _reaches_goal(result)
         if not reaches:
-            problems.append(f"status 'reached' but the path ends {gap:.3g} rad from its goal")
+            problems.append(f"status 'reached' but {why}")
     else:
-        problems.append(f"the plan did not reach its goal (status {result.status.value!r})")
+        problems.append(
+            f"the plan did not reach its goal (status {result.status.value!r}: {result.reason})"
+        )
     return VerifyReport(
         **{
             **report.__dict__,
-            "certified": certified,
+            "certified": result.certified,
+            "lower_bound": result.lower_bound,
             "reaches_goal": reaches,
             "problems": tuple(problems),
         }
     )
+
+
+def _reaches_goal(result: PlanResult) -> tuple[bool, str]:
+    """(whether the last waypoint lies on a goal or in its recorded goal region, why not)."""
+    end = result.waypoints[-1]
+    gap = float(np.min(np.linalg.norm(result.goal - end, axis=1)))
+    if gap <= GOAL_TOLERANCE:
+        return True, ""
+    region = result.metadata.get("goal_region") if isinstance(result.metadata, dict) else None
+    if not region:
+        return False, f"the path ends {gap:.3g} rad from its goal"
+    for box in region:
+        lo = np.asarray(box["lower"], float) - GOAL_TOLERANCE
+        hi = np.asarray(box["upper"], float) + GOAL_TOLERANCE
+        if lo.shape == end.shape and np.all((end >= lo) & (end <= hi)):
+            return True, ""
+    return False, f"the path ends outside every goal's tolerance box ({gap:.3g} rad from a goal)"
 
 
 def verify_waypoints(
@@ -231,9 +264,9 @@ def verify_waypoints(
     bad = np.argwhere(~np.isfinite(w))
     if len(bad):
         k, j = (int(i) for i in bad[0])
+        what = "NaN (or null)" if np.isnan(w[k, j]) else f"{w[k, j]} (infinite)"
         raise InvalidInputError(
-            f"waypoint {k} joint {robot.planning_joints[j]!r} is {w[k, j]} (NaN or inf): not a "
-            "configuration",
+            f"waypoint {k} joint {robot.planning_joints[j]!r} is {what}: not a configuration",
             name="waypoints",
             value=w[k].tolist(),
         )

@@ -335,7 +335,10 @@ def run_mbm_benchmark(
         "wall_seconds": time.perf_counter() - t0,
         "cpu_count": os.cpu_count(),
     }
-    return json.loads(json.dumps(doc, default=_jsonable, allow_nan=False))
+    from ..planner.result import strict_json
+
+    # Strict JSON: a NaN or inf (a failed plan's length, an empty mean) becomes null.
+    return strict_json(json.loads(json.dumps(doc, default=_jsonable)))
 
 
 def _run_on_cluster(address, specs, config, progress) -> list[dict[str, Any]]:
