@@ -269,13 +269,9 @@ def _bench_mbm_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--time-budget",
         type=_positive_seconds,
-        default=30.0,
-        help="per plan and planner [s] (default 30; 0 is not allowed, use --request-budget)",
-    )
-    p.add_argument(
-        "--request-budget",
-        action="store_true",
-        help="use each request's allowed_planning_time as the budget instead",
+        default=None,
+        help="per plan and planner [s] (default: each request's allowed_planning_time, as "
+        "`wosmanip plan --request` uses it; 60 where a request has none)",
     )
     p.add_argument("--scenes", nargs="+", default=None, help="only these scene folders")
     p.add_argument("--limit", type=int, default=None, help="first N problems of each scene")
@@ -303,7 +299,7 @@ def _run_bench_mbm(args: argparse.Namespace) -> int:
         folder=args.folder,
         robot=args.robot,
         planners=tuple(args.planners),
-        time_budget=None if args.request_budget else args.time_budget,
+        time_budget=args.time_budget,
         scenes=tuple(args.scenes) if args.scenes else None,
         limit=args.limit,
         workers=args.workers,

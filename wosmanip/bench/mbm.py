@@ -83,7 +83,8 @@ class MbmConfig:
             shortcutting without the WoS ascent: the design it is compared with), "ascent"
             (plain gradient ascent on the goal's potential with the former 7-DoF settings,
             ``ASCENT_SETTINGS``) and/or "rrt_connect".
-        time_budget: per plan and planner [s]; None takes each request's allowed_planning_time.
+        time_budget: per plan and planner [s]; None (the default) takes each request's
+            allowed_planning_time, as ``wosmanip plan --request`` does (60 s where it has none).
         edge_resolution: RRT-Connect's discrete edge-check spacing [rad].
         verify_resolution: spacing of the dense re-check of every path [rad].
         seed: base seed; problem k of a scene plans with seed + k.
@@ -97,7 +98,7 @@ class MbmConfig:
     planners: tuple[str, ...] = ("wos", "rrt_connect")
     #: Every planner the benchmark knows.
     KNOWN = ("wos", "tree", "ascent", "rrt_connect")
-    time_budget: float | None = 30.0
+    time_budget: float | None = None
     edge_resolution: float = 0.05
     verify_resolution: float = 0.01
     seed: int = 0
