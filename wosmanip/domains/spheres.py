@@ -558,6 +558,7 @@ class SphereCoverDomain:
                                    for ga in chunks_of[a] for gb in chunks_of[b]}))  # fmt: skip
         self.global_lipschitz = float(fk_lipschitz_constant(robot))
         self._obstacles = obstacle_rows(scene)
+        self._enclosing_balls = tuple(_enclosing(g.centres, g.radii) for g in groups)  # per pack
         self._data = {mode: self.pack(mode) for mode in ("clearance", "task", "global")}
         self.compiled = CompiledDistance(_sphere_cover_distance, self._data["clearance"])
         self._task = CompiledDistance(_sphere_cover_distance, self._data["task"])
@@ -600,8 +601,7 @@ class SphereCoverDomain:
             return 1.0 / np.maximum(k, _K_FLOOR)
 
         group_rows, ball_rows, first = [], [], 0
-        for g in self.groups:
-            c, r = _enclosing(g.centres, g.radii)
+        for g, (c, r) in zip(self.groups, self._enclosing_balls, strict=True):
             w = weights(g.lipschitz)
             group_rows.append([g.body, first, len(g.radii), *c, r, float(w.min()),
                                1.0 if g.moving else 0.0])  # fmt: skip

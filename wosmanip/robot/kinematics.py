@@ -37,6 +37,7 @@ file; clear the ``__pycache__`` ``.nbi/.nbc`` files of the caller after changing
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -246,7 +247,6 @@ def _chain_bound(packed: PackedKinematics, axis: NDArray[np.float64], after: lis
     """Dynamic programme of ``axis_distance_bounds`` for one joint (axis) and one point."""
     proj = np.eye(3) - np.outer(axis, axis)
     m = len(after)
-    theta = np.linspace(0.0, 2 * np.pi, _ANGLE_SAMPLES, endpoint=False)
 
     def alone(i: int) -> float:  # i: 0-based term index
         v = proj @ terms[0] if i == 0 else terms[i]
@@ -258,18 +258,16 @@ def _chain_bound(packed: PackedKinematics, axis: NDArray[np.float64], after: lis
             return None
         a = after[i]
         u, rot = packed.axes[a], packed.rotations[a]
+        t = terms[i]
+        if i == 0:
+            # Every ball of a body shares this sampled term unless the point itself is terms[1],
+            # so it is memoised on its inputs (a domain build asks for each ball and joint).
+            return _ring_bound(*(tuple(np.ravel(v).tolist()) for v in (axis, u, rot, t, terms[1])))
+        # Exact largest norm over the circle.
         alpha, beta = _skew_free(u, terms[i + 1])
         w = rot @ u
-        t = terms[i]
-        if i > 0:  # exact largest norm over the circle
-            wt = float(w @ t)
-            return float(np.hypot(wt + alpha, np.linalg.norm(t - wt * w) + beta))
-        e1 = terms[i + 1] - alpha * u
-        e2 = np.cross(u, e1)
-        ring = np.outer(np.cos(theta), rot @ e1) + np.outer(np.sin(theta), rot @ e2)
-        pts = (t + alpha * w)[None] + ring
-        # Between samples (π/N apart at most) the norm changes by at most β π / N.
-        return float(np.max(np.linalg.norm(pts @ proj.T, axis=1))) + beta * np.pi / len(theta)
+        wt = float(w @ t)
+        return float(np.hypot(wt + alpha, np.linalg.norm(t - wt * w) + beta))
 
     best = [0.0] * (m + 3)
     for i in range(m, -1, -1):
@@ -279,6 +277,25 @@ def _chain_bound(packed: PackedKinematics, axis: NDArray[np.float64], after: lis
             b = min(b, pr + best[i + 2])
         best[i] = b
     return best[0]
+
+
+@functools.lru_cache(maxsize=16_384)
+def _ring_bound(axis: tuple, u: tuple, rot: tuple, t: tuple, nxt: tuple) -> float:
+    """Largest distance from ``axis`` (through the origin) of t + R Rot(u, θ) nxt over θ: the
+    first paired term of ``_chain_bound``, sampled at ``_ANGLE_SAMPLES`` angles (tuples, so that
+    it can be memoised; rot is row-major)."""
+    axis_v, u_v, t_v, nxt_v = (np.array(v) for v in (axis, u, t, nxt))
+    rot_m = np.array(rot).reshape(3, 3)
+    proj = np.eye(3) - np.outer(axis_v, axis_v)
+    theta = np.linspace(0.0, 2 * np.pi, _ANGLE_SAMPLES, endpoint=False)
+    alpha, beta = _skew_free(u_v, nxt_v)
+    w = rot_m @ u_v
+    e1 = nxt_v - alpha * u_v
+    e2 = np.cross(u_v, e1)
+    ring = np.outer(np.cos(theta), rot_m @ e1) + np.outer(np.sin(theta), rot_m @ e2)
+    pts = (t_v + alpha * w)[None] + ring
+    # Between samples (π/N apart at most) the norm changes by at most β π / N.
+    return float(np.max(np.linalg.norm(pts @ proj.T, axis=1))) + beta * np.pi / len(theta)
 
 
 def pack_kinematics(model: pin.Model, planning_joints: Sequence[int | str],
