@@ -86,7 +86,9 @@ def test_validity_is_exact_coal_in_the_closed_limits_for_every_shared_problem():
             covers = dom.covers
             near_contact += int(dom.clearance(problem.goals)[0] <= 1e-3)
             on_limit += int(
-                np.any(np.isclose(qs, robot.lower, atol=1e-4) | np.isclose(qs, robot.upper, atol=1e-4))
+                np.any(
+                    np.isclose(qs, robot.lower, atol=1e-4) | np.isclose(qs, robot.upper, atol=1e-4)
+                )
             )
     assert n_valid > 0 and near_contact > 0 and on_limit > 0
 
