@@ -82,6 +82,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validate import positive, positive_int
 from ..errors import InvalidInputError, WosmanipWarning
+from ..robot.cover_cache import cached_arrays
 from ..robot.distance import task_distances
 from ..robot.kinematics import (
     FRAME_SIZE,
@@ -408,6 +409,26 @@ def _split(centres: NDArray[np.float64], size: int) -> list[NDArray[np.intp]]:
     return sorted(out, key=lambda i: int(i.min()))
 
 
+#: Names the per-ball bounds in the user cache; bump it when ``axis_distance_bounds`` changes.
+_AXIS_BOUNDS_CACHE = "axis-bounds-v1"
+
+
+def _axis_bounds(kin: PackedKinematics, bodies_centres) -> list[NDArray[np.float64]]:
+    """ρ (k, nj) of ``axis_distance_bounds`` for each (body, centres (k, 3)), through the disk
+    cache: they depend only on the packed kinematics and the centres, and cost a few tenths of
+    a second per domain, a share of a plan command's start-up."""
+    fields = (kin.parents, kin.kinds, kin.axes, kin.rotations, kin.translations, kin.lower,
+              kin.upper)  # fmt: skip
+    parts = [np.ascontiguousarray(f).tobytes() for f in fields]
+    for b, c in bodies_centres:
+        parts += [str(int(b)).encode(), np.ascontiguousarray(c, dtype=float).tobytes()]
+
+    def build() -> list[NDArray[np.float64]]:
+        return [np.array([axis_distance_bounds(kin, b, x) for x in c]) for b, c in bodies_centres]
+
+    return cached_arrays(_AXIS_BOUNDS_CACHE, parts, build)
+
+
 def _enclosing(centres: NDArray[np.float64], radii: NDArray[np.float64]):
     """A ball holding all the balls (centre of the bounding box, largest reach)."""
     c = 0.5 * (centres.min(axis=0) + centres.max(axis=0))
@@ -534,6 +555,7 @@ class SphereCoverDomain:
             keys.setdefault((body[i], partners[i]), []).append(i)
         groups: list[BallGroup] = []
         chunks_of: dict[int, list[int]] = {}
+        balls = []  # (body, members, centres, radii) per group key, in packed order
         for (b, _), members in sorted(keys.items(), key=lambda kv: (kv[0][0], kv[1][0])):
             cs, rs = [], []
             for i in members:
@@ -542,8 +564,10 @@ class SphereCoverDomain:
                 rot, trans = np.asarray(pl.rotation), np.asarray(pl.translation)
                 cs.append(cov.centres @ rot.T + trans)
                 rs.append(cov.radii)
-            centres, radii = np.vstack(cs), np.concatenate(rs)
-            rho = np.array([axis_distance_bounds(kin, b, c) for c in centres])
+            balls.append((b, members, np.vstack(cs), np.concatenate(rs)))
+        for (b, members, centres, radii), rho in zip(
+            balls, _axis_bounds(kin, [(b, c) for b, _, c, _ in balls]), strict=True
+        ):
             lip = np.linalg.norm(rho, axis=1)
             chunk_ids = []
             for idx in _split(centres, positive_int(group_size, "group_size")):

@@ -26,7 +26,7 @@ from pathlib import Path
 import coal
 import numpy as np
 
-__all__ = ["COVER_FORMAT", "cache_dir", "cached_covers", "cover_key"]
+__all__ = ["COVER_FORMAT", "cache_dir", "cached_arrays", "cached_covers", "cover_key"]
 
 log = logging.getLogger(__name__)
 
@@ -131,3 +131,35 @@ def cached_covers(
     covers = build()
     _write(cache_dir() / "covers" / name, covers)
     return covers
+
+
+def cached_arrays(
+    kind: str, parts: Sequence[bytes], build: Callable[[], list[np.ndarray]]
+) -> list[np.ndarray]:
+    """Arrays that ``build()`` derives from ``parts`` alone, from the user cache or built and
+    stored there (under ``kind/``, keyed by a SHA-256 of ``kind`` and ``parts``).
+
+    ``kind`` names the derivation and its version (e.g. "axis-bounds-v1"): a change to the code
+    behind ``build`` must change it, as ``COVER_FORMAT`` does for covers.
+    """
+    h = hashlib.sha256(kind.encode())
+    for part in parts:
+        h.update(len(part).to_bytes(8, "little") + part)
+    path = cache_dir() / kind / (h.hexdigest() + ".npz")
+    if path.is_file():
+        try:
+            with np.load(path) as data:
+                return [np.array(data[f"a{i}"]) for i in range(len(data.files))]
+        except (OSError, KeyError, ValueError) as exc:
+            log.warning("ignoring unreadable cache %s: %s", path, exc)
+    arrays = build()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(
+            dir=path.parent, prefix=path.stem, suffix=".tmp.npz", delete=False
+        ) as tmp:
+            np.savez(tmp, **{f"a{i}": a for i, a in enumerate(arrays)})
+        os.replace(tmp.name, path)
+    except OSError as exc:  # a read-only home only costs the cache
+        log.warning("cannot write the cache %s: %s", path, exc)
+    return arrays
