@@ -42,9 +42,11 @@ def test_cached_arrays_builds_once_per_key(cache):
 def test_an_unreadable_cache_file_is_rebuilt(cache):
     cached_arrays("test-v1", [b"x"], lambda: [np.ones(3)])
     (path,) = (cache / "test-v1").glob("*.npz")
-    path.write_bytes(b"not an npz")
-    out = cached_arrays("test-v1", [b"x"], lambda: [np.full(3, 2.0)])
-    np.testing.assert_array_equal(out[0], np.full(3, 2.0))
+    good = path.read_bytes()
+    for broken in (b"not an npz", good[: len(good) // 2]):  # garbage, and a truncated zip
+        path.write_bytes(broken)
+        out = cached_arrays("test-v1", [b"x"], lambda: [np.full(3, 2.0)])
+        np.testing.assert_array_equal(out[0], np.full(3, 2.0))
 
 
 def test_domain_bounds_from_the_cache_equal_a_fresh_computation(cache, monkeypatch):

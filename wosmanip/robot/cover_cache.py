@@ -19,6 +19,7 @@ import hashlib
 import logging
 import os
 import tempfile
+import zipfile
 from collections.abc import Callable, Sequence
 from importlib import resources
 from pathlib import Path
@@ -82,7 +83,7 @@ def _read(path: Path, n: int) -> list[dict[str, np.ndarray]] | None:
                 {k: np.array(data[f"{i}_{k}"]) for k in ("centres", "radii", "excess")}
                 for i in range(n)
             ]
-    except (OSError, KeyError, ValueError) as exc:
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         log.warning("ignoring unreadable cover cache %s: %s", path, exc)
         return None
     return out
@@ -150,7 +151,7 @@ def cached_arrays(
         try:
             with np.load(path) as data:
                 return [np.array(data[f"a{i}"]) for i in range(len(data.files))]
-        except (OSError, KeyError, ValueError) as exc:
+        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
             log.warning("ignoring unreadable cache %s: %s", path, exc)
     arrays = build()
     try:
