@@ -91,3 +91,26 @@ def make_result(start, goal, n: int, metadata: dict, radius=0.2):
         settings={},
         metadata=metadata,
     )
+
+
+def path_doc(waypoints, metadata: dict, *, safe_radius: float = 0.1) -> dict:
+    """A minimal ``path.json`` document (status "reached") along ``waypoints`` (k, n)."""
+    w = np.asarray(waypoints, dtype=float)
+    n = w.shape[1]
+    return {
+        "status": "reached",
+        "reason": "test",
+        "waypoints": w.tolist(),
+        "safe_radii": [safe_radius] * len(w),
+        "gradients": np.zeros((len(w) - 1, n)).tolist(),
+        "gradient_se": np.zeros((len(w) - 1, n)).tolist(),
+        "direction_se": [0.0] * (len(w) - 1),
+        "start": w[0].tolist(),
+        "goal": [w[-1].tolist()],
+        "goal_index": 0,
+        "timings": {},
+        "n_walks": 0,
+        "n_distance_queries": 0,
+        "settings": {},
+        "metadata": metadata,
+    }

@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from tests.helpers import path_doc
 from wosmanip.cli import main
 from wosmanip.errors import InvalidInputError
 from wosmanip.robot.model import ROBOTS_DIR
@@ -14,25 +15,7 @@ from wosmanip.verify import verify_path
 
 
 def _path_json(tmp_path, waypoints, robot="rr"):
-    w = np.asarray(waypoints, dtype=float)
-    n = w.shape[1]
-    doc = {
-        "status": "reached",
-        "reason": "test",
-        "waypoints": w.tolist(),
-        "safe_radii": [0.1] * len(w),
-        "gradients": np.zeros((len(w) - 1, n)).tolist(),
-        "gradient_se": np.zeros((len(w) - 1, n)).tolist(),
-        "direction_se": [0.0] * (len(w) - 1),
-        "start": w[0].tolist(),
-        "goal": [w[-1].tolist()],
-        "goal_index": 0,
-        "timings": {},
-        "n_walks": 0,
-        "n_distance_queries": 0,
-        "settings": {},
-        "metadata": {"robot": robot, "scene": str(ROBOTS_DIR / "rr_scene.yaml")},
-    }
+    doc = path_doc(waypoints, {"robot": robot, "scene": str(ROBOTS_DIR / "rr_scene.yaml")})
     path = tmp_path / "path.json"
     path.write_text(json.dumps(doc))
     return path

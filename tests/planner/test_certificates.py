@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import wosmanip as wm
+from tests.helpers import path_doc
 from wosmanip.cli import main
 from wosmanip.domains import IKPointsDomain
 from wosmanip.errors import InvalidInputError
@@ -189,21 +190,4 @@ def test_the_cli_says_approximate_distance_not_certified(tmp_path, capsys):
 
 
 def _doc(metadata: dict) -> dict:
-    w = np.array([START, START + 0.05])
-    return {
-        "status": "reached",
-        "reason": "test",
-        "waypoints": w.tolist(),
-        "safe_radii": [0.1, 0.1],
-        "gradients": [[0.0, 0.0]],
-        "gradient_se": [[0.0, 0.0]],
-        "direction_se": [0.0],
-        "start": w[0].tolist(),
-        "goal": [w[-1].tolist()],
-        "goal_index": 0,
-        "timings": {},
-        "n_walks": 0,
-        "n_distance_queries": 0,
-        "settings": {},
-        "metadata": metadata,
-    }
+    return path_doc([START, START + 0.05], metadata)
