@@ -45,7 +45,10 @@ class PlannerSettings:
         progress: show a progress bar (steps done, distance to the goal) on stderr.
         tree: settings of the certified ball-tree guide ("guided").
         open_radius: a start or goal whose safe radius is below this gets escape chains, which
-            stop once a node reaches it, [rad] ("guided").
+            stop once a node reaches it, [rad] ("guided"). A grasp deep in a shelf leaves it
+            along a chain that long (0.1 rad of clearance is out of the shelf on the MBM
+            problems); stopping at a few millimetres leaves the tree to crawl out through
+            balls of the conservative compiled distance.
         escape_steps: most steps of one escape chain ("guided").
         exact_below: compiled radius under which the exact distance is asked in certified
             chains and shortcuts, [rad] ("guided").
@@ -83,8 +86,8 @@ class PlannerSettings:
     target_direction_se: float = 0.35
     progress: bool = False
     tree: TreeSettings = field(default_factory=TreeSettings)
-    open_radius: float = 0.02
-    escape_steps: int = 150
+    open_radius: float = 0.1
+    escape_steps: int = 400
     exact_below: float = 5e-3
     max_exact: int = 2_000
     wos_min_radius: float = 6e-3
