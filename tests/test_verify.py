@@ -49,6 +49,7 @@ def test_a_segment_through_the_collision_curve_is_caught(tmp_path):
     assert report.collisions == (1,)
     assert report.pair == ("link2_0", "point")
     assert main(["verify", str(path)]) == 1
+    assert main(["verify", str(path.parent)]) == 1  # the folder plan wrote names its path.json
 
 
 def test_verify_rejects_a_path_for_another_robot(tmp_path):

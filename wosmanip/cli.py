@@ -374,7 +374,9 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
         "--scene",
         type=Path,
         default=None,
-        help="scene YAML (ours or MoveIt's); the RR arm defaults to robots/rr_scene.yaml",
+        help="scene YAML (ours or MoveIt's); a path under robots/ that does not exist names the "
+        "shipped file (robots/scenes/table.yaml works from any folder); the RR arm defaults to "
+        "robots/rr_scene.yaml",
     )
     p.add_argument(
         "--start", type=_joint_value, nargs="+", metavar="Q", help="start joint values [rad]"
@@ -800,7 +802,7 @@ def _plan_command(args: argparse.Namespace) -> int:
     from .planner import PlannerSettings
     from .planning import RobotProblem, configuration_vector, default_settings, plan_robot
     from .robot import load_robot
-    from .robot.model import ROBOTS_DIR
+    from .robot.model import ROBOTS_DIR, packaged_path
     from .scene import load_scene
 
     robot = load_robot(args.robot)
@@ -812,6 +814,7 @@ def _plan_command(args: argparse.Namespace) -> int:
         if robot.name != "rr":
             raise UsageError(f"--scene is required for robot {robot.name!r}")
         scene_path = ROBOTS_DIR / "rr_scene.yaml"
+    scene_path = packaged_path(scene_path)
     scene = load_scene(scene_path)
     request_time = None
     goal_pose = None
@@ -825,7 +828,7 @@ def _plan_command(args: argparse.Namespace) -> int:
             )
         from .scene import load_motion_request
 
-        request = load_motion_request(args.request)
+        request = load_motion_request(packaged_path(args.request))
         start, goals = request.to_vectors(robot.planning_joints, ignore=robot.locked)
         goal_pose = request.pose_goal
         if len(goals):  # joint goals: their tolerance box is the goal region
@@ -1007,7 +1010,9 @@ def _print_pose_goal(pose: dict, result) -> None:
 
 # --------------------------------------------------------------------------- time
 def _time_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("path", type=Path, help="path.json written by 'wosmanip plan'")
+    p.add_argument(
+        "path", type=Path, help="path.json written by 'wosmanip plan', or the folder holding it"
+    )
     p.add_argument(
         "--out",
         type=Path,
@@ -1059,7 +1064,8 @@ def _run_verify(args: argparse.Namespace) -> int:
 
     if args.json is not None:
         _check_writable(args.json)
-    report = verify_path(args.path, resolution=args.resolution)
+    path = args.path / "path.json" if args.path.is_dir() else args.path
+    report = verify_path(path, resolution=args.resolution)
     verdict = "passed" if report.ok else "FAILED"
     collision = "collision-free" if report.collision_free else "IN COLLISION"
     certified = str(report.certified) + ("" if report.lower_bound is not False else
@@ -1185,7 +1191,11 @@ def _run_figures(args: argparse.Namespace) -> int:
     demos = _demos_dir()
     scripts = sorted(demos.glob("fig*.py"))
     if not scripts:
-        raise UsageError(f"no figure scripts found in {demos} (run from a source checkout)")
+        raise UsageError(
+            f"no figure scripts in {demos}: `wosmanip figures` runs demos/fig*.py of a source "
+            "checkout of wosmanip, which an installed wheel does not include; run it from a "
+            "clone of the repository"
+        )
     if args.only:
         scripts = [s for s in scripts if any(s.stem.startswith(o) for o in args.only)]
         if not scripts:

@@ -18,7 +18,14 @@ from .lipschitz import (
     joint_lipschitz_radii,
     sampled_jacobian_norm,
 )
-from .model import ROBOTS_DIR, Robot, available_robots, example_robot_data_dir, load_robot
+from .model import (
+    ROBOTS_DIR,
+    Robot,
+    available_robots,
+    example_robot_data_dir,
+    load_robot,
+    packaged_path,
+)
 from .spheres import SphereCover, robot_sphere_cover
 
 __all__ = [
@@ -38,6 +45,7 @@ __all__ = [
     "joint_lipschitz_radii",
     "load_robot",
     "pack_kinematics",
+    "packaged_path",
     "robot_sphere_cover",
     "sampled_jacobian_norm",
     "task_distance",

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.metadata
+import importlib.resources
 import site
 import sys
 from collections.abc import Iterable, Mapping, Sequence
@@ -33,10 +34,36 @@ __all__ = [
     "available_robots",
     "example_robot_data_dir",
     "load_robot",
+    "packaged_path",
 ]
 
-#: The repository's robot files (URDF, scenes).
-ROBOTS_DIR = Path(__file__).resolve().parents[2] / "robots"
+
+def _robots_dir() -> Path:
+    """The robot and scene files: ``wosmanip/robots`` in an installed wheel (package data, the
+    top-level ``robots/`` folder mapped into the package), else ``robots/`` of the checkout."""
+    packaged = Path(str(importlib.resources.files("wosmanip") / "robots"))
+    return packaged if packaged.is_dir() else Path(__file__).resolve().parents[2] / "robots"
+
+
+#: The robot files (URDF, scenes) and the MotionBenchMaker development subset.
+ROBOTS_DIR = _robots_dir()
+
+
+def packaged_path(path: str | Path) -> Path:
+    """``path`` as given when it exists, else the shipped file it names.
+
+    A relative path that does not exist is looked up in ``ROBOTS_DIR``, with a leading
+    ``robots/`` dropped: ``robots/scenes/table.yaml`` and ``scenes/table.yaml`` name the shipped
+    table scene from any folder, in a checkout or an installed wheel. Whatever is not found is
+    returned as given, so the loader's error names it.
+    """
+    p = Path(path)
+    if p.exists() or p.is_absolute():
+        return p
+    parts = p.parts[1:] if p.parts and p.parts[0] == "robots" else p.parts
+    shipped = ROBOTS_DIR.joinpath(*parts) if parts else ROBOTS_DIR
+    return shipped if shipped.is_file() else p
+
 
 _ERD_SUBDIR = Path("cmeel.prefix") / "share" / "example-robot-data" / "robots"
 
