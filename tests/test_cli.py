@@ -165,3 +165,25 @@ def test_replay_bad_input_is_one_line_with_exit_2(tmp_path, capsys):
     assert len(lines) == len(cases)
     assert all(line.startswith("wosmanip: error:") for line in lines)
     assert "3" in lines[2] and "rr" in lines[2]
+
+
+@pytest.mark.parametrize(
+    ("error", "code"),
+    [("InvalidInputError", 2), ("WosmanipError", 1), ("ValueError", 1)],
+)
+def test_only_input_errors_exit_2(monkeypatch, capsys, error, code):
+    """Bad input is exit 2 in one line; a failure that is not the input's (a WosmanipError) is
+    exit 1 in one line; anything else is a bug: exit 1 with its traceback."""
+    import wosmanip.errors as errors
+    import wosmanip.robot
+
+    exc = getattr(errors, error, None) or ValueError
+
+    def fail(*args, **kwargs):
+        raise exc("boom")
+
+    monkeypatch.setattr(wosmanip.robot, "load_robot", fail)
+    assert main(["robots", "panda"]) == code
+    err = capsys.readouterr().err
+    assert "boom" in err
+    assert ("Traceback" in err) is (error == "ValueError")

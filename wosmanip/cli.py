@@ -26,7 +26,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import WosmanipError
+from .errors import InvalidInputError, WosmanipError
 from .walk import WalkSettings
 
 __all__ = ["COMMANDS", "Command", "Group", "main"]
@@ -802,19 +802,16 @@ def _plan_command(args: argparse.Namespace) -> int:
     from .planner import PlannerSettings
     from .planning import RobotProblem, configuration_vector, default_settings, plan_robot
     from .robot import load_robot
-    from .robot.model import ROBOTS_DIR, packaged_path
+    from .robot.model import default_scene, packaged_path
     from .scene import load_scene
 
     robot = load_robot(args.robot)
     folder = args.out
     _clear_out(folder, robot, args.force)
     timing = _timing_settings(args, robot) if args.timing else None
-    scene_path = args.scene
+    scene_path = default_scene(robot) if args.scene is None else packaged_path(args.scene)
     if scene_path is None:
-        if robot.name != "rr":
-            raise UsageError(f"--scene is required for robot {robot.name!r}")
-        scene_path = ROBOTS_DIR / "rr_scene.yaml"
-    scene_path = packaged_path(scene_path)
+        raise UsageError(f"--scene is required for robot {robot.name!r}")
     scene = load_scene(scene_path)
     request_time = None
     goal_pose = None
@@ -1401,9 +1398,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0)
     try:
         return int(args.run(args))
-    except (WosmanipError, ValueError, UsageError) as exc:
+    except (InvalidInputError, UsageError) as exc:
         print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
+    except WosmanipError as exc:  # not the input's fault (say, a dependency missing): no traceback
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_FAILED
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED

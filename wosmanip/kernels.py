@@ -19,6 +19,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import special
 
+from .errors import InvalidInputError
+
 __all__ = [
     "free_space_green",
     "gradient_weight",
@@ -35,14 +37,14 @@ _SMALL_MU_R = 1e-7
 
 def _check_dim(n: int) -> int:
     if int(n) != n or n < 2:
-        raise ValueError(f"dimension n must be an integer >= 2, got {n!r}")
+        raise InvalidInputError(f"dimension n must be an integer >= 2, got {n!r}")
     return int(n)
 
 
 def _check_screening(screening: float) -> float:
     c = float(screening)
     if not np.isfinite(c) or c < 0.0:
-        raise ValueError(f"screening must be a finite number >= 0, got {screening!r}")
+        raise InvalidInputError(f"screening must be a finite number >= 0, got {screening!r}")
     return c
 
 
@@ -194,7 +196,7 @@ def green_ball_gradient(
     d = np.asarray(offset, dtype=float)
     n = _check_dim(d.shape[-1] if n is None else n)
     if d.shape[-1] != n:
-        raise ValueError(f"offset has {d.shape[-1]} components, expected n = {n}")
+        raise InvalidInputError(f"offset has {d.shape[-1]} components, expected n = {n}")
     c = _check_screening(screening)
     r = np.linalg.norm(d, axis=-1)
     r, big_r = np.broadcast_arrays(r, np.asarray(radius, float))

@@ -137,6 +137,23 @@ def test_every_backend_declares_whether_it_is_a_lower_bound():
         assert make_domain(robot, scene, name).lower_bound is DISTANCES[name].lower_bound
 
 
+def test_the_registry_builds_each_backend_and_says_which_apply():
+    """make_domain and default_distance read DISTANCES; a backend that does not apply names
+    what it needs and the backends that do."""
+    rr, rr_scene = load_robot("rr"), load_scene(SCENE)
+    assert all(DISTANCES[k].applies(rr, rr_scene) for k in DISTANCES)
+    assert default_distance(rr, rr_scene) == "ik-conservative"
+    table = load_scene(ROBOTS_DIR / "scenes" / "table.yaml")
+    panda = load_robot("panda")
+    assert [k for k in DISTANCES if DISTANCES[k].applies(panda, table)] == ["lipschitz", "spheres"]
+    assert default_distance(panda, table) == "spheres"
+    with pytest.raises(InvalidInputError, match=r"distance 'ik' needs a planar 2-joint arm.*"
+                       r"use one of \['lipschitz', 'spheres'\]"):  # fmt: skip
+        make_domain(panda, table, "ik")
+    with pytest.raises(InvalidInputError, match=r"unknown distance 'exact'; choose one of"):
+        make_domain(rr, rr_scene, "exact")
+
+
 def test_a_path_planned_with_the_approximate_ik_distance_is_not_certified():
     """The same balls certify the path only when the radii are proven lower bounds."""
     walk = wm.WalkSettings(n_walks=2000, eps=0.02, seed=0)

@@ -32,6 +32,7 @@ __all__ = [
     "Robot",
     "RobotSpec",
     "available_robots",
+    "default_scene",
     "example_robot_data_dir",
     "load_robot",
     "packaged_path",
@@ -105,6 +106,8 @@ class RobotSpec:
         srdf: SRDF path relative to ``root``, or None.
         locked: joints held fixed during planning, name -> value ([rad] or [m]).
         ee_frame: name of the end-effector frame.
+        scene: the scene planned in when none is given, relative to ``ROBOTS_DIR``, or None
+            (a scene is then required).
     """
 
     urdf: str
@@ -112,6 +115,7 @@ class RobotSpec:
     srdf: str | None = None
     locked: Mapping[str, float] = field(default_factory=dict)
     ee_frame: str | None = None
+    scene: str | None = None
 
     def base(self) -> Path:
         return ROBOTS_DIR if self.root == "repo" else example_robot_data_dir()
@@ -124,7 +128,7 @@ class RobotSpec:
 
 #: Registry of the named robots; adding an arm is one more entry.
 _REGISTRY: dict[str, RobotSpec] = {
-    "rr": RobotSpec("rr.urdf", "repo", ee_frame="tip"),
+    "rr": RobotSpec("rr.urdf", "repo", ee_frame="tip", scene="rr_scene.yaml"),
     # Fingers are locked open (0.04 m, their upper limit); they stay in the model with their
     # collision geometry, so the open gripper is what the planner keeps clear.
     "panda": RobotSpec(
@@ -146,6 +150,13 @@ _REGISTRY: dict[str, RobotSpec] = {
 def available_robots() -> list[str]:
     """Names accepted by ``load_robot`` (besides a path to a URDF file)."""
     return sorted(_REGISTRY)
+
+
+def default_scene(robot: Robot) -> Path | None:
+    """The shipped scene a named robot plans in when none is given (the RR arm's: one point
+    obstacle, the paper's set-up), or None."""
+    spec = _REGISTRY.get(robot.name)
+    return None if spec is None or spec.scene is None else ROBOTS_DIR / spec.scene
 
 
 @dataclass(frozen=True, eq=False)

@@ -19,6 +19,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import special
 
+from ..errors import InvalidInputError
+
 _Z_MAX = 1.0e4
 _N_NODES = 8192
 _T_MAX = float(np.log1p(_Z_MAX))
@@ -77,7 +79,7 @@ _K0_SERIES_BELOW = 1.0
 def log_psi_table(nu: float) -> NDArray[np.float64]:
     """Table of ln[z^ν K_ν(z)] (ν ≥ 0); at ν = 0 it is ln K_0, used for z ≥ 1 only."""
     if nu < 0:
-        raise ValueError(f"log_psi_table needs nu >= 0, got nu={nu}")
+        raise InvalidInputError(f"log_psi_table needs nu >= 0, got nu={nu}")
     z = np.abs(_grid())
     if nu == 0:
         z = np.maximum(z, 0.25 * _K0_SERIES_BELOW)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import InvalidInputError
 from . import _engine as E
 
 __all__ = ["WalkBatch", "WalkOutcome", "WalkStats"]
@@ -42,7 +43,7 @@ class WalkBatch:
 
     def merge(self, other: WalkBatch) -> WalkBatch:
         if other.dim != self.dim:
-            raise ValueError(f"cannot merge batches of dimension {self.dim} and {other.dim}")
+            raise InvalidInputError(f"cannot merge batches of dimension {self.dim} and {other.dim}")
         return WalkBatch(np.vstack([self.sums, other.sums]), self.dim)
 
     def total(self) -> NDArray[np.float64]:
