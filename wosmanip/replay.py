@@ -67,7 +67,7 @@ import math
 import os
 import re
 import warnings
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -79,9 +79,10 @@ import umsgpack
 from numpy.typing import NDArray
 
 from .errors import InvalidInputError, WosmanipError, WosmanipWarning
+from .plan_metadata import metadata_robot, metadata_scene
 from .planner.result import PlanResult, strict_json, write_atomic
-from .robot import ROBOTS_DIR, Robot, available_robots, load_robot
-from .scene import Obstacle, Scene, load_scene
+from .robot import Robot, available_robots, load_robot
+from .scene import Obstacle, Scene
 from .trajectory.core import Trajectory
 
 with warnings.catch_warnings():
@@ -282,16 +283,6 @@ def _check_options(
             )
 
 
-def _candidates(value: str | Path, source_dir: Path | None) -> Iterator[Path]:
-    p = Path(value)
-    yield p
-    if not p.is_absolute():
-        if source_dir is not None:
-            yield source_dir / p
-        yield ROBOTS_DIR / p
-        yield ROBOTS_DIR / p.name
-
-
 def _resolve_robot(
     robot: Robot | str | Path | None,
     metadata: Mapping[str, Any],
@@ -301,24 +292,8 @@ def _resolve_robot(
 ) -> Robot:
     if isinstance(robot, Robot):
         return robot if not visual or robot.visual_model is not None else _with_visual(robot)
-    name = robot if robot is not None else metadata.get("robot")
-    if name is None:
-        raise InvalidInputError(
-            "the path has no metadata['robot'] (a robot name or URDF path); pass robot=",
-            name="robot",
-            value=None,
-        )
-    if not isinstance(name, (str, Path)):
-        raise InvalidInputError(
-            f"metadata['robot'] must be a robot name or URDF path, got {name!r}",
-            name="robot",
-            value=name,
-        )
-    key = str(name)
-    if key.lower() not in available_robots() and Path(key).suffix.lower() == ".urdf":
-        found = next((c for c in _candidates(key, source_dir) if c.is_file()), Path(key))
-        return load_robot(found, visual=visual)
-    return load_robot(key, visual=visual)
+    meta = dict(metadata) if robot is None else {"robot": robot}
+    return metadata_robot(meta, source_dir=source_dir, visual=visual)
 
 
 def _with_visual(robot: Robot) -> Robot:
@@ -347,17 +322,8 @@ def _resolve_scene(
 ) -> Scene:
     if isinstance(scene, Scene):
         return scene
-    value = scene if scene is not None else metadata.get("scene")
-    if value is None or value == "":
-        return Scene(obstacles=(), name="no obstacles")
-    if not isinstance(value, (str, Path)):
-        raise InvalidInputError(
-            f"metadata['scene'] must be the path of a scene YAML file, got {value!r}",
-            name="scene",
-            value=value,
-        )
-    found = next((c for c in _candidates(value, source_dir) if c.is_file()), Path(value))
-    return load_scene(found)
+    meta = metadata if scene is None else {"scene": scene}
+    return metadata_scene(meta, source_dir=source_dir, required=False)
 
 
 def _check_waypoints(result: PlanResult, robot: Robot) -> NDArray[np.float64]:

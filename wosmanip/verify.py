@@ -137,21 +137,11 @@ class VerifyReport:
         return float(vals.min()) if vals.size else float("inf")
 
 
-def _robot_and_scene(result: PlanResult):
-    from .robot import load_robot
-    from .scene import load_scene
-
-    meta = result.metadata
-    if "robot" not in meta:
-        raise InvalidInputError(
-            "the path has no metadata['robot']: it was not planned for a robot"
-            " (plan with `wosmanip plan` or wosmanip.planning.plan_robot)",
-            name="path",
-            value=None,
-        )
+def _robot_and_scene(result: PlanResult, source_dir: Path | None):
+    from .plan_metadata import metadata_robot, metadata_scene
     from .planning import robot_in_scene
 
-    robot = load_robot(meta["robot"], locked=meta.get("locked"))
+    robot = metadata_robot(result.metadata, source_dir=source_dir)
     if robot.dim != result.dim:
         raise InvalidInputError(
             f"the path has {result.dim} joints but robot {robot.name!r} plans "
@@ -159,12 +149,7 @@ def _robot_and_scene(result: PlanResult):
             name="path",
             value=result.dim,
         )
-    scene_file = meta.get("scene")
-    if not scene_file:
-        raise InvalidInputError(
-            "the path has no metadata['scene'] to verify against", name="path", value=None
-        )
-    scene = load_scene(Path(scene_file))
+    scene = metadata_scene(result.metadata, source_dir=source_dir)
     return robot_in_scene(robot, scene), scene
 
 
@@ -186,7 +171,8 @@ def verify_path(
             a non-finite waypoint.
     """
     result = path if isinstance(path, PlanResult) else PlanResult.from_json(path)
-    robot, scene = _robot_and_scene(result)
+    source_dir = None if isinstance(path, PlanResult) else Path(path).parent
+    robot, scene = _robot_and_scene(result, source_dir)
     report = verify_waypoints(
         robot, scene, result.waypoints, resolution=resolution, tolerance=tolerance
     )

@@ -1,0 +1,108 @@
+"""The robot and scene a path was planned for, rebuilt from its metadata.
+
+``plan_robot`` records ``metadata["robot"]`` (a registry name or a URDF path),
+``metadata["locked"]`` (joints held fixed, name -> value) and ``metadata["scene"]`` (the scene
+file). ``verify`` and ``replay`` both read them here, so they rebuild the same robot, with the
+same locked joints, from the same files. A file is looked up as recorded, then by its name next
+to the path.json (``source_dir``), then, for a path through a ``robots`` folder or a relative
+one, among the shipped robot files (``ROBOTS_DIR``): a path.json moved with its scene, or
+planned in a shipped scene by another install, still resolves, and nothing else stands in for
+a missing file.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from .errors import InvalidInputError
+
+if TYPE_CHECKING:
+    from .robot.model import Robot
+    from .scene.scene import Scene
+
+__all__ = ["metadata_robot", "metadata_scene", "resolve_file"]
+
+
+def _candidates(value: str | Path, source_dir: Path | None) -> Iterator[Path]:
+    from .robot.model import ROBOTS_DIR
+
+    p = Path(value)
+    yield p
+    if source_dir is not None:
+        yield Path(source_dir) / (p.name if p.is_absolute() else p)
+    if "robots" in p.parts:  # a shipped file, recorded by a checkout or another install
+        last = len(p.parts) - 1 - p.parts[::-1].index("robots")
+        yield ROBOTS_DIR.joinpath(*p.parts[last + 1 :])
+    elif not p.is_absolute():
+        yield ROBOTS_DIR / p
+
+
+def resolve_file(value: str | Path, source_dir: Path | None = None) -> Path:
+    """The first existing file among ``value``, the same name in ``source_dir`` and the
+    shipped file it names (module docstring); ``value`` itself when none exists (its loader's
+    error then names it)."""
+    return next((c for c in _candidates(value, source_dir) if c.is_file()), Path(value))
+
+
+def metadata_robot(
+    metadata: Mapping[str, Any], *, source_dir: Path | None = None, visual: bool = False
+) -> Robot:
+    """The robot of ``metadata["robot"]``, with ``metadata["locked"]`` held fixed.
+
+    Raises:
+        InvalidInputError: no robot recorded, or not a name or a path.
+    """
+    from .robot.model import available_robots, load_robot
+
+    name = metadata.get("robot")
+    if name is None:
+        raise InvalidInputError(
+            "the path has no metadata['robot'] (a robot name or URDF path): it was not planned "
+            "for a robot (plan with `wosmanip plan` or wosmanip.planning.plan_robot)",
+            name="robot",
+            value=None,
+        )
+    if not isinstance(name, (str, Path)):
+        raise InvalidInputError(
+            f"metadata['robot'] must be a robot name or URDF path, got {name!r}",
+            name="robot",
+            value=name,
+        )
+    key = str(name)
+    locked = metadata.get("locked") or None
+    if key.lower() not in available_robots() and Path(key).suffix.lower() == ".urdf":
+        return load_robot(resolve_file(key, source_dir), visual=visual, locked=locked)
+    return load_robot(key, visual=visual, locked=locked)
+
+
+def metadata_scene(
+    metadata: Mapping[str, Any], *, source_dir: Path | None = None, required: bool = True
+) -> Scene:
+    """The scene of ``metadata["scene"]``.
+
+    Args:
+        metadata: the path's metadata.
+        source_dir: the folder of the path.json, searched after the recorded path.
+        required: without a recorded scene, raise (True) or return an empty scene (False).
+
+    Raises:
+        InvalidInputError: no scene recorded (when required), or not a path.
+    """
+    from .scene import Scene, load_scene
+
+    value = metadata.get("scene")
+    if value is None or value == "":
+        if required:
+            raise InvalidInputError(
+                "the path has no metadata['scene'] to check against", name="scene", value=None
+            )
+        return Scene(obstacles=(), name="no obstacles")
+    if not isinstance(value, (str, Path)):
+        raise InvalidInputError(
+            f"metadata['scene'] must be the path of a scene YAML file, got {value!r}",
+            name="scene",
+            value=value,
+        )
+    return load_scene(resolve_file(value, source_dir))
