@@ -266,6 +266,29 @@ def test_conservative_ik_clearance_never_exceeds_curve_distance(dense, samples):
     assert cons.margin == pytest.approx(0.5 * cons.arc_step, rel=1e-6)
 
 
+@pytest.mark.parametrize("obstacle", [(0.0, 1.3), (0.0, 0.6)])
+@pytest.mark.parametrize("conservative", [False, True])
+def test_cell_list_search_gives_the_scan_of_every_point_bit_for_bit(obstacle, conservative):
+    """The grid search must return exactly the brute-force minimum: the paths it makes are the
+    paper's, walk for walk. Probed inside and outside the box, on and next to cell edges, and
+    near the points, where the nearest one changes between close candidates."""
+    fast = IKPointsDomain(obstacle, conservative=conservative)
+    scan = IKPointsDomain(obstacle, conservative=conservative, cells=0)
+    assert fast.cells == 64 and fast.compiled.fn is not scan.compiled.fn
+    rng = np.random.default_rng(5)
+    lo, hi = fast.lower, fast.upper
+    h = (hi - lo) / fast.cells
+    grid = np.stack(np.meshgrid(lo[0] + np.arange(65) * h[0], lo[1] + np.arange(65) * h[1]),
+                    axis=-1).reshape(-1, 2)  # fmt: skip
+    q = np.vstack([
+        rng.uniform(lo - 0.5, hi + 0.5, size=(100_000, 2)),
+        grid, np.nextafter(grid, np.inf), np.nextafter(grid, -np.inf),
+        fast.points[rng.integers(0, len(fast.points), 50_000)]
+        + rng.normal(scale=0.01, size=(50_000, 2)),
+    ])  # fmt: skip
+    np.testing.assert_array_equal(fast.clearance(q), scan.clearance(q))
+
+
 def test_ik_domain_errors_name_the_bad_setup():
     """Unreachable or degenerate obstacles have no collision curve; say why."""
     with pytest.raises(InvalidInputError, match="out of reach"):
@@ -274,6 +297,8 @@ def test_ik_domain_errors_name_the_bad_setup():
         IKPointsDomain((1.0, 0.0))
     with pytest.raises(InvalidInputError, match="n_points"):
         IKPointsDomain(n_points=1)
+    with pytest.raises(InvalidInputError, match="cells must be an integer >= 0, got -1"):
+        IKPointsDomain(cells=-1)
 
 
 def test_ik_curve_with_a_near_obstacle_includes_link_one():

@@ -66,6 +66,83 @@ def _point_set_distance(x, data):
     return np.sqrt(best) - data[2]
 
 
+@distance_function
+def _cell_list_distance(x, data):
+    # data = [n_points, 2, margin, p_0 (2), ..., p_{n-1} (2), nx, ny, x0, y0, hx, hy,
+    #         start (nx·ny + 1), candidate indices (m), their squared cell distances (m)]:
+    # ``_cell_lists``. The same minimum as ``_point_set_distance``, bit for bit, over the cell's
+    # candidates in order of their distance to the cell, up to the first that cannot beat the
+    # best so far; outside the grid, over every point.
+    n = int(data[0])
+    g = 3 + 2 * n
+    nx, ny = int(data[g]), int(data[g + 1])
+    fx = (x[0] - data[g + 2]) / data[g + 4]
+    fy = (x[1] - data[g + 3]) / data[g + 5]
+    best = np.inf
+    if 0.0 <= fx <= nx and 0.0 <= fy <= ny:
+        c = min(int(fx), nx - 1) * ny + min(int(fy), ny - 1)
+        starts = g + 6
+        base = starts + nx * ny + 1
+        m = int(data[starts + nx * ny])
+        for k in range(int(data[starts + c]), int(data[starts + c + 1])):
+            if data[base + m + k] >= best:
+                break
+            b = 3 + 2 * int(data[base + k])
+            d0 = x[0] - data[b]
+            d1 = x[1] - data[b + 1]
+            d2 = d0 * d0 + d1 * d1
+            if d2 < best:
+                best = d2
+        return np.sqrt(best) - data[2]
+    for i in range(n):
+        b = 3 + 2 * i
+        d0 = x[0] - data[b]
+        d1 = x[1] - data[b + 1]
+        d2 = d0 * d0 + d1 * d1
+        if d2 < best:
+            best = d2
+    return np.sqrt(best) - data[2]
+
+
+def _cell_lists(
+    points: NDArray[np.float64], lower: NDArray[np.float64], upper: NDArray[np.float64], cells: int
+) -> NDArray[np.float64]:
+    """The grid part of ``_cell_list_distance``'s data: a cells × cells grid over the box and,
+    per cell, every point that can be the nearest one to a query in the cell.
+
+    With U the least distance from a point to the cell's farthest corner, the nearest point to
+    any query in the cell is within U of it, so only points whose distance to the cell is at most
+    U can be nearest. Cells are widened by a millionth of their size on each side, so a query
+    rounded into a neighbouring cell is still covered.
+    """
+    h = (upper - lower) / cells
+    pad = 1e-6 * h
+    i = np.arange(cells)
+    x0 = (lower[0] + i * h[0] - pad[0])[:, None].repeat(cells, 1).reshape(-1)
+    y0 = (lower[1] + i * h[1] - pad[1])[None, :].repeat(cells, 0).reshape(-1)
+    x1, y1 = x0 + h[0] + 2 * pad[0], y0 + h[1] + 2 * pad[1]
+    px, py = points[None, :, 0], points[None, :, 1]
+    near_x = np.maximum(np.maximum(x0[:, None] - px, px - x1[:, None]), 0.0)
+    near_y = np.maximum(np.maximum(y0[:, None] - py, py - y1[:, None]), 0.0)
+    far_x = np.maximum(np.abs(px - x0[:, None]), np.abs(px - x1[:, None]))
+    far_y = np.maximum(np.abs(py - y0[:, None]), np.abs(py - y1[:, None]))
+    reach = np.sqrt(far_x**2 + far_y**2).min(axis=1)
+    near2 = near_x**2 + near_y**2
+    candidate = np.sqrt(near2) <= reach[:, None] * (1 + 1e-9)
+    starts = np.concatenate([[0], np.cumsum(candidate.sum(axis=1))])
+    # Per cell, nearest to the cell first: the scan stops at the first candidate whose distance
+    # to the cell (a bound below its distance to any query there) cannot beat the best so far.
+    # The bound is shrunk by a relative 1e-9 so rounding never stops the scan too early.
+    key = np.where(candidate, near2, np.inf)
+    order = np.argsort(key, axis=1, kind="stable")
+    counts = candidate.sum(axis=1)
+    keep = np.arange(points.shape[0])[None, :] < counts[:, None]
+    indices = order[keep]
+    bound2 = np.take_along_axis(near2, order, axis=1)[keep] * (1 - 1e-9)
+    header = [cells, cells, lower[0], lower[1], h[0], h[1]]
+    return np.concatenate([header, starts, indices, bound2]).astype(np.float64)
+
+
 @dataclass(frozen=True)
 class _Piece:
     """A part of a collision curve inside the box: curve(τ) for τ in [ta, tb]."""
@@ -306,6 +383,7 @@ class IKPointsDomain:
         piece_sizes: number of points in each connected piece, in order.
         margin: subtracted from every distance [rad] (0 unless conservative).
         arc_step: largest arc-length spacing of consecutive points [rad].
+        cells: grid cells per axis of the nearest-point search (0: a scan of every point).
     """
 
     obstacle: NDArray[np.float64]
@@ -318,6 +396,7 @@ class IKPointsDomain:
     piece_sizes: tuple[int, ...]
     margin: float
     arc_step: float
+    cells: int
     compiled: CompiledDistance = field(repr=False, compare=False)
 
     def __init__(
@@ -329,6 +408,7 @@ class IKPointsDomain:
         lower: ArrayLike = RR_LOWER,
         upper: ArrayLike = RR_UPPER,
         conservative: bool = False,
+        cells: int = 64,
     ) -> None:
         """Build the point set.
 
@@ -339,6 +419,9 @@ class IKPointsDomain:
             lower, upper: (2,) joint box [rad] (default: robots/rr.urdf's limits).
             conservative: subtract half the largest arc spacing so the clearance never exceeds
                 the distance to the curve (the paper does not).
+            cells: the nearest point is searched among the candidates of a cells × cells grid
+                over the box (the same value as a scan of every point, a few points per query
+                instead of N); 0 scans every point, as the paper does.
         """
         n = positive_int(n_points, "n_points", minimum=2)
         pieces, steps = _sampled(obstacle, n, lengths, lower, upper)
@@ -362,8 +445,16 @@ class IKPointsDomain:
             if isinstance(v, np.ndarray):
                 v.flags.writeable = False
             object.__setattr__(self, key, v)
+        cells = positive_int(cells, "cells", minimum=0)
+        object.__setattr__(self, "cells", cells)
         data = np.concatenate([[len(pts), 2, margin], pts.reshape(-1)])
-        object.__setattr__(self, "compiled", CompiledDistance(_point_set_distance, data))
+        if cells:
+            lo, hi = values["lower"], values["upper"]
+            data = np.concatenate([data, _cell_lists(pts, lo, hi, cells)])
+            compiled = CompiledDistance(_cell_list_distance, data)
+        else:
+            compiled = CompiledDistance(_point_set_distance, data)
+        object.__setattr__(self, "compiled", compiled)
 
     @classmethod
     def from_robot(cls, robot: Robot, scene: Scene, **kwargs) -> IKPointsDomain:
