@@ -28,6 +28,9 @@ from wosmanip.scene import Obstacle, Scene
 N_RANDOM = 2000
 N_NEAR = 500
 N_BALLS = 300
+#: Exact Coal on the xArm7's meshes costs about three times the Panda's per configuration: half
+#: the samples there keeps the two slow checks near a minute, with every kind of sample kept.
+SAMPLE_SHARE = {"panda": 1.0, "xarm7": 0.5}
 
 
 def table_top_scene() -> Scene:
@@ -114,9 +117,10 @@ def test_fast_task_distance_never_exceeds_coal(domains, name):
     dom = domains[name]
     rng = np.random.default_rng(21)
     robot = dom.robot
-    q = np.vstack([rng.uniform(robot.lower, robot.upper, size=(N_RANDOM, robot.dim)),
-                   _near_contact(dom, rng, N_NEAR)])  # fmt: skip
-    assert len(q) >= N_RANDOM + N_NEAR // 2
+    n_random, n_near = int(SAMPLE_SHARE[name] * N_RANDOM), int(SAMPLE_SHARE[name] * N_NEAR)
+    q = np.vstack([rng.uniform(robot.lower, robot.upper, size=(n_random, robot.dim)),
+                   _near_contact(dom, rng, n_near)])  # fmt: skip
+    assert len(q) >= n_random + n_near // 2
     exact_moving, exact = _exact(dom, q)
     fast_moving = dom.task_distance(q, constant=False)
     fast = dom.task_distance(q)
@@ -230,14 +234,15 @@ def test_configurations_in_the_certified_ball_are_collision_free(domains, name):
     dom = domains[name]
     rng = np.random.default_rng(13)
     robot = dom.robot
+    n_balls = int(SAMPLE_SHARE[name] * N_BALLS)
     # Free configurations, half of them close to contact (small clearance), where it is tight.
-    pool = np.vstack([rng.uniform(robot.lower, robot.upper, size=(4 * N_BALLS, robot.dim)),
-                      _near_contact(dom, rng, 2 * N_BALLS, width=0.02)])  # fmt: skip
+    pool = np.vstack([rng.uniform(robot.lower, robot.upper, size=(4 * n_balls, robot.dim)),
+                      _near_contact(dom, rng, 2 * n_balls, width=0.02)])  # fmt: skip
     clear = dom.clearance(pool)
     pool, clear = pool[clear > 0], clear[clear > 0]
     order = np.argsort(clear)
-    pick = np.concatenate([order[: N_BALLS // 2],
-                           rng.choice(order[N_BALLS // 2:], N_BALLS - N_BALLS // 2,
+    pick = np.concatenate([order[: n_balls // 2],
+                           rng.choice(order[n_balls // 2:], n_balls - n_balls // 2,
                                       replace=False)])  # fmt: skip
     centres, radii = pool[pick], clear[pick]
     assert np.all(_exact(dom, centres)[1] > 0)
@@ -245,7 +250,7 @@ def test_configurations_in_the_certified_ball_are_collision_free(domains, name):
     _, exact = _exact(dom, points)
     assert np.all(exact > 0), f"{np.sum(exact <= 0)} configurations in certified balls collide"
     # The check has teeth: balls ten times too large do reach collisions.
-    near = np.argsort(radii)[: N_BALLS // 3]
+    near = np.argsort(radii)[: n_balls // 3]
     wide = np.vstack([_ball_points(rng, centres[i], 10 * radii[i], 0, 3) for i in near])
     assert np.any(_exact(dom, wide)[1] <= 0)
     print(
