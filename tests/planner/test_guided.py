@@ -150,6 +150,20 @@ def test_a_chain_that_leaves_its_ball_is_refused():
                    goal_radius=1.0, start_chains=[bad])  # fmt: skip
 
 
+def test_chain_points_stay_in_the_box_the_ends_span_despite_rounding():
+    """A segment ending on a joint limit: a + t·(b - a) rounds one ulp past the limit for some
+    t, which put a waypoint outside the closed box (an MBM path lost its certificate so)."""
+    rng = np.random.default_rng(3)
+    lo, hi = -3.0718, -0.0698  # the Panda's joint 4
+    radius = RadiusFunction(lambda pts: np.full(len(pts), 1e-3))
+    for _ in range(200):
+        a = np.array([rng.uniform(lo, hi), rng.uniform(-1, 1)])
+        b = np.array([hi, rng.uniform(-1, 1)])
+        pts, _ = certified_chain(radius, a, b, max_points=20_000)
+        assert np.array_equal(pts[0], a) and np.array_equal(pts[-1], b)
+        assert np.all(pts[:, 0] <= hi) and np.all(pts[:, 0] >= min(a[0], b[0]))
+
+
 def test_certified_chain_covers_free_segments_and_refuses_blocked_ones():
     radius = RadiusFunction(ENV.clearance)
     a, b = np.array([-8.0, 2.0, 0.0]), np.array([-2.0, 7.0, 0.0])

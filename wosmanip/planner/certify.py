@@ -8,7 +8,8 @@ only mean "not provably free"), or the point budget runs out.
 
 The radii come from a ``RadiusFunction``: the compiled distance, raised by an exact one where the
 compiled one reads small (near contact), both lower bounds on the C-space distance. The joint box
-is convex, so a segment with both ends inside stays inside.
+is convex, so a segment with both ends inside stays inside; its chain points are clipped to the
+box the two ends span, so rounding cannot put one a hair outside a limit.
 """
 
 from __future__ import annotations
@@ -94,15 +95,28 @@ def certified_chain(
         if len(ts) + len(gaps) > max_points:
             return None
         mids = np.array([0.5 * (ts[i] + ts[i + 1]) for i in gaps])
-        r_mid = radius(a + mids[:, None] * (b - a))
+        r_mid = radius(_on_segment(a, b, mids))
         if np.any(~(r_mid > 0)):
             return None
         for k, i in enumerate(reversed(gaps)):  # insert from the back: indices stay valid
             j = len(gaps) - 1 - k
             ts.insert(i + 1, float(mids[j]))
             rs.insert(i + 1, float(r_mid[j]))
-    t = np.array(ts)
-    return a + t[:, None] * (b - a), np.array(rs)
+    return _on_segment(a, b, np.array(ts)), np.array(rs)
+
+
+def _on_segment(a: NDArray[np.float64], b: NDArray[np.float64], t: NDArray[np.float64]):
+    """Points a + t·(b - a), (m, n), held inside the box spanned by a and b.
+
+    a + t·(b - a) can round one ulp past b's coordinate (or a's), which puts a point on a joint
+    limit just outside the closed joint box; clipping moves it by at most that ulp, and t = 0
+    and t = 1 give a and b exactly.
+    """
+    pts = a + t[:, None] * (b - a)
+    pts = np.clip(pts, np.minimum(a, b), np.maximum(a, b))
+    pts[t == 0.0] = a
+    pts[t == 1.0] = b
+    return pts
 
 
 def shortcut(
