@@ -63,7 +63,9 @@ class TreeSettings:
             tree (within ``local_reach`` of its safe radii) instead of a uniform sample.
         local_reach: how far local targets lie, in safe radii of their node.
         connect_steps: greedy steps of the other tree toward a new node (RRT-Connect's CONNECT).
-        exact_below: compiled radius below which the exact oracle is asked, [rad].
+        exact_below: compiled radius below which the exact oracle is asked, [rad]. Near a
+            goal inside a cage the compiled radius reads about half the exact one; asking below
+            0.005 rad (not 0.002) solved 7 of 8 cage plans in 40 s, against 5 of 8.
         exact_near: the oracle is asked only within this distance of the node's own root, where
             near-contact starts and goals need it, [rad].
         max_exact: exact queries per search.
@@ -77,7 +79,7 @@ class TreeSettings:
     local_bias: float = 0.3
     local_reach: float = 4.0
     connect_steps: int = 200
-    exact_below: float = 2e-3
+    exact_below: float = 5e-3
     exact_near: float = 1.0
     max_exact: int = 10_000
     chunk: int = 2_000
