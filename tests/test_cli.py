@@ -46,6 +46,20 @@ def test_bench_engine_quick_writes_json(tmp_path, capsys):
     assert {t["name"] for t in doc["targets"]} == {"speedup_vs_numpy", "walks_per_s"}
     out = capsys.readouterr().out
     assert "targets:" in out and "walks/s" in out
+    # The RR-path row: the grid search and the scan must make the same path, bit for bit.
+    rr = doc["rr_path"]
+    assert rr["n_walks"] == 2_000 and rr["same_path"] is True
+    assert [r["search"] for r in rr["rows"]] == ["grid", "scan"]
+    assert all(r["status"] == "reached" and r["seconds"] > 0 for r in rr["rows"])
+    assert rr["rows"][0]["length"] == rr["rows"][1]["length"]
+    assert "RR IK path" in out
+
+
+def test_bench_engine_can_skip_the_rr_path(tmp_path):
+    path = tmp_path / "engine.json"
+    assert main(["bench", "engine", "--walks", "300", "--no-rr-path", "--quiet",
+                 "--json", str(path)]) == 0  # fmt: skip
+    assert json.loads(path.read_text())["rr_path"] is None
 
 
 def test_bench_engine_walks_option(tmp_path, capsys):

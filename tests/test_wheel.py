@@ -47,8 +47,9 @@ def _run(cmd: list[str], cwd: Path, env: dict[str, str], timeout: float = 900):
 def installed(tmp_path_factory) -> tuple[Path, dict[str, str], Path]:
     tmp = tmp_path_factory.mktemp("wheel")
     dist = tmp / "dist"
-    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(dist), str(ROOT)],
-         tmp, dict(os.environ), timeout=600)  # fmt: skip
+    # No build isolation: the dev extras install the build backend, so no index is needed.
+    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
+          "-w", str(dist), str(ROOT)], tmp, dict(os.environ), timeout=600)  # fmt: skip
     (wheel,) = dist.glob("wosmanip-*.whl")
     env_dir = tmp / "env"
     venv.EnvBuilder(with_pip=False).create(env_dir)

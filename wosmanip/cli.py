@@ -152,6 +152,15 @@ def _bench_engine_arguments(p: argparse.ArgumentParser) -> None:
         help="skip numpy cases estimated to take longer than this (default 60)",
     )
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument(
+        "--rr-path-walks",
+        metavar="N",
+        type=_walk_count,
+        default=None,
+        help="walks per estimate of the RR-path row, the paper's RR path planned with the grid "
+        "search and with the scan of the IK points (default 1e5; --quick: 2000)",
+    )
+    p.add_argument("--no-rr-path", action="store_true", help="skip the RR-path row")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
 
 
@@ -166,6 +175,9 @@ def _run_bench_engine(args: argparse.Namespace) -> int:
         repeats=1 if args.quick else None,
         numpy_limit_s=args.numpy_limit,
         seed=args.seed,
+        rr_path_walks=None
+        if args.no_rr_path
+        else args.rr_path_walks or (2_000 if args.quick else 10**5),
     )
     if args.json is not None:
         _check_writable(args.json)

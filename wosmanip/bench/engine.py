@@ -4,6 +4,8 @@ Problem (the paper's planar test): ``PlanarEnvironment(k_r=0.3)``, eps = 0.01, s
 unit point source at (8, 0) and the query point (-8, 0), on the far side of both obstacles. Each
 case is one value-and-gradient estimate (the engine computes both in one run) with N walks, for the
 engine on 1 thread and on all threads, and for ``numpy_reference.numpy_estimate`` in the same run.
+Then the RR-path row (``wosmanip.bench.rr_path``): the paper's RR path planned with the grid
+search of the IK points and with the scan of every point, side by side.
 
 Timing: ``time.perf_counter`` around the whole call, after a warm-up call of each implementation
 (the numba code is compiled or loaded from its disk cache then). Small cases are repeated and the
@@ -35,6 +37,7 @@ from ..pde import PointSource
 from ..walk.engine import estimate
 from ..walk.settings import WalkSettings
 from .numpy_reference import numpy_estimate
+from .rr_path import RRPathResult, run_rr_path
 
 __all__ = [
     "DEFAULT_WALKS",
@@ -83,12 +86,15 @@ class BenchConfig:
         numpy_limit_s: skip a numpy case whose time, extrapolated linearly from the largest numpy
             case already run, exceeds this, [s].
         seed: seed of both implementations.
+        rr_path_walks: walks per estimate of the RR-path row (``wosmanip.bench.rr_path``: the
+            paper's RR path with the grid search and the scan of the IK points); None skips it.
     """
 
     walks: tuple[int, ...] = DEFAULT_WALKS
     repeats: int | None = None
     numpy_limit_s: float = 60.0
     seed: int = 0
+    rr_path_walks: int | None = 10**5
 
     def __post_init__(self) -> None:
         if not self.walks:
@@ -117,6 +123,15 @@ class BenchConfig:
                 value=self.numpy_limit_s,
             )
         object.__setattr__(self, "walks", tuple(sorted({int(n) for n in self.walks})))
+        if self.rr_path_walks is not None and (
+            isinstance(self.rr_path_walks, bool) or int(self.rr_path_walks) != self.rr_path_walks
+            or self.rr_path_walks < 1
+        ):  # fmt: skip
+            raise InvalidInputError(
+                f"rr_path_walks must be an integer >= 1 or None, got {self.rr_path_walks!r}",
+                name="rr_path_walks",
+                value=self.rr_path_walks,
+            )
 
     def repeats_for(self, n_walks: int) -> int:
         """Timed runs of a case with ``n_walks`` walks."""
@@ -250,6 +265,7 @@ class BenchResult:
         skipped: cases not run.
         targets: the performance targets.
         wall_seconds: wall time of the whole run, warm-up included, [s].
+        rr_path: the RR-path row, None when it was skipped.
     """
 
     problem: dict
@@ -258,6 +274,7 @@ class BenchResult:
     skipped: list[Skipped]
     targets: list[Target]
     wall_seconds: float
+    rr_path: RRPathResult | None = None
     timing: str = field(
         default="best (minimum) of `repeats` runs with time.perf_counter, after "
         "one warm-up call per implementation"
@@ -273,6 +290,7 @@ class BenchResult:
             "machine": self.machine,
             "timing": self.timing,
             "wall_seconds": self.wall_seconds,
+            "rr_path": None if self.rr_path is None else self.rr_path.to_json(),
         }
         return _finite(doc)
 
@@ -411,7 +429,7 @@ def _thread_counts() -> list[int]:
 
 def n_cases(config: BenchConfig) -> int:
     """Number of cases ``run_benchmark`` goes through (skipped ones included)."""
-    return len(config.walks) * (len(_thread_counts()) + 1)
+    return len(config.walks) * (len(_thread_counts()) + 1) + (config.rr_path_walks is not None)
 
 
 def run_benchmark(
@@ -466,6 +484,13 @@ def run_benchmark(
         last_numpy = _make_row("numpy", 1, n, secs, reps, out)
         rows.append(last_numpy)
 
+    rr_path = None
+    if config.rr_path_walks is not None:
+        if progress is not None:
+            progress(index, total, f"RR path, {config.rr_path_walks:,} walks, grid and scan")
+        rr_path = run_rr_path(config.rr_path_walks, repeats=1 if config.repeats == 1 else 2,
+                              seed=config.seed)  # fmt: skip
+
     rows = _with_speedups(rows)
     return BenchResult(
         problem=_problem_json(),
@@ -474,6 +499,7 @@ def run_benchmark(
         skipped=skipped,
         targets=_targets(rows, all_threads()),
         wall_seconds=time.perf_counter() - t_start,
+        rr_path=rr_path,
     )
 
 
@@ -564,6 +590,8 @@ def format_report(result: BenchResult) -> str:
         "(u(-8, 0) is a rare-event estimate, about 1 walk in 2000 reaches the source's "
         "ball: small-N values are noisy)"
     )
+    if result.rr_path is not None:
+        lines += ["", *result.rr_path.report_lines()]
     lines += ["", "targets:"]
     for t in result.targets:
         status = "not measured" if t.met is None else "MET" if t.met else "NOT MET"
