@@ -64,7 +64,18 @@ def test_bench_engine_can_skip_the_rr_path(tmp_path):
 
 def test_bench_engine_walks_option(tmp_path, capsys):
     path = tmp_path / "engine.json"
-    assert main(["bench", "engine", "--walks", "300", "1e3", "--quiet", "--json", str(path)]) == 0
+    args = [
+        "bench",
+        "engine",
+        "--walks",
+        "300",
+        "1e3",
+        "--no-rr-path",
+        "--quiet",
+        "--json",
+        str(path),
+    ]
+    assert main(args) == 0
     doc = json.loads(path.read_text())
     assert {r["n_walks"] for r in doc["rows"]} == {300, 1000}
     assert capsys.readouterr().err == ""  # --quiet: no progress bar
