@@ -79,7 +79,7 @@ def test_every_file_a_run_writes_is_strict_json(tmp_path):
     out = tmp_path / "rr"
     main([*RR, "--max-steps", "3", "--out", str(out), "--html"])
     main(["verify", str(out / "path.json"), "--json", str(out / "verify.json")])
-    main(["replay", str(out / "path.json"), "--html", str(out / "again.html")])
+    assert main(["replay", str(out), "--html", str(out / "again.html")]) == 0  # plan's folder
     path = _strict((out / "path.json").read_text())
     assert path["settings"]["walk"]["max_radius"] is None
     assert path["settings"]["planner"]["time_budget"] is None

@@ -1073,7 +1073,7 @@ def _run_verify(args: argparse.Namespace) -> int:
 
     if args.json is not None:
         _check_writable(args.json)
-    path = args.path / "path.json" if args.path.is_dir() else args.path
+    path = args.path / "path.json" if args.path.is_dir() else args.path  # or plan's folder
     report = verify_path(path, resolution=args.resolution)
     verdict = "passed" if report.ok else "FAILED"
     collision = "collision-free" if report.collision_free else "IN COLLISION"
@@ -1118,7 +1118,9 @@ def _run_robots(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------------------- replay
 def _replay_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("path", type=Path, help="path.json written by 'wosmanip plan'")
+    p.add_argument(
+        "path", type=Path, help="path.json written by 'wosmanip plan', or the folder holding it"
+    )
     p.add_argument(
         "--html",
         type=Path,
@@ -1143,6 +1145,8 @@ def _replay_arguments(p: argparse.ArgumentParser) -> None:
 def _run_replay(args: argparse.Namespace) -> int:
     from .replay import write_replay
 
+    if args.path.is_dir():  # the folder `wosmanip plan` wrote
+        args.path = args.path / "path.json"
     html = args.html or args.path.with_name("replay.html")
     _check_writable(html)
     verification = None
