@@ -1145,29 +1145,28 @@ def _replay_arguments(p: argparse.ArgumentParser) -> None:
 def _run_replay(args: argparse.Namespace) -> int:
     from .replay import write_replay
 
-    if args.path.is_dir():  # the folder `wosmanip plan` wrote
-        args.path = args.path / "path.json"
-    html = args.html or args.path.with_name("replay.html")
+    path = args.path / "path.json" if args.path.is_dir() else args.path  # or plan's folder
+    html = args.html or path.with_name("replay.html")
     _check_writable(html)
     verification = None
     if args.verify:
         from .verify import verify_path
 
-        report = verify_path(args.path)
+        report = verify_path(path)
         verification = report.summary()
         if not report.collision_free:
             print(
-                f"{PROG}: warning: {args.path} is IN COLLISION "
+                f"{PROG}: warning: {path} is IN COLLISION "
                 f"({'; '.join(report.problems)}); the replay shows it so",
                 file=sys.stderr,
             )
         elif not report.ok:
             print(
-                f"{PROG}: warning: {args.path} failed verification: {'; '.join(report.problems)}",
+                f"{PROG}: warning: {path} failed verification: {'; '.join(report.problems)}",
                 file=sys.stderr,
             )
     out = write_replay(
-        args.path,
+        path,
         html,
         geometry="visual" if args.visual else "collision",
         safe_balls=args.safe_balls,

@@ -26,17 +26,15 @@ __all__ = ["metadata_robot", "metadata_scene", "resolve_file"]
 
 
 def _candidates(value: str | Path, source_dir: Path | None) -> Iterator[Path]:
-    from .robot.model import ROBOTS_DIR
+    from .robot.model import shipped_path
 
     p = Path(value)
     yield p
     if source_dir is not None:
         yield Path(source_dir) / (p.name if p.is_absolute() else p)
-    if "robots" in p.parts:  # a shipped file, recorded by a checkout or another install
-        last = len(p.parts) - 1 - p.parts[::-1].index("robots")
-        yield ROBOTS_DIR.joinpath(*p.parts[last + 1 :])
-    elif not p.is_absolute():
-        yield ROBOTS_DIR / p
+    shipped = shipped_path(p)
+    if shipped is not None:
+        yield shipped
 
 
 def resolve_file(value: str | Path, source_dir: Path | None = None) -> Path:
@@ -71,7 +69,7 @@ def metadata_robot(
             value=name,
         )
     key = str(name)
-    locked = metadata.get("locked") or None
+    locked = metadata.get("locked")  # None (not recorded): the registry's own locked joints
     if key.lower() not in available_robots() and Path(key).suffix.lower() == ".urdf":
         return load_robot(resolve_file(key, source_dir), visual=visual, locked=locked)
     return load_robot(key, visual=visual, locked=locked)

@@ -94,14 +94,7 @@ def _cell_list_distance(x, data):
             if d2 < best:
                 best = d2
         return np.sqrt(best) - data[2]
-    for i in range(n):
-        b = 3 + 2 * i
-        d0 = x[0] - data[b]
-        d1 = x[1] - data[b + 1]
-        d2 = d0 * d0 + d1 * d1
-        if d2 < best:
-            best = d2
-    return np.sqrt(best) - data[2]
+    return _point_set_distance(x, data)
 
 
 def _cell_lists(
@@ -129,13 +122,13 @@ def _cell_lists(
     reach = np.sqrt(far_x**2 + far_y**2).min(axis=1)
     near2 = near_x**2 + near_y**2
     candidate = np.sqrt(near2) <= reach[:, None] * (1 + 1e-9)
-    starts = np.concatenate([[0], np.cumsum(candidate.sum(axis=1))])
+    counts = candidate.sum(axis=1)
+    starts = np.concatenate([[0], np.cumsum(counts)])
     # Per cell, nearest to the cell first: the scan stops at the first candidate whose distance
     # to the cell (a bound below its distance to any query there) cannot beat the best so far.
     # The bound is shrunk by a relative 1e-9 so rounding never stops the scan too early.
     key = np.where(candidate, near2, np.inf)
     order = np.argsort(key, axis=1, kind="stable")
-    counts = candidate.sum(axis=1)
     keep = np.arange(points.shape[0])[None, :] < counts[:, None]
     indices = order[keep]
     bound2 = np.take_along_axis(near2, order, axis=1)[keep] * (1 - 1e-9)
@@ -420,8 +413,8 @@ class IKPointsDomain:
             conservative: subtract half the largest arc spacing so the clearance never exceeds
                 the distance to the curve (the paper does not).
             cells: the nearest point is searched among the candidates of a cells × cells grid
-                over the box (the same value as a scan of every point, a few points per query
-                instead of N); 0 scans every point, as the paper does.
+                over the box (the same value as a scan of every point, over the cell's
+                candidates only); 0 scans every point, as the paper does.
         """
         n = positive_int(n_points, "n_points", minimum=2)
         pieces, steps = _sampled(obstacle, n, lengths, lower, upper)

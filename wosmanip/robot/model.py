@@ -36,6 +36,7 @@ __all__ = [
     "example_robot_data_dir",
     "load_robot",
     "packaged_path",
+    "shipped_path",
 ]
 
 
@@ -50,6 +51,17 @@ def _robots_dir() -> Path:
 ROBOTS_DIR = _robots_dir()
 
 
+def shipped_path(path: str | Path) -> Path | None:
+    """The shipped file a path names, existing or not: for a path through a ``robots`` folder,
+    what follows its last ``robots`` under ``ROBOTS_DIR`` (so one recorded by another checkout
+    or install); for another relative path, the path under ``ROBOTS_DIR``; else None."""
+    p = Path(path)
+    if "robots" in p.parts:
+        last = len(p.parts) - 1 - p.parts[::-1].index("robots")
+        return ROBOTS_DIR.joinpath(*p.parts[last + 1 :])
+    return None if p.is_absolute() else ROBOTS_DIR / p
+
+
 def packaged_path(path: str | Path) -> Path:
     """``path`` as given when it exists, else the shipped file it names.
 
@@ -61,9 +73,8 @@ def packaged_path(path: str | Path) -> Path:
     p = Path(path)
     if p.exists() or p.is_absolute():
         return p
-    parts = p.parts[1:] if p.parts and p.parts[0] == "robots" else p.parts
-    shipped = ROBOTS_DIR.joinpath(*parts) if parts else ROBOTS_DIR
-    return shipped if shipped.is_file() else p
+    shipped = shipped_path(p)
+    return shipped if shipped is not None and shipped.is_file() else p
 
 
 _ERD_SUBDIR = Path("cmeel.prefix") / "share" / "example-robot-data" / "robots"
