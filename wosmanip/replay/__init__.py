@@ -78,12 +78,12 @@ import pinocchio as pin
 import umsgpack
 from numpy.typing import NDArray
 
-from .errors import InvalidInputError, WosmanipError, WosmanipWarning
-from .plan_metadata import metadata_robot, metadata_scene
-from .planner.result import PlanResult, strict_json, write_atomic
-from .robot import Robot, available_robots, load_robot
-from .scene import Obstacle, Scene
-from .trajectory.core import Trajectory
+from ..errors import InvalidInputError, WosmanipError, WosmanipWarning
+from ..plan_metadata import metadata_robot, metadata_scene
+from ..planner.result import PlanResult, strict_json, write_atomic
+from ..robot import Robot, available_robots, load_robot
+from ..scene import Obstacle, Scene
+from ..trajectory.core import Trajectory
 
 with warnings.catch_warnings():
     # Importing meshcat imports its ZMQ server module, which uses a deprecated pyzmq module; the
