@@ -64,7 +64,6 @@ import html
 import itertools
 import json
 import math
-import os
 import re
 import warnings
 from collections.abc import Callable, Mapping
@@ -79,11 +78,19 @@ import umsgpack
 from numpy.typing import NDArray
 
 from ..errors import InvalidInputError, WosmanipError, WosmanipWarning
-from ..plan_metadata import metadata_robot, metadata_scene
 from ..planner.result import PlanResult, strict_json, write_atomic
-from ..robot import Robot, available_robots, load_robot
+from ..robot import Robot
 from ..scene import Obstacle, Scene
 from ..trajectory.core import Trajectory
+from .resolve import (
+    GEOMETRY_KINDS,
+    check_options,
+    check_output,
+    check_waypoints,
+    read_result,
+    resolve_robot,
+    resolve_scene,
+)
 
 with warnings.catch_warnings():
     # Importing meshcat imports its ZMQ server module, which uses a deprecated pyzmq module; the
@@ -95,8 +102,6 @@ with warnings.catch_warnings():
 
 __all__ = ["GEOMETRY_KINDS", "replay_from_file", "write_replay"]
 
-#: Values of ``write_replay``'s ``geometry`` argument.
-GEOMETRY_KINDS = ("collision", "visual")
 
 # Colours (0xRRGGBB) and opacities of the drawn elements.
 _ROBOT_COLLISION_COLOR = 0xF28E2B
@@ -169,14 +174,14 @@ def write_replay(
             count does not match the robot's planning joints, non-finite waypoints, a bad option,
             or an output path that cannot be written.
     """
-    result, source_dir = _read_result(result_or_path)
-    out = _check_output(html_path)
-    _check_options(geometry, fps, duration, safe_ball_samples, max_triangles)
+    result, source_dir = read_result(result_or_path)
+    out = check_output(html_path)
+    check_options(geometry, fps, duration, safe_ball_samples, max_triangles)
 
     metadata = result.metadata if isinstance(result.metadata, Mapping) else {}
-    rob = _resolve_robot(robot, metadata, source_dir, visual=geometry == "visual")
-    scn = _resolve_scene(scene, metadata, source_dir)
-    waypoints = _check_waypoints(result, rob)
+    rob = resolve_robot(robot, metadata, source_dir, visual=geometry == "visual")
+    scn = resolve_scene(scene, metadata, source_dir)
+    waypoints = check_waypoints(result, rob)
 
     builder = _ReplayBuilder(
         rob,
@@ -214,133 +219,6 @@ def write_replay(
 def replay_from_file(path_json: str | Path, html: str | Path, **options: Any) -> Path:
     """``write_replay`` on a path.json file; ``options`` are those of ``write_replay``."""
     return write_replay(Path(path_json), html, **options)
-
-
-# ------------------------------------------------------------------------------ input checks
-def _read_result(result_or_path: PlanResult | str | Path) -> tuple[PlanResult, Path | None]:
-    if isinstance(result_or_path, PlanResult):
-        return result_or_path, None
-    if isinstance(result_or_path, (str, Path)):
-        path = Path(result_or_path)
-        return PlanResult.from_json(path), path.resolve().parent
-    raise InvalidInputError(
-        "write_replay takes a PlanResult or the path of a path.json, got "
-        f"{type(result_or_path).__name__}",
-        name="result_or_path",
-        value=result_or_path,
-    )
-
-
-def _check_output(html_path: str | Path) -> Path:
-    """The output path, checked before any work: writable, or creatable, as a file."""
-    out = Path(html_path)
-
-    def fail(why: str) -> InvalidInputError:
-        return InvalidInputError(
-            f"cannot write replay {str(out)!r}: {why}", name="html_path", value=str(out)
-        )
-
-    if out.is_dir():
-        raise fail("it is a directory")
-    if out.exists():
-        if not os.access(out, os.W_OK):
-            raise fail("permission denied")
-        return out
-    parent = out.parent
-    while not parent.exists() and parent != parent.parent:
-        parent = parent.parent
-    if not parent.is_dir():
-        raise fail(f"{str(parent)!r} is not a directory")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise fail(f"permission denied in {str(parent)!r}")
-    return out
-
-
-def _check_options(
-    geometry: str, fps: float, duration: float | None, samples: int, max_triangles: int
-) -> None:
-    if geometry not in GEOMETRY_KINDS:
-        raise InvalidInputError(
-            f"geometry must be one of {list(GEOMETRY_KINDS)}, got {geometry!r}",
-            name="geometry",
-            value=geometry,
-        )
-    for name, value, lo in (("fps", fps, 0.0), ("duration", duration, 0.0)):
-        if value is None:
-            continue
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if not ok or not math.isfinite(value) or value <= lo:
-            raise InvalidInputError(
-                f"{name} must be a finite number > {lo:g}, got {value!r}", name=name, value=value
-            )
-    for name, value, lo in (
-        ("safe_ball_samples", samples, 3),
-        ("max_triangles", max_triangles, 100),
-    ):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
-            raise InvalidInputError(
-                f"{name} must be an integer >= {lo}, got {value!r}", name=name, value=value
-            )
-
-
-def _resolve_robot(
-    robot: Robot | str | Path | None,
-    metadata: Mapping[str, Any],
-    source_dir: Path | None,
-    *,
-    visual: bool,
-) -> Robot:
-    if isinstance(robot, Robot):
-        return robot if not visual or robot.visual_model is not None else _with_visual(robot)
-    meta = dict(metadata) if robot is None else {"robot": robot}
-    return metadata_robot(meta, source_dir=source_dir, visual=visual)
-
-
-def _with_visual(robot: Robot) -> Robot:
-    key: str | Path = robot.name if robot.name in available_robots() else robot.urdf_path
-    try:
-        loaded = load_robot(key, visual=True, locked=dict(robot.locked))
-    except WosmanipError as exc:
-        raise InvalidInputError(
-            f"robot {robot.name!r} has no visual geometry and reloading it "
-            f"failed ({exc}); load it with load_robot(..., visual=True)",
-            name="robot",
-            value=robot.name,
-        ) from exc
-    if loaded.model.nq != robot.model.nq or loaded.planning_joints != robot.planning_joints:
-        raise InvalidInputError(
-            f"robot {robot.name!r} has no visual geometry; load it with "
-            "load_robot(..., visual=True)",
-            name="robot",
-            value=robot.name,
-        )
-    return loaded
-
-
-def _resolve_scene(
-    scene: Scene | str | Path | None, metadata: Mapping[str, Any], source_dir: Path | None
-) -> Scene:
-    if isinstance(scene, Scene):
-        return scene
-    meta = metadata if scene is None else {"scene": scene}
-    return metadata_scene(meta, source_dir=source_dir, required=False)
-
-
-def _check_waypoints(result: PlanResult, robot: Robot) -> NDArray[np.float64]:
-    wp = np.asarray(result.waypoints, dtype=float)
-    if wp.ndim != 2 or wp.shape[0] == 0:
-        raise InvalidInputError(
-            f"path has no waypoints (shape {wp.shape})", name="waypoints", value=wp.shape
-        )
-    if wp.shape[1] != robot.dim:
-        raise InvalidInputError(
-            f"path has {wp.shape[1]} joints, robot {robot.name} plans {robot.dim}",
-            name="waypoints",
-            value=wp.shape,
-        )
-    if not np.all(np.isfinite(wp)):
-        raise InvalidInputError("path has non-finite waypoints", name="waypoints", value=None)
-    return wp
 
 
 # ------------------------------------------------------------------------ meshcat recording
@@ -671,7 +549,7 @@ class _ReplayBuilder:
         gmodel = (
             self.robot.collision_model if self.geometry == "collision" else self.robot.visual_model
         )
-        if gmodel is None:  # pragma: no cover - _resolve_robot loads it
+        if gmodel is None:  # pragma: no cover - resolve_robot loads it
             raise InvalidInputError(
                 f"robot {self.robot.name!r} has no {self.geometry} geometry",
                 name="geometry",
