@@ -64,24 +64,30 @@ import html
 import itertools
 import json
 import math
-import re
-import warnings
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import coal
 import numpy as np
 import pinocchio as pin
 import umsgpack
 from numpy.typing import NDArray
 
-from ..errors import InvalidInputError, WosmanipError, WosmanipWarning
+from ..errors import InvalidInputError, WosmanipError
 from ..planner.result import PlanResult, strict_json, write_atomic
 from ..robot import Robot
-from ..scene import Obstacle, Scene
+from ..scene import Scene
 from ..trajectory.core import Trajectory
+from .geometry import (
+    BOX_SIGNS,
+    Ordered,
+    Part,
+    mesh,
+    obstacle_geometry,
+    robot_parts,
+    safe_name,
+    tube,
+)
 from .resolve import (
     GEOMETRY_KINDS,
     check_options,
@@ -91,39 +97,29 @@ from .resolve import (
     resolve_robot,
     resolve_scene,
 )
-
-with warnings.catch_warnings():
-    # Importing meshcat imports its ZMQ server module, which uses a deprecated pyzmq module; the
-    # replay never starts that server.
-    warnings.simplefilter("ignore", DeprecationWarning)
-    import meshcat
-    import meshcat.animation as mc_animation
-    import meshcat.geometry as mg
+from .style import (
+    GHOST_OPACITY,
+    GOAL_COLOR,
+    GRID_COLOR,
+    MARKER_RADIUS,
+    MIN_LINK_RADIUS,
+    OBSTACLE_COLOR,
+    OBSTACLE_OPACITY,
+    SAFE_BALL_COLOR,
+    SAFE_BALL_OPACITY,
+    START_COLOR,
+    TRACE_COLOR,
+    TRACE_RADIUS,
+)
+from .viewer import VIEWER_JS, mc_animation, meshcat, mg
 
 __all__ = ["GEOMETRY_KINDS", "replay_from_file", "write_replay"]
 
 
-# Colours (0xRRGGBB) and opacities of the drawn elements.
-_ROBOT_COLLISION_COLOR = 0xF28E2B
-_START_COLOR = 0x2CA02C
-_GOAL_COLOR = 0x9467BD
-_GHOST_OPACITY = 0.4
-_OBSTACLE_COLOR = 0xD62728
-_OBSTACLE_OPACITY = 0.85
-_TRACE_COLOR = 0xFFD21F
-_SAFE_BALL_COLOR = 0xBFEFFF
-_SAFE_BALL_OPACITY = 0.08
-_GRID_COLOR = 0x5A5A5A
-
-_MIN_LINK_RADIUS = 0.0125  # display radius of radius-0 links, as a fraction of the reach
-_MARKER_RADIUS = 0.02  # display radius of point obstacles, as a fraction of the reach
-_TRACE_RADIUS = 0.007  # trace tube radius, as a fraction of the reach
 _TRACE_POINTS = 500  # about this many interpolated points on the trace, plus the waypoints
 _MAX_SAFE_BALLS = 40  # at most this many waypoints get a safe ball drawn (evenly spread)
 _DEFAULT_SPEED = 0.75  # [rad/s] joint-space speed of the default duration
 _ROOT = "wosmanip"  # meshcat path under /meshcat of everything drawn
-
-_VIEWER_JS = Path(meshcat.viewer_assets_path()) / "dist" / "main.min.js"
 
 
 # ------------------------------------------------------------------------------ public API
@@ -235,218 +231,6 @@ class _Recorder:
         self.blobs.append(umsgpack.packb(command.lower()))
 
 
-class _ZAxisCylinder(mg.Cylinder):
-    """A cylinder (or cone) along its local z axis, like Coal's (three.js's is along y)."""
-
-    def intrinsic_transform(self) -> NDArray[np.float64]:
-        # meshcat flattens this matrix row-major and three.js reads it column-major, so the
-        # transpose is written: the cylinder's y axis is turned onto z by a rotation about x.
-        rot = np.array([[1.0, 0, 0, 0], [0, 0, -1.0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0]])
-        return rot.T
-
-
-class _IndexedMesh(mg.TriangularMeshGeometry):
-    """meshcat's triangle mesh, with 16-bit indices when they fit (half the size of 32-bit)."""
-
-    def lower(self, object_data: Any) -> dict[str, Any]:
-        data = super().lower(object_data)
-        if self.vertices.shape[0] <= 65536:
-            faces = np.asarray(self.faces, dtype=np.uint16)
-            data["data"]["index"] = {
-                "itemSize": 1,
-                "type": "Uint16Array",
-                "normalized": False,
-                "array": umsgpack.Ext(0x14, faces.tobytes()),
-            }
-        return data
-
-
-class _Ordered(mg.Object):
-    """A meshcat object drawn in a given three.js ``renderOrder`` (lower first)."""
-
-    def __init__(self, inner: mg.Object, order: int) -> None:
-        self.inner = inner
-        self.order = order
-        self.uuid = inner.uuid
-
-    def lower(self) -> dict[str, Any]:
-        data = self.inner.lower()
-        data["object"]["renderOrder"] = self.order
-        return data
-
-
-def _mesh(vertices: NDArray[np.float64], faces: NDArray[np.int64]) -> mg.TriangularMeshGeometry:
-    return _IndexedMesh(np.asarray(vertices, dtype=np.float32), np.asarray(faces, dtype=np.uint32))
-
-
-def _capsule_mesh(
-    radius: float, half_length: float, rings: int = 8, sides: int = 24
-) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    """Vertices and faces of a capsule along z: a UV sphere split at the equator and stretched."""
-    theta = np.concatenate(
-        [np.linspace(0.0, np.pi / 2, rings + 1), np.linspace(np.pi / 2, np.pi, rings + 1)]
-    )
-    offset = np.where(np.arange(theta.size) <= rings, half_length, -half_length)
-    phi = np.linspace(0.0, 2 * np.pi, sides, endpoint=False)
-    st, ct = np.sin(theta)[:, None], np.cos(theta)[:, None]
-    verts = np.stack(
-        [
-            radius * st * np.cos(phi),
-            radius * st * np.sin(phi),
-            np.broadcast_to(radius * ct + offset[:, None], (theta.size, sides)),
-        ],
-        axis=-1,
-    ).reshape(-1, 3)
-    return verts, _grid_faces(theta.size, sides)
-
-
-def _grid_faces(rows: int, sides: int) -> NDArray[np.int64]:
-    """Faces joining consecutive rings of ``sides`` vertices (closed around each ring)."""
-    i = np.arange(rows - 1)[:, None]
-    k = np.arange(sides)[None, :]
-    a = i * sides + k
-    b = i * sides + (k + 1) % sides
-    c = a + sides
-    d = b + sides
-    return np.concatenate(
-        [np.stack([a, b, d], -1).reshape(-1, 3), np.stack([a, d, c], -1).reshape(-1, 3)]
-    )
-
-
-def _tube(
-    points: NDArray[np.float64], radius: float, sides: int = 6
-) -> tuple[NDArray[np.float64], NDArray[np.int64]] | None:
-    """A tube of the given radius around a polyline (rotation-minimizing frames)."""
-    keep = np.concatenate([[True], np.linalg.norm(np.diff(points, axis=0), axis=1) > 1e-9])
-    pts = points[keep]
-    if pts.shape[0] < 2:
-        return None
-    tan = np.gradient(pts, axis=0)
-    tan /= np.maximum(np.linalg.norm(tan, axis=1, keepdims=True), 1e-300)
-    normals = np.empty_like(pts)
-    n = _perpendicular(tan[0])
-    for i, t in enumerate(tan):
-        n = n - np.dot(n, t) * t
-        norm = np.linalg.norm(n)
-        n = _perpendicular(t) if norm < 1e-9 else n / norm
-        normals[i] = n
-    binormals = np.cross(tan, normals)
-    ang = np.linspace(0.0, 2 * np.pi, sides, endpoint=False)
-    ring = (
-        np.cos(ang)[None, :, None] * normals[:, None, :]
-        + np.sin(ang)[None, :, None] * binormals[:, None, :]
-    )
-    verts = (pts[:, None, :] + radius * ring).reshape(-1, 3)
-    return verts, _grid_faces(pts.shape[0], sides)
-
-
-def _perpendicular(t: NDArray[np.float64]) -> NDArray[np.float64]:
-    axis = np.eye(3)[int(np.argmin(np.abs(t)))]
-    v = np.cross(t, axis)
-    return v / np.linalg.norm(v)
-
-
-def _bvh_arrays(geom: Any) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    verts = np.asarray(geom.vertices(), dtype=float).reshape(-1, 3)
-    tri = geom.tri_indices
-    faces = np.array(
-        [[t[0], t[1], t[2]] for t in (tri(i) for i in range(geom.num_tris))], dtype=np.int64
-    ).reshape(-1, 3)
-    return verts, faces
-
-
-def _convex_arrays(geom: Any) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    from scipy.spatial import ConvexHull
-
-    pts = np.asarray(geom.points(), dtype=float).reshape(-1, 3)
-    return pts, np.asarray(ConvexHull(pts).simplices, dtype=np.int64)
-
-
-def _decimate(
-    verts: NDArray[np.float64], faces: NDArray[np.int64], max_faces: int
-) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    """Vertex-clustering decimation to at most ``max_faces`` triangles (display only)."""
-    if faces.shape[0] <= max_faces or verts.shape[0] == 0:
-        return verts, faces
-    lo_v = verts.min(axis=0)
-    extent = float(np.ptp(verts, axis=0).max()) or 1.0
-
-    def cluster(cell: float):
-        cells = np.floor((verts - lo_v) / cell).astype(np.int64)
-        dims = cells.max(axis=0) + 1
-        keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
-        _, inv = np.unique(keys, return_inverse=True)
-        inv = inv.reshape(-1)
-        f = inv[faces]
-        ok = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])
-        f = f[ok]
-        fs = np.sort(f, axis=1)
-        n_v = int(inv.max()) + 1
-        _, first = np.unique((fs[:, 0] * n_v + fs[:, 1]) * n_v + fs[:, 2], return_index=True)
-        f = f[np.sort(first)]
-        counts = np.bincount(inv, minlength=int(inv.max()) + 1).astype(float)
-        v = np.stack([np.bincount(inv, weights=verts[:, j]) for j in range(3)], axis=1)
-        return v / counts[:, None], f
-
-    lo, hi = extent * 1e-4, extent * 0.5
-    best = cluster(hi)
-    for _ in range(20):
-        mid = math.sqrt(lo * hi)
-        v, f = cluster(mid)
-        if f.shape[0] <= max_faces:
-            hi, best = mid, (v, f)
-        else:
-            lo = mid
-        if hi / lo < 1.05:
-            break
-    used = np.unique(best[1])
-    remap = np.full(best[0].shape[0], -1, dtype=np.int64)
-    remap[used] = np.arange(used.size)
-    return best[0][used], remap[best[1]]
-
-
-def _rgba_to_hex(rgba: Any) -> tuple[int, float]:
-    c = np.clip(np.asarray(rgba, dtype=float).reshape(-1), 0.0, 1.0)
-    if c.size < 3:
-        return 0xE6E6E6, 1.0
-    r, g, b = (round(float(v) * 255) for v in c[:3])
-    rgb = (r << 16) | (g << 8) | b
-    return rgb, float(c[3]) if c.size > 3 else 1.0
-
-
-_SIGNS = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], dtype=float)
-
-
-def _local_corners(geom: Any, placement: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(8, 3) corners of a Coal geometry's local bounding box, in its joint's frame."""
-    try:
-        geom.computeLocalAABB()
-        lo, hi = np.asarray(geom.aabb_local.min_), np.asarray(geom.aabb_local.max_)
-    except (AttributeError, RuntimeError):
-        lo = hi = np.zeros(3)
-    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
-        lo = hi = np.zeros(3)
-    pts = (lo + hi) / 2 + _SIGNS * (hi - lo) / 2
-    return pts @ placement[:3, :3].T + placement[:3, 3]
-
-
-def _safe_name(name: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]", "_", name) or "_"
-
-
-@dataclass
-class _Part:
-    """One robot geometry: where it hangs and how to build a fresh meshcat geometry of it."""
-
-    name: str
-    joint: int
-    placement: NDArray[np.float64]  # (4, 4) in the joint frame
-    make: Callable[[int | None], mg.Geometry]  # triangle budget (meshes) -> geometry
-    faces: int  # triangles of a mesh, 0 for a primitive
-    color: tuple[int, float]
-    corners: NDArray[np.float64]  # (8, 3) of its local bounding box, in the joint frame
-
-
 # ---------------------------------------------------------------------------- the builder
 class _ReplayBuilder:
     def __init__(
@@ -544,90 +328,7 @@ class _ReplayBuilder:
         r = float(np.max(np.linalg.norm(pts - pts[0], axis=1)))
         return r if r > 1e-6 else 1.0
 
-    # ---------------------------------------------------------------------------- geometry
-    def _parts(self) -> list[_Part]:
-        gmodel = (
-            self.robot.collision_model if self.geometry == "collision" else self.robot.visual_model
-        )
-        if gmodel is None:  # pragma: no cover - resolve_robot loads it
-            raise InvalidInputError(
-                f"robot {self.robot.name!r} has no {self.geometry} geometry",
-                name="geometry",
-                value=self.geometry,
-            )
-        parts: list[_Part] = []
-        used: set[str] = set()
-        for gobj in gmodel.geometryObjects:
-            made = self._part_geometry(gobj.geometry)
-            if made is None:
-                warnings.warn(
-                    f"replay: geometry {gobj.name!r} of type "
-                    f"{type(gobj.geometry).__name__} is not drawn (unsupported)",
-                    WosmanipWarning,
-                    stacklevel=3,
-                )
-                continue
-            make, faces = made
-            name = _safe_name(gobj.name)
-            while name in used:
-                name += "_"
-            used.add(name)
-            if self.geometry == "collision":
-                color = (_ROBOT_COLLISION_COLOR, 1.0)
-            else:
-                color = _rgba_to_hex(gobj.meshColor)
-            placement = gobj.placement.homogeneous.copy()
-            parts.append(
-                _Part(
-                    name,
-                    int(gobj.parentJoint),
-                    placement,
-                    make,
-                    faces,
-                    color,
-                    _local_corners(gobj.geometry, placement),
-                )
-            )
-        return parts
-
-    def _part_geometry(self, g: Any) -> tuple[Callable[[int | None], mg.Geometry], int] | None:
-        min_r = _MIN_LINK_RADIUS * self.reach
-        if isinstance(g, coal.Box):
-            size = [float(2 * h) for h in g.halfSide]
-            return (lambda _b: mg.Box(size)), 0
-        if isinstance(g, coal.Sphere):
-            r = max(float(g.radius), min_r)
-            return (lambda _b: mg.Sphere(r)), 0
-        if isinstance(g, coal.Ellipsoid):
-            radii = [float(v) for v in g.radii]
-            return (lambda _b: mg.Ellipsoid(radii)), 0
-        if isinstance(g, coal.Cylinder):
-            r, h = max(float(g.radius), min_r), 2 * float(g.halfLength)
-            return (lambda _b: _ZAxisCylinder(h, r)), 0
-        if isinstance(g, coal.Cone):
-            r, h = float(g.radius), 2 * float(g.halfLength)
-            return (lambda _b: _ZAxisCylinder(h, radiusTop=0.0, radiusBottom=r)), 0
-        if isinstance(g, coal.Capsule):
-            v, f = _capsule_mesh(max(float(g.radius), min_r), float(g.halfLength))
-            return (lambda _b: _mesh(v, f)), 0
-        if isinstance(g, coal.ConvexBase):
-            v, f = _convex_arrays(g)
-        elif hasattr(g, "tri_indices") and hasattr(g, "vertices"):
-            v, f = _bvh_arrays(g)
-        else:
-            return None
-        if f.shape[0] == 0:
-            return None
-        cache: dict[int | None, mg.Geometry] = {}
-
-        def make(budget: int | None) -> mg.Geometry:
-            if budget not in cache:
-                cache[budget] = _decimate(v, f, budget) if budget is not None else (v, f)
-            return _mesh(*cache[budget])
-
-        return make, int(f.shape[0])
-
-    def _add_robot_extent(self, parts: list[_Part]) -> None:
+    def _add_robot_extent(self, parts: list[Part]) -> None:
         """The robot's geometry bounding boxes along the path, for the camera."""
         step = max(1, len(self.frames) // 16)
         for q in np.concatenate([self.frames[::step], self.frames[-1:]]):
@@ -636,7 +337,7 @@ class _ReplayBuilder:
                 om = data.oMi[p.joint]
                 self.points.append(p.corners @ om.rotation.T + om.translation)
 
-    def _budgets(self, parts: list[_Part], total: int) -> dict[str, int | None]:
+    def _budgets(self, parts: list[Part], total: int) -> dict[str, int | None]:
         n = sum(p.faces for p in parts)
         if n <= total:
             return {p.name: None for p in parts}
@@ -645,9 +346,9 @@ class _ReplayBuilder:
     def _draw_robot(
         self,
         prefix: str,
-        parts: list[_Part],
+        parts: list[Part],
         q: NDArray[np.float64],
-        material: Callable[[_Part], mg.Material],
+        material: Callable[[Part], mg.Material],
         budgets: Mapping[str, int | None],
         *,
         fixed: bool = True,
@@ -657,10 +358,10 @@ class _ReplayBuilder:
             parts = [p for p in parts if p.joint != 0]
         data = self._fk(q)
         for j in sorted({p.joint for p in parts}):
-            jname = _safe_name(self.robot.model.names[j])
+            jname = safe_name(self.robot.model.names[j])
             self.vis[f"{prefix}/{jname}"].set_transform(data.oMi[j].homogeneous)
         for p in parts:
-            jname = _safe_name(self.robot.model.names[p.joint])
+            jname = safe_name(self.robot.model.names[p.joint])
             node = self.vis[f"{prefix}/{jname}/{p.name}"]
             mat = material(p)
             if budgets[p.name] is not None and budgets[p.name] < p.faces:
@@ -671,65 +372,26 @@ class _ReplayBuilder:
 
     def _draw_obstacles(self) -> None:
         for obs in self.scene.obstacles:
-            geom, half, offset = self._obstacle_geometry(obs)
-            mat = mg.MeshPhongMaterial(color=_OBSTACLE_COLOR, opacity=_OBSTACLE_OPACITY)
-            node = self.vis[f"{_ROOT}/obstacles/{_safe_name(obs.name)}"]
+            geom, half, offset = obstacle_geometry(obs, MARKER_RADIUS * self.reach)
+            mat = mg.MeshPhongMaterial(color=OBSTACLE_COLOR, opacity=OBSTACLE_OPACITY)
+            node = self.vis[f"{_ROOT}/obstacles/{safe_name(obs.name)}"]
             node.set_object(geom, mat)
             rot, pos = obs.rotation, np.asarray(obs.position, dtype=float)
             tf = np.eye(4)
             tf[:3, :3] = rot
             tf[:3, 3] = pos + rot @ offset
             node.set_transform(tf)
-            self.points.append(tf[:3, 3] + (_SIGNS * half) @ rot.T)
-
-    def _obstacle_geometry(
-        self, obs: Obstacle
-    ) -> tuple[mg.Geometry, NDArray[np.float64], NDArray[np.float64]]:
-        """The geometry, its local half extents and the offset of its centre from the pose."""
-        marker = _MARKER_RADIUS * self.reach
-        zero = np.zeros(3)
-        if obs.type == "sphere":
-            r = max(float(obs.radius or 0.0), marker)
-            return mg.Sphere(r), np.full(3, r), zero
-        if obs.type == "box":
-            h = np.asarray(obs.half_extents, dtype=float)
-            return mg.Box([float(v) for v in 2 * h]), h, zero
-        r, length = max(float(obs.radius or 0.0), marker), float(obs.length or 0.0)
-        if obs.type == "cylinder":
-            return _ZAxisCylinder(length, r), np.array([r, r, length / 2]), zero
-        if obs.type == "capsule":
-            half = np.array([r, r, length / 2 + r])
-            return _mesh(*_capsule_mesh(r, length / 2)), half, zero
-        if obs.type == "mesh":
-            verts = np.asarray(obs.vertices(), dtype=float)
-            lo, hi = verts.min(axis=0), verts.max(axis=0)
-            return _mesh(verts, obs.triangles()), np.maximum((hi - lo) / 2, marker), zero
-        if obs.type == "halfspace":
-            # An unbounded plane: draw a 2 m square plate of it around the foot of the origin.
-            n = np.asarray(obs.normal, dtype=float)
-            u = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
-            u /= np.linalg.norm(u)
-            v = np.cross(n, u)
-            foot = n * float(obs.offset)
-            corners = np.array([foot + a * u + b * v for a in (-1, 1) for b in (-1, 1)])
-            faces = np.array([[0, 1, 3], [0, 3, 2], [0, 3, 1], [0, 2, 3]])
-            return _mesh(corners, faces), np.full(3, marker), zero
-        # A type added to the scene format later: draw its bounding box from Coal.
-        g = obs.geometry()
-        g.computeLocalAABB()
-        lo, hi = np.asarray(g.aabb_local.min_), np.asarray(g.aabb_local.max_)
-        half = np.maximum((hi - lo) / 2, marker)
-        return mg.Box([float(v) for v in 2 * half]), half, (lo + hi) / 2
+            self.points.append(tf[:3, 3] + (BOX_SIGNS * half) @ rot.T)
 
     def _draw_trace(self) -> None:
         dense = self._densified()
         ee = np.array([self._fk(q).oMf[self.ee_frame].translation.copy() for q in dense])
         self.points.append(ee)
-        tube = _tube(ee, _TRACE_RADIUS * self.reach)
-        if tube is None:
+        trace = tube(ee, TRACE_RADIUS * self.reach)
+        if trace is None:
             return
-        mat = mg.MeshLambertMaterial(color=_TRACE_COLOR)
-        self.vis[f"{_ROOT}/trace"].set_object(_mesh(*tube), mat)
+        mat = mg.MeshLambertMaterial(color=TRACE_COLOR)
+        self.vis[f"{_ROOT}/trace"].set_object(mesh(*trace), mat)
 
     def _draw_safe_balls(self) -> None:
         radii = self.safe_radii
@@ -768,20 +430,20 @@ class _ReplayBuilder:
         pos = seg.reshape(-1, 3)
         self.points.append(pos[:: max(1, pos.shape[0] // 2000)])
         mat = mg.LineBasicMaterial(
-            color=_SAFE_BALL_COLOR, opacity=_SAFE_BALL_OPACITY, transparent=True, depthWrite=False
+            color=SAFE_BALL_COLOR, opacity=SAFE_BALL_OPACITY, transparent=True, depthWrite=False
         )
         geom = mg.PointsGeometry(np.ascontiguousarray(pos.T, dtype=np.float32))
         # Drawn first among the translucent things, so that the ghosts stay visible over it.
-        self.vis[f"{_ROOT}/safe_balls"].set_object(_Ordered(mg.LineSegments(geom, mat), -1))
+        self.vis[f"{_ROOT}/safe_balls"].set_object(Ordered(mg.LineSegments(geom, mat), -1))
 
-    def _animate(self, parts: list[_Part]) -> None:
+    def _animate(self, parts: list[Part]) -> None:
         joints = sorted({p.joint for p in parts} - {0})
         anim = mc_animation.Animation(default_framerate=self.fps)
         for i, q in enumerate(self.frames):
             data = self._fk(q)
             with anim.at_frame(self.vis, i) as frame:
                 for j in joints:
-                    jname = _safe_name(self.robot.model.names[j])
+                    jname = safe_name(self.robot.model.names[j])
                     frame[f"{_ROOT}/robot/{jname}"].set_transform(data.oMi[j].homogeneous)
         if joints:
             self.vis.set_animation(anim, play=True, repetitions=1)
@@ -808,21 +470,21 @@ class _ReplayBuilder:
         lines = [[(x, ys[0], z), (x, ys[-1], z)] for x in xs]
         lines += [[(xs[0], y, z), (xs[-1], y, z)] for y in ys]
         pos = np.asarray(lines, dtype=np.float32).reshape(-1, 3)
-        mat = mg.LineBasicMaterial(color=_GRID_COLOR)
+        mat = mg.LineBasicMaterial(color=GRID_COLOR)
         self.vis[f"{_ROOT}/grid"].set_object(mg.LineSegments(mg.PointsGeometry(pos.T), mat))
         self.vis["/Grid"].set_property("visible", False)
 
     def build(self) -> None:
         self._draw_obstacles()
-        parts = self._parts()
+        parts = robot_parts(self.robot, self.geometry, MIN_LINK_RADIUS * self.reach)
         self._add_robot_extent(parts)
         budgets = self._budgets(parts, self.max_triangles)
         ghost_budgets = self._budgets(parts, max(100, self.max_triangles // 4))
 
-        def ghost(color: int) -> Callable[[_Part], mg.Material]:
-            def material(_part: _Part) -> mg.Material:
+        def ghost(color: int) -> Callable[[Part], mg.Material]:
+            def material(_part: Part) -> mg.Material:
                 return mg.MeshLambertMaterial(
-                    color=color, opacity=_GHOST_OPACITY, transparent=True, depthWrite=False
+                    color=color, opacity=GHOST_OPACITY, transparent=True, depthWrite=False
                 )
 
             return material
@@ -832,7 +494,7 @@ class _ReplayBuilder:
             f"{_ROOT}/ghosts/start",
             parts,
             self.waypoints[0],
-            ghost(_START_COLOR),
+            ghost(START_COLOR),
             ghost_budgets,
             fixed=False,
         )
@@ -840,7 +502,7 @@ class _ReplayBuilder:
             f"{_ROOT}/ghosts/goal",
             parts,
             self.waypoints[-1],
-            ghost(_GOAL_COLOR),
+            ghost(GOAL_COLOR),
             ghost_budgets,
             fixed=False,
         )
@@ -867,7 +529,7 @@ class _ReplayBuilder:
         centre = (lo + hi) / 2
         half = np.maximum((hi - lo) / 2, 0.05 * self.reach)
         planar = (hi[2] - lo[2]) <= 0.05 * max(hi[0] - lo[0], hi[1] - lo[1], 1e-9)
-        corners = _outline(pts, centre + half * _SIGNS)
+        corners = _outline(pts, centre + half * BOX_SIGNS)
         return {
             "mode": "top" if planar else "iso",
             "center": centre.tolist(),
@@ -930,10 +592,10 @@ def _info_lines(
 
 
 _LEGEND = (
-    ("start", _START_COLOR),
-    ("goal", _GOAL_COLOR),
-    ("trace", _TRACE_COLOR),
-    ("obstacles", _OBSTACLE_COLOR),
+    ("start", START_COLOR),
+    ("goal", GOAL_COLOR),
+    ("trace", TRACE_COLOR),
+    ("obstacles", OBSTACLE_COLOR),
 )
 
 _BOOTSTRAP = r"""
@@ -1020,19 +682,19 @@ def _render_html(
     blobs: list[bytes], view: dict[str, Any], title: str, info: list[str], safe_balls: bool
 ) -> str:
     try:
-        js = _VIEWER_JS.read_text(encoding="utf-8")
+        js = VIEWER_JS.read_text(encoding="utf-8")
     except OSError as exc:  # pragma: no cover - a broken meshcat install
         raise WosmanipError(
-            f"cannot read meshcat's viewer script {str(_VIEWER_JS)!r}: {exc.strerror or exc}"
+            f"cannot read meshcat's viewer script {str(VIEWER_JS)!r}: {exc.strerror or exc}"
         ) from exc
     bad = [t for t in ("</script", "<!--", "<script") if t in js.lower()]
     if bad:  # pragma: no cover - would end (or confuse) the inline script element
         raise WosmanipError(
-            f"meshcat's viewer script {str(_VIEWER_JS)!r} contains {bad[0]!r}; it cannot be inlined"
+            f"meshcat's viewer script {str(VIEWER_JS)!r} contains {bad[0]!r}; it cannot be inlined"
         )
     commands = json.dumps([base64.b64encode(b).decode("ascii") for b in blobs])
     view_json = json.dumps(strict_json(view), allow_nan=False)  # strict: no NaN or Infinity
-    legend = list(_LEGEND) + ([("safe balls", _SAFE_BALL_COLOR)] if safe_balls else [])
+    legend = list(_LEGEND) + ([("safe balls", SAFE_BALL_COLOR)] if safe_balls else [])
     swatches = "".join(
         f'<span class="sw" style="background:#{c:06x}"></span>{html.escape(n)}' for n, c in legend
     )
