@@ -6,7 +6,9 @@ blobs, so the tests decode them and check what the viewer will be told to draw.
 
 from __future__ import annotations
 
+import ast
 import base64
+import importlib
 import importlib.util
 import json
 import re
@@ -26,7 +28,8 @@ RR_SCENE = ROBOTS_DIR / "rr_scene.yaml"
 RR_START, RR_GOAL = np.array([-0.6, 1.4]), np.array([2.2, 0.9])
 PANDA_START = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 PANDA_GOAL = PANDA_START + np.array([1.2, 0.5, 0.3, 0.6, 0.2, -0.4, 0.5])
-# meshcat's viewer bundle, located without importing meshcat (its import warns, see replay.py).
+# meshcat's viewer bundle, located without importing meshcat (its import warns, see
+# wosmanip/replay/viewer.py).
 VIEWER_JS = Path(importlib.util.find_spec("meshcat").origin).parent / "viewer/dist/main.min.js"
 
 
@@ -464,3 +467,30 @@ def test_a_timed_path_plays_in_real_time(tmp_path, rr_result, rr):
     s = np.linalg.norm(traj.at(traj.duration / 5) - RR_START)
     assert s < 0.2 * np.linalg.norm(RR_GOAL - RR_START)
     assert "played in real time" in text
+
+
+# ------------------------------------------------------------------------- the package
+# Each module of wosmanip/replay/ may import only the modules listed before it here (the layers).
+REPLAY_LAYERS = ("style", "viewer", "resolve", "geometry", "builder", "html")
+
+
+def test_the_replay_modules_import_one_way():
+    """resolve and geometry know nothing of the builder, nor the builder of the page: no cycles."""
+    package = Path(importlib.util.find_spec("wosmanip.replay").origin).parent
+    modules = {p.stem for p in package.glob("*.py")} - {"__init__"}
+    assert modules == set(REPLAY_LAYERS), "a new replay module needs its place in REPLAY_LAYERS"
+    for i, name in enumerate(REPLAY_LAYERS):
+        tree = ast.parse((package / f"{name}.py").read_text(encoding="utf-8"))
+        siblings = {
+            n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.level == 1
+        }
+        assert siblings <= set(REPLAY_LAYERS[:i]), f"replay.{name} imports {sorted(siblings)}"
+
+
+def test_the_replay_package_exports_what_it_always_did():
+    """cli.py, demos and users import these from wosmanip.replay; the split must not move them."""
+    module = importlib.import_module("wosmanip.replay")
+    assert set(module.__all__) == {"GEOMETRY_KINDS", "replay_from_file", "write_replay"}
+    for name in module.__all__:
+        assert getattr(module, name) is not None, name
+    assert module.GEOMETRY_KINDS == ("collision", "visual")
