@@ -266,27 +266,88 @@ def test_conservative_ik_clearance_never_exceeds_curve_distance(dense, samples):
     assert cons.margin == pytest.approx(0.5 * cons.arc_step, rel=1e-6)
 
 
+def _probes(dom, rng, n_random=100_000, n_near=50_000, n_ties=50_000):
+    """Queries where a wrong candidate list would show: uniform in and around the box, on the grid
+    lines and one ulp either side, near the points, and where the bisector of two Delaunay
+    neighbours (a tie between them) crosses a grid line, one ulp either side too."""
+    from scipy.spatial import Delaunay
+
+    lo, hi = dom.lower, dom.upper
+    cells = max(dom.cells, 1)
+    lines = [lo[a] + np.arange(cells + 1) * (hi[a] - lo[a]) / cells for a in range(2)]
+    grid = np.stack(np.meshgrid(*lines, indexing="ij"), axis=-1).reshape(-1, 2)
+    n = len(dom.points)
+    i, j = np.arange(n - 1), np.arange(1, n)
+    if n >= 3:
+        ptr, idx = Delaunay(dom.points, qhull_options="QJ").vertex_neighbor_vertices
+        i, j = np.concatenate([i, np.repeat(np.arange(n), np.diff(ptr))]), np.concatenate([j, idx])
+    pi, pj = dom.points[i], dom.points[j]
+    mid, perp = 0.5 * (pi + pj), (pj - pi)[:, ::-1] * [-1.0, 1.0]
+    ties = []
+    for a in range(2):  # the bisector mid + t·perp meets the grid line q_a = c at t
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (lines[a][None, :] - mid[:, a, None]) / perp[:, a, None]
+            q = mid[:, None, :] + t[..., None] * perp[:, None, :]
+        q = q[np.isfinite(t)]
+        ties.append(q[np.all((q >= lo) & (q <= hi), axis=1)])
+    ties = np.vstack(ties)
+    ties = ties[rng.choice(len(ties), min(n_ties, len(ties)), replace=False)]
+    near = dom.points[rng.integers(0, len(dom.points), n_near)]
+    return np.vstack([
+        rng.uniform(lo - 0.5, hi + 0.5, size=(n_random, 2)),
+        grid, np.nextafter(grid, np.inf), np.nextafter(grid, -np.inf),
+        near + rng.normal(scale=0.01, size=near.shape),
+        ties, np.nextafter(ties, np.inf), np.nextafter(ties, -np.inf),
+        np.column_stack([np.nextafter(ties[:, 0], np.inf), np.nextafter(ties[:, 1], -np.inf)]),
+    ])  # fmt: skip
+
+
 @pytest.mark.parametrize("obstacle", [(0.0, 1.3), (0.0, 0.6)])
 @pytest.mark.parametrize("conservative", [False, True])
 def test_cell_list_search_gives_the_scan_of_every_point_bit_for_bit(obstacle, conservative):
     """The grid search must return exactly the brute-force minimum: the paths it makes are the
-    paper's, walk for walk. Probed inside and outside the box, on and next to cell edges, and
-    near the points, where the nearest one changes between close candidates."""
+    paper's, walk for walk. Probed inside and outside the box, on and next to cell edges, near the
+    points, and on the ties between neighbouring points, where the nearest one changes."""
     fast = IKPointsDomain(obstacle, conservative=conservative)
     scan = IKPointsDomain(obstacle, conservative=conservative, cells=0)
-    assert fast.cells == 64 and fast.compiled.fn is not scan.compiled.fn
-    rng = np.random.default_rng(5)
-    lo, hi = fast.lower, fast.upper
-    h = (hi - lo) / fast.cells
-    grid = np.stack(np.meshgrid(lo[0] + np.arange(65) * h[0], lo[1] + np.arange(65) * h[1]),
-                    axis=-1).reshape(-1, 2)  # fmt: skip
-    q = np.vstack([
-        rng.uniform(lo - 0.5, hi + 0.5, size=(100_000, 2)),
-        grid, np.nextafter(grid, np.inf), np.nextafter(grid, -np.inf),
-        fast.points[rng.integers(0, len(fast.points), 50_000)]
-        + rng.normal(scale=0.01, size=(50_000, 2)),
-    ])  # fmt: skip
+    assert fast.cells == 256 and fast.compiled.fn is not scan.compiled.fn
+    q = _probes(fast, np.random.default_rng(5))
+    assert len(q) > 400_000
     np.testing.assert_array_equal(fast.clearance(q), scan.clearance(q))
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"n_points": 300, "cells": 64},  # over 256 points: every cell lists coordinates
+        {"n_points": 2, "cells": 16},  # too few points for a Delaunay triangulation
+        {"cells": 37},  # a grid size that is no power of two
+        {"cells": 1},
+        {"lower": (-np.pi / 2, -np.pi), "cells": 128},  # both elbow branches
+    ],
+)
+def test_cell_list_search_is_the_scan_for_other_sizes(kwargs):
+    """The same bit-for-bit agreement off the default set-up, including the fallback layouts."""
+    fast = IKPointsDomain(conservative=True, **kwargs)
+    scan = IKPointsDomain(conservative=True, **{**kwargs, "cells": 0})
+    q = _probes(fast, np.random.default_rng(6), 20_000, 20_000, 20_000)
+    np.testing.assert_array_equal(fast.clearance(q), scan.clearance(q))
+
+
+def test_cell_lists_hold_few_candidates():
+    """The point of the Voronoi lists: most cells hold one to four points, so a query looks at a
+    handful, not the ~25-60 that a distance bound alone keeps far from the curve."""
+    dom = IKPointsDomain(conservative=True)
+    data = dom.compiled.data
+    g = 3 + 2 * dom.n_points
+    words = data[g + 6 : g + 6 + dom.cells**2]
+    assert np.mean(words < 0) < 0.02  # more than six candidates: under 2 % of the cells
+    slots = (words[words >= 0].astype(np.int64)[:, None] >> (8 * np.arange(6))) & 0xFF
+    count = np.array([len(set(row)) for row in slots])
+    print(
+        f"candidates per cell: mean {count.mean():.2f}, share with <= 4: {np.mean(count <= 4):.3f}"
+    )
+    assert count.mean() < 2.5 and np.mean(count <= 4) > 0.95
 
 
 def test_ik_domain_errors_name_the_bad_setup():

@@ -18,7 +18,18 @@ p = (0, 1.3), q2 ∈ [0, π]) only link 2 can hit and the curve runs from (q1, q
 ``IKPointsDomain`` replaces the curve by N nearly equidistant points (equal C-space arc length) and
 returns the distance to the nearest one, as the paper does. That overestimates the distance to the
 curve by at most half the arc spacing h; ``conservative=True`` subtracts h/2 to make it a certified
-lower bound. The module needs numpy only (no Pinocchio), except ``IKPointsDomain.from_robot``.
+lower bound. The module needs numpy and scipy only (no Pinocchio), except
+``IKPointsDomain.from_robot``.
+
+The nearest point is found in one of two ways, with the same value bit for bit:
+
+- scan (``cells=0``, the paper's): the minimum of the squared distances to all N points;
+- grid (``cells > 0``, the default): a cells × cells grid over the box lists, per cell, the points
+  whose Voronoi cell meets it (with slack for ties and rounding), so only they can be nearest to a
+  query in the cell. Points along a curve have thin strip-like Voronoi cells, so most grid cells
+  list 1 to 4 points even far from the curve, and a query costs one table lookup, a few squared
+  distances and a square root (``_cell_list_distance``). Building the grid costs ~cells²·N work
+  (0.15 s for the default 256 cells and 200 points).
 """
 
 from __future__ import annotations
@@ -27,6 +38,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -47,11 +59,26 @@ RR_UPPER = (1.5 * np.pi, np.pi)
 _GRID = 4001  # samples per curve to locate the box crossings
 _FINE = 20001  # samples per piece for the arc-length table
 _BISECT = 60  # bisection steps for a box crossing (resolves τ to 2^-60)
+#: Slack of the grid's candidate test: a point is kept if somewhere in the (padded) cell its squared
+#: distance is within _SLACK·U² of the least one (U² bounds that least one there). A float squared
+#: distance is within 4.4e-16 of its value, relative, so this keeps every point that can tie with
+#: the nearest one or beat it by rounding.
+_SLACK = 1e-9
+#: Absolute slack of a bisector test [rad], times the bisector's |p_i - p_j| and (1 + the
+#: largest coordinate): covers the rounding of the clipping itself.
+_CLIP_SLACK = 1e-12
+#: Cells are widened by this fraction of their size on each side, so a query whose cell index
+#: rounds into a neighbouring cell is still covered by that cell's candidates.
+_PAD = 1e-6
+#: Candidates a cell word holds (8 bits each, within a float's 53-bit integers).
+_SLOTS = 6
 
 
-@distance_function
-def _point_set_distance(x, data):
-    # data = [n_points, dim, margin, p_0 (dim), p_1 (dim), ...]
+@numba.njit(inline="always")
+def _nearest_d2(x, data):
+    # data = [n_points, dim, margin, p_0 (dim), p_1 (dim), ...]: the least squared distance.
+    # Inlined into its callers (a call would increment and decrement the arrays' reference
+    # counts, two atomic operations per query).
     n = int(data[0])
     dim = int(data[1])
     best = np.inf
@@ -63,77 +90,284 @@ def _point_set_distance(x, data):
             d2 += diff * diff
         if d2 < best:
             best = d2
-    return np.sqrt(best) - data[2]
+    return best
+
+
+@distance_function
+def _point_set_distance(x, data):
+    # data = [n_points, dim, margin, p_0 (dim), p_1 (dim), ...]
+    return np.sqrt(_nearest_d2(x, data)) - data[2]
+
+
+@numba.njit(inline="always")
+def _slot_d2(x0, x1, data, word, k):
+    # Squared distance to the point whose index is byte k of the cell word; the index is
+    # unsigned, so no negative-index wrap-around sits on the query's critical path.
+    b = numba.uint64(3 + 2 * ((word >> (8 * k)) & 0xFF))
+    d0 = x0 - data[b]
+    d1 = x1 - data[b + 1]
+    return d0 * d0 + d1 * d1
 
 
 @distance_function
 def _cell_list_distance(x, data):
-    # data = [n_points, 2, margin, p_0 (2), ..., p_{n-1} (2), nx, ny, x0, y0, hx, hy,
-    #         start (nx·ny + 1), candidate indices (m), their squared cell distances (m)]:
-    # ``_cell_lists``. The same minimum as ``_point_set_distance``, bit for bit, over the cell's
-    # candidates in order of their distance to the cell, up to the first that cannot beat the
-    # best so far; outside the grid, over every point.
+    # data = [n_points, 2, margin, p_0 (2), ..., p_{n-1} (2), nx, ny, x0, y0, 1/hx, 1/hy,
+    #         cell words (nx·ny), blocks]: ``_cell_lists``. Inside the grid, the minimum over
+    # the cell's candidates, which hold every point that can give the scan's minimum there, so
+    # the value is ``_point_set_distance``'s bit for bit (the same squared distances of the same
+    # coordinates, and a minimum does not depend on the order); outside the grid, the scan
+    # itself. The walk engine waits for each value before its next step, so this is written
+    # for latency: one table load, then six independent squared distances, a tree of minima,
+    # and no branch that many queries mispredict.
     n = int(data[0])
     g = 3 + 2 * n
-    nx, ny = int(data[g]), int(data[g + 1])
-    fx = (x[0] - data[g + 2]) / data[g + 4]
-    fy = (x[1] - data[g + 3]) / data[g + 5]
-    best = np.inf
-    if 0.0 <= fx <= nx and 0.0 <= fy <= ny:
-        c = min(int(fx), nx - 1) * ny + min(int(fy), ny - 1)
-        starts = g + 6
-        base = starts + nx * ny + 1
-        m = int(data[starts + nx * ny])
-        for k in range(int(data[starts + c]), int(data[starts + c + 1])):
-            if data[base + m + k] >= best:
-                break
-            b = 3 + 2 * int(data[base + k])
+    # A product rounds differently from a quotient, but only by ulps: the padded cells cover it.
+    fx = (x[0] - data[g + 2]) * data[g + 4]
+    fy = (x[1] - data[g + 3]) * data[g + 5]
+    if 0.0 <= fx < data[g] and 0.0 <= fy < data[g + 1]:
+        word = int(data[numba.uint64(g + 6 + int(fx) * int(data[g + 1]) + int(fy))])
+        if word >= 0:  # six 8-bit point indices, unused ones repeating the first
+            x0, x1 = x[0], x[1]
+            e0 = _slot_d2(x0, x1, data, word, 0)
+            e1 = _slot_d2(x0, x1, data, word, 1)
+            e2 = _slot_d2(x0, x1, data, word, 2)
+            e3 = _slot_d2(x0, x1, data, word, 3)
+            e4 = _slot_d2(x0, x1, data, word, 4)
+            e5 = _slot_d2(x0, x1, data, word, 5)
+            e0 = e1 if e1 < e0 else e0
+            e2 = e3 if e3 < e2 else e2
+            e4 = e5 if e5 < e4 else e4
+            e0 = e2 if e2 < e0 else e0
+            e0 = e4 if e4 < e0 else e0
+            return np.sqrt(e0) - data[2]
+        # Otherwise -word is the offset of a block [count, x_1, y_1, ..., x_count, y_count].
+        s = -word
+        best = np.inf
+        for b in range(s + 1, s + 1 + 2 * int(data[s]), 2):
             d0 = x[0] - data[b]
             d1 = x[1] - data[b + 1]
             d2 = d0 * d0 + d1 * d1
-            if d2 < best:
-                best = d2
+            best = d2 if d2 < best else best
         return np.sqrt(best) - data[2]
-    return _point_set_distance(x, data)
+    return np.sqrt(_nearest_d2(x, data)) - data[2]
+
+
+@numba.njit(cache=True)
+def _beyond_bisector(pts, j, i, x0, x1, y0, y1, slack2, abs_slack):
+    """Whether all of the rectangle [x0, x1] × [y0, y1] lies outside the half-plane
+    {q : |q - p_j|² ≤ |q - p_i|² + slack2} (so p_j is never nearest there)."""
+    ux, uy = pts[i, 0] - pts[j, 0], pts[i, 1] - pts[j, 1]
+    mx, my = 0.5 * (pts[i, 0] + pts[j, 0]), 0.5 * (pts[i, 1] + pts[j, 1])
+    lim = 0.5 * slack2 + abs_slack * np.sqrt(ux * ux + uy * uy)
+    return (
+        (x0 - mx) * ux + (y0 - my) * uy > lim
+        and (x1 - mx) * ux + (y0 - my) * uy > lim
+        and (x1 - mx) * ux + (y1 - my) * uy > lim
+        and (x0 - mx) * ux + (y1 - my) * uy > lim
+    )
+
+
+@numba.njit(cache=True)
+def _meets_voronoi(pts, j, nbr_ptr, nbr, x0, x1, y0, y1, slack2, abs_slack, bx, by, cx, cy):
+    """Whether the rectangle [x0, x1] × [y0, y1] meets point j's slackened Voronoi cell:
+    {q : |q - p_j|² ≤ |q - p_i|² + slack2 for every neighbour i}. Each condition is the
+    half-plane (q - (p_i + p_j)/2)·(p_i - p_j) ≤ slack2/2; the rectangle is clipped by each
+    (Sutherland-Hodgman) and the answer is whether anything is left. bx, by, cx, cy are
+    scratch buffers with room for 4 + (neighbours) vertices."""
+    pjx, pjy = pts[j, 0], pts[j, 1]
+    # The rectangle's corners decide most pairs: a half-plane that holds all four cannot
+    # clip, one that holds none empties the rectangle.
+    n_clip = 0
+    for t in range(nbr_ptr[j], nbr_ptr[j + 1]):
+        i = nbr[t]
+        ux, uy = pts[i, 0] - pjx, pts[i, 1] - pjy
+        mx, my = 0.5 * (pts[i, 0] + pjx), 0.5 * (pts[i, 1] + pjy)
+        lim = 0.5 * slack2 + abs_slack * np.sqrt(ux * ux + uy * uy)
+        inside = 0
+        if (x0 - mx) * ux + (y0 - my) * uy <= lim:
+            inside += 1
+        if (x1 - mx) * ux + (y0 - my) * uy <= lim:
+            inside += 1
+        if (x1 - mx) * ux + (y1 - my) * uy <= lim:
+            inside += 1
+        if (x0 - mx) * ux + (y1 - my) * uy <= lim:
+            inside += 1
+        if inside == 0:
+            return False
+        if inside < 4:
+            n_clip += 1
+    if n_clip <= 1:
+        return True  # one half-plane that keeps a corner leaves a nonempty piece
+    bx[0], bx[1], bx[2], bx[3] = x0, x1, x1, x0
+    by[0], by[1], by[2], by[3] = y0, y0, y1, y1
+    m = 4
+    for t in range(nbr_ptr[j], nbr_ptr[j + 1]):
+        i = nbr[t]
+        ux, uy = pts[i, 0] - pjx, pts[i, 1] - pjy
+        mx, my = 0.5 * (pts[i, 0] + pjx), 0.5 * (pts[i, 1] + pjy)
+        lim = 0.5 * slack2 + abs_slack * np.sqrt(ux * ux + uy * uy)
+        k = 0
+        for a in range(m):
+            b = a + 1 if a + 1 < m else 0
+            fa = (bx[a] - mx) * ux + (by[a] - my) * uy - lim
+            fb = (bx[b] - mx) * ux + (by[b] - my) * uy - lim
+            if fa <= 0.0:
+                cx[k], cy[k] = bx[a], by[a]
+                k += 1
+            if (fa <= 0.0) != (fb <= 0.0):
+                s = fa / (fa - fb)
+                cx[k], cy[k] = bx[a] + s * (bx[b] - bx[a]), by[a] + s * (by[b] - by[a])
+                k += 1
+        if k == 0:
+            return False
+        for a in range(k):
+            bx[a], by[a] = cx[a], cy[a]
+        m = k
+    return True
+
+
+@numba.njit(cache=True)
+def _cell_candidates(pts, nbr_ptr, nbr, lower, h, cells):
+    """Every point whose slackened Voronoi cell meets each padded grid cell.
+
+    Args:
+        pts: (N, 2) the points [rad].
+        nbr_ptr, nbr: Delaunay neighbours, CSR (``_neighbours``).
+        lower: (2,) lower corner of the grid [rad].
+        h: (2,) cell size [rad].
+        cells: cells per axis.
+
+    Returns:
+        (start (cells² + 1,), indices (m,)): cell i·cells + j lists indices[start[c]:start[c + 1]],
+        in increasing order.
+    """
+    n = pts.shape[0]
+    scale = 1.0 + max(np.abs(pts).max(), np.abs(lower).max(), np.abs(lower + cells * h).max())
+    abs_slack = _CLIP_SLACK * scale
+    room = 4 + 2 * (np.diff(nbr_ptr).max() if n > 0 else 0) + 4
+    bx, by, cx, cy = np.empty(room), np.empty(room), np.empty(room), np.empty(room)
+    near = np.empty(n, dtype=np.int64)
+    start = np.empty(cells * cells + 1, dtype=np.int64)
+    out = np.empty(4 * cells * cells + n, dtype=np.int64)
+    m = 0
+    tol2 = (1.0 + _SLACK) ** 2
+    for ix in range(cells):
+        x0 = lower[0] + ix * h[0] - _PAD * h[0]
+        x1 = x0 + h[0] + 2 * _PAD * h[0]
+        for iy in range(cells):
+            y0 = lower[1] + iy * h[1] - _PAD * h[1]
+            y1 = y0 + h[1] + 2 * _PAD * h[1]
+            start[ix * cells + iy] = m
+            # Prefilter: the nearest point to any query in the cell is within U (the least
+            # distance from a point to the cell's farthest corner), so only points within U of
+            # the cell can be nearest.
+            reach2 = np.inf
+            cx0, cy0 = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+            centre, centre2 = 0, np.inf
+            for j in range(n):
+                fx = max(abs(pts[j, 0] - x0), abs(pts[j, 0] - x1))
+                fy = max(abs(pts[j, 1] - y0), abs(pts[j, 1] - y1))
+                reach2 = min(reach2, fx * fx + fy * fy)
+                d2 = (pts[j, 0] - cx0) ** 2 + (pts[j, 1] - cy0) ** 2
+                if d2 < centre2:
+                    centre, centre2 = j, d2
+            k = 0
+            for j in range(n):
+                dx = max(x0 - pts[j, 0], pts[j, 0] - x1, 0.0)
+                dy = max(y0 - pts[j, 1], pts[j, 1] - y1, 0.0)
+                if dx * dx + dy * dy <= reach2 * tol2:
+                    near[k] = j
+                    k += 1
+            # Exact test: the squared distance to the nearest point is at most U² in the cell.
+            slack2 = _SLACK * reach2
+            for t in range(k):
+                j = near[t]
+                keep = k == 1 or j == centre
+                # Any other point gives a valid bisector test; the one nearest the cell's
+                # centre rules out most candidates at once, before the Delaunay neighbours.
+                if not keep and _beyond_bisector(pts, j, centre, x0, x1, y0, y1, slack2, abs_slack):
+                    continue
+                if keep or _meets_voronoi(
+                    pts, j, nbr_ptr, nbr, x0, x1, y0, y1, slack2, abs_slack, bx, by, cx, cy
+                ):
+                    if m == out.shape[0]:
+                        grown = np.empty(2 * m, dtype=np.int64)
+                        grown[:m] = out
+                        out = grown
+                    out[m] = j
+                    m += 1
+    start[cells * cells] = m
+    return start, out[:m]
+
+
+def _neighbours(points: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Delaunay neighbours of each point, CSR (indptr (n + 1,), indices).
+
+    Any subset of the other points gives a correct candidate test (fewer bisectors only keep
+    more points); the Delaunay neighbours are the ones whose bisectors bound the Voronoi cells.
+    Joggled input ("QJ") covers the degenerate sets Qhull rejects (collinear points); if even
+    that fails, no neighbours: every point that passes the distance prefilter is kept.
+    """
+    from scipy.spatial import Delaunay, QhullError
+
+    n = len(points)
+    if n >= 3:
+        for options in (None, "QJ"):
+            try:
+                ptr, idx = Delaunay(points, qhull_options=options).vertex_neighbor_vertices
+            except QhullError:
+                continue
+            return ptr.astype(np.int64), idx.astype(np.int64)
+    return np.zeros(n + 1, dtype=np.int64), np.zeros(0, dtype=np.int64)
 
 
 def _cell_lists(
     points: NDArray[np.float64], lower: NDArray[np.float64], upper: NDArray[np.float64], cells: int
 ) -> NDArray[np.float64]:
     """The grid part of ``_cell_list_distance``'s data: a cells × cells grid over the box and,
-    per cell, every point that can be the nearest one to a query in the cell.
+    per cell, every point whose Voronoi cell meets it.
 
-    With U the least distance from a point to the cell's farthest corner, the nearest point to
-    any query in the cell is within U of it, so only points whose distance to the cell is at most
-    U can be nearest. Cells are widened by a millionth of their size on each side, so a query
-    rounded into a neighbouring cell is still covered.
+    Only those points can be nearest to a query in the cell, and there are few of them (1 to 4
+    for most cells, even far from the curve, since the Voronoi cells of points along a curve are
+    thin strips). The test is made with slack, so a point that ties with the nearest one, or
+    beats it by rounding, is kept: the cell's minimum is then the scan's minimum, bit for bit.
+
+    Args:
+        points: (N, 2) the collision points [rad], stored at data[3:3 + 2N] before this part.
+        lower, upper: (2,) the box the grid covers [rad].
+        cells: cells per axis.
+
+    Returns:
+        float64 array [cells, cells, x0, y0, 1/hx, 1/hy, words (cells²), blocks], with
+        h = (upper - lower) / cells the cell size [rad]. Cell (i, j) is word i·cells + j, a
+        float with an integer value: ≥ 0, six 8-bit point indices (byte k the k-th; a cell with
+        fewer candidates repeats its first); < 0, minus the data offset of a block [count,
+        x_1, y_1, ..., x_count, y_count] of its candidates' coordinates (cells with more than
+        six candidates, and every cell when N > 256).
     """
-    h = (upper - lower) / cells
-    pad = 1e-6 * h
-    i = np.arange(cells)
-    x0 = (lower[0] + i * h[0] - pad[0])[:, None].repeat(cells, 1).reshape(-1)
-    y0 = (lower[1] + i * h[1] - pad[1])[None, :].repeat(cells, 0).reshape(-1)
-    x1, y1 = x0 + h[0] + 2 * pad[0], y0 + h[1] + 2 * pad[1]
-    px, py = points[None, :, 0], points[None, :, 1]
-    near_x = np.maximum(np.maximum(x0[:, None] - px, px - x1[:, None]), 0.0)
-    near_y = np.maximum(np.maximum(y0[:, None] - py, py - y1[:, None]), 0.0)
-    far_x = np.maximum(np.abs(px - x0[:, None]), np.abs(px - x1[:, None]))
-    far_y = np.maximum(np.abs(py - y0[:, None]), np.abs(py - y1[:, None]))
-    reach = np.sqrt(far_x**2 + far_y**2).min(axis=1)
-    near2 = near_x**2 + near_y**2
-    candidate = np.sqrt(near2) <= reach[:, None] * (1 + 1e-9)
-    counts = candidate.sum(axis=1)
-    starts = np.concatenate([[0], np.cumsum(counts)])
-    # Per cell, nearest to the cell first: the scan stops at the first candidate whose distance
-    # to the cell (a bound below its distance to any query there) cannot beat the best so far.
-    # The bound is shrunk by a relative 1e-9 so rounding never stops the scan too early.
-    key = np.where(candidate, near2, np.inf)
-    order = np.argsort(key, axis=1, kind="stable")
-    keep = np.arange(points.shape[0])[None, :] < counts[:, None]
-    indices = order[keep]
-    bound2 = np.take_along_axis(near2, order, axis=1)[keep] * (1 - 1e-9)
-    header = [cells, cells, lower[0], lower[1], h[0], h[1]]
-    return np.concatenate([header, starts, indices, bound2]).astype(np.float64)
+    pts = np.ascontiguousarray(points, dtype=np.float64)
+    n = pts.shape[0]
+    lo = np.asarray(lower, dtype=np.float64)
+    h = (np.asarray(upper, dtype=np.float64) - lo) / cells
+    ptr, idx = _neighbours(pts)
+    start, which = _cell_candidates(pts, ptr, idx, lo, h, cells)
+    count = np.diff(start)
+    if count.min() < 1:  # the point nearest the cell's centre always passes
+        raise RuntimeError("IK-points grid: a cell without candidates (a bug)")
+    words = np.zeros(cells * cells, dtype=np.int64)
+    small = count <= _SLOTS if n <= 256 else np.zeros(count.shape, dtype=bool)
+    for k in range(_SLOTS):
+        slot = which[start[:-1] + np.minimum(k, count - 1)]
+        words[small] |= slot[small] << (8 * k)
+    blocks = []
+    at = 3 + 2 * n + 6 + cells * cells  # data offset of the first block
+    for c in np.flatnonzero(~small):
+        rows = which[start[c] : start[c + 1]]
+        words[c] = -at
+        blocks.append(np.concatenate([[len(rows)], pts[rows].reshape(-1)]))
+        at += 1 + 2 * len(rows)
+    header = np.array([cells, cells, lo[0], lo[1], 1.0 / h[0], 1.0 / h[1]])
+    return np.concatenate([header, words.astype(np.float64), *blocks])
 
 
 @dataclass(frozen=True)
@@ -376,7 +610,8 @@ class IKPointsDomain:
         piece_sizes: number of points in each connected piece, in order.
         margin: subtracted from every distance [rad] (0 unless conservative).
         arc_step: largest arc-length spacing of consecutive points [rad].
-        cells: grid cells per axis of the nearest-point search (0: a scan of every point).
+        cells: grid cells per axis of the nearest-point search (0: a scan of every point; both
+            give the same value bit for bit).
     """
 
     obstacle: NDArray[np.float64]
@@ -401,7 +636,7 @@ class IKPointsDomain:
         lower: ArrayLike = RR_LOWER,
         upper: ArrayLike = RR_UPPER,
         conservative: bool = False,
-        cells: int = 64,
+        cells: int = 256,
     ) -> None:
         """Build the point set.
 
@@ -413,10 +648,13 @@ class IKPointsDomain:
             conservative: subtract half the largest arc spacing so the clearance never exceeds
                 the distance to the curve (the paper does not).
             cells: the nearest point is searched among the candidates of a cells × cells grid
-                over the box (the same value as a scan of every point, over the cell's
-                candidates only); 0 scans every point, as the paper does.
+                over the box (module docstring): the same value as a scan of every point, bit
+                for bit, ~15 times faster per query; 0 scans every point, as the paper does.
+                The default 256 is the fastest in the walk engine (measured: 128, 384 and 512
+                are slower); the build time grows with cells².
         """
         n = positive_int(n_points, "n_points", minimum=2)
+        cells = positive_int(cells, "cells", minimum=0)
         pieces, steps = _sampled(obstacle, n, lengths, lower, upper)
         pts = np.vstack(pieces)
         # Every curve point is within half an arc step of a sample. The sub-sampled polyline
@@ -438,7 +676,6 @@ class IKPointsDomain:
             if isinstance(v, np.ndarray):
                 v.flags.writeable = False
             object.__setattr__(self, key, v)
-        cells = positive_int(cells, "cells", minimum=0)
         object.__setattr__(self, "cells", cells)
         data = np.concatenate([[len(pts), 2, margin], pts.reshape(-1)])
         if cells:
@@ -458,7 +695,7 @@ class IKPointsDomain:
             robot: a 2-joint robot whose chain is planar (``planar_chain``) with the end-effector
                 frame at the tip of link 2.
             scene: exactly one sphere obstacle of radius 0 in the arm's plane.
-            **kwargs: ``n_points``, ``conservative``.
+            **kwargs: ``n_points``, ``conservative``, ``cells``.
         """
         point, lengths = _rr_setup(robot, scene)
         return cls(point, lengths=lengths, lower=robot.lower, upper=robot.upper, **kwargs)
