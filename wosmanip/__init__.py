@@ -8,8 +8,9 @@ with no grid, in any dimension.
 The API, by layer (every name below is importable from ``wosmanip`` directly; the heavy modules
 load on first use, so ``import wosmanip`` stays fast):
 
-- **Estimating** u and ∇u: ``estimate`` (one point), ``WalkSettings``, ``Estimate``,
-  ``WalkStats``, ``WalkOutcome``, ``safe_radius``; goal models ``PointSource`` and ``GoalBall``;
+- **Estimating** u and ∇u: ``Walker`` (prepared once, then ``estimate`` at many points),
+  ``estimate`` (one point), ``WalkSettings``, ``Estimate``, ``WalkStats``, ``WalkOutcome``,
+  ``safe_radius``; goal models ``PointSource`` and ``GoalBall`` (``GoalModel``, their base);
   domains ``Domain`` (the protocol: certified clearance lower bounds), ``Box`` (joint limits),
   ``BallDomain``, ``SlabDomain``, ``PlanarEnvironment`` (the paper's planar environment),
   ``CompiledDistance``.
@@ -53,11 +54,13 @@ _LAZY = {
     "PlanarEnvironment": ".domains",
     "SlabDomain": ".domains",
     "GoalBall": ".pde",
+    "GoalModel": ".pde",
     "PointSource": ".pde",
     "Estimate": ".walk",
     "WalkOutcome": ".walk",
     "WalkSettings": ".walk",
     "WalkStats": ".walk",
+    "Walker": ".walk",
     "estimate": ".walk",
     "safe_radius": ".walk",
     "PlanMethod": ".planner",
@@ -90,6 +93,7 @@ __all__ = [
     "Estimate",
     "ExactDistance",
     "GoalBall",
+    "GoalModel",
     "GoalSetSettings",
     "IKSettings",
     "InvalidInputError",
@@ -109,6 +113,7 @@ __all__ = [
     "WalkOutcome",
     "WalkSettings",
     "WalkStats",
+    "Walker",
     "WosmanipError",
     "WosmanipWarning",
     "estimate",

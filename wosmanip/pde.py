@@ -7,23 +7,82 @@ Both pose -Δu + c·u = f with u = 0 on obstacles (see ``wosmanip.kernels`` for 
 - ``GoalBall``: u = value on a ball (or a union of balls, a goal set) around the goal
   configuration(s), f = 0. This is the navigation-function form of the paper's eq. (2); its
   variance stays bounded in every dimension, and it supports importance sampling.
+
+A goal model packs itself for the walk engine: it names its compiled kernel
+(``wosmanip.walk._goals``), gives its parameter block, its deterministic first-ball term and
+whether it can guide importance sampling. The engine asks nothing else of it, so a new goal model
+is a ``GoalModel`` subclass here and a kernel branch in ``wosmanip.walk._goals``.
 """
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import kernels
 from ._validate import as_point, positive
 from .errors import InvalidInputError
+
+if TYPE_CHECKING:
+    from .domains.box import Box
 
 __all__ = ["GoalBall", "GoalModel", "PointSource"]
 
 
+class GoalModel(ABC):
+    """What u is at the goal: a source, a goal set, or both.
+
+    Attributes:
+        kernel: name of the compiled kernel of ``wosmanip.walk._goals`` that runs the model.
+        centers: goal configurations, shape (k, n) (a field or a property of the subclass).
+    """
+
+    kernel: ClassVar[str]
+    centers: NDArray[np.float64]
+
+    @property
+    def dim(self) -> int:
+        return int(self.centers.shape[1])
+
+    @abstractmethod
+    def parameters(self) -> NDArray[np.float64]:
+        """The parameter block the kernel reads, float64 of shape (``_goals.N_GP``,)."""
+
+    def first_ball(
+        self, x: NDArray[np.float64], radius: float, screening: float, box: Box | None
+    ) -> tuple[float, NDArray[np.float64]]:
+        """The deterministic part of u(x) and ∇u(x) from the first ball B(x, radius).
+
+        Args:
+            x: query point, shape (n,).
+            radius: the first ball's radius R_0, [length].
+            screening: c ≥ 0.
+            box: the joint box (its reflecting faces mirror a source), or None.
+
+        Returns:
+            (value term, gradient term (n,)); zeros for a model without a source.
+        """
+        return 0.0, np.zeros(x.shape[0])
+
+    def distance(self, q: ArrayLike) -> float:
+        """Distance from q (n,) to the set where u is prescribed, ≤ 0 inside; +inf if none."""
+        return float("inf")
+
+    def check_importance(self, dim: int) -> None:
+        """Raise InvalidInputError unless the model can guide importance sampling in ``dim``-D."""
+        raise InvalidInputError(
+            f"importance sampling needs a goal set (a GoalBall), got a {type(self).__name__}",
+            name="importance",
+            value=True,
+        )
+
+
 @dataclass(frozen=True)
-class PointSource:
+class PointSource(GoalModel):
     """Unit point source at the goal: f = strength·δ(x - position).
 
     Attributes:
@@ -33,6 +92,7 @@ class PointSource:
 
     position: NDArray[np.float64]
     strength: float = 1.0
+    kernel: ClassVar[str] = "point_source"
 
     def __init__(self, position: ArrayLike, strength: float = 1.0) -> None:
         object.__setattr__(self, "position", as_point(position, "position"))
@@ -47,17 +107,57 @@ class PointSource:
         self.position.flags.writeable = False
 
     @property
-    def dim(self) -> int:
-        return int(self.position.shape[0])
-
-    @property
     def centers(self) -> NDArray[np.float64]:
         """Goal configurations, shape (1, n)."""
         return self.position[None, :]
 
+    def parameters(self) -> NDArray[np.float64]:
+        return np.array([self.strength, 0.0])
+
+    def first_ball(
+        self, x: NDArray[np.float64], radius: float, screening: float, box: Box | None
+    ) -> tuple[float, NDArray[np.float64]]:
+        # Every image of z inside the first ball contributes: the walks start on its sphere.
+        n = x.shape[0]
+        value, grad = 0.0, np.zeros(n)
+        for img in _source_images(self.position, x, radius, box):
+            offset = img - x
+            r = float(np.linalg.norm(offset))
+            value += self.strength * float(kernels.green_ball(r, radius, n, screening))
+            grad = grad + self.strength * kernels.green_ball_gradient(offset, radius, n, screening)
+        return value, grad
+
+    def check_importance(self, dim: int) -> None:
+        raise InvalidInputError(
+            "importance sampling needs a GoalBall goal: a point source lies inside the walk's "
+            "balls, where the h-transform does not telescope",
+            name="importance",
+            value=True,
+        )
+
+
+def _source_images(
+    z: NDArray[np.float64], x: NDArray[np.float64], radius: float, box: Box | None
+) -> list[NDArray[np.float64]]:
+    """z and its mirror images across the reflecting faces that lie within ``radius`` of x."""
+    images = [z]
+    if box is None:
+        return images
+    for a in np.flatnonzero(box.reflecting):
+        lo, hi = box.lower[a], box.upper[a]
+        new = []
+        for face in (lo, hi):
+            if abs(x[a] - face) < radius:
+                for img in images:
+                    mirrored = img.copy()
+                    mirrored[a] = 2.0 * face - img[a]
+                    new.append(mirrored)
+        images += new
+    return [img for img in images if np.linalg.norm(img - x) < radius]
+
 
 @dataclass(frozen=True)
-class GoalBall:
+class GoalBall(GoalModel):
     """u = value on the union of balls B(center_j, radius); a single goal or a goal set.
 
     Attributes:
@@ -69,6 +169,7 @@ class GoalBall:
     centers: NDArray[np.float64]
     radius: float
     value: float = field(default=1.0)
+    kernel: ClassVar[str] = "balls"
 
     def __init__(self, centers: ArrayLike, radius: float, value: float = 1.0) -> None:
         arr = np.array(centers, dtype=float)
@@ -92,9 +193,18 @@ class GoalBall:
             )
         object.__setattr__(self, "value", v)
 
-    @property
-    def dim(self) -> int:
-        return int(self.centers.shape[1])
+    def parameters(self) -> NDArray[np.float64]:
+        return np.array([self.radius, self.value])
 
+    def distance(self, q: ArrayLike) -> float:
+        offsets = np.asarray(q, dtype=float) - self.centers
+        return float(np.min(np.linalg.norm(offsets, axis=1))) - self.radius
 
-GoalModel = PointSource | GoalBall
+    def check_importance(self, dim: int) -> None:
+        if dim < 3:
+            raise InvalidInputError(
+                "importance sampling needs dimension n >= 3 (the 2-D Green's function is not "
+                f"positive), got n = {dim}",
+                name="importance",
+                value=True,
+            )

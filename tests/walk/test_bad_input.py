@@ -160,7 +160,7 @@ ESTIMATE_CASES = [
     (
         "1-D problem",
         lambda: wosmanip.estimate(lambda p: 1 - np.abs(p[:, 0]), [0.1], PointSource([0.0]), OK),
-        "x0",
+        "goal",
         r"dimension must be >= 2, got 1",
     ),
 ]

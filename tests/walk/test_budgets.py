@@ -88,21 +88,19 @@ def test_ctrl_c_ends_a_plan_with_status_interrupted_and_the_path_so_far():
     """The planner keeps its whole steps and says why it stopped."""
     walk = wm.WalkSettings(n_walks=2000, eps=1e-4, seed=0)
     calls = {"n": 0}
-    original = wm.estimate
+    original = wm.Walker.estimate
 
-    def slow_after_two(*args, **kwargs):
+    def slow_after_two(self, *args, **kwargs):
         calls["n"] += 1
         if calls["n"] == 3:
             raise KeyboardInterrupt
-        return original(*args, **kwargs)
+        return original(self, *args, **kwargs)
 
-    import wosmanip.planner.gradient_ascent as ga
-
-    ga_estimate, ga.estimate = ga.estimate, slow_after_two
+    wm.Walker.estimate = slow_after_two
     try:
         result = plan(DOMAIN, FAR_START, FAR_GOAL, walk=walk, planner=PlannerSettings())
     finally:
-        ga.estimate = ga_estimate
+        wm.Walker.estimate = original
     assert result.status == PlanStatus.INTERRUPTED
     assert "interrupted" in result.reason
     assert len(result.waypoints) == 3 and len(result.safe_radii) == 3
@@ -129,12 +127,14 @@ def test_the_guided_ascent_budget_holds_inside_an_estimate():
         PlannerSettings(),
         lambda: 1.0,
     )
-    warm._direction(guide[0], target)  # compiles and loads the engine: not part of the budget
+    warm._direction(
+        guide[0], warm._walker(target)
+    )  # compiles and loads the engine: not part of the budget
     end = time.monotonic() + 0.5
     ascent = _GuidedAscent(DOMAIN, RadiusFunction(DOMAIN.clearance), guide, radii, box, HUGE,
                            PlannerSettings(), lambda: end - time.monotonic())  # fmt: skip
     t0 = time.monotonic()
-    direction, why = ascent._direction(guide[0], target)
+    direction, why = ascent._direction(guide[0], ascent._walker(target))
     assert time.monotonic() - t0 < 1.5
     assert direction is None and why == "time budget"
     assert 0 < ascent.n_walks < HUGE.n_walks

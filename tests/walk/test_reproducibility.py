@@ -175,7 +175,7 @@ def test_merge_refuses_batches_of_different_dimension():
 def test_batches_inside_an_estimate_do_not_change_the_bits(kind, python_driver, monkeypatch):
     """Walks run in batches of whole blocks, folded as they go: one block per batch gives the
     bits of one batch for all (memory stays constant without changing any result)."""
-    from wosmanip.walk import engine
+    from wosmanip.walk import walker as engine
 
     dom = _problem(kind)[0]
     domain = (lambda p: dom.clearance(p)) if python_driver else None

@@ -22,9 +22,10 @@ from .._validate import as_point, positive
 from ..domains.base import is_lower_bound
 from ..domains.box import Box
 from ..errors import InvalidInputError, TimeBudgetExceeded, WosmanipWarning
-from ..pde import GoalBall, GoalModel
-from ..walk.engine import DistanceLike, Estimate, _clearance_checked, estimate
+from ..pde import GoalModel
+from ..walk.estimate import Estimate
 from ..walk.settings import WalkSettings
+from ..walk.walker import Distance, DistanceLike, Walker
 from .result import PlanResult, PlanStatus
 from .settings import PlannerSettings
 
@@ -37,9 +38,9 @@ def planning_radius(domain: DistanceLike, q: NDArray[np.float64], box: Box | Non
     """Safe radius for stepping: min(obstacle clearance, distance to every box face), [rad].
 
     Unlike the walk's radius it counts reflecting faces too: the path must stay inside the limits.
+    A planner that holds a ``Walker`` asks ``Walker.planning_radius``, the same bound.
     """
-    clearance = domain.clearance if hasattr(domain, "clearance") else domain
-    d = float(_clearance_checked(clearance, q[None, :])[0])
+    d = float(Distance.of(domain).clearance(np.asarray(q, dtype=float)[None, :])[0])
     if box is not None:
         d = min(d, float(box.face_distance(q, absorbing_only=False)))
     return d
@@ -143,6 +144,7 @@ def plan(
     planner = PlannerSettings() if planner is None else planner
     q, d, goals = check_endpoints(domain, start, goal, box)
     n = q.shape[0]
+    walker = Walker(domain, goal, walk, box=box)
     tol = positive(goal_tolerance, "goal_tolerance", allow_zero=True)
     meta = dict(metadata or {})
     meta["lower_bound"] = bool(meta.get("lower_bound", True)) and is_lower_bound(domain)
@@ -176,7 +178,7 @@ def plan(
                 # the ball's point nearest q, which lies inside the safe ball and the limits.
                 end = goals[j].copy() if dists[j] < d else _nearest_in_ball(q, goals[j], tol)
                 waypoints.append(end)
-                radii.append(planning_radius(domain, end, box))
+                radii.append(walker.planning_radius(end))
                 n_queries += 1
                 status, goal_index = PlanStatus.REACHED, j
                 where = "goal" if dists[j] < d else "goal region"
@@ -188,14 +190,12 @@ def plan(
                 reason = f"time budget {planner.time_budget:g} s spent after {step} steps"
                 break
 
-            if isinstance(goal, GoalBall) and dists[j] <= goal.radius:
+            if goal.distance(q) <= 0:
                 # Inside the goal set u is constant; head for its centre, still within d.
                 direction = (goals[j] - q) / dists[j]
                 est = None
             else:
-                est, direction, cost = _gradient(
-                    domain, q, goal, walk, box, n_estimates, planner, deadline
-                )
+                est, direction, cost = _gradient(walker, q, n_estimates, planner, deadline)
                 n_estimates += cost.batches
                 n_walks += cost.walks
                 n_queries += cost.queries
@@ -217,7 +217,7 @@ def plan(
                     break
             s = min(planner.step_max, planner.step_fraction * d)
             q = q + s * direction
-            d = planning_radius(domain, q, box)
+            d = walker.planning_radius(q)
             n_queries += 1
             if not d > 0:  # cannot happen for a certified step; guards a wrong distance function
                 status = PlanStatus.NO_GRADIENT
@@ -302,11 +302,8 @@ def _nearest_in_ball(
 
 
 def _gradient(
-    domain: DistanceLike,
+    walker: Walker,
     q: NDArray[np.float64],
-    goal: GoalModel,
-    walk: WalkSettings,
-    box: Box | None,
     n_done: int,
     planner: PlannerSettings,
     deadline: float | None = None,
@@ -319,6 +316,7 @@ def _gradient(
     deadline (``time.monotonic()`` [s]) passed inside an estimate.
     """
     t0 = time.perf_counter()
+    walk = walker.settings
     budget = max(planner.max_walks or walk.n_walks, walk.n_walks)
     cost = _Cost()
     for _ in range(planner.gradient_retries + 1):
@@ -332,10 +330,7 @@ def _gradient(
                     # Heavy-tailed steps show in direction_se; a warning per step would drown
                     # the user.
                     warnings.simplefilter("ignore", WosmanipWarning)
-                    est = estimate(
-                        domain, q, goal, walk, box=box, walk_offset=offset, previous=est,
-                        deadline=deadline,
-                    )  # fmt: skip
+                    est = walker.estimate(q, walk_offset=offset, previous=est, deadline=deadline)
             except TimeBudgetExceeded as exc:
                 partial = est if exc.partial is None else exc.partial
                 if partial is not None:

@@ -43,8 +43,8 @@ from ..domains.base import is_lower_bound
 from ..domains.box import Box
 from ..errors import InvalidInputError, TimeBudgetExceeded, WosmanipWarning
 from ..pde import GoalBall
-from ..walk.engine import estimate
 from ..walk.settings import WalkSettings
+from ..walk.walker import Walker
 from .ball_tree import grow_trees
 from .certify import RadiusFunction, certified_chain, shortcut
 from .escape import escape_chain
@@ -331,7 +331,7 @@ class _GuidedAscent:
         """Climb u of the sub-goal ball of node j from guide node p; the guide node whose ball
         the path entered, or None (the steps taken are then undone)."""
         g, gr = self.guide_w, self.guide_r
-        target = GoalBall(g[j], self.planner.subgoal_fraction * gr[j])
+        target = self._walker(GoalBall(g[j], self.planner.subgoal_fraction * gr[j]))
         why = "ascent_steps spent"
         mark = len(path)  # kinds has one entry fewer: one per segment
         q, d = path[-1].copy(), radii[-1]
@@ -384,8 +384,15 @@ class _GuidedAscent:
                 return list(chain[0][1:]), [float(r) for r in chain[1][1:]]
         return None
 
-    def _direction(self, q, target) -> tuple[NDArray[np.float64] | None, str]:
-        """Unit WoS gradient of the sub-goal's potential at q, or None and why not."""
+    def _walker(self, goal: GoalBall) -> Walker:
+        """The walks toward one sub-goal, prepared once for the whole ascent to it."""
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", WosmanipWarning)  # as for its estimates
+            return Walker(self.domain, goal, self.walk, box=self.walk_box)
+
+    def _direction(self, q, target: Walker) -> tuple[NDArray[np.float64] | None, str]:
+        """Unit WoS gradient of the sub-goal's potential (``target``'s) at q, or None and why
+        not."""
         # The walks see the compiled distance only; near contact (where the path's radius
         # comes from the exact distance) their shell would end them at once.
         if float(self.domain.clearance(q[None])[0]) < self.planner.wos_min_radius:
@@ -403,9 +410,8 @@ class _GuidedAscent:
             try:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore", WosmanipWarning)
-                    est = estimate(self.domain, q, target, self.walk, box=self.walk_box,
-                                   walk_offset=offset, previous=est,
-                                   deadline=deadline)  # fmt: skip
+                    est = target.estimate(q, walk_offset=offset, previous=est,
+                                          deadline=deadline)  # fmt: skip
             except TimeBudgetExceeded as exc:
                 done = 0 if exc.partial is None else exc.partial.stats.n_walks
                 self.n_estimates += 1

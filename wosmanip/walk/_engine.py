@@ -1,7 +1,9 @@
 """The hot loop: compiled walk-on-spheres steps for the screened Poisson equation.
 
-Everything here is numba-compiled and works on flat arrays; ``wosmanip.walk.engine`` is the typed
-Python front. One function, ``_advance``, takes one sphere step of one walk. Two drivers call it:
+Everything here is numba-compiled and works on a problem tuple and a walk-state tuple of flat
+arrays (layouts below); ``wosmanip.walk.walker`` is the typed Python front, and the goal models'
+own kernels are in ``_goals``. One function, ``_advance``, takes one sphere step of one walk. Two
+drivers call it, one per backend of ``wosmanip.walk.backends``:
 
 - ``run_compiled``: the distance function is itself compiled; each block of walks runs to completion
   inside one parallel loop iteration, with no Python call per step;
@@ -13,186 +15,49 @@ counter-based random stream (splitmix64 seeded by ``seed`` and the walk's global
 sums are accumulated in walk order.
 
 Walk model (see ``wosmanip.kernels`` for the sign convention): at x_k with safe radius R_k,
-- a point source z contributes w_k · G_B(|x_k - z|, R_k) when z lies in the ball (step 0 excluded:
-  the driver adds that deterministic term);
+- the goal model's source, if any, contributes w_k times its term for the ball (step 0 excluded:
+  that deterministic term is ``GoalModel.first_ball``);
 - without importance sampling the weight is multiplied by C(R_k) and the next point is uniform on
   the sphere;
-- with importance sampling toward goal balls the next point is drawn with density ∝ H(y), the sum
-  of free-space Green's functions of the goal centres, and the weight is multiplied by
-  H(x_k)/H(y) (the factors C cancel exactly);
+- with importance sampling the goal model draws the next point and reweights (``_goals``);
 - reflecting box axes fold the sampled point back into the box.
 """
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 
 from ..domains.base import DISTANCE_SIGNATURE
-from ._random import next_uniform, stream_seed, uniform_direction
-from ._tables import log_mass, log_psi
+from . import _goals as G
+from ._random import stream_seed, uniform_direction
+from ._tables import log_mass
 
 # Walk outcomes (codes shared with wosmanip.walk.stats.WalkOutcome).
 ACTIVE, BOUNDARY, GOAL, TRUNCATED, ESCAPED, KILLED, BAD_DISTANCE = 0, 1, 2, 3, 4, 5, 6
 N_OUTCOMES = 7
 
 # Box axis kinds.
-AXIS_FREE, AXIS_ABSORBING, AXIS_REFLECTING = 0, 1, 2
+AXIS_FREE, AXIS_ABSORBING, AXIS_REFLECTING = G.AXIS_FREE, G.AXIS_ABSORBING, G.AXIS_REFLECTING
 
-# Goal models.
-GOAL_POINT_SOURCE, GOAL_BALLS = 0, 1
-
-# Layout of the float parameters ``fp``.
-FP_EPS, FP_MU, FP_MAX_RADIUS, FP_GOAL_RADIUS, FP_REFLECT_CAP, FP_GOAL_VALUE, FP_SOURCE = range(7)
-N_FP = 7
-# Layout of the integer parameters ``ip``.
+# The problem is one tuple, packed once per Walker (``wosmanip.walk.walker.PackedProblem``):
+#   (fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi)
+# fp: float parameters, ip: integer parameters (layouts below), lo, hi, kind: the joint box
+# (n,) each, goals: the goal model's centres (k, n), gp: its parameter block (``_goals``),
+# tab_mass, tab_psi: the Bessel tables of ``_tables``.
+P_FP, P_IP, P_LO, P_HI, P_KIND, P_GOALS, P_GP, P_TAB_MASS, P_TAB_PSI = range(9)
+FP_EPS, FP_MU, FP_MAX_RADIUS, FP_REFLECT_CAP = range(4)
+N_FP = 4
 IP_DIM, IP_MAX_STEPS, IP_GOAL_KIND, IP_IMPORTANCE = range(4)
 N_IP = 4
+# The walk state is one tuple of per-walk arrays, m walks:
+#   (pos (m, n), lw (m,), hx (m,), acc (m,), steps (m,) int64, status (m,) int8,
+#    rng (m,) uint64, first_dir (m, n), omega (m,))
+# lw: log weight, hx: ln H at the walk's point (importance sampling), acc: the walk's value
+# sample, first_dir and omega: the first direction and weight (the gradient estimator).
+# The scratch tuple (ybuf (n,), udir (n,), near (n,) int64) holds one walker's buffers.
 
-# Rejection tries of the screened importance sampler before the exact fallback correction.
-_IS_TRIES = 64
 _LOG_UNDERFLOW = -700.0
-
-
-# --------------------------------------------------------------------------- kernels (scalar)
-@numba.njit(cache=True)
-def green_ball_scalar(r, radius, n, mu, tab_mass, tab_psi):
-    """G_B at distance r from the centre of a ball of radius ``radius`` (see kernels.green_ball).
-
-    For c > 0 it uses I_ν(μr)/I_ν(μR) = (r/R)^ν C(μR)/C(μr) and K_ν = ψ(z)/z^ν from the tables,
-    so the walk never calls a Bessel routine.
-    """
-    if r >= radius:
-        return 0.0
-    nu = 0.5 * n - 1.0
-    if mu * radius <= 1e-7:
-        if n == 2:
-            return np.log(radius / r) / (2.0 * np.pi)
-        area = 2.0 * np.pi ** (0.5 * n) / math.gamma(0.5 * n)
-        return (r ** (2.0 - n) - radius ** (2.0 - n)) / ((n - 2.0) * area)
-    zr = mu * r
-    zb = mu * radius
-    k_r = np.exp(log_psi(tab_psi, zr) - nu * np.log(zr))
-    k_b = np.exp(log_psi(tab_psi, zb) - nu * np.log(zb))
-    ratio = (r / radius) ** nu * np.exp(log_mass(tab_mass, zb) - log_mass(tab_mass, zr))
-    return (2.0 * np.pi) ** (-0.5 * n) * (mu / r) ** nu * (k_r - k_b * ratio)
-
-
-@numba.njit(cache=True, inline="always")
-def _point_source_term(x, z, radius, lo, hi, kind, n, mu, near, tab_mass, tab_psi):
-    """Σ G_B(|x - z'|, R) over z and its mirror images across reflecting faces within the ball."""
-    m = 0
-    for a in range(n):
-        if kind[a] == AXIS_REFLECTING and (x[a] - lo[a] < radius or hi[a] - x[a] < radius):
-            near[m] = a
-            m += 1
-    if m > 0:
-        return _mirrored_source_term(x, z, radius, lo, hi, n, mu, near, m, tab_mass, tab_psi)
-    d2 = 0.0
-    for a in range(n):
-        diff = x[a] - z[a]
-        d2 += diff * diff
-    if d2 >= radius * radius:
-        return 0.0
-    return green_ball_scalar(np.sqrt(d2), radius, n, mu, tab_mass, tab_psi)
-
-
-@numba.njit(cache=True)
-def _mirrored_source_term(x, z, radius, lo, hi, n, mu, near, m, tab_mass, tab_psi):
-    # Each near axis a offers z_a, 2 lo_a - z_a or 2 hi_a - z_a: enumerate the 3^m images.
-    # The ball is capped at the narrowest reflecting width, so no image needs two reflections.
-    total = 0.0
-    img = np.empty(n)
-    for comb in range(3**m):
-        img[:] = z
-        code = comb
-        for b in range(m):
-            a = near[b]
-            choice = code % 3
-            code //= 3
-            if choice == 1:
-                img[a] = 2.0 * lo[a] - z[a]
-            elif choice == 2:
-                img[a] = 2.0 * hi[a] - z[a]
-        d2 = 0.0
-        for a in range(n):
-            diff = x[a] - img[a]
-            d2 += diff * diff
-        if d2 < radius * radius:
-            total += green_ball_scalar(np.sqrt(d2), radius, n, mu, tab_mass, tab_psi)
-    return total
-
-
-@numba.njit(cache=True, inline="always")
-def _log_green_free(r, mu, nu, tab_psi):
-    """ln Φ(r) up to an additive constant: -2ν ln r at c = 0, -2ν ln(μr) + ln[(μr)^ν K_ν(μr)]."""
-    if mu == 0.0:
-        return -2.0 * nu * np.log(r)
-    z = mu * r
-    return -2.0 * nu * np.log(z) + log_psi(tab_psi, z)
-
-
-@numba.njit(cache=True, inline="always")
-def _log_h(x, goals, mu, nu, tab_psi):
-    """ln H(x) = ln Σ_j Φ(|x - z_j|) (log-sum-exp), up to the same constant as _log_green_free."""
-    k, n = goals.shape
-    best = -np.inf
-    vals = np.empty(k)
-    for j in range(k):
-        d2 = 0.0
-        for a in range(n):
-            diff = x[a] - goals[j, a]
-            d2 += diff * diff
-        vals[j] = _log_green_free(np.sqrt(d2), mu, nu, tab_psi)
-        if vals[j] > best:
-            best = vals[j]
-    s = 0.0
-    for j in range(k):
-        s += np.exp(vals[j] - best)
-    return best + np.log(s)
-
-
-@numba.njit(cache=True, inline="always")
-def _sample_toward(state, x, zc, radius, n, out, udir):
-    """Point y on the sphere |y - x| = R with density ∝ |y - zc|^{2-n}, for |x - zc| > R, n ≥ 3.
-
-    With a = R/D and κ² = (1 - a²)/a², the variable σ has density ∝ (1-σ²)^{(n-3)/2}(1 + σ/√(κ²+σ²))
-    on [-1, 1]: its symmetric part is the first coordinate of a uniform direction, and the odd part
-    is drawn exactly by choosing the sign (no rejection). Then |y - zc|/D = aσ + √(1 - a²(1-σ²)) and
-    the cosine to the goal direction is s = a(1-σ²) - σ√(1 - a²(1-σ²)).
-    Returns the new stream state; writes y into ``out``.
-    """
-    d2 = 0.0
-    for k in range(n):
-        diff = zc[k] - x[k]
-        d2 += diff * diff
-    dist = np.sqrt(d2)
-    a = radius / dist
-    state = uniform_direction(state, udir)
-    sig = 0.0
-    for k in range(n):
-        sig += udir[k] * (zc[k] - x[k]) / dist
-    # perpendicular unit vector w = (u - σ ẑ)/√(1 - σ²)
-    perp = np.sqrt(max(0.0, 1.0 - sig * sig))
-    m = abs(sig)
-    q = np.sqrt(1.0 - a * a * (1.0 - m * m))
-    state, u = next_uniform(state)
-    sgn = 1.0 if u < 0.5 * (1.0 + a * m / q) else -1.0
-    s_sig = sgn * m
-    tau = 1.0 - m * m
-    if s_sig >= 0.0:
-        t = a * s_sig + q
-    else:
-        t = (1.0 - a * a) / (q - a * s_sig)
-    s = a * tau - s_sig * q
-    lateral = t * np.sqrt(tau)
-    for k in range(n):
-        zhat = (zc[k] - x[k]) / dist
-        w = (udir[k] - sig * zhat) / perp if perp > 1e-300 else 0.0
-        out[k] = x[k] + radius * (s * zhat + lateral * w)
-    return state
 
 
 @numba.njit(cache=True, inline="always")
@@ -214,68 +79,43 @@ def _fold(y, lo, hi, kind, n):
 
 # --------------------------------------------------------------------------- one step
 @numba.njit(cache=True, inline="always")
-def boundary_distances(x, r_obs, fp, ip, lo, hi, kind, goals):
+def boundary_distances(x, r_obs, problem):
     """(distance to the zero-value boundary, distance to the goal set) at x.
 
     The zero-value boundary is the obstacles (``r_obs``) and the absorbing box faces; reflecting
-    faces are not a boundary. The goal distance is +inf for a point source.
+    faces are not a boundary. The goal distance is +inf for a goal model without a goal set.
     """
+    ip, lo, hi, kind = problem[P_IP], problem[P_LO], problem[P_HI], problem[P_KIND]
     n = ip[IP_DIM]
     radius = r_obs
     for a in range(n):
         if kind[a] == AXIS_ABSORBING:
             radius = min(radius, x[a] - lo[a], hi[a] - x[a])
-    d_goal = np.inf
-    if ip[IP_GOAL_KIND] == GOAL_BALLS:
-        for j in range(goals.shape[0]):
-            d2 = 0.0
-            for a in range(n):
-                diff = x[a] - goals[j, a]
-                d2 += diff * diff
-            d_goal = min(d_goal, np.sqrt(d2) - fp[FP_GOAL_RADIUS])
+    d_goal = G.goal_distance(ip[IP_GOAL_KIND], x, problem[P_GOALS], problem[P_GP], n)
     return radius, d_goal
 
 
 @numba.njit(cache=True, inline="always")
-def _advance(
-    i,
-    r_obs,
-    pos,
-    lw,
-    hx,
-    acc,
-    steps,
-    status,
-    rng,
-    first_dir,
-    omega,
-    ybuf,
-    udir,
-    near,
-    fp,
-    ip,
-    lo,
-    hi,
-    kind,
-    goals,
-    tab_mass,
-    tab_psi,
-):
+def _advance(i, r_obs, walks, scratch, problem):
+    """One sphere step of walk i, whose obstacle clearance is ``r_obs``."""
+    pos, lw, hx, acc, steps, status, rng, first_dir, omega = walks
+    ybuf, udir, near = scratch
+    fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi = problem
     n = ip[IP_DIM]
     eps = fp[FP_EPS]
     mu = fp[FP_MU]
     nu = 0.5 * n - 1.0
-    goal_kind = ip[IP_GOAL_KIND]
+    gk = ip[IP_GOAL_KIND]
     x = pos[i]
     if np.isnan(r_obs):  # reported by the driver as an error, never averaged in
         status[i] = BAD_DISTANCE
         return
-    radius, d_goal = boundary_distances(x, r_obs, fp, ip, lo, hi, kind, goals)
+    radius, d_goal = boundary_distances(x, r_obs, problem)
     full = min(radius, d_goal)
 
     if full <= eps:
-        if goal_kind == GOAL_BALLS and d_goal <= radius:
-            acc[i] += fp[FP_GOAL_VALUE] * np.exp(lw[i])
+        if d_goal <= radius:
+            acc[i] += G.goal_value(gk, gp) * np.exp(lw[i])
             status[i] = GOAL
         else:
             status[i] = BOUNDARY
@@ -288,64 +128,17 @@ def _advance(
         return
     full = min(full, fp[FP_REFLECT_CAP])
 
-    if goal_kind == GOAL_POINT_SOURCE and steps[i] > 0:
-        term = _point_source_term(x, goals[0], full, lo, hi, kind, n, mu, near, tab_mass, tab_psi)
+    if steps[i] > 0:  # the first ball's source term is the goal model's deterministic part
+        term = G.source_term(gk, x, goals, gp, full, lo, hi, kind, n, mu, near, tab_mass, tab_psi)
         if term != 0.0:
-            acc[i] += fp[FP_SOURCE] * np.exp(lw[i]) * term
+            acc[i] += G.source_strength(gk, gp) * np.exp(lw[i]) * term
 
     if ip[IP_IMPORTANCE] == 1:
-        # Choose a goal centre with probability h_j(x)/H(x), then draw y ∝ h_j on the sphere.
-        k_goals = goals.shape[0]
-        j = 0
-        if k_goals > 1:
-            state, u = next_uniform(rng[i])
-            rng[i] = state
-            target = u
-            cum = 0.0
-            for jj in range(k_goals):
-                d2 = 0.0
-                for a in range(n):
-                    diff = x[a] - goals[jj, a]
-                    d2 += diff * diff
-                cum += np.exp(_log_green_free(np.sqrt(d2), mu, nu, tab_psi) - hx[i])
-                if target < cum:
-                    j = jj
-                    break
-                j = jj
-        zc = goals[j]
-        correction = 0.0
-        if mu == 0.0:
-            rng[i] = _sample_toward(rng[i], x, zc, full, n, ybuf, udir)
-        else:
-            d2 = 0.0
-            for a in range(n):
-                diff = x[a] - zc[a]
-                d2 += diff * diff
-            dist = np.sqrt(d2)
-            psi_max = log_psi(tab_psi, mu * (dist - full))
-            accepted = False
-            rho = 0.0
-            for _ in range(_IS_TRIES):
-                rng[i] = _sample_toward(rng[i], x, zc, full, n, ybuf, udir)
-                d2 = 0.0
-                for a in range(n):
-                    diff = ybuf[a] - zc[a]
-                    d2 += diff * diff
-                rho = np.exp(log_psi(tab_psi, mu * np.sqrt(d2)) - psi_max)
-                state, u = next_uniform(rng[i])
-                rng[i] = state
-                if u < rho:
-                    accepted = True
-                    break
-            # The output law is q = p0[ρ S + (1-A)^{K-1}(1-ρ)], not p0 ρ/A: weight by p/q exactly.
-            log_acc = log_psi(tab_psi, mu * dist) - log_mass(tab_mass, mu * full) - psi_max
-            acc_rate = min(1.0, np.exp(log_acc))
-            miss = (1.0 - acc_rate) ** (_IS_TRIES - 1)
-            if miss * (1.0 - acc_rate) > 1e-16 or not accepted:
-                series = (1.0 - (1.0 - acc_rate) ** _IS_TRIES) / acc_rate
-                correction = np.log((rho / acc_rate) / (rho * series + miss * (1.0 - rho)))
-        log_hy = _log_h(ybuf, goals, mu, nu, tab_psi)
-        lw[i] += hx[i] - log_hy + correction
+        state, log_factor, log_hy = G.sample_importance(
+            gk, rng[i], x, hx[i], full, goals, gp, n, mu, nu, ybuf, udir, tab_mass, tab_psi
+        )
+        rng[i] = state
+        lw[i] += log_factor
     else:
         rng[i] = uniform_direction(rng[i], udir)
         for a in range(n):
@@ -360,7 +153,7 @@ def _advance(
         omega[i] = np.exp(lw[i])
 
     if _fold(ybuf, lo, hi, kind, n) and ip[IP_IMPORTANCE] == 1:
-        log_hy = _log_h(ybuf, goals, mu, nu, tab_psi)
+        log_hy = G.log_h(gk, ybuf, goals, gp, mu, nu, tab_psi)
     hx[i] = log_hy
     for a in range(n):
         x[a] = ybuf[a]
@@ -405,8 +198,38 @@ def _accumulate(row, i0, i1, acc, steps, status, first_dir, omega, n):
 
 
 @numba.njit(cache=True)
-def _init_walks(i0, i1, x0, seed, walk_offset, pos, lw, hx, acc, steps, status, rng, log_h0):
-    for i in range(i0, i1):
+def _start_log_h(x0, problem):
+    """ln H(x0) of the importance-sampling density (0 without importance sampling)."""
+    ip = problem[P_IP]
+    if ip[IP_IMPORTANCE] != 1:
+        return 0.0
+    n = ip[IP_DIM]
+    mu = problem[P_FP][FP_MU]
+    return G.log_h(ip[IP_GOAL_KIND], x0, problem[P_GOALS], problem[P_GP], mu, 0.5 * n - 1.0,
+                   problem[P_TAB_PSI])  # fmt: skip
+
+
+@numba.njit(cache=True)
+def _new_walks(m, n):
+    walks = (
+        np.empty((m, n)),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m, dtype=np.int64),
+        np.empty(m, dtype=np.int8),
+        np.empty(m, dtype=np.uint64),
+        np.zeros((m, n)),
+        np.zeros(m),
+    )
+    scratch = (np.empty(n), np.empty(n), np.empty(n, dtype=np.int64))
+    return walks, scratch
+
+
+@numba.njit(cache=True)
+def _init_walks(walks, x0, seed, walk_offset, log_h0):
+    pos, lw, hx, acc, steps, status, rng, _, _ = walks
+    for i in range(pos.shape[0]):
         pos[i, :] = x0
         lw[i] = 0.0
         hx[i] = log_h0
@@ -417,6 +240,20 @@ def _init_walks(i0, i1, x0, seed, walk_offset, pos, lw, hx, acc, steps, status, 
 
 
 _F8 = numba.types.float64[::1]
+#: The problem tuple's type (layout above).
+PROBLEM_TYPE = numba.types.Tuple(
+    (
+        _F8,
+        numba.types.int64[::1],
+        _F8,
+        _F8,
+        numba.types.int8[::1],
+        numba.types.float64[:, ::1],
+        _F8,
+        _F8,
+        _F8,
+    )
+)
 _RUN_SIGNATURE = numba.types.float64[:, ::1](
     numba.types.FunctionType(DISTANCE_SIGNATURE),
     _F8,
@@ -425,39 +262,28 @@ _RUN_SIGNATURE = numba.types.float64[:, ::1](
     numba.types.int64,
     numba.types.uint64,
     numba.types.int64,
-    numba.types.float64,
-    _F8,
-    numba.types.int64[::1],
-    _F8,
-    _F8,
-    numba.types.int8[::1],
-    numba.types.float64[:, ::1],
-    _F8,
-    _F8,
+    PROBLEM_TYPE,
     numba.types.int64[::1],
 )
 
 
+@numba.njit(cache=True)
+def _run_block(dist_fn, dist_data, x0, m, seed, walk_offset, log_h0, problem, stop, row):
+    """Run m walks from x0 to completion and add their sums to ``row``."""
+    n = x0.shape[0]
+    walks, scratch = _new_walks(m, n)
+    _init_walks(walks, x0, seed, walk_offset, log_h0)
+    pos, status = walks[0], walks[5]
+    for i in range(m):
+        while status[i] == ACTIVE:
+            if stop[0] != 0:
+                break
+            _advance(i, dist_fn(pos[i], dist_data), walks, scratch, problem)
+    _accumulate(row, 0, m, walks[3], walks[4], status, walks[7], walks[8], n)
+
+
 @numba.njit(_RUN_SIGNATURE, cache=True, parallel=True, nogil=True)
-def run_compiled(
-    dist_fn,
-    dist_data,
-    x0,
-    n_walks,
-    block,
-    seed,
-    walk_offset,
-    log_h0,
-    fp,
-    ip,
-    lo,
-    hi,
-    kind,
-    goals,
-    tab_mass,
-    tab_psi,
-    stop,
-):
+def run_compiled(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, problem, stop):
     """Run ``n_walks`` walks from x0 with a compiled distance; returns per-block sums.
 
     It holds no GIL, so another thread can watch the clock and Ctrl-C: once it sets ``stop[0]``
@@ -466,119 +292,36 @@ def run_compiled(
     n = x0.shape[0]
     n_blocks = (n_walks + block - 1) // block
     out = np.zeros((n_blocks, block_width(n)))
+    log_h0 = _start_log_h(x0, problem)
+    # One block per iteration, in a plain compiled function: the walk-state tuple stays out of
+    # the parallel region (numba's parfor lowering lost writes made through it).
     for b in numba.prange(n_blocks):
         m = min(block, n_walks - b * block)
-        pos = np.empty((m, n))
-        lw = np.empty(m)
-        hx = np.empty(m)
-        acc = np.empty(m)
-        steps = np.empty(m, dtype=np.int64)
-        status = np.empty(m, dtype=np.int8)
-        rng = np.empty(m, dtype=np.uint64)
-        first_dir = np.zeros((m, n))
-        omega = np.zeros(m)
-        ybuf = np.empty(n)
-        udir = np.empty(n)
-        near = np.empty(n, dtype=np.int64)
-        _init_walks(
-            0, m, x0, seed, walk_offset + b * block, pos, lw, hx, acc, steps, status, rng, log_h0
-        )
-        for i in range(m):
-            while status[i] == ACTIVE:
-                if stop[0] != 0:
-                    break
-                r_obs = dist_fn(pos[i], dist_data)
-                _advance(
-                    i,
-                    r_obs,
-                    pos,
-                    lw,
-                    hx,
-                    acc,
-                    steps,
-                    status,
-                    rng,
-                    first_dir,
-                    omega,
-                    ybuf,
-                    udir,
-                    near,
-                    fp,
-                    ip,
-                    lo,
-                    hi,
-                    kind,
-                    goals,
-                    tab_mass,
-                    tab_psi,
-                )
-        _accumulate(out[b], 0, m, acc, steps, status, first_dir, omega, n)
+        _run_block(dist_fn, dist_data, x0, m, seed, walk_offset + b * block, log_h0, problem,
+                   stop, out[b])  # fmt: skip
     return out
 
 
 @numba.njit(cache=True)
-def init_batch(x0, seed, walk_offset, pos, lw, hx, acc, steps, status, rng, log_h0):
-    _init_walks(
-        0, pos.shape[0], x0, seed, walk_offset, pos, lw, hx, acc, steps, status, rng, log_h0
-    )
+def new_batch(x0, m, seed, walk_offset, problem):
+    """The walk state of m lockstep walks from x0, with streams from ``walk_offset`` on."""
+    walks, _ = _new_walks(m, x0.shape[0])
+    _init_walks(walks, x0, seed, walk_offset, _start_log_h(x0, problem))
+    return walks
 
 
 @numba.njit(cache=True)
-def advance_batch(
-    active,
-    radii,
-    pos,
-    lw,
-    hx,
-    acc,
-    steps,
-    status,
-    rng,
-    first_dir,
-    omega,
-    fp,
-    ip,
-    lo,
-    hi,
-    kind,
-    goals,
-    tab_mass,
-    tab_psi,
-):
+def advance_batch(active, radii, walks, problem):
     """One lockstep step for the walks ``active`` (indices), given their obstacle clearances."""
-    n = pos.shape[1]
-    ybuf = np.empty(n)
-    udir = np.empty(n)
-    near = np.empty(n, dtype=np.int64)
+    _, scratch = _new_walks(0, walks[0].shape[1])
     for k in range(active.shape[0]):
-        _advance(
-            active[k],
-            radii[k],
-            pos,
-            lw,
-            hx,
-            acc,
-            steps,
-            status,
-            rng,
-            first_dir,
-            omega,
-            ybuf,
-            udir,
-            near,
-            fp,
-            ip,
-            lo,
-            hi,
-            kind,
-            goals,
-            tab_mass,
-            tab_psi,
-        )
+        _advance(active[k], radii[k], walks, scratch, problem)
 
 
 @numba.njit(cache=True)
-def accumulate_blocks(acc, steps, status, first_dir, omega, block):
+def accumulate_blocks(walks, block):
+    """Per-block sums of finished lockstep walks, in walk order."""
+    _, _, _, acc, steps, status, _, first_dir, omega = walks
     m, n = first_dir.shape
     n_blocks = (m + block - 1) // block
     out = np.zeros((n_blocks, block_width(n)))

@@ -1,0 +1,138 @@
+"""Walk step time before and after a change, side by side: nanoseconds per walk step of one
+``estimate`` on three problems, for two source trees, in alternating fresh interpreters.
+
+The problems (the same in both trees; the probe uses only the public ``estimate`` call, which
+older versions have too):
+
+- ``planar``: the paper's planar environment (``PlanarEnvironment(k_r=0.3)``), a point source at
+  (8, 0), query (-8, 0), eps = 0.01, screening c = 1 (the problem of ``wosmanip bench engine``);
+- ``box7``: the absorbing box [-1.5, 1.5]^7 cut by the ball of radius 2.5 about 0, a goal ball of
+  radius 0.1 at (0.6, …, 0.6), query (-0.6, …, -0.6), importance sampling, eps = 1e-3, c = 1;
+- ``panda``: the Panda's compiled sphere cover on the shipped table scene, the shipped request's
+  start and goal, a goal ball of radius 0.1, importance sampling, c = 10, reflecting limits
+  (the walk of the 7-DoF planner).
+
+Each figure is the best of ``--repeats`` runs after one warm-up run (numba's disk cache, the
+sphere-cover cache). An older checkout is measured the same way::
+
+    git worktree add /tmp/wosmanip-before aa5ce5f
+    .venv/bin/python demos/step_time_before_after.py --before /tmp/wosmanip-before
+
+It prints a table and writes ``out/step_time_before_after.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEMS = ("planar", "box7", "panda")
+
+_PROBE = """
+import json, sys, time
+import numpy as np
+import wosmanip
+from wosmanip.walk import WalkSettings, estimate
+assert wosmanip.__file__.startswith(sys.argv[1]), wosmanip.__file__
+name, n_walks = sys.argv[2], int(sys.argv[3])
+if name == "planar":
+    from wosmanip.domains.analytic import PlanarEnvironment
+    from wosmanip.pde import PointSource
+    args = (PlanarEnvironment(k_r=0.3), np.array([-8.0, 0.0]), PointSource([8.0, 0.0]),
+            WalkSettings(n_walks=n_walks, eps=0.01, screening=1.0, seed=0))
+    box = None
+elif name == "box7":
+    from wosmanip.domains.analytic import BallDomain
+    from wosmanip.domains.box import Box
+    from wosmanip.pde import GoalBall
+    args = (BallDomain(np.zeros(7), 2.5), np.full(7, -0.6), GoalBall(np.full(7, 0.6), 0.1),
+            WalkSettings(n_walks=n_walks, eps=1e-3, screening=1.0, seed=0, importance=True))
+    box = Box(np.full(7, -1.5), np.full(7, 1.5))
+else:
+    from wosmanip.pde import GoalBall
+    from wosmanip.planning import make_domain
+    from wosmanip.robot import load_robot
+    from wosmanip.scene import load_motion_request, load_scene
+    robot = load_robot("panda")
+    scene = load_scene(sys.argv[1] + "/robots/scenes/table.yaml")
+    request = load_motion_request(sys.argv[1] + "/robots/scenes/panda_request.yaml")
+    start, goals = request.to_vectors(robot.planning_joints, ignore=robot.locked)
+    args = (make_domain(robot, scene, "spheres"), start, GoalBall(goals[0], 0.1),
+            WalkSettings(n_walks=n_walks, eps=2e-3, screening=10.0, seed=0, importance=True))
+    box = robot.joint_box(reflecting=True)
+t = time.perf_counter()
+est = estimate(*args, box=box)
+seconds = time.perf_counter() - t
+print(json.dumps({"seconds": seconds, "steps": int(est.stats.total_steps),
+                  "value": float(est.value), "gradient": est.gradient.tolist()}))
+"""
+
+_WALKS = {"planar": 200_000, "box7": 20_000, "panda": 4_000}
+
+
+def _run(tree: Path, name: str, n_walks: int) -> dict:
+    # Run inside the tree: `python -c` puts the working folder first on sys.path, before
+    # PYTHONPATH and before an editable install of another tree.
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    out = subprocess.run(
+        [sys.executable, "-c", _PROBE, str(tree), name, str(n_walks)],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=tree,
+        check=False,
+    )
+    if out.returncode != 0:
+        raise SystemExit(f"probe {name} failed in {tree}: {out.stderr.strip()[-2000:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--before", type=Path, required=True, help="source tree before the change")
+    parser.add_argument("--after", type=Path, default=ROOT, help="source tree after (this one)")
+    parser.add_argument("--repeats", type=int, default=3, help="timed runs per tree and problem")
+    parser.add_argument("--scale", type=float, default=1.0, help="multiply the walk counts")
+    parser.add_argument("--json", type=Path, default=ROOT / "out" / "step_time_before_after.json")
+    args = parser.parse_args(argv)
+    trees = {"before": args.before.resolve(), "after": args.after.resolve()}
+    rows = {}
+    for name in PROBLEMS:
+        n_walks = max(256, int(_WALKS[name] * args.scale))
+        for tree in trees.values():  # warm-up: numba's disk cache, the sphere-cover cache
+            _run(tree, name, n_walks)
+        runs: dict[str, list[dict]] = {label: [] for label in trees}
+        for _ in range(max(1, args.repeats)):
+            for label, tree in trees.items():
+                runs[label].append(_run(tree, name, n_walks))
+        best = {label: min(r, key=lambda r: r["seconds"]) for label, r in runs.items()}
+        ns = {label: 1e9 * b["seconds"] / b["steps"] for label, b in best.items()}
+        rows[name] = {
+            "n_walks": n_walks,
+            "steps": {label: b["steps"] for label, b in best.items()},
+            "ns_per_step": ns,
+            "seconds": {label: [r["seconds"] for r in rs] for label, rs in runs.items()},
+            "same_estimate": best["before"]["value"] == best["after"]["value"]
+            and best["before"]["gradient"] == best["after"]["gradient"],
+            "after_over_before": ns["after"] / ns["before"],
+        }
+    print(f"{'problem':<8} {'walks':>8} {'steps':>10} {'before ns':>10} {'after ns':>9} "
+          f"{'after/before':>12}  same estimate")  # fmt: skip
+    for name, r in rows.items():
+        print(f"{name:<8} {r['n_walks']:>8} {r['steps']['after']:>10} "
+              f"{r['ns_per_step']['before']:>10.1f} {r['ns_per_step']['after']:>9.1f} "
+              f"{r['after_over_before']:>12.3f}  {r['same_estimate']}")  # fmt: skip
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps({"trees": {k: str(v) for k, v in trees.items()},
+                                     "repeats": args.repeats, "rows": rows}, indent=2))  # fmt: skip
+    print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
