@@ -48,7 +48,7 @@ __version__ = "0.1.0"
 #: Public name -> module that defines it (imported on first access).
 _LAZY = {
     "BallDomain": ".domains",
-    "Box": ".domains",
+    "Box": ".box",
     "CompiledDistance": ".domains",
     "Domain": ".domains",
     "PlanarEnvironment": ".domains",

@@ -28,7 +28,7 @@ from ._validate import as_point, positive
 from .errors import InvalidInputError
 
 if TYPE_CHECKING:
-    from .domains.box import Box
+    from .box import Box
 
 __all__ = ["GoalBall", "GoalModel", "PointSource"]
 

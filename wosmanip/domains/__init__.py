@@ -8,9 +8,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..box import Box
 from .analytic import BallDomain, PlanarEnvironment, SlabDomain
 from .base import CompiledDistance, Domain, batched, distance_function
-from .box import Box
 from .ik_points import IKPointsDomain, rr_collision_curve
 
 __all__ = [

@@ -19,8 +19,8 @@ from numpy.typing import ArrayLike, NDArray
 from tqdm.auto import tqdm
 
 from .._validate import as_point, positive
+from ..box import Box
 from ..domains.base import is_lower_bound
-from ..domains.box import Box
 from ..errors import InvalidInputError, TimeBudgetExceeded, WosmanipWarning
 from ..pde import GoalModel
 from ..walk.estimate import Estimate

@@ -39,8 +39,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import as_point
+from ..box import Box
 from ..domains.base import is_lower_bound
-from ..domains.box import Box
 from ..errors import InvalidInputError, TimeBudgetExceeded, WosmanipWarning
 from ..pde import GoalBall
 from ..walk.settings import WalkSettings

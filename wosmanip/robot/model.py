@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from ..box import Box
 from ..errors import InvalidInputError, WosmanipError
 
 __all__ = [
@@ -245,8 +246,6 @@ class Robot:
 
     def joint_box(self, reflecting: bool | ArrayLike = False):
         """The planning joint limits as a ``wosmanip.Box`` (absorbing faces by default)."""
-        from ..domains.box import Box  # local: keeps robot <-> domains imports one-way
-
         return Box(self.lower, self.upper, reflecting=reflecting)
 
     # ---------------------------------------------------------------------------- kinematics

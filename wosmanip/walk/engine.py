@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from numpy.typing import ArrayLike
 
-from ..domains.box import Box
+from ..box import Box
 from ..pde import GoalModel
 from .estimate import Estimate
 from .settings import WalkSettings

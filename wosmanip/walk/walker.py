@@ -22,8 +22,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import as_point
+from ..box import Box
 from ..domains.base import CompiledDistance, Domain
-from ..domains.box import Box
 from ..errors import InvalidInputError, TimeBudgetExceeded, WosmanipWarning
 from ..pde import GoalModel
 from . import _engine as E
