@@ -27,14 +27,17 @@ pair by |c_a - c_b| - ρ_a - ρ_b; pairs are measured in increasing order of tha
 until it exceeds the best value found. A mesh is first measured by its convex hull (GJK on a
 convex shape is ~100x faster than a BVH query): the hull contains the mesh, so a positive hull
 distance is a lower bound on the mesh's, which skips the mesh whenever that bound cannot lower
-the minimum. The skips are exact: the result is the same minimum as measuring every pair. For
-``clearance`` a positive hull distance is also used in place of the mesh's, which keeps the
-result a certified lower bound (and is equal to it whenever the closest mesh point is a hull
+the minimum. The skips are exact: the result is the same minimum as measuring every pair, up
+to rounding (a hull and its mesh measured at one hull point can differ in the last bits, so a
+pair tied with the minimum to ~1e-16 m may be the one skipped). For ``clearance`` a positive
+hull distance is also used in place of the mesh's, which keeps the result a certified lower
+bound up to Coal's GJK tolerance (and is equal to it whenever the closest mesh point is a hull
 point, the common case for convex obstacles).
 """
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import coal
@@ -55,6 +58,10 @@ __all__ = [
     "task_distance",
     "task_distances",
 ]
+
+#: Convex hulls of the robot's meshes: robot -> {geometry index: hull or None}. qhull on the
+#: xArm7's meshes takes ~80 ms, most of a build, and the hulls depend on the robot only.
+_ROBOT_HULLS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 @dataclass(frozen=True)
@@ -118,7 +125,11 @@ class ExactDistance:
         self.self_collision = bool(self_collision)
         objects = list(robot.collision_model.geometryObjects)
         self._geoms = [g.geometry for g in objects]
-        self._hulls = [_hull(g) for g in self._geoms]
+        hulls = _ROBOT_HULLS.setdefault(robot, {})
+        for i in range(len(self._geoms)):
+            if i not in hulls:
+                hulls[i] = _hull(self._geoms[i])
+        self._hulls = [hulls[i] for i in range(len(self._geoms))]
         self._geom_names = [g.name for g in objects]
         self._obstacles = scene.geometries()
         self._obstacle_hulls = [_hull(g) for g, _ in self._obstacles]
@@ -361,12 +372,21 @@ def _weighted(d: float, weight: float) -> float:
     return np.inf if d > 0 else -np.inf
 
 
-def _hull(geometry) -> coal.Convex | None:
-    """The convex hull of a mesh (BVH) geometry, None for any other shape."""
+def _hull(geometry) -> coal.ConvexBase | None:
+    """The convex hull of a mesh (BVH) geometry, None for any other shape.
+
+    qhull (``buildConvexHull``), on a copy so that the robot's and the scene's geometry keep
+    their state. Not ``buildConvexRepresentation``: that keeps the mesh's own triangles as the
+    faces of a "convex" shape, whose support search (along their edges) stops at a local extreme
+    on a non-convex mesh; GJK then measures a smaller shape and over-estimates the distance (by
+    up to 0.16 m between the xArm7's links, 0.2 µm on the nearly convex Panda's), which breaks
+    the lower bound that the skips and ``clearance`` rest on.
+    """
     if not isinstance(geometry, coal.BVHModelBase):
         return None
-    geometry.buildConvexRepresentation(False)
-    return geometry.convex
+    copy = geometry.clone()
+    copy.buildConvexHull(False, "Qt")
+    return copy.convex
 
 
 def task_distance(robot: Robot, scene: Scene, q: ArrayLike) -> float:

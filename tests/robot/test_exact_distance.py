@@ -1,0 +1,128 @@
+"""ExactDistance, the one exact Coal distance of wosmanip, against plain Coal and Pinocchio.
+
+Every skip of ``ExactDistance`` (bounding spheres, mesh hulls, early exit) must leave the minimum
+of plain ``coal.distance`` over the measured pairs unchanged, on every subset of pairs that
+``SphereCoverDomain`` asks for; and its clearance must never exceed the plain one.
+"""
+
+from __future__ import annotations
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from tests.robot.coal_reference import min_distance, pair_distances, placements
+from wosmanip.planning import robot_in_scene
+from wosmanip.robot import ROBOTS_DIR, ExactDistance, load_robot
+from wosmanip.robot.distance import _hull
+from wosmanip.scene import load_scene
+
+SCENE = ROBOTS_DIR / "mbm" / "panda" / "box" / "scene0001.yaml"
+#: Coal's GJK tolerance [m]: meshes and boxes are exact up to it (``wosmanip.robot.distance``).
+GJK_TOLERANCE = 1e-6
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return load_scene(SCENE)
+
+
+@pytest.fixture(scope="module")
+def panda(scene):
+    return robot_in_scene(load_robot("panda"), scene)
+
+
+@pytest.fixture(scope="module")
+def xarm7():
+    return load_robot("xarm7")
+
+
+def _samples(robot, n, seed):
+    return np.random.default_rng(seed).uniform(robot.lower, robot.upper, size=(n, robot.dim))
+
+
+def _collision_pairs(robot):
+    return [(int(p.first), int(p.second)) for p in robot.collision_model.collisionPairs]
+
+
+SUBSETS = {
+    "every pair": {},
+    "no self pairs": {"self_collision": False},
+}
+
+
+@pytest.mark.parametrize("subset", SUBSETS)
+def test_task_distance_is_the_plain_coal_minimum_over_the_chosen_pairs(panda, scene, subset):
+    """The skips are exact: any subset measures the same minimum as calling Coal on its pairs."""
+    kwargs = dict(SUBSETS[subset])
+    exact = ExactDistance(panda, scene, **kwargs)
+    q = _samples(panda, 80, 1)
+    ref = min_distance(
+        panda,
+        scene,
+        q,
+        self_pairs=[] if kwargs.get("self_collision") is False else None,
+    )
+    assert np.any(ref < 0) and np.any(ref > 0)  # contact and clearance both sampled
+    # Equal up to rounding: a pair tied with the minimum to ~1e-16 m may be the one skipped.
+    np.testing.assert_allclose(exact.task_distances(q), ref, rtol=0, atol=1e-12)
+
+
+def test_task_distance_is_pinocchio_compute_distances_with_the_obstacles_added(panda, scene):
+    """A second, independent placement: obstacles as universe geometry, all pairs in Pinocchio."""
+    gmodel = panda.collision_model.copy()
+    n_robot = gmodel.ngeoms
+    gmodel.removeAllCollisionPairs()
+    for o in scene.obstacles:
+        tf = o.transform()
+        placement = pin.SE3(tf.getRotation(), tf.getTranslation())
+        gmodel.addGeometryObject(pin.GeometryObject(o.name, 0, 0, placement, o.geometry()))
+    for g in range(n_robot):
+        for k in range(len(scene.obstacles)):
+            gmodel.addCollisionPair(pin.CollisionPair(g, n_robot + k))
+    for a, b in _collision_pairs(panda):
+        gmodel.addCollisionPair(pin.CollisionPair(a, b))
+    gdata = pin.GeometryData(gmodel)
+    data = panda.model.createData()
+    exact = ExactDistance(panda, scene)
+    for q in _samples(panda, 40, 2):
+        pin.computeDistances(panda.model, data, gmodel, gdata, panda.configuration(q))
+        ref = min(r.min_distance for r in gdata.distanceResults)
+        assert exact.task_distance(q) == pytest.approx(ref, abs=1e-12)
+
+
+@pytest.mark.parametrize("name", ["panda", "xarm7"])
+def test_clearance_never_exceeds_the_plain_coal_clearance(panda, xarm7, scene, name):
+    """The certificate: min over pairs of d_p / K_p with Coal's mesh distances bounds it."""
+    robot = {"panda": panda, "xarm7": xarm7}[name]
+    exact = ExactDistance(robot, scene)
+    q = _samples(robot, 40, 3)
+    n_geoms = len(robot.collision_model.geometryObjects)
+    d = pair_distances(
+        robot, scene, q, range(n_geoms), range(len(scene.obstacles)), _collision_pairs(robot)
+    )
+    k = exact.pair_lipschitz
+    with np.errstate(divide="ignore"):
+        plain = np.where(k > 0, d / k, np.where(d > 0, np.inf, -np.inf)).min(axis=1)
+    mine = exact.clearances(q)
+    assert np.all(mine <= plain + GJK_TOLERANCE / k[k > 0].min())
+    assert np.all(mine[plain > 0] > 0) and np.all(mine[plain <= 0] <= 0)
+
+
+def test_mesh_hulls_are_lower_bounds_on_the_mesh_distance(xarm7):
+    """The xArm7's links are not convex: their hull, not the mesh taken as convex, bounds them."""
+    objs = xarm7.collision_model.geometryObjects
+    hulls = [_hull(g.geometry) for g in objs]
+    request = coal.DistanceRequest()
+    request.enable_signed_distance = True
+    pairs = [(a, b) for a, b in _collision_pairs(xarm7) if hulls[a] and hulls[b]]
+    assert len(pairs) > 10
+    for q in _samples(xarm7, 20, 4):
+        tf = placements(xarm7, q)
+        for a, b in pairs:
+            mesh = coal.distance(
+                objs[a].geometry, tf[a], objs[b].geometry, tf[b], request, coal.DistanceResult()
+            )
+            hull = coal.distance(hulls[a], tf[a], hulls[b], tf[b], request, coal.DistanceResult())
+            assert hull <= mesh + GJK_TOLERANCE
