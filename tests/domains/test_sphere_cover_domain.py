@@ -14,6 +14,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from tests.robot.coal_reference import min_distance, placements
 from wosmanip.domains.base import CompiledDistance, batched
 from wosmanip.domains.spheres import (
     OBSTACLE_PACKERS,
@@ -22,7 +23,7 @@ from wosmanip.domains.spheres import (
     obstacle_signed_distance,
 )
 from wosmanip.errors import InvalidInputError, WosmanipWarning
-from wosmanip.robot import load_robot, task_distances
+from wosmanip.robot import ExactDistance, load_robot, task_distances
 from wosmanip.scene import Obstacle, Scene
 
 N_RANDOM = 2000
@@ -287,6 +288,60 @@ def test_culling_does_not_change_the_minimum(domains):
     q = rng.uniform(dom.robot.lower, dom.robot.upper, size=(2000, dom.dim))
     full = batched(CompiledDistance(dom.compiled.fn, data))(q)
     np.testing.assert_array_equal(full, dom.clearance(q))
+
+
+def _fixed_parts(robot, q0, q1):
+    """Geometries that do not move, and self pairs whose relative pose does not change, between
+    two configurations (found from the placements, not from the domain's kinematic tree)."""
+    tf0, tf1 = placements(robot, q0), placements(robot, q1)
+
+    def pose(tf, a, b):  # b in a's frame, or b in the world for a = None
+        rot_b, pos_b = np.asarray(tf[b].getRotation()), np.asarray(tf[b].getTranslation())
+        if a is None:
+            return rot_b, pos_b
+        rot_a, pos_a = np.asarray(tf[a].getRotation()), np.asarray(tf[a].getTranslation())
+        return rot_a.T @ rot_b, rot_a.T @ (pos_b - pos_a)
+
+    def same(a, b):
+        return all(
+            np.allclose(x, y, atol=1e-9)
+            for x, y in zip(pose(tf0, a, b), pose(tf1, a, b), strict=True)
+        )
+
+    static = [i for i in range(len(tf0)) if same(None, i)]
+    pairs = [(int(p.first), int(p.second)) for p in robot.collision_model.collisionPairs]
+    rigid = [p for p in pairs if same(*p)]
+    return static, [p for p in pairs if p not in rigid], rigid
+
+
+def test_exact_distances_are_plain_coal_over_the_parts_they_name(domains):
+    """The domain's exact distances (its constant part, its moving part, the self distance and
+    the whole) go through ExactDistance, and equal plain Coal on the pairs each part names."""
+    dom = domains["panda"]
+    robot, scene = dom.robot, dom.scene
+    q = np.random.default_rng(8).uniform(robot.lower, robot.upper, size=(40, dom.dim))
+    static, live, rigid = _fixed_parts(robot, q[0], q[1])
+    moving = [i for i in range(len(robot.collision_model.geometryObjects)) if i not in static]
+    assert static and live  # the base; pairs across joints (the SRDF leaves no rigid pair)
+    const = min_distance(robot, scene, q[:1], geometries=static, self_pairs=rigid)[0]
+    assert dom.constant_distance + dom.margin == pytest.approx(const, abs=1e-12)
+    np.testing.assert_allclose(
+        dom.exact_task_distance(q, constant=False) + dom.margin,
+        min_distance(robot, scene, q, geometries=moving, self_pairs=live),
+        rtol=0,
+        atol=1e-12,
+    )
+    whole = dom.exact_task_distance(q)
+    np.testing.assert_array_equal(whole, ExactDistance(robot, scene).task_distances(q) - dom.margin)
+    np.testing.assert_allclose(
+        whole + dom.margin, min_distance(robot, scene, q), rtol=0, atol=1e-12
+    )
+    np.testing.assert_allclose(
+        coal_self_distances(robot, q),
+        min_distance(robot, scene, q, geometries=[]),
+        rtol=0,
+        atol=1e-12,
+    )
 
 
 def test_margin_lowers_every_distance_by_itself(robots, scene, domains):

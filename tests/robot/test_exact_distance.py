@@ -13,10 +13,11 @@ import pinocchio as pin
 import pytest
 
 from tests.robot.coal_reference import min_distance, pair_distances, placements
+from wosmanip.errors import InvalidInputError
 from wosmanip.planning import robot_in_scene
 from wosmanip.robot import ROBOTS_DIR, ExactDistance, load_robot
 from wosmanip.robot.distance import _hull
-from wosmanip.scene import load_scene
+from wosmanip.scene import Scene, load_scene
 
 SCENE = ROBOTS_DIR / "mbm" / "panda" / "box" / "scene0001.yaml"
 #: Coal's GJK tolerance [m]: meshes and boxes are exact up to it (``wosmanip.robot.distance``).
@@ -49,6 +50,12 @@ def _collision_pairs(robot):
 SUBSETS = {
     "every pair": {},
     "no self pairs": {"self_collision": False},
+    "self pairs only": {"geometries": []},
+    "some geometries, obstacles and self pairs": {
+        "geometries": [0, 3, 5, 8, 12],
+        "obstacles": [0, 2, 4],
+        "self_pairs": "every third",
+    },
 }
 
 
@@ -56,13 +63,17 @@ SUBSETS = {
 def test_task_distance_is_the_plain_coal_minimum_over_the_chosen_pairs(panda, scene, subset):
     """The skips are exact: any subset measures the same minimum as calling Coal on its pairs."""
     kwargs = dict(SUBSETS[subset])
+    if kwargs.get("self_pairs") == "every third":
+        kwargs["self_pairs"] = _collision_pairs(panda)[::3]
     exact = ExactDistance(panda, scene, **kwargs)
     q = _samples(panda, 80, 1)
     ref = min_distance(
         panda,
         scene,
         q,
-        self_pairs=[] if kwargs.get("self_collision") is False else None,
+        geometries=kwargs.get("geometries"),
+        obstacles=kwargs.get("obstacles"),
+        self_pairs=[] if kwargs.get("self_collision") is False else kwargs.get("self_pairs"),
     )
     assert np.any(ref < 0) and np.any(ref > 0)  # contact and clearance both sampled
     # Equal up to rounding: a pair tied with the minimum to ~1e-16 m may be the one skipped.
@@ -126,3 +137,31 @@ def test_mesh_hulls_are_lower_bounds_on_the_mesh_distance(xarm7):
             )
             hull = coal.distance(hulls[a], tf[a], hulls[b], tf[b], request, coal.DistanceResult())
             assert hull <= mesh + GJK_TOLERANCE
+
+
+def test_subsets_name_the_pairs_measured(panda, scene):
+    """The subset given is the subset measured (and reported), obstacles keeping their index."""
+    exact = ExactDistance(panda, scene, geometries=[4, 2], obstacles=[3], self_pairs=[(1, 7)])
+    assert exact.geometries == (4, 2) and exact.obstacles == (3,)
+    assert exact.self_pairs == ((1, 7),) and exact.n_pairs == 3
+    c = exact.closest(panda.q_neutral[panda.q_index])
+    assert c.second in (scene.obstacles[3].name, panda.collision_model.geometryObjects[7].name)
+    empty = ExactDistance(panda, Scene(obstacles=()), self_pairs=[])
+    assert empty.n_pairs == 0 and empty.task_distance(np.zeros(panda.dim)) == np.inf
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"geometries": [0, 99]}, "geometries"),
+        ({"obstacles": [-1]}, "obstacles"),
+        ({"self_pairs": [(2, 2)]}, "self_pairs"),
+        ({"self_pairs": [(0, 99)]}, "self_pairs"),
+        ({"self_pairs": [(1, 7)], "self_collision": False}, "self_pairs"),
+    ],
+)
+def test_bad_subsets_are_rejected_naming_the_value(panda, scene, kwargs, name):
+    """A wrong index would silently measure another pair (or crash inside Coal)."""
+    with pytest.raises(InvalidInputError) as err:
+        ExactDistance(panda, scene, **kwargs)
+    assert err.value.name == name

@@ -74,7 +74,6 @@ import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import coal
 import numba
 import numpy as np
 import pinocchio as pin
@@ -83,7 +82,7 @@ from numpy.typing import ArrayLike, NDArray
 from .._validate import positive, positive_int
 from ..errors import InvalidInputError, WosmanipWarning
 from ..robot.cover_cache import cached_arrays
-from ..robot.distance import task_distances
+from ..robot.distance import ExactDistance
 from ..robot.kinematics import (
     FRAME_SIZE,
     PackedKinematics,
@@ -297,32 +296,6 @@ def _sphere_cover_distance(q, data):  # pragma: no cover - compiled
 
 
 # ------------------------------------------------------------------------- exact (Coal) checks
-class _CoalSelf:
-    """Coal objects for the exact self distance of a robot over given geometry pairs."""
-
-    def __init__(self, robot: Robot, pairs: Sequence[tuple[int, int]]) -> None:
-        self.robot = robot
-        self.pairs = [(int(a), int(b)) for a, b in pairs]
-        self.geoms = [g.geometry for g in robot.collision_model.geometryObjects]
-        self.request = coal.DistanceRequest()
-        self.request.enable_signed_distance = True
-        self.result = coal.DistanceResult()
-
-    def distance(self, q: NDArray[np.float64]) -> float:
-        if not self.pairs:
-            return float("inf")
-        gdata = self.robot.geometry_data(q)
-        best = float("inf")
-        for a, b in self.pairs:
-            ma, mb = gdata.oMg[a], gdata.oMg[b]
-            self.result.clear()
-            d = coal.distance(self.geoms[a], coal.Transform3s(ma.rotation, ma.translation),
-                              self.geoms[b], coal.Transform3s(mb.rotation, mb.translation),
-                              self.request, self.result)  # fmt: skip
-            best = min(best, d)
-        return best
-
-
 def _allowed_pairs(robot: Robot) -> list[tuple[int, int]]:
     return [(int(p.first), int(p.second)) for p in robot.collision_model.collisionPairs]
 
@@ -354,8 +327,10 @@ def coal_self_distances(robot: Robot, q: ArrayLike,
         (m,) distances [m]; +inf where there are no pairs.
     """
     arr = _configurations(robot, q)
-    checker = _CoalSelf(robot, _allowed_pairs(robot) if pairs is None else pairs)
-    return np.array([checker.distance(row) for row in arr], dtype=float)
+    # Self pairs only, through the one exact routine (its bounding-sphere culling skips far pairs).
+    exact = ExactDistance(robot, Scene(obstacles=()),
+                          self_pairs=_allowed_pairs(robot) if pairs is None else pairs)  # fmt: skip
+    return exact.task_distances(arr)
 
 
 def coal_self_distance(robot: Robot, q: ArrayLike,
@@ -539,12 +514,10 @@ class SphereCoverDomain:
         # Constant part: world-fixed geometry vs obstacles, rigid pairs (exact, once).
         const = float("inf")
         static = [i for i in range(len(objs)) if body[i] < 0]
-        q0 = robot.q_neutral[robot.q_index]
-        if static and len(scene):
-            one = _CoalObstacles(robot, scene, static)
-            const = min(const, one.distance(q0))
-        if rigid:
-            const = min(const, _CoalSelf(robot, rigid).distance(q0))
+        if (static and len(scene)) or rigid:
+            q0 = robot.q_neutral[robot.q_index]  # any configuration: none of these parts moves
+            const = ExactDistance(robot, scene, geometries=static,
+                                  self_pairs=rigid).task_distance(q0)  # fmt: skip
         self.constant_distance = const - self.margin
 
         # Groups: same body and same set of self partners.
@@ -590,7 +563,6 @@ class SphereCoverDomain:
         moving_data = self._data["task"].copy()
         moving_data[10] = np.inf
         self._task_moving = CompiledDistance(_sphere_cover_distance, moving_data)
-        self._exact_obstacles: _CoalObstacles | None = None
 
     # ------------------------------------------------------------------------------- packing
     def pair_lipschitz(self, pair: int) -> NDArray[np.float64]:
@@ -720,16 +692,11 @@ class SphereCoverDomain:
         """
         arr = _configurations(self.robot, points, "points")
         if constant:
-            d = task_distances(self.robot, self.scene, arr) if len(self.scene) else np.full(
-                len(arr), np.inf)  # fmt: skip
-            pairs = self.geometry_pairs
+            exact = ExactDistance(self.robot, self.scene, self_pairs=self.geometry_pairs)
         else:
-            obs = _CoalObstacles(self.robot, self.scene, self._moving)
-            d = np.array([obs.distance(row) for row in arr], dtype=float)
-            pairs = self._live_pairs
-        if pairs:
-            d = np.minimum(d, coal_self_distances(self.robot, arr, pairs))
-        return d - self.margin
+            exact = ExactDistance(self.robot, self.scene, geometries=self._moving,
+                                  self_pairs=self._live_pairs)  # fmt: skip
+        return exact.task_distances(arr) - self.margin
 
     def ball_centres(self, q: ArrayLike) -> NDArray[np.float64]:
         """World ball centres (n_balls, 3) at one configuration, in packed order (Pinocchio)."""
@@ -744,29 +711,3 @@ class SphereCoverDomain:
             om = data.oMi[self.kinematics.joint_ids[g.body]]
             out.append(g.centres @ np.asarray(om.rotation).T + np.asarray(om.translation))
         return np.vstack(out)
-
-
-class _CoalObstacles:
-    """Exact Coal distance of chosen robot geometries to the obstacles."""
-
-    def __init__(self, robot: Robot, scene: Scene, geometries: Sequence[int]) -> None:
-        self.robot = robot
-        self.index = list(geometries)
-        self.geoms = [robot.collision_model.geometryObjects[i].geometry for i in self.index]
-        self.obstacles = scene.geometries()
-        self.request = coal.DistanceRequest()
-        self.request.enable_signed_distance = True
-        self.result = coal.DistanceResult()
-
-    def distance(self, q: NDArray[np.float64]) -> float:
-        if not self.obstacles or not self.geoms:
-            return float("inf")
-        gdata = self.robot.geometry_data(q)
-        best = float("inf")
-        for i, geom in zip(self.index, self.geoms, strict=True):
-            om = gdata.oMg[i]
-            tf = coal.Transform3s(om.rotation, om.translation)
-            for obs, obs_tf in self.obstacles:
-                self.result.clear()
-                best = min(best, coal.distance(geom, tf, obs, obs_tf, self.request, self.result))
-        return best

@@ -10,6 +10,11 @@ primitives with a closed-form Coal routine are exact to rounding; pairs that go 
 (BVH) as a triangle soup, not a solid, so an obstacle entirely inside a mesh link reads as a
 positive distance.
 
+A subset of the pairs can be measured instead: ``geometries`` (the robot geometries measured
+against the obstacles), ``obstacles`` (which of the scene's obstacles) and ``self_pairs`` (which
+robot geometry pairs). ``SphereCoverDomain`` measures the parts of the robot that never move, and
+its exact reference distance, that way: every exact Coal distance of wosmanip is this one loop.
+
 Two questions are answered:
 
 - ``task_distance(q)``: the smallest signed distance over all pairs [m], with the closest pair
@@ -38,6 +43,7 @@ point, the common case for convex obstacles).
 from __future__ import annotations
 
 import weakref
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import coal
@@ -113,26 +119,72 @@ class ExactDistance:
     Attributes:
         robot: the robot.
         scene: the obstacles.
-        self_collision: whether the robot's allowed self pairs are measured.
+        self_collision: whether self pairs are measured.
+        geometries: indices of the robot geometries measured against the obstacles.
+        obstacles: indices of the scene's obstacles measured.
+        self_pairs: the (a, b) robot geometry index pairs measured.
         pair_lipschitz: (n_pairs,) K_p of every measured pair [m/rad], obstacle pairs first.
     """
 
-    def __init__(self, robot: Robot, scene: Scene, *, self_collision: bool = True) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        scene: Scene,
+        *,
+        self_collision: bool = True,
+        geometries: Sequence[int] | None = None,
+        obstacles: Sequence[int] | None = None,
+        self_pairs: Sequence[tuple[int, int]] | None = None,
+    ) -> None:
+        """Build the pair table.
+
+        Args:
+            robot: the robot.
+            scene: the obstacles.
+            self_collision: measure self pairs; False measures none (then ``self_pairs`` must
+                be left out or empty).
+            geometries: indices into ``robot.collision_model.geometryObjects`` measured against
+                the obstacles; None: all.
+            obstacles: indices into ``scene.obstacles`` measured; None: all.
+            self_pairs: (a, b) geometry index pairs measured, a != b; None: the robot's
+                allowed pairs (``collision_model.collisionPairs``), with ``self_collision``.
+
+        Raises:
+            InvalidInputError: an index out of range, a pair of one geometry with itself, or
+                ``self_pairs`` given with ``self_collision=False``.
+        """
         from .lipschitz import geometry_hull, geometry_lipschitz_radii
 
         self.robot = robot
         self.scene = scene
         self.self_collision = bool(self_collision)
         objects = list(robot.collision_model.geometryObjects)
+        n_geoms, n_obs = len(objects), len(scene.obstacles)
+        self.geometries = _indices(geometries, n_geoms, "geometries")
+        self.obstacles = _indices(obstacles, n_obs, "obstacles")
+        if self_pairs is None:
+            allowed = robot.collision_model.collisionPairs if self.self_collision else []
+            self_pairs = [(int(p.first), int(p.second)) for p in allowed]
+        elif len(self_pairs) and not self.self_collision:
+            raise InvalidInputError(
+                f"self_pairs {list(self_pairs)} given with self_collision=False: leave out one "
+                "of the two",
+                name="self_pairs",
+                value=self_pairs,
+            )
+        self.self_pairs = _pairs(self_pairs, n_geoms)
         self._geoms = [g.geometry for g in objects]
+        used = set(self.geometries) | {i for pair in self.self_pairs for i in pair}
         hulls = _ROBOT_HULLS.setdefault(robot, {})
-        for i in range(len(self._geoms)):
-            if i not in hulls:
-                hulls[i] = _hull(self._geoms[i])
-        self._hulls = [hulls[i] for i in range(len(self._geoms))]
+        for i in used - hulls.keys():
+            hulls[i] = _hull(self._geoms[i])
+        self._hulls = [hulls.get(i) for i in range(n_geoms)]  # None: not a mesh, or not measured
         self._geom_names = [g.name for g in objects]
         self._obstacles = scene.geometries()
-        self._obstacle_hulls = [_hull(g) for g, _ in self._obstacles]
+        measured = set(self.obstacles)
+        self._obstacle_hulls = [
+            _hull(g) if o in measured else None for o, (g, _) in enumerate(self._obstacles)
+        ]
         self._obstacle_names = [o.name for o in scene.obstacles]
         self._request = coal.DistanceRequest()
         self._request.enable_signed_distance = True
@@ -154,17 +206,14 @@ class ExactDistance:
         radii = geometry_lipschitz_radii(robot)
         k_geom = np.linalg.norm(radii, axis=1)
         moves = radii > 0
-        n_geoms, n_obs = len(objects), len(self._obstacles)
-        # Pair table: (a, b, is_self); obstacle pairs index the obstacle as b.
-        pairs = [(g, o, False) for g in range(n_geoms) for o in range(n_obs)]
-        k_pairs = [k_geom[g] for g in range(n_geoms) for _ in range(n_obs)]
-        if self.self_collision:
-            for p in robot.collision_model.collisionPairs:
-                a, b = int(p.first), int(p.second)
-                only_a, only_b = moves[a] & ~moves[b], moves[b] & ~moves[a]
-                k = float(np.sqrt(np.sum(radii[a, only_a] ** 2) + np.sum(radii[b, only_b] ** 2)))
-                pairs.append((a, b, True))
-                k_pairs.append(k)
+        # Pair table: (a, b, is_self); obstacle pairs index the obstacle (in the scene) as b.
+        pairs = [(g, o, False) for g in self.geometries for o in self.obstacles]
+        k_pairs = [k_geom[g] for g in self.geometries for _ in self.obstacles]
+        for a, b in self.self_pairs:
+            only_a, only_b = moves[a] & ~moves[b], moves[b] & ~moves[a]
+            k = float(np.sqrt(np.sum(radii[a, only_a] ** 2) + np.sum(radii[b, only_b] ** 2)))
+            pairs.append((a, b, True))
+            k_pairs.append(k)
         self._pairs = np.array([(a, b) for a, b, _ in pairs], dtype=np.intp).reshape(-1, 2)
         self._is_self = np.array([s for _, _, s in pairs], dtype=bool)
         self._obstacle_pair = np.flatnonzero(~self._is_self)
@@ -363,6 +412,32 @@ class ExactDistance:
                 f"q must have shape (m, {self.robot.dim}), got {np.shape(q)}", name="q", value=q
             )
         return arr
+
+
+def _indices(values: Sequence[int] | None, n: int, name: str) -> tuple[int, ...]:
+    """``values`` as a tuple of indices in [0, n); None is every index."""
+    if values is None:
+        return tuple(range(n))
+    out = tuple(int(v) for v in values)
+    bad = [v for v in out if not 0 <= v < n]
+    if bad:
+        raise InvalidInputError(
+            f"{name} must be indices in [0, {n}), got {bad}", name=name, value=values
+        )
+    return out
+
+
+def _pairs(values: Sequence[tuple[int, int]], n: int) -> tuple[tuple[int, int], ...]:
+    """Self pairs as (a, b) index tuples, each in [0, n) with a != b."""
+    out = tuple((int(a), int(b)) for a, b in values)
+    bad = [(a, b) for a, b in out if not (0 <= a < n and 0 <= b < n) or a == b]
+    if bad:
+        raise InvalidInputError(
+            f"self_pairs must be pairs of two different geometry indices in [0, {n}), got {bad}",
+            name="self_pairs",
+            value=values,
+        )
+    return out
 
 
 def _weighted(d: float, weight: float) -> float:
