@@ -29,9 +29,6 @@ from wosmanip.scene import Obstacle, Scene
 N_RANDOM = 2000
 N_NEAR = 500
 N_BALLS = 300
-#: Exact Coal on the xArm7's meshes costs about three times the Panda's per configuration: half
-#: the samples there keeps the two slow checks near a minute, with every kind of sample kept.
-SAMPLE_SHARE = {"panda": 1.0, "xarm7": 0.5}
 
 
 def table_top_scene() -> Scene:
@@ -118,7 +115,7 @@ def test_fast_task_distance_never_exceeds_coal(domains, name):
     dom = domains[name]
     rng = np.random.default_rng(21)
     robot = dom.robot
-    n_random, n_near = int(SAMPLE_SHARE[name] * N_RANDOM), int(SAMPLE_SHARE[name] * N_NEAR)
+    n_random, n_near = N_RANDOM, N_NEAR
     q = np.vstack([rng.uniform(robot.lower, robot.upper, size=(n_random, robot.dim)),
                    _near_contact(dom, rng, n_near)])  # fmt: skip
     assert len(q) >= n_random + n_near // 2
@@ -235,7 +232,7 @@ def test_configurations_in_the_certified_ball_are_collision_free(domains, name):
     dom = domains[name]
     rng = np.random.default_rng(13)
     robot = dom.robot
-    n_balls = int(SAMPLE_SHARE[name] * N_BALLS)
+    n_balls = N_BALLS
     # Free configurations, half of them close to contact (small clearance), where it is tight.
     pool = np.vstack([rng.uniform(robot.lower, robot.upper, size=(4 * n_balls, robot.dim)),
                       _near_contact(dom, rng, 2 * n_balls, width=0.02)])  # fmt: skip
