@@ -5,6 +5,8 @@ Also the scene format they read the obstacle from.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
@@ -440,6 +442,87 @@ def test_fast_path_is_conservative_for_thick_links_and_spheres(robot):
     assert np.median(thin - exact) == pytest.approx(0.05, abs=1e-6)
     assert np.all(fast <= exact + 1e-9)
     assert np.max(exact - fast) < 0.05 + 1e-6  # capsule vs cylinder differ by at most the radius
+
+
+def _chain_fk_distance(chain, spheres, q):
+    """Reference for the compiled planar distance: FK of the tree in numpy, then point-segment
+    distances less the radii [m]; q (m, n) -> (m,)."""
+    out = np.full(len(q), np.inf)
+    for r, x in enumerate(q):
+        pos, ang = {}, {}
+        for i, p in enumerate(chain.parents):
+            o, a = (pos[p], ang[p]) if p >= 0 else (np.zeros(3), 0.0)
+            rot = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+            pos[i] = o + rot @ chain.offsets[i, :3]
+            qi = chain.q_index[i]
+            ang[i] = a + chain.offsets[i, 3] + (chain.signs[i] * x[qi] if qi >= 0 else 0.0)
+        for seg, j in zip(chain.segments, chain.segment_joint, strict=True):
+            o, a = (pos[j], ang[j]) if j >= 0 else (np.zeros(3), 0.0)
+            rot = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+            pa, pb = o + rot @ seg[:3], o + rot @ seg[3:6]
+            for c in spheres:
+                d = (
+                    _point_segment_distance(c[:3], pa, pb)
+                    if np.any(pa != pb)
+                    else np.linalg.norm(c[:3] - pa)
+                )
+                out[r] = min(out[r], d - seg[6] - c[3])
+    return out
+
+
+def test_serial_chain_kernel_is_the_general_one_bit_for_bit(robot, scene):
+    """A serial chain gets the allocation-free kernel (one running frame); it must give the
+    general kernel's values exactly, and both the FK of the tree. Covers the RR arm, a segment
+    fixed to the world, a locked joint, a second root, unsorted segments, and a branching tree
+    (which keeps the general kernel)."""
+    from wosmanip.domains.base import CompiledDistance, batched
+    from wosmanip.domains.lipschitz import (
+        PlanarChain,
+        _planar_chain_distance,
+        _serial_chain_distance,
+    )
+
+    rr = LipschitzDomain(robot, scene)
+    assert rr.compiled.fn is _serial_chain_distance
+    q = np.random.default_rng(2).uniform(-10, 10, size=(20_000, 2))
+    general = batched(CompiledDistance(_planar_chain_distance, rr.compiled.data))
+    np.testing.assert_array_equal(rr.clearance(q), general(q))
+
+    def chain(parents):
+        nj = len(parents)
+        rng = np.random.default_rng(len(parents))
+        return PlanarChain(
+            parents=np.array(parents), q_index=np.array([0, -1, 1, 2][:nj]),
+            offsets=np.column_stack([rng.normal(size=(nj, 3)), rng.uniform(-1, 1, nj)]),
+            signs=np.array([1.0, -1.0, 1.0, -1.0][:nj]),
+            segments=np.column_stack([rng.normal(size=(5, 6)), [0.0, 0.05, 0.0, 0.1, 0.0]]),
+            segment_joint=np.array([2, -1, 0, nj - 1, 1]),
+        )  # fmt: skip
+
+    spheres = np.array([[0.3, 1.2, 0.1, 0.0], [-1.0, 0.4, -0.2, 0.3]])
+    q = np.random.default_rng(3).uniform(-4, 4, size=(2000, 3))
+
+    def distance(fn, data):
+        return batched(CompiledDistance(fn, data))(q)
+
+    serial, tree = chain([-1, 0, 1, -1]), chain([-1, 0, 0])  # tree: 1 and 2 hang from 0
+    assert serial.serial and not tree.serial
+    # All segments, then each alone: a minimum could hide a wrong frame of a segment that is
+    # never the nearest one.
+    for k in [None, 0, 1, 2, 3, 4]:
+        keep = slice(None) if k is None else [k]
+        part = replace(
+            serial, segments=serial.segments[keep], segment_joint=serial.segment_joint[keep]
+        )
+        data = part.pack(spheres, 2.0)
+        fast = distance(_serial_chain_distance, data)
+        np.testing.assert_array_equal(fast, distance(_planar_chain_distance, data))
+        np.testing.assert_allclose(fast * 2.0, _chain_fk_distance(part, spheres, q), atol=1e-12)
+        part = replace(
+            tree, segments=tree.segments[keep], segment_joint=tree.segment_joint[keep] % 3
+        )
+        d = distance(_planar_chain_distance, part.pack(spheres, 2.0))
+        np.testing.assert_allclose(d * 2.0, _chain_fk_distance(part, spheres, q), atol=1e-12)
 
 
 def test_obstacle_built_directly_is_validated_like_a_file_entry():

@@ -11,7 +11,10 @@ compute it:
   capsules, cylinders or spheres) against sphere/point obstacles, a numba forward kinematics of the
   chain plus point-to-segment distances, packed in one flat array and exposed as ``compiled`` so
   the walk engine runs it inside its loop. A cylinder link is measured as its enclosing capsule,
-  so the fast distance never exceeds the exact one; for segments they agree to rounding.
+  so the fast distance never exceeds the exact one; for segments they agree to rounding. A
+  serial chain (each joint's parent the joint before it or the world, as for the RR arm) gets
+  ``_serial_chain_distance``: one running frame, each joint's cos and sin taken once, no array
+  allocated and no reference count touched per call, and the general kernel's values bit for bit.
 """
 
 from __future__ import annotations
@@ -97,6 +100,67 @@ def _planar_chain_distance(x, data):
     return best * inv_k
 
 
+@distance_function
+def _serial_chain_distance(x, data):
+    # ``_planar_chain_distance`` for a serial chain (``PlanarChain.serial``) whose segments are
+    # sorted by joint, as ``PlanarChain.pack`` writes them: the frames are carried along the
+    # chain instead of stored per joint, so nothing is allocated; the same operations in the
+    # same order give the same values bit for bit (cos 0 = 1 and sin 0 = 0 exactly for the world
+    # frame). The segment code is written out here, not shared: passing ``data`` to a helper
+    # in this loop made numba count references to it, an atomic operation per call on a
+    # counter every walk thread shares.
+    nj = int(data[0])
+    ns = int(data[1])
+    no = int(data[2])
+    inv_k = data[3]
+    so = _HEADER + _JOINT * nj
+    oo = so + _SEGMENT * ns
+    best = np.inf
+    fx, fy, fz, fth, c, s = 0.0, 0.0, 0.0, 0.0, 1.0, 0.0  # frame of joint i
+    i = -1
+    for k in range(ns):
+        b = so + _SEGMENT * k
+        j = int(data[b])
+        while i < j:  # carry the frame on to the segment's joint
+            i += 1
+            bj = _HEADER + _JOINT * i
+            if data[bj] < 0:  # a root: its parent frame is the world's
+                fx, fy, fz, fth, c, s = 0.0, 0.0, 0.0, 0.0, 1.0, 0.0
+            fx, fy = (
+                fx + c * data[bj + 2] - s * data[bj + 3],
+                fy + s * data[bj + 2] + c * data[bj + 3],
+            )
+            fz = fz + data[bj + 4]
+            fth = fth + data[bj + 5]
+            qi = int(data[bj + 1])
+            if qi >= 0:
+                fth += data[bj + 6] * x[qi]
+            c, s = np.cos(fth), np.sin(fth)
+        # World-fixed segments (joint -1) come first, while the frame is still the world's.
+        ax = fx + c * data[b + 1] - s * data[b + 2]
+        ay = fy + s * data[b + 1] + c * data[b + 2]
+        az = fz + data[b + 3]
+        ux = fx + c * data[b + 4] - s * data[b + 5] - ax
+        uy = fy + s * data[b + 4] + c * data[b + 5] - ay
+        uz = fz + data[b + 6] - az
+        uu = ux * ux + uy * uy + uz * uz
+        for o in range(no):
+            e = oo + _OBSTACLE * o
+            wx = data[e] - ax
+            wy = data[e + 1] - ay
+            wz = data[e + 2] - az
+            t = 0.0
+            if uu > 0.0:
+                t = min(max((wx * ux + wy * uy + wz * uz) / uu, 0.0), 1.0)
+            dx = wx - t * ux
+            dy = wy - t * uy
+            dz = wz - t * uz
+            d = np.sqrt(dx * dx + dy * dy + dz * dz) - data[b + 7] - data[e + 3]
+            if d < best:
+                best = d
+    return best * inv_k
+
+
 @dataclass(frozen=True)
 class PlanarChain:
     """A kinematic tree whose joints all turn about the world z axis, with segment-like links.
@@ -119,6 +183,12 @@ class PlanarChain:
     segments: NDArray[np.float64]
     segment_joint: NDArray[np.int64]
 
+    @property
+    def serial(self) -> bool:
+        """Whether each joint's parent is the joint before it or the world (a chain without
+        branches): then ``_serial_chain_distance`` applies."""
+        return all(p in (-1, i - 1) for i, p in enumerate(self.parents.tolist()))
+
     def pack(self, spheres: NDArray[np.float64], lipschitz: float) -> NDArray[np.float64]:
         """Flat data of the compiled distance.
 
@@ -128,11 +198,14 @@ class PlanarChain:
 
         Returns:
             float64 array: header [nj, ns, k, 1/K], then nj joint rows [parent, q index, tx, ty,
-            tz, theta0, sign], ns segment rows [joint, a (3), b (3), radius], k obstacle rows.
+            tz, theta0, sign], ns segment rows [joint, a (3), b (3), radius] sorted by joint
+            (world-fixed ones, joint -1, first; ``_serial_chain_distance`` needs the order, and
+            the distance, a minimum over segments, does not depend on it), k obstacle rows.
         """
         nj, ns = len(self.parents), len(self.segment_joint)
         joints = np.column_stack([self.parents, self.q_index, self.offsets, self.signs])
-        segs = np.column_stack([self.segment_joint, self.segments])
+        order = np.argsort(self.segment_joint, kind="stable")
+        segs = np.column_stack([self.segment_joint, self.segments])[order]
         head = [nj, ns, len(spheres), 1.0 / lipschitz]
         obs = np.asarray(spheres, dtype=float).reshape(-1)
         return np.concatenate([head, joints.reshape(-1), segs.reshape(-1), obs])
@@ -261,7 +334,8 @@ class LipschitzDomain:
         if fast and all(o.type == "sphere" for o in scene.obstacles):
             chain = planar_chain(robot)
             if chain is not None:
-                compiled = CompiledDistance(_planar_chain_distance, chain.pack(scene.spheres(), k))
+                fn = _serial_chain_distance if chain.serial else _planar_chain_distance
+                compiled = CompiledDistance(fn, chain.pack(scene.spheres(), k))
         object.__setattr__(self, "compiled", compiled)
 
     @property
