@@ -17,11 +17,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
-import sys
 import time
 from pathlib import Path
+
+from _trees import is_source_tree, run_probe
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -56,20 +55,7 @@ print(time.time() - launched)
 
 
 def _run(tree: Path, code: str, *args: str) -> float:
-    # Run inside the tree: `python -c` puts the working folder first on sys.path, before
-    # PYTHONPATH and before an editable install of another tree.
-    env = {**os.environ, "PYTHONPATH": str(tree)}
-    out = subprocess.run(
-        [sys.executable, "-c", code, *args],
-        capture_output=True,
-        text=True,
-        env=env,
-        cwd=tree,
-        check=False,
-    )
-    if out.returncode != 0:
-        raise SystemExit(f"probe failed in {tree}: {out.stderr.strip().splitlines()[-1:]}")
-    return float(out.stdout.strip().splitlines()[-1])
+    return float(run_probe(tree, code, *args))
 
 
 def measure(tree: Path, repeats: int) -> dict[str, float]:
@@ -88,7 +74,7 @@ def main() -> None:
     parser.add_argument("--json", type=Path, default=ROOT / "out" / "startup_before_after.json")
     args = parser.parse_args()
     for tree in (args.before, args.after):
-        if not (tree / "wosmanip" / "__init__.py").is_file():
+        if not is_source_tree(tree):
             parser.error(f"--before/--after: {tree} is not a wosmanip source tree")
     if args.repeats < 1:
         parser.error(f"--repeats must be >= 1, got {args.repeats}")

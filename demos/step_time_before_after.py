@@ -25,10 +25,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
 import sys
 from pathlib import Path
+
+from _trees import is_source_tree, run_probe
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ("planar", "box7", "panda")
@@ -76,20 +76,7 @@ _WALKS = {"planar": 200_000, "box7": 20_000, "panda": 4_000}
 
 
 def _run(tree: Path, name: str, n_walks: int) -> dict:
-    # Run inside the tree: `python -c` puts the working folder first on sys.path, before
-    # PYTHONPATH and before an editable install of another tree.
-    env = {**os.environ, "PYTHONPATH": str(tree)}
-    out = subprocess.run(
-        [sys.executable, "-c", _PROBE, str(tree), name, str(n_walks)],
-        capture_output=True,
-        text=True,
-        env=env,
-        cwd=tree,
-        check=False,
-    )
-    if out.returncode != 0:
-        raise SystemExit(f"probe {name} failed in {tree}: {out.stderr.strip()[-2000:]}")
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return json.loads(run_probe(tree, _PROBE, str(tree), name, str(n_walks)))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -100,6 +87,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scale", type=float, default=1.0, help="multiply the walk counts")
     parser.add_argument("--json", type=Path, default=ROOT / "out" / "step_time_before_after.json")
     args = parser.parse_args(argv)
+    for tree in (args.before, args.after):
+        if not is_source_tree(tree):
+            parser.error(f"--before/--after: {tree} is not a wosmanip source tree")
+    if args.repeats < 1:
+        parser.error(f"--repeats must be >= 1, got {args.repeats}")
     trees = {"before": args.before.resolve(), "after": args.after.resolve()}
     rows = {}
     for name in PROBLEMS:
