@@ -3,10 +3,11 @@ every point, side by side in one run (the RR-path row of ``wosmanip bench engine
 
 Both plan the RR reference path of arXiv:2406.01713 (start (0.785, 0.8), goal (2.042, 0.2),
 c = 0, the ``wosmanip plan --robot rr`` defaults, seed 0) with the conservative IK points:
-``IKPointsDomain(cells=64)``, the default, and ``cells=0``, the brute-force minimum over the
-200 points. The two distances agree bit for bit, so the two paths must be the same, waypoint for
-waypoint; ``same_path`` says whether they are. Each time is the best of ``repeats`` runs,
-alternating, after one warm-up plan of each.
+``IKPointsDomain()``, the default grid of Voronoi cell lists, and ``cells=0``, the brute-force
+minimum over the 200 points. The two distances agree bit for bit, so the two paths must be the
+same, waypoint for waypoint; ``same_path`` says whether they are. Each time is the best of
+``repeats`` runs, alternating, after one warm-up plan of each; the domain build (the grid's cell
+lists) is timed apart, since ``wosmanip plan`` builds it once per run.
 """
 
 from __future__ import annotations
@@ -19,8 +20,9 @@ import numpy as np
 __all__ = ["RRPathResult", "RRPathRow", "run_rr_path"]
 
 START, GOAL = (0.785, 0.8), (2.042, 0.2)
-#: The two nearest-point searches: name -> ``IKPointsDomain(cells=...)``.
-SEARCHES = {"grid": 64, "scan": 0}
+#: The two nearest-point searches: name -> ``IKPointsDomain`` keyword arguments (the grid: the
+#: default cells).
+SEARCHES: dict[str, dict[str, int]] = {"grid": {}, "scan": {"cells": 0}}
 
 
 @dataclass(frozen=True)
@@ -34,6 +36,9 @@ class RRPathRow:
         steps: gradient steps of the path.
         length: path length [rad].
         status: the plan's status.
+        cells: grid cells per axis of the search (0: the scan).
+        build_seconds: wall time to build the domain (points and grid), [s]; the first build
+            after an install also compiles the grid builder (numba, cached on disk after).
     """
 
     search: str
@@ -42,10 +47,13 @@ class RRPathRow:
     steps: int
     length: float
     status: str
+    cells: int = 0
+    build_seconds: float = 0.0
 
     def to_json(self) -> dict:
         return {"search": self.search, "seconds": self.seconds, "runs": list(self.runs),
-                "steps": self.steps, "length": self.length, "status": self.status}  # fmt: skip
+                "steps": self.steps, "length": self.length, "status": self.status,
+                "cells": self.cells, "build_seconds": self.build_seconds}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -77,7 +85,8 @@ class RRPathResult:
                  "IK points), nearest point by:"]  # fmt: skip
         for r in self.rows:
             lines.append(f"  {r.search:<5} {r.seconds:8.2f} s  {r.steps} steps, length "
-                         f"{r.length:.6f} rad, {r.status}")  # fmt: skip
+                         f"{r.length:.6f} rad, {r.status}; cells {r.cells}, domain built in "
+                         f"{r.build_seconds:.3f} s")  # fmt: skip
         lines.append(f"  grid {self.speedup:.2f}x faster than scan; the same waypoints: "
                      f"{self.same_path}")  # fmt: skip
         return lines
@@ -101,8 +110,11 @@ def run_rr_path(n_walks: int = 100_000, *, repeats: int = 2, seed: int = 0) -> R
     d = PAPER_DEFAULTS
     walk = WalkSettings(n_walks=n_walks, eps=d["eps"], screening=d["screening"], seed=seed)
     planner = PlannerSettings(step_max=d["step_max"], step_fraction=d["step_fraction"])
-    domains = {name: IKPointsDomain.from_robot(robot, scene, conservative=True, cells=cells)
-               for name, cells in SEARCHES.items()}  # fmt: skip
+    domains, build = {}, {}
+    for name, kwargs in SEARCHES.items():
+        t = time.perf_counter()
+        domains[name] = IKPointsDomain.from_robot(robot, scene, conservative=True, **kwargs)
+        build[name] = time.perf_counter() - t
 
     def plan(name: str):
         t = time.perf_counter()
@@ -121,7 +133,7 @@ def run_rr_path(n_walks: int = 100_000, *, repeats: int = 2, seed: int = 0) -> R
             runs[name].append(seconds)
     rows = tuple(
         RRPathRow(name, min(runs[name]), tuple(runs[name]), len(res.waypoints) - 1,
-                  float(res.length), res.status.value)
+                  float(res.length), res.status.value, domains[name].cells, build[name])
         for name, res in results.items()
     )  # fmt: skip
     same = bool(np.array_equal(results["grid"].waypoints, results["scan"].waypoints))
