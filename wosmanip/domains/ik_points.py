@@ -29,7 +29,8 @@ The nearest point is found in one of two ways, with the same value bit for bit:
   query in the cell. Points along a curve have thin strip-like Voronoi cells, so most grid cells
   list 1 to 4 points even far from the curve, and a query costs one table lookup, a few squared
   distances and a square root (``_cell_list_distance``). Building the grid costs ~cells²·N work
-  (0.15 s for the default 256 cells and 200 points).
+  (0.1-0.2 s for the default 256 cells and 200 points, plus a one-time numba compile of the
+  builder, cached on disk).
 """
 
 from __future__ import annotations
@@ -649,9 +650,9 @@ class IKPointsDomain:
                 the distance to the curve (the paper does not).
             cells: the nearest point is searched among the candidates of a cells × cells grid
                 over the box (module docstring): the same value as a scan of every point, bit
-                for bit, ~15 times faster per query; 0 scans every point, as the paper does.
-                The default 256 is the fastest in the walk engine (measured: 128, 384 and 512
-                are slower); the build time grows with cells².
+                for bit, 9-13 times faster per query; 0 scans every point, as the paper does.
+                The default 256 is among the fastest in the walk engine (measured: 192 to 384
+                alike, 128 and 512 slower); the build time grows with cells².
         """
         n = positive_int(n_points, "n_points", minimum=2)
         cells = positive_int(cells, "cells", minimum=0)
