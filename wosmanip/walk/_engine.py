@@ -79,28 +79,39 @@ def _fold(y, lo, hi, kind, n):
 
 # --------------------------------------------------------------------------- one step
 @numba.njit(cache=True, inline="always")
-def boundary_distances(x, r_obs, problem):
+def _boundary_distances(x, r_obs, ip, lo, hi, kind, goals, gp):
     """(distance to the zero-value boundary, distance to the goal set) at x.
 
     The zero-value boundary is the obstacles (``r_obs``) and the absorbing box faces; reflecting
     faces are not a boundary. The goal distance is +inf for a goal model without a goal set.
     """
-    ip, lo, hi, kind = problem[P_IP], problem[P_LO], problem[P_HI], problem[P_KIND]
     n = ip[IP_DIM]
     radius = r_obs
     for a in range(n):
         if kind[a] == AXIS_ABSORBING:
             radius = min(radius, x[a] - lo[a], hi[a] - x[a])
-    d_goal = G.goal_distance(ip[IP_GOAL_KIND], x, problem[P_GOALS], problem[P_GP], n)
+    d_goal = G.goal_distance(ip[IP_GOAL_KIND], x, goals, gp, n)
     return radius, d_goal
 
 
+@numba.njit(cache=True)
+def boundary_distances(x, r_obs, problem):
+    """``_boundary_distances`` for the problem tuple (for the Python front)."""
+    return _boundary_distances(x, r_obs, problem[P_IP], problem[P_LO], problem[P_HI],
+                               problem[P_KIND], problem[P_GOALS], problem[P_GP])  # fmt: skip
+
+
+# The step takes the arrays themselves, unpacked from the tuples once per block of walks:
+# unpacking them at every step cost numba a reference-count update per array and step, and the
+# walk step 2.3x its time (planar problem, demos/step_time_before_after.py).
 @numba.njit(cache=True, inline="always")
-def _advance(i, r_obs, walks, scratch, problem):
+def _advance(
+    i, r_obs,
+    pos, lw, hx, acc, steps, status, rng, first_dir, omega,
+    ybuf, udir, near,
+    fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi,
+):  # fmt: skip
     """One sphere step of walk i, whose obstacle clearance is ``r_obs``."""
-    pos, lw, hx, acc, steps, status, rng, first_dir, omega = walks
-    ybuf, udir, near = scratch
-    fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi = problem
     n = ip[IP_DIM]
     eps = fp[FP_EPS]
     mu = fp[FP_MU]
@@ -110,7 +121,7 @@ def _advance(i, r_obs, walks, scratch, problem):
     if np.isnan(r_obs):  # reported by the driver as an error, never averaged in
         status[i] = BAD_DISTANCE
         return
-    radius, d_goal = boundary_distances(x, r_obs, problem)
+    radius, d_goal = _boundary_distances(x, r_obs, ip, lo, hi, kind, goals, gp)
     full = min(radius, d_goal)
 
     if full <= eps:
@@ -273,13 +284,17 @@ def _run_block(dist_fn, dist_data, x0, m, seed, walk_offset, log_h0, problem, st
     n = x0.shape[0]
     walks, scratch = _new_walks(m, n)
     _init_walks(walks, x0, seed, walk_offset, log_h0)
-    pos, status = walks[0], walks[5]
+    pos, lw, hx, acc, steps, status, rng, first_dir, omega = walks
+    ybuf, udir, near = scratch
+    fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi = problem
     for i in range(m):
         while status[i] == ACTIVE:
             if stop[0] != 0:
                 break
-            _advance(i, dist_fn(pos[i], dist_data), walks, scratch, problem)
-    _accumulate(row, 0, m, walks[3], walks[4], status, walks[7], walks[8], n)
+            _advance(i, dist_fn(pos[i], dist_data),
+                     pos, lw, hx, acc, steps, status, rng, first_dir, omega, ybuf, udir, near,
+                     fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi)  # fmt: skip
+    _accumulate(row, 0, m, acc, steps, status, first_dir, omega, n)
 
 
 @numba.njit(_RUN_SIGNATURE, cache=True, parallel=True, nogil=True)
@@ -313,9 +328,13 @@ def new_batch(x0, m, seed, walk_offset, problem):
 @numba.njit(cache=True)
 def advance_batch(active, radii, walks, problem):
     """One lockstep step for the walks ``active`` (indices), given their obstacle clearances."""
-    _, scratch = _new_walks(0, walks[0].shape[1])
+    pos, lw, hx, acc, steps, status, rng, first_dir, omega = walks
+    ybuf, udir, near = _new_walks(0, pos.shape[1])[1]
+    fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi = problem
     for k in range(active.shape[0]):
-        _advance(active[k], radii[k], walks, scratch, problem)
+        _advance(active[k], radii[k],
+                 pos, lw, hx, acc, steps, status, rng, first_dir, omega, ybuf, udir, near,
+                 fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi)  # fmt: skip
 
 
 @numba.njit(cache=True)
