@@ -240,6 +240,11 @@ def _new_walks(m, n):
 @numba.njit(cache=True)
 def _init_walks(walks, x0, seed, walk_offset, log_h0):
     pos, lw, hx, acc, steps, status, rng, _, _ = walks
+    _init_arrays(pos, lw, hx, acc, steps, status, rng, x0, seed, walk_offset, log_h0)
+
+
+@numba.njit(cache=True)
+def _init_arrays(pos, lw, hx, acc, steps, status, rng, x0, seed, walk_offset, log_h0):
     for i in range(pos.shape[0]):
         pos[i, :] = x0
         lw[i] = 0.0
@@ -278,25 +283,6 @@ _RUN_SIGNATURE = numba.types.float64[:, ::1](
 )
 
 
-@numba.njit(cache=True)
-def _run_block(dist_fn, dist_data, x0, m, seed, walk_offset, log_h0, problem, stop, row):
-    """Run m walks from x0 to completion and add their sums to ``row``."""
-    n = x0.shape[0]
-    walks, scratch = _new_walks(m, n)
-    _init_walks(walks, x0, seed, walk_offset, log_h0)
-    pos, lw, hx, acc, steps, status, rng, first_dir, omega = walks
-    ybuf, udir, near = scratch
-    fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi = problem
-    for i in range(m):
-        while status[i] == ACTIVE:
-            if stop[0] != 0:
-                break
-            _advance(i, dist_fn(pos[i], dist_data),
-                     pos, lw, hx, acc, steps, status, rng, first_dir, omega, ybuf, udir, near,
-                     fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi)  # fmt: skip
-    _accumulate(row, 0, m, acc, steps, status, first_dir, omega, n)
-
-
 @numba.njit(_RUN_SIGNATURE, cache=True, parallel=True, nogil=True)
 def run_compiled(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, problem, stop):
     """Run ``n_walks`` walks from x0 with a compiled distance; returns per-block sums.
@@ -308,12 +294,35 @@ def run_compiled(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, prob
     n_blocks = (n_walks + block - 1) // block
     out = np.zeros((n_blocks, block_width(n)))
     log_h0 = _start_log_h(x0, problem)
-    # One block per iteration, in a plain compiled function: the walk-state tuple stays out of
-    # the parallel region (numba's parfor lowering lost writes made through it).
+    fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi = problem
+    # The walk state is made inside the parallel loop as plain arrays, not as a tuple: numba's
+    # parfor lowering lost the writes made through a tuple built there, and a block run by a
+    # separate compiled function made the planar walk step 2.4x slower.
     for b in numba.prange(n_blocks):
         m = min(block, n_walks - b * block)
-        _run_block(dist_fn, dist_data, x0, m, seed, walk_offset + b * block, log_h0, problem,
-                   stop, out[b])  # fmt: skip
+        pos = np.empty((m, n))
+        lw = np.empty(m)
+        hx = np.empty(m)
+        acc = np.empty(m)
+        steps = np.empty(m, dtype=np.int64)
+        status = np.empty(m, dtype=np.int8)
+        rng = np.empty(m, dtype=np.uint64)
+        first_dir = np.zeros((m, n))
+        omega = np.zeros(m)
+        ybuf = np.empty(n)
+        udir = np.empty(n)
+        near = np.empty(n, dtype=np.int64)
+        _init_arrays(pos, lw, hx, acc, steps, status, rng, x0, seed, walk_offset + b * block,
+                     log_h0)  # fmt: skip
+        for i in range(m):
+            while status[i] == ACTIVE:
+                if stop[0] != 0:
+                    break
+                r_obs = dist_fn(pos[i], dist_data)
+                _advance(i, r_obs,
+                         pos, lw, hx, acc, steps, status, rng, first_dir, omega, ybuf, udir, near,
+                         fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi)  # fmt: skip
+        _accumulate(out[b], 0, m, acc, steps, status, first_dir, omega, n)
     return out
 
 
