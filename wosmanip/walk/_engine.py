@@ -1,7 +1,7 @@
 """The hot loop: compiled walk-on-spheres steps for the screened Poisson equation.
 
-Everything here is numba-compiled and works on a problem tuple and a walk-state tuple of flat
-arrays (layouts below); ``wosmanip.walk.walker`` is the typed Python front, and the goal models'
+Everything here is numba-compiled. The drivers take a problem tuple (and the lockstep one a
+walk-state tuple) of flat arrays (layouts below), and unpack them once per block for the step; ``wosmanip.walk.walker`` is the typed Python front, and the goal models'
 own kernels are in ``_goals``. One function, ``_advance``, takes one sphere step of one walk. Two
 drivers call it, one per backend of ``wosmanip.walk.backends``:
 
