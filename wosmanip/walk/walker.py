@@ -29,7 +29,7 @@ from ..pde import GoalModel
 from . import _engine as E
 from . import _goals
 from ._tables import log_mass_table, log_psi_table
-from .backends import BLOCK, WalkBackend, select_backend
+from .backends import BLOCK, LockstepBackend, WalkBackend, select_backend
 from .estimate import Estimate, finish
 from .settings import WalkSettings
 from .stats import WalkBatch
@@ -379,7 +379,7 @@ class Walker:
                                     walk_offset + start, deadline)  # fmt: skip
 
         first = _FIRST_BATCH
-        if self.distance.compiled is None:
+        if isinstance(self.backend, LockstepBackend):  # one distance call serves a whole batch
             first = max(_FIRST_BATCH, settings.batch_size)
         start_total = None if previous is None else previous.batch.total()
         total, done = _run_batches(run_batch, settings.n_walks, start_total, deadline, first)
