@@ -145,11 +145,11 @@ def _advance(
             acc[i] += G.source_strength(gk, gp) * np.exp(lw[i]) * term
 
     if ip[IP_IMPORTANCE] == 1:
-        state, log_factor, log_hy = G.sample_importance(
-            gk, rng[i], x, hx[i], full, goals, gp, n, mu, nu, ybuf, udir, tab_mass, tab_psi
+        correction = G.sample_importance(
+            gk, rng, i, x, hx[i], full, goals, gp, n, mu, nu, ybuf, udir, tab_mass, tab_psi
         )
-        rng[i] = state
-        lw[i] += log_factor
+        log_hy = G.log_h(gk, ybuf, goals, gp, mu, nu, tab_psi)
+        lw[i] += hx[i] - log_hy + correction
     else:
         rng[i] = uniform_direction(rng[i], udir)
         for a in range(n):

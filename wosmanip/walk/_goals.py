@@ -9,7 +9,8 @@ functions below, which dispatch on the kernel id:
 - ``goal_value``: u on that set;
 - ``source_term`` and ``source_strength``: the source's contribution at a step, per unit walk
   weight, is their product (0: no source);
-- ``log_h`` and ``sample_importance``: the importance-sampling density H and a draw from it.
+- ``log_h`` and ``sample_importance``: the importance-sampling density H and a draw from it
+  (the engine multiplies the weight by H(x)/H(y) and the draw's own correction).
 
 A new goal model is a class in ``wosmanip.pde`` and a branch of each function here.
 
@@ -110,14 +111,17 @@ def log_h(gk, x, goals, gp, mu, nu, tab_psi):
 
 
 @numba.njit(cache=True, inline="always")
-def sample_importance(gk, state, x, hx, full, goals, gp, n, mu, nu, ybuf, udir, tab_mass, tab_psi):
+def sample_importance(gk, rng, i, x, hx, full, goals, gp, n, mu, nu, ybuf, udir, tab_mass, tab_psi):
     """Draw the next point y (into ``ybuf``) on the sphere |y - x| = full with density ∝ H.
 
-    Returns (new stream state, log weight factor ln H(x)/H(y) + correction, ln H(y)).
+    It advances walk i's stream ``rng[i]`` in place and returns the log correction of the
+    weight beyond ln H(x)/H(y) (0 for an exact draw). It returns one float, not a tuple: a tuple
+    returned from a branch of this inlined dispatcher made the importance-sampled step 2x slower
+    (7-D box, demos/step_time_before_after.py).
     """
     if gk == BALLS:
-        return _sample_balls(state, x, hx, full, goals, n, mu, nu, ybuf, udir, tab_mass, tab_psi)
-    return state, 0.0, 0.0
+        return _sample_balls(rng, i, x, hx, full, goals, n, mu, nu, ybuf, udir, tab_mass, tab_psi)
+    return 0.0
 
 
 # --------------------------------------------------------------------------- point source
@@ -261,12 +265,13 @@ def _sample_toward(state, x, zc, radius, n, out, udir):
 
 
 @numba.njit(cache=True, inline="always")
-def _sample_balls(state, x, hx, full, goals, n, mu, nu, ybuf, udir, tab_mass, tab_psi):
+def _sample_balls(rng, i, x, hx, full, goals, n, mu, nu, ybuf, udir, tab_mass, tab_psi):
     # Choose a goal centre with probability h_j(x)/H(x), then draw y ∝ h_j on the sphere.
     k_goals = goals.shape[0]
     j = 0
     if k_goals > 1:
-        state, u = next_uniform(state)
+        state, u = next_uniform(rng[i])
+        rng[i] = state
         target = u
         cum = 0.0
         for jj in range(k_goals):
@@ -282,7 +287,7 @@ def _sample_balls(state, x, hx, full, goals, n, mu, nu, ybuf, udir, tab_mass, ta
     zc = goals[j]
     correction = 0.0
     if mu == 0.0:
-        state = _sample_toward(state, x, zc, full, n, ybuf, udir)
+        rng[i] = _sample_toward(rng[i], x, zc, full, n, ybuf, udir)
     else:
         d2 = 0.0
         for a in range(n):
@@ -293,13 +298,14 @@ def _sample_balls(state, x, hx, full, goals, n, mu, nu, ybuf, udir, tab_mass, ta
         accepted = False
         rho = 0.0
         for _ in range(_IS_TRIES):
-            state = _sample_toward(state, x, zc, full, n, ybuf, udir)
+            rng[i] = _sample_toward(rng[i], x, zc, full, n, ybuf, udir)
             d2 = 0.0
             for a in range(n):
                 diff = ybuf[a] - zc[a]
                 d2 += diff * diff
             rho = np.exp(log_psi(tab_psi, mu * np.sqrt(d2)) - psi_max)
-            state, u = next_uniform(state)
+            state, u = next_uniform(rng[i])
+            rng[i] = state
             if u < rho:
                 accepted = True
                 break
@@ -310,5 +316,4 @@ def _sample_balls(state, x, hx, full, goals, n, mu, nu, ybuf, udir, tab_mass, ta
         if miss * (1.0 - acc_rate) > 1e-16 or not accepted:
             series = (1.0 - (1.0 - acc_rate) ** _IS_TRIES) / acc_rate
             correction = np.log((rho / acc_rate) / (rho * series + miss * (1.0 - rho)))
-    log_hy = _log_h_centres(ybuf, goals, mu, nu, tab_psi)
-    return state, hx - log_hy + correction, log_hy
+    return correction
