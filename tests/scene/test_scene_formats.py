@@ -552,3 +552,40 @@ def test_panda_distance_to_a_floor_halfspace_is_its_lowest_point_height():
 
 
 _CORNERS_UNIT = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+
+
+def test_convex_mesh_is_the_hull_of_its_vertices():
+    """``convex: true`` measures the convex hull of the vertices: a dented sphere's geometry has
+    exactly the hull's vertices (the dent's are dropped) and its signed distances."""
+    from scipy.spatial import ConvexHull
+
+    rings, per_ring = 12, 24
+    theta = np.pi * np.arange(1, rings) / rings
+    phi = 2 * np.pi * np.arange(per_ring) / per_ring
+    ring_pts = [
+        (np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)) for t in theta for p in phi
+    ]
+    vertices = np.array([(0.0, 0.0, 1.0), *ring_pts, (0.0, 0.0, -1.0)])
+    triangles = ConvexHull(vertices).simplices
+    cap = vertices[:, 2] > 0.8
+    vertices[cap, 2] *= 0.2  # push the cap in: the mesh is concave there
+    hull = ConvexHull(vertices)
+    assert len(hull.vertices) < len(vertices)  # the dent's vertices are inside the hull
+    mesh = Obstacle("dented", "mesh", mesh_vertices=vertices.tolist(),
+                    mesh_triangles=triangles.tolist(), convex=True)  # fmt: skip
+    ((geometry, _),) = Scene((mesh,)).geometries()
+    points = np.array(geometry.points(), dtype=float).reshape(-1, 3)
+    assert len(points) == len(hull.vertices)
+    assert {tuple(p) for p in np.round(points, 12)} == {
+        tuple(p) for p in np.round(vertices[hull.vertices], 12)
+    }
+    # The hull's top face is the highest ring left in place: a small ball on the axis just under
+    # it, in the dent, reads a penetration (it is outside the mesh but inside the hull).
+    top = max(z for z in vertices[:, 2] if z <= 0.8)
+    ball = coal.Sphere(0.01)
+    for z, expect in ((top - 0.1, -0.11), (top + 0.2, 0.19)):
+        res = coal.DistanceResult()
+        d = coal.distance(geometry, coal.Transform3s(), ball,
+                          coal.Transform3s(np.eye(3), np.array([0.0, 0.0, z])),
+                          coal.DistanceRequest(), res)  # fmt: skip
+        assert d == pytest.approx(expect, abs=1e-6)

@@ -560,7 +560,10 @@ def _build_mesh(o: Obstacle) -> coal.CollisionGeometry:
     bvh.addTriangles(np.array(triangles, dtype=np.int64))
     bvh.endModel()
     if o.convex:
-        bvh.buildConvexRepresentation(False)
+        # qhull's hull of the vertices, as documented. buildConvexRepresentation would keep
+        # every vertex with the mesh's own triangles as faces: on a concave mesh its support
+        # search can stop at a local extreme and over-estimate distances.
+        bvh.buildConvexHull(False, "Qt")
         return bvh.convex
     return bvh
 
