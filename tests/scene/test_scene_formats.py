@@ -132,7 +132,7 @@ obstacles:
         "Halfspace",
         "Halfspace",
         "BVHModelOBBRSS",
-        "Convex",
+        "ConvexBase",  # qhull's hull (buildConvexHull), not the mesh-faced "Convex"
     ]
 
 
