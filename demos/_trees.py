@@ -6,10 +6,13 @@ The scripts import this module as ``_trees``: running ``python demos/xxx.py`` pu
 
 from __future__ import annotations
 
+import argparse
 import os
 import subprocess
 import sys
 from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def run_probe(tree: Path, code: str, *args: str) -> str:
@@ -37,3 +40,24 @@ def run_probe(tree: Path, code: str, *args: str) -> str:
 def is_source_tree(tree: Path) -> bool:
     """Whether ``tree`` holds a wosmanip source tree."""
     return (tree / "wosmanip" / "__init__.py").is_file()
+
+
+def tree_parser(description: str, *, repeats_help: str, json_name: str) -> argparse.ArgumentParser:
+    """An argument parser with the before-and-after scripts' common options: ``--before``,
+    ``--after`` (default: this tree), ``--repeats`` (default 3) and ``--json`` (default
+    ``out/<json_name>``). Check the parsed arguments with ``check_trees``."""
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--before", type=Path, required=True, help="source tree before the change")
+    parser.add_argument("--after", type=Path, default=ROOT, help="source tree after (this one)")
+    parser.add_argument("--repeats", type=int, default=3, help=repeats_help)
+    parser.add_argument("--json", type=Path, default=ROOT / "out" / json_name)
+    return parser
+
+
+def check_trees(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Exit with a usage error unless both trees are wosmanip source trees and repeats >= 1."""
+    for tree in (args.before, args.after):
+        if not is_source_tree(tree):
+            parser.error(f"--before/--after: {tree} is not a wosmanip source tree")
+    if args.repeats < 1:
+        parser.error(f"--repeats must be >= 1, got {args.repeats}")

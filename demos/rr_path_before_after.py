@@ -21,14 +21,10 @@ It prints a table and writes ``out/rr_path_before_after.json``.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
-from pathlib import Path
 
-from _trees import is_source_tree, run_probe
-
-ROOT = Path(__file__).resolve().parents[1]
+from _trees import check_trees, run_probe, tree_parser
 
 # Only names both older and newer trees have: plan_robot, RobotProblem, PAPER_DEFAULTS and
 # IKPointsDomain.from_robot (whose ``cells`` is newer).
@@ -72,17 +68,10 @@ print(json.dumps({"seconds": seconds, "steps": len(w) - 1, "length": float(resul
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--before", type=Path, required=True, help="source tree before the change")
-    parser.add_argument("--after", type=Path, default=ROOT, help="source tree after (this one)")
-    parser.add_argument("--repeats", type=int, default=3, help="timed plans per row")
-    parser.add_argument("--json", type=Path, default=ROOT / "out" / "rr_path_before_after.json")
+    parser = tree_parser(__doc__.split("\n\n")[0], repeats_help="timed plans per row",
+                         json_name="rr_path_before_after.json")  # fmt: skip
     args = parser.parse_args(argv)
-    for tree in (args.before, args.after):
-        if not is_source_tree(tree):
-            parser.error(f"--before/--after: {tree} is not a wosmanip source tree")
-    if args.repeats < 1:
-        parser.error(f"--repeats must be >= 1, got {args.repeats}")
+    check_trees(parser, args)
     rows_in = {
         "before": (args.before.resolve(), "default"),
         "after": (args.after.resolve(), "default"),

@@ -15,14 +15,11 @@ alone, on any scene.
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 from pathlib import Path
 
-from _trees import is_source_tree, run_probe
-
-ROOT = Path(__file__).resolve().parents[1]
+from _trees import check_trees, run_probe, tree_parser
 
 _IMPORT = """
 import sys, time
@@ -67,17 +64,10 @@ def measure(tree: Path, repeats: int) -> dict[str, float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--before", type=Path, required=True, help="checkout of the older tree")
-    parser.add_argument("--after", type=Path, default=ROOT, help="the newer tree (default: this)")
-    parser.add_argument("--repeats", type=int, default=3, help="runs per figure (default 3)")
-    parser.add_argument("--json", type=Path, default=ROOT / "out" / "startup_before_after.json")
+    parser = tree_parser(__doc__.split("\n\n")[0], repeats_help="runs per figure",
+                         json_name="startup_before_after.json")  # fmt: skip
     args = parser.parse_args()
-    for tree in (args.before, args.after):
-        if not is_source_tree(tree):
-            parser.error(f"--before/--after: {tree} is not a wosmanip source tree")
-    if args.repeats < 1:
-        parser.error(f"--repeats must be >= 1, got {args.repeats}")
+    check_trees(parser, args)
     rows = {}
     for label, tree in (("before", args.before), ("after", args.after)):
         rows[label] = {"tree": str(tree), **measure(tree.resolve(), args.repeats)}

@@ -23,14 +23,12 @@ It prints a table and writes ``out/step_time_before_after.json``.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
 
-from _trees import is_source_tree, run_probe
+from _trees import check_trees, run_probe, tree_parser
 
-ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ("planar", "box7", "panda")
 
 _PROBE = """
@@ -80,18 +78,11 @@ def _run(tree: Path, name: str, n_walks: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--before", type=Path, required=True, help="source tree before the change")
-    parser.add_argument("--after", type=Path, default=ROOT, help="source tree after (this one)")
-    parser.add_argument("--repeats", type=int, default=3, help="timed runs per tree and problem")
+    parser = tree_parser(__doc__.split("\n\n")[0], repeats_help="timed runs per tree and problem",
+                         json_name="step_time_before_after.json")  # fmt: skip
     parser.add_argument("--scale", type=float, default=1.0, help="multiply the walk counts")
-    parser.add_argument("--json", type=Path, default=ROOT / "out" / "step_time_before_after.json")
     args = parser.parse_args(argv)
-    for tree in (args.before, args.after):
-        if not is_source_tree(tree):
-            parser.error(f"--before/--after: {tree} is not a wosmanip source tree")
-    if args.repeats < 1:
-        parser.error(f"--repeats must be >= 1, got {args.repeats}")
+    check_trees(parser, args)
     trees = {"before": args.before.resolve(), "after": args.after.resolve()}
     rows = {}
     for name in PROBLEMS:
