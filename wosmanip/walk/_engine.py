@@ -19,7 +19,8 @@ Walk model (see ``wosmanip.kernels`` for the sign convention): at x_k with safe 
   that deterministic term is ``GoalModel.first_ball``);
 - without importance sampling the weight is multiplied by C(R_k) and the next point is uniform on
   the sphere;
-- with importance sampling the goal model draws the next point and reweights (``_goals``);
+- with importance sampling the goal model draws the next point with density ∝ H (``_goals``)
+  and the weight is multiplied by H(x_k)/H(y) and the draw's own correction;
 - reflecting box axes fold the sampled point back into the box.
 """
 
