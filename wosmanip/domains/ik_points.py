@@ -168,6 +168,15 @@ def _beyond_bisector(pts, j, i, x0, x1, y0, y1, slack2, abs_slack):
     )
 
 
+@numba.njit(cache=True, inline="always")
+def _half_plane(pts, i, pjx, pjy, slack2, abs_slack):
+    """The half-plane (q - m)·u <= lim where q is no farther from p_j than from p_i (slackened):
+    returns (ux, uy, mx, my, lim), u = p_i - p_j and m their midpoint."""
+    ux, uy = pts[i, 0] - pjx, pts[i, 1] - pjy
+    mx, my = 0.5 * (pts[i, 0] + pjx), 0.5 * (pts[i, 1] + pjy)
+    return ux, uy, mx, my, 0.5 * slack2 + abs_slack * np.sqrt(ux * ux + uy * uy)
+
+
 @numba.njit(cache=True)
 def _meets_voronoi(pts, j, nbr_ptr, nbr, x0, x1, y0, y1, slack2, abs_slack, bx, by, cx, cy):
     """Whether the rectangle [x0, x1] × [y0, y1] meets point j's slackened Voronoi cell:
@@ -181,9 +190,7 @@ def _meets_voronoi(pts, j, nbr_ptr, nbr, x0, x1, y0, y1, slack2, abs_slack, bx, 
     n_clip = 0
     for t in range(nbr_ptr[j], nbr_ptr[j + 1]):
         i = nbr[t]
-        ux, uy = pts[i, 0] - pjx, pts[i, 1] - pjy
-        mx, my = 0.5 * (pts[i, 0] + pjx), 0.5 * (pts[i, 1] + pjy)
-        lim = 0.5 * slack2 + abs_slack * np.sqrt(ux * ux + uy * uy)
+        ux, uy, mx, my, lim = _half_plane(pts, i, pjx, pjy, slack2, abs_slack)
         inside = 0
         if (x0 - mx) * ux + (y0 - my) * uy <= lim:
             inside += 1
@@ -204,9 +211,7 @@ def _meets_voronoi(pts, j, nbr_ptr, nbr, x0, x1, y0, y1, slack2, abs_slack, bx, 
     m = 4
     for t in range(nbr_ptr[j], nbr_ptr[j + 1]):
         i = nbr[t]
-        ux, uy = pts[i, 0] - pjx, pts[i, 1] - pjy
-        mx, my = 0.5 * (pts[i, 0] + pjx), 0.5 * (pts[i, 1] + pjy)
-        lim = 0.5 * slack2 + abs_slack * np.sqrt(ux * ux + uy * uy)
+        ux, uy, mx, my, lim = _half_plane(pts, i, pjx, pjy, slack2, abs_slack)
         k = 0
         for a in range(m):
             b = a + 1 if a + 1 < m else 0
