@@ -49,8 +49,8 @@ AXIS_FREE, AXIS_ABSORBING, AXIS_REFLECTING = G.AXIS_FREE, G.AXIS_ABSORBING, G.AX
 P_FP, P_IP, P_LO, P_HI, P_KIND, P_GOALS, P_GP, P_TAB_MASS, P_TAB_PSI = range(9)
 FP_EPS, FP_MU, FP_MAX_RADIUS, FP_REFLECT_CAP = range(4)
 N_FP = 4
-IP_DIM, IP_MAX_STEPS, IP_GOAL_KIND, IP_IMPORTANCE = range(4)
-N_IP = 4
+IP_DIM, IP_MAX_STEPS, IP_GOAL_KIND, IP_IMPORTANCE, IP_REFLECTING = range(5)
+N_IP = 5
 # The walk state is one tuple of per-walk arrays, m walks:
 #   (pos (m, n), lw (m,), hx (m,), acc (m,), steps (m,) int64, status (m,) int8,
 #    rng (m,) uint64, first_dir (m, n), omega (m,))
@@ -76,6 +76,13 @@ def _fold(y, lo, hi, kind, n):
                 moved = True
                 y[a] = nv
     return moved
+
+
+@numba.njit(cache=True, inline="always")
+def _weight(lw):
+    # exp(0) is exactly 1: an unweighted walk (no screening, no importance sampling) never
+    # calls exp.
+    return 1.0 if lw == 0.0 else np.exp(lw)
 
 
 # --------------------------------------------------------------------------- one step
@@ -118,6 +125,7 @@ def _advance(
     mu = fp[FP_MU]
     nu = 0.5 * n - 1.0
     gk = ip[IP_GOAL_KIND]
+    reflecting = ip[IP_REFLECTING] == 1
     x = pos[i]
     if np.isnan(r_obs):  # reported by the driver as an error, never averaged in
         status[i] = BAD_DISTANCE
@@ -127,7 +135,7 @@ def _advance(
 
     if full <= eps:
         if d_goal <= radius:
-            acc[i] += G.goal_value(gk, gp) * np.exp(lw[i])
+            acc[i] += G.goal_value(gk, gp) * _weight(lw[i])
             status[i] = GOAL
         else:
             status[i] = BOUNDARY
@@ -141,9 +149,10 @@ def _advance(
     full = min(full, fp[FP_REFLECT_CAP])
 
     if steps[i] > 0:  # the first ball's source term is the goal model's deterministic part
-        term = G.source_term(gk, x, goals, gp, full, lo, hi, kind, n, mu, near, tab_mass, tab_psi)
+        term = G.source_term(gk, x, goals, gp, full, lo, hi, kind, reflecting, n, mu, near,
+                             tab_mass, tab_psi)  # fmt: skip
         if term != 0.0:
-            acc[i] += G.source_strength(gk, gp) * np.exp(lw[i]) * term
+            acc[i] += G.source_strength(gk, gp) * _weight(lw[i]) * term
 
     if ip[IP_IMPORTANCE] == 1:
         correction = G.sample_importance(
@@ -162,9 +171,9 @@ def _advance(
     if steps[i] == 0:
         for a in range(n):
             first_dir[i, a] = (ybuf[a] - x[a]) / full
-        omega[i] = np.exp(lw[i])
+        omega[i] = _weight(lw[i])
 
-    if _fold(ybuf, lo, hi, kind, n) and ip[IP_IMPORTANCE] == 1:
+    if reflecting and _fold(ybuf, lo, hi, kind, n) and ip[IP_IMPORTANCE] == 1:
         log_hy = G.log_h(gk, ybuf, goals, gp, mu, nu, tab_psi)
     hx[i] = log_hy
     for a in range(n):
@@ -296,6 +305,8 @@ def run_compiled(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, prob
     out = np.zeros((n_blocks, block_width(n)))
     log_h0 = _start_log_h(x0, problem)
     fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi = problem
+    # Every walk starts at x0: its first clearance is computed once, not once per walk.
+    r0 = dist_fn(x0, dist_data)
     # The walk state is made inside the parallel loop as plain arrays, not as a tuple: numba's
     # parfor lowering lost the writes made through a tuple built there, and a block run by a
     # separate compiled function made the planar walk step 2.4x slower.
@@ -316,13 +327,14 @@ def run_compiled(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, prob
         _init_arrays(pos, lw, hx, acc, steps, status, rng, x0, seed, walk_offset + b * block,
                      log_h0)  # fmt: skip
         for i in range(m):
-            while status[i] == ACTIVE:
-                if stop[0] != 0:
-                    break
-                r_obs = dist_fn(pos[i], dist_data)
+            r_obs = r0
+            while stop[0] == 0:
                 _advance(i, r_obs,
                          pos, lw, hx, acc, steps, status, rng, first_dir, omega, ybuf, udir, near,
                          fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi)  # fmt: skip
+                if status[i] != ACTIVE:
+                    break
+                r_obs = dist_fn(pos[i], dist_data)
         _accumulate(out[b], 0, m, acc, steps, status, first_dir, omega, n)
     return out
 

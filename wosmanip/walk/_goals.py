@@ -86,11 +86,14 @@ def goal_value(gk, gp):
 
 
 @numba.njit(cache=True, inline="always")
-def source_term(gk, x, goals, gp, radius, lo, hi, kind, n, mu, near, tab_mass, tab_psi):
-    """The source's Green's-function term at x for a ball of radius ``radius`` (0: none)."""
+def source_term(gk, x, goals, gp, radius, lo, hi, kind, reflecting, n, mu, near, tab_mass, tab_psi):
+    """The source's Green's-function term at x for a ball of radius ``radius`` (0: none).
+
+    ``reflecting``: whether any box axis reflects (the source then has mirror images).
+    """
     if gk == POINT_SOURCE:
-        return _point_source_term(x, goals[0], radius, lo, hi, kind, n, mu, near, tab_mass,
-                                  tab_psi)  # fmt: skip
+        return _point_source_term(x, goals[0], radius, lo, hi, kind, reflecting, n, mu, near,
+                                  tab_mass, tab_psi)  # fmt: skip
     return 0.0
 
 
@@ -149,13 +152,16 @@ def green_ball_scalar(r, radius, n, mu, tab_mass, tab_psi):
 
 
 @numba.njit(cache=True, inline="always")
-def _point_source_term(x, z, radius, lo, hi, kind, n, mu, near, tab_mass, tab_psi):
+def _point_source_term(x, z, radius, lo, hi, kind, reflecting, n, mu, near, tab_mass, tab_psi):
     """Σ G_B(|x - z'|, R) over z and its mirror images across reflecting faces within the ball."""
     m = 0
-    for a in range(n):
-        if kind[a] == AXIS_REFLECTING and (x[a] - lo[a] < radius or hi[a] - x[a] < radius):
-            near[m] = a
-            m += 1
+    # Behind the problem's flag: scanning the axes at every step made the RR walk step of
+    # ``wosmanip bench engine`` (absorbing limits only) about 8% slower.
+    if reflecting:
+        for a in range(n):
+            if kind[a] == AXIS_REFLECTING and (x[a] - lo[a] < radius or hi[a] - x[a] < radius):
+                near[m] = a
+                m += 1
     if m > 0:
         return _mirrored_source_term(x, z, radius, lo, hi, n, mu, near, m, tab_mass, tab_psi)
     d2 = 0.0
