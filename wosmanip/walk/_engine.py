@@ -1,8 +1,9 @@
 """The hot loop: compiled walk-on-spheres steps for the screened Poisson equation.
 
 Everything here is numba-compiled. The drivers take a problem tuple (and the lockstep one a
-walk-state tuple) of flat arrays (layouts below), and unpack them once per block for the step; ``wosmanip.walk.walker`` is the typed Python front, and the goal models'
-own kernels are in ``_goals``. One function, ``_advance``, takes one sphere step of one walk. Two
+walk-state tuple) of flat arrays (layouts below), and unpack them once per block for the step;
+``wosmanip.walk.walker`` is the typed Python front, and the goal models' own kernels are in
+``_goals``. One function, ``_advance``, takes one sphere step of one walk. Two
 drivers call it, one per backend of ``wosmanip.walk.backends``:
 
 - ``run_compiled``: the distance function is itself compiled; each block of walks runs to completion
@@ -49,8 +50,8 @@ AXIS_FREE, AXIS_ABSORBING, AXIS_REFLECTING = G.AXIS_FREE, G.AXIS_ABSORBING, G.AX
 P_FP, P_IP, P_LO, P_HI, P_KIND, P_GOALS, P_GP, P_TAB_MASS, P_TAB_PSI = range(9)
 FP_EPS, FP_MU, FP_MAX_RADIUS, FP_REFLECT_CAP = range(4)
 N_FP = 4
-IP_DIM, IP_MAX_STEPS, IP_GOAL_KIND, IP_IMPORTANCE, IP_REFLECTING = range(5)
-N_IP = 5
+IP_DIM, IP_MAX_STEPS, IP_GOAL_KIND, IP_IMPORTANCE = range(4)
+N_IP = 4
 # The walk state is one tuple of per-walk arrays, m walks:
 #   (pos (m, n), lw (m,), hx (m,), acc (m,), steps (m,) int64, status (m,) int8,
 #    rng (m,) uint64, first_dir (m, n), omega (m,))
@@ -125,7 +126,8 @@ def _advance(
     mu = fp[FP_MU]
     nu = 0.5 * n - 1.0
     gk = ip[IP_GOAL_KIND]
-    reflecting = ip[IP_REFLECTING] == 1
+    # The radius cap is finite exactly when an axis reflects (reflecting axes have finite limits).
+    reflecting = fp[FP_REFLECT_CAP] < np.inf
     x = pos[i]
     if np.isnan(r_obs):  # reported by the driver as an error, never averaged in
         status[i] = BAD_DISTANCE

@@ -155,8 +155,8 @@ def green_ball_scalar(r, radius, n, mu, tab_mass, tab_psi):
 def _point_source_term(x, z, radius, lo, hi, kind, reflecting, n, mu, near, tab_mass, tab_psi):
     """Σ G_B(|x - z'|, R) over z and its mirror images across reflecting faces within the ball."""
     m = 0
-    # Behind the problem's flag: scanning the axes at every step made the RR walk step of
-    # ``wosmanip bench engine`` (absorbing limits only) about 8% slower.
+    # Only when an axis reflects: scanning the axes at every step made the RR walk step
+    # (absorbing limits only) about 8% slower in a lab copy of the engine.
     if reflecting:
         for a in range(n):
             if kind[a] == AXIS_REFLECTING and (x[a] - lo[a] < radius or hi[a] - x[a] < radius):

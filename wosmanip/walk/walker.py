@@ -144,7 +144,6 @@ class PackedProblem:
         ip[E.IP_MAX_STEPS] = settings.max_steps
         ip[E.IP_GOAL_KIND] = _goals.kernel_id(goal.kernel)
         ip[E.IP_IMPORTANCE] = int(settings.importance)
-        ip[E.IP_REFLECTING] = int(np.any(refl))
         gp = np.zeros(_goals.N_GP)
         block = np.asarray(goal.parameters(), dtype=float)
         gp[: block.shape[0]] = block
