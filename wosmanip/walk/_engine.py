@@ -13,7 +13,8 @@ drivers call it, one per backend of ``wosmanip.walk.backends``:
 
 Both give bit-identical results for the same distances, because every walk draws from its own
 counter-based random stream (splitmix64 seeded by ``seed`` and the walk's global index) and block
-sums are accumulated in walk order.
+sums are accumulated in walk order. So does ``_engine2d.run_compiled_2d``, ``run_compiled``
+written out for two joints: the same operations in the same order, on scalars.
 
 Walk model (see ``wosmanip.kernels`` for the sign convention): at x_k with safe radius R_k,
 - the goal model's source, if any, contributes w_k times its term for the ball (step 0 excluded:
@@ -59,11 +60,11 @@ N_IP = 4
 # sample, first_dir and omega: the first direction and weight (the gradient estimator).
 # The scratch tuple (ybuf (n,), udir (n,), near (n,) int64) holds one walker's buffers.
 
-_LOG_UNDERFLOW = -700.0
+LOG_UNDERFLOW = -700.0
 
 
 @numba.njit(cache=True, inline="always")
-def _fold(y, lo, hi, kind, n):
+def fold_reflecting(y, lo, hi, kind, n):
     """Mirror-fold reflecting axes of y back into [lo, hi]; returns True if anything moved."""
     moved = False
     for a in range(n):
@@ -80,7 +81,7 @@ def _fold(y, lo, hi, kind, n):
 
 
 @numba.njit(cache=True, inline="always")
-def _weight(lw):
+def walk_weight(lw):
     # exp(0) is exactly 1: an unweighted walk (no screening, no importance sampling) never
     # calls exp.
     return 1.0 if lw == 0.0 else np.exp(lw)
@@ -137,7 +138,7 @@ def _advance(
 
     if full <= eps:
         if d_goal <= radius:
-            acc[i] += G.goal_value(gk, gp) * _weight(lw[i])
+            acc[i] += G.goal_value(gk, gp) * walk_weight(lw[i])
             status[i] = GOAL
         else:
             status[i] = BOUNDARY
@@ -154,7 +155,7 @@ def _advance(
         term = G.source_term(gk, x, goals, gp, full, lo, hi, kind, reflecting, n, mu, near,
                              tab_mass, tab_psi)  # fmt: skip
         if term != 0.0:
-            acc[i] += G.source_strength(gk, gp) * _weight(lw[i]) * term
+            acc[i] += G.source_strength(gk, gp) * walk_weight(lw[i]) * term
 
     if ip[IP_IMPORTANCE] == 1:
         correction = G.sample_importance(
@@ -173,15 +174,15 @@ def _advance(
     if steps[i] == 0:
         for a in range(n):
             first_dir[i, a] = (ybuf[a] - x[a]) / full
-        omega[i] = _weight(lw[i])
+        omega[i] = walk_weight(lw[i])
 
-    if reflecting and _fold(ybuf, lo, hi, kind, n) and ip[IP_IMPORTANCE] == 1:
+    if reflecting and fold_reflecting(ybuf, lo, hi, kind, n) and ip[IP_IMPORTANCE] == 1:
         log_hy = G.log_h(gk, ybuf, goals, gp, mu, nu, tab_psi)
     hx[i] = log_hy
     for a in range(n):
         x[a] = ybuf[a]
     steps[i] += 1
-    if lw[i] < _LOG_UNDERFLOW:
+    if lw[i] < LOG_UNDERFLOW:
         status[i] = KILLED
 
 
@@ -198,7 +199,8 @@ def block_width(n):
 
 
 @numba.njit(cache=True)
-def _accumulate(row, i0, i1, acc, steps, status, first_dir, omega, n):
+def accumulate_walks(row, i0, i1, acc, steps, status, first_dir, omega, n):
+    """Add the sums of walks [i0, i1) to one block row (layout above), in walk order."""
     for i in range(i0, i1):
         u = acc[i]
         row[S_COUNT] += 1.0
@@ -282,7 +284,7 @@ PROBLEM_TYPE = numba.types.Tuple(
         _F8,
     )
 )
-_RUN_SIGNATURE = numba.types.float64[:, ::1](
+RUN_SIGNATURE = numba.types.float64[:, ::1](
     numba.types.FunctionType(DISTANCE_SIGNATURE),
     _F8,
     _F8,
@@ -295,7 +297,7 @@ _RUN_SIGNATURE = numba.types.float64[:, ::1](
 )
 
 
-@numba.njit(_RUN_SIGNATURE, cache=True, parallel=True, nogil=True)
+@numba.njit(RUN_SIGNATURE, cache=True, parallel=True, nogil=True)
 def run_compiled(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, problem, stop):
     """Run ``n_walks`` walks from x0 with a compiled distance; returns per-block sums.
 
@@ -337,7 +339,7 @@ def run_compiled(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, prob
                 if status[i] != ACTIVE:
                     break
                 r_obs = dist_fn(pos[i], dist_data)
-        _accumulate(out[b], 0, m, acc, steps, status, first_dir, omega, n)
+        accumulate_walks(out[b], 0, m, acc, steps, status, first_dir, omega, n)
     return out
 
 
@@ -369,7 +371,7 @@ def accumulate_blocks(walks, block):
     n_blocks = (m + block - 1) // block
     out = np.zeros((n_blocks, block_width(n)))
     for b in range(n_blocks):
-        _accumulate(
+        accumulate_walks(
             out[b], b * block, min(m, (b + 1) * block), acc, steps, status, first_dir, omega, n
         )
     return out

@@ -36,7 +36,7 @@ def next_uniform(state):
 
 
 @numba.njit(cache=True, inline="always")
-def _polar_pair(state):
+def polar_pair(state):
     """A point uniform in the unit disk by rejection from the square (π/4 acceptance), no trig.
 
     Returns (state, x, y, r²). After 64 rejections (probability 1e-43) it falls back to (1, 0).
@@ -57,14 +57,14 @@ def uniform_direction(state, out):
     """Fill ``out`` (shape (n,)) with a uniform unit vector; returns the new stream state."""
     n = out.shape[0]
     if n == 2:
-        state, a, b, r2 = _polar_pair(state)
+        state, a, b, r2 = polar_pair(state)
         inv = 1.0 / np.sqrt(r2)
         out[0] = a * inv
         out[1] = b * inv
         return state
     if n == 3:
         # Marsaglia (1972): (2a√(1-r²), 2b√(1-r²), 1-2r²) is uniform on the sphere.
-        state, a, b, r2 = _polar_pair(state)
+        state, a, b, r2 = polar_pair(state)
         f = 2.0 * np.sqrt(1.0 - r2)
         out[0] = a * f
         out[1] = b * f
@@ -74,7 +74,7 @@ def uniform_direction(state, out):
     norm2 = 0.0
     k = 0
     while k < n:
-        state, a, b, r2 = _polar_pair(state)
+        state, a, b, r2 = polar_pair(state)
         f = np.sqrt(-2.0 * np.log(r2) / r2)
         out[k] = a * f
         norm2 += out[k] * out[k]
