@@ -7,7 +7,8 @@ from its own counter-based stream, so every backend gives the same bits for the 
 
 - ``compiled``: the domain carries a numba ``CompiledDistance``; the walks run in one parallel
   compiled loop on a worker thread, without the GIL, while the calling thread keeps the deadline
-  and Ctrl-C.
+  and Ctrl-C. Problems with two joints and no reflecting axis run the loop of ``_engine2d``,
+  the others the generic one.
 - ``lockstep``: any batched Python distance (Coal, say); all active walks advance one step per
   distance call.
 
@@ -31,6 +32,7 @@ from numpy.typing import NDArray
 
 from ..errors import InvalidInputError
 from . import _engine as E
+from . import _engine2d as E2
 
 if TYPE_CHECKING:
     from .walker import Distance, PackedProblem
@@ -117,21 +119,35 @@ def _watched(job: Callable[[], NDArray[np.float64]], stop, deadline: float | Non
 
 @dataclass(frozen=True)
 class CompiledBackend:
-    """Walks in one parallel numba loop with the domain's compiled distance."""
+    """Walks in one parallel numba loop with the domain's compiled distance.
+
+    Attributes:
+        specialize: run problems with two joints and no reflecting axis in the loop written
+            for them (``_engine2d.run_compiled_2d``: the same bits, a faster step); False runs
+            every problem in the generic ``_engine.run_compiled`` (to compare the two).
+    """
 
     name: str = "compiled"
+    specialize: bool = True
 
     def applies(self, distance: Distance) -> bool:
         return distance.compiled is not None
 
+    def loop(self, problem: PackedProblem) -> Callable[..., NDArray[np.float64]]:
+        """The compiled driver that runs ``problem``'s walks."""
+        if self.specialize and E2.applies(problem.args):
+            return E2.run_compiled_2d
+        return E.run_compiled
+
     def run(self, problem, distance, x0, n_walks, seed, offset, deadline=None):
         compiled = distance.compiled
         stop = np.zeros(1, dtype=np.int64)
+        loop = self.loop(problem)
 
         def job() -> NDArray[np.float64]:
             with _threads(problem.n_threads):  # thread-local in numba: set on the walk thread
-                return E.run_compiled(compiled.fn, compiled.data, x0, n_walks, BLOCK,
-                                      np.uint64(seed), offset, problem.args, stop)  # fmt: skip
+                return loop(compiled.fn, compiled.data, x0, n_walks, BLOCK, np.uint64(seed),
+                            offset, problem.args, stop)  # fmt: skip
 
         rows = _watched(job, stop, deadline)
         return None if stop[0] else rows
