@@ -7,7 +7,9 @@ seed 0) on the conservative IK points. Rows:
 
 - ``before``: the ``--before`` tree's default IK-points search;
 - ``after``: this tree's default (the grid of Voronoi cell lists, if the tree has one);
-- ``after-scan``: this tree with ``cells=0``, the brute-force minimum over the 200 points.
+- ``after-scan``: this tree with ``cells=0``, the brute-force minimum over the 200 points;
+- ``after-generic``: this tree's default search, its walks in the generic compiled loop instead
+  of the one written for two joints (``CompiledBackend(specialize=False)``).
 
 Each figure is the planning time alone (``plan_robot``; not the imports, the domain build or the
 files), the best of ``--repeats`` runs after one warm-up, in fresh interpreters alternating
@@ -49,6 +51,9 @@ except ImportError:
     scene_path = Path(tree) / "robots" / "rr_scene.yaml"
 scene = load_scene(scene_path)
 kwargs = {"cells": 0} if search == "scan" else {}
+if search == "generic":
+    from wosmanip.walk import backends
+    backends.BACKENDS["compiled"] = backends.CompiledBackend(specialize=False)
 domain = IKPointsDomain.from_robot(robot, scene, conservative=True, **kwargs)
 cells = getattr(domain, "cells", 0)
 d = PAPER_DEFAULTS
@@ -76,6 +81,7 @@ def main(argv: list[str] | None = None) -> int:
         "before": (args.before.resolve(), "default"),
         "after": (args.after.resolve(), "default"),
         "after-scan": (args.after.resolve(), "scan"),
+        "after-generic": (args.after.resolve(), "generic"),
     }
 
     def run(label: str) -> dict:
@@ -94,13 +100,13 @@ def main(argv: list[str] | None = None) -> int:
         rows[label] = {**best, "tree": str(rows_in[label][0]), "search": rows_in[label][1],
                        "runs": [r["seconds"] for r in rs]}  # fmt: skip
     base = rows["before"]
-    print(f"{'row':<11} {'best s':>8} {'runs s':<26} {'steps':>5} {'length rad':>11} {'cells':>5} "
+    print(f"{'row':<13} {'best s':>8} {'runs s':<26} {'steps':>5} {'length rad':>11} {'cells':>5} "
           f"{'before/row':>10}  same path as before")  # fmt: skip
     for label, r in rows.items():
         r["before_over_row"] = base["seconds"] / r["seconds"]
         r["same_path_as_before"] = r["waypoints_sha1"] == base["waypoints_sha1"]
         runs_s = " ".join(f"{s:.2f}" for s in r["runs"])
-        print(f"{label:<11} {r['seconds']:8.2f} {runs_s:<26} {r['steps']:>5} {r['length']:11.6f} "
+        print(f"{label:<13} {r['seconds']:8.2f} {runs_s:<26} {r['steps']:>5} {r['length']:11.6f} "
               f"{r['cells']:>5} {r['before_over_row']:10.2f}  {r['same_path_as_before']}")  # fmt: skip
     scan_over_after = rows["after-scan"]["seconds"] / rows["after"]["seconds"]
     print(f"after: {base['seconds'] / rows['after']['seconds']:.2f}x faster than before, "
