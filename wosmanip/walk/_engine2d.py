@@ -3,8 +3,8 @@
 Both of the paper's test cases have two joints (the planar environment and the RR arm). There a
 walk step costs little more than its distance query, and the generic loop's bookkeeping (the walk
 state read from and written back to per-walk arrays at every step, loops over n axes) is about a
-fifth of the step: on the RR arm at the paper's start, one thread, this loop takes 58 ns per step
-and the generic one 75.
+fifth of the step: on the RR arm at the paper's start, one thread, this loop takes 54 ns per step
+and the generic one 69 (one 2-core AMD EPYC machine).
 
 ``run_compiled_2d`` takes the arguments of ``run_compiled`` and returns the same block sums, bit
 for bit: each walk does the same floating-point operations in the same order, on scalars
