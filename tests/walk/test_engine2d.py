@@ -1,10 +1,11 @@
 """The two-joint walk loop (``_engine2d``) gives the generic loop's block sums, bit for bit.
 
-Every problem below runs the same walks through ``CompiledBackend()`` (which picks
-``run_compiled_2d`` for two joints) and ``CompiledBackend(specialize=False)`` (the generic
-``run_compiled``), and the per-block sums must be equal: values, squares, gradient sums, step
-counts and every walk outcome. Their statistics are checked against exact solutions elsewhere
-(``test_estimators_exact.py``), and these equalities carry that over.
+Every problem below (two joints, no reflecting axis) runs the same walks through
+``CompiledBackend()`` (which picks ``run_compiled_2d`` for them) and
+``CompiledBackend(specialize=False)`` (the generic ``run_compiled``), and the per-block sums
+must be equal: values, squares, gradient sums, step counts and every walk outcome. Their
+statistics are checked against exact solutions elsewhere (``test_estimators_exact.py``), and
+these equalities carry that over.
 """
 
 from __future__ import annotations
