@@ -21,7 +21,7 @@ import numpy as np
 
 from . import _engine as E
 from . import _goals as G
-from ._random import polar_pair, stream_seed
+from ._random import stream_seed, uniform_direction_2d
 from ._tables import log_mass
 
 
@@ -102,10 +102,9 @@ def run_compiled_2d(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, p
                                          tab_mass, tab_psi)  # fmt: skip
                     if term != 0.0:
                         value += strength * E.walk_weight(lw) * term
-                rng, u, v, r2 = polar_pair(rng)
-                inv = 1.0 / np.sqrt(r2)
-                y_0 = x_0 + full * (u * inv)
-                y_1 = x_1 + full * (v * inv)
+                rng, u_0, u_1 = uniform_direction_2d(rng)
+                y_0 = x_0 + full * u_0
+                y_1 = x_1 + full * u_1
                 if mu > 0.0:
                     lw += log_mass(tab_mass, mu * full)
                 if k == 0:

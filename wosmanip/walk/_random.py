@@ -53,14 +53,19 @@ def polar_pair(state):
 
 
 @numba.njit(cache=True, inline="always")
+def uniform_direction_2d(state):
+    """A uniform unit vector in the plane: returns (state, x, y)."""
+    state, a, b, r2 = polar_pair(state)
+    inv = 1.0 / np.sqrt(r2)
+    return state, a * inv, b * inv
+
+
+@numba.njit(cache=True, inline="always")
 def uniform_direction(state, out):
     """Fill ``out`` (shape (n,)) with a uniform unit vector; returns the new stream state."""
     n = out.shape[0]
     if n == 2:
-        state, a, b, r2 = polar_pair(state)
-        inv = 1.0 / np.sqrt(r2)
-        out[0] = a * inv
-        out[1] = b * inv
+        state, out[0], out[1] = uniform_direction_2d(state)
         return state
     if n == 3:
         # Marsaglia (1972): (2a√(1-r²), 2b√(1-r²), 1-2r²) is uniform on the sphere.
