@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import weakref
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import coal
 import numpy as np
@@ -109,6 +109,33 @@ class Witness:
     self_pair: bool
     point_first: NDArray[np.float64]
     point_second: NDArray[np.float64]
+
+
+@dataclass
+class _QueryState:
+    """What ``ExactDistance`` knows at one configuration (``ExactDistance._state``).
+
+    Attributes:
+        q: (n,) the configuration [rad].
+        placements: world placement of each robot geometry (``pin.SE3``).
+        transforms: the same as Coal transforms, made on first use (None until then).
+        gap: (n_pairs,) lower bound of each pair's distance [m].
+        distances: measured pairs, (pair, hull) -> distance [m] (None: no hull to measure).
+        points: (pair, hull) -> the measured closest points ((3,), (3,)) in the world [m].
+    """
+
+    q: NDArray[np.float64]
+    placements: list
+    transforms: list
+    gap: NDArray[np.float64]
+    distances: dict = field(default_factory=dict)
+    points: dict = field(default_factory=dict)
+
+    def transform(self, i: int) -> coal.Transform3s:
+        tf = self.transforms[i]
+        if tf is None:
+            tf = self.transforms[i] = coal.Transform3s(self.placements[i])
+        return tf
 
 
 class ExactDistance:
@@ -189,6 +216,7 @@ class ExactDistance:
         self._request = coal.DistanceRequest()
         self._request.enable_signed_distance = True
         self._result = coal.DistanceResult()
+        self._last: _QueryState | None = None
 
         # Bounding spheres: geometry g in its own frame (centre, radius), obstacles in the world.
         g_centre, g_radius = [], []
@@ -250,8 +278,8 @@ class ExactDistance:
         arr = self._configuration(q)
         if not len(self._pairs):
             return Closest(np.inf, np.inf, "", "", False)
-        gdata = self.robot.geometry_data(arr)
-        gap = self._gaps(gdata)
+        state = self._state(arr)
+        gap = state.gap
         weight = self._inv_k if objective == "clearance" else np.ones(len(gap))
         key = np.where(gap > 0, gap * weight, -np.inf)  # a non-positive bound skips nothing
         order = np.argsort(key, kind="stable")
@@ -260,14 +288,14 @@ class ExactDistance:
         for p in order:
             if key[p] >= best_key:
                 break
-            d = self._pair_distance(gdata, int(p), hull=True)
+            d = self._pair_distance(state, int(p), hull=True)
             if d is not None and d > 0:
                 if _weighted(d, weight[p]) >= best_key:
                     continue  # the hull bound already rules the pair out
                 if objective == "distance":
                     d = None  # the exact mesh distance decides
             if d is None or d <= 0:
-                d = self._pair_distance(gdata, int(p), hull=False)
+                d = self._pair_distance(state, int(p), hull=False)
             k = _weighted(d, weight[p])
             if k < best_key:
                 best_key, best, best_d = k, int(p), d
@@ -284,13 +312,19 @@ class ExactDistance:
             self_pair=selfp,
         )
 
-    def witnesses(self, q: ArrayLike, within: float) -> list[Witness]:
+    def witnesses(self, q: ArrayLike, within: float, *, hull: bool = False) -> list[Witness]:
         """Every pair whose distance is at most ``within`` above the smallest, with its closest
-        points (exact Coal; meshes are measured as meshes).
+        points (exact Coal).
 
         Args:
             q: (n,) planning joint values [rad].
             within: band above the smallest distance [m], >= 0.
+            hull: measure a mesh by its convex hull where the hull is clear of the other member
+                (its distance is then a lower bound, and its closest points are the hull's);
+                False measures meshes as meshes. A hull query is ~10x cheaper than a mesh
+                query, and on nearly convex links (the Panda's) its points are the mesh's to
+                well under a millimetre: enough to choose a direction (``escape``), not to
+                certify anything.
 
         Returns:
             The pairs, closest first.
@@ -298,19 +332,22 @@ class ExactDistance:
         arr = self._configuration(q)
         if not len(self._pairs):
             return []
-        gdata = self.robot.geometry_data(arr)
-        gap = self._gaps(gdata)
+        state = self._state(arr)
+        gap = state.gap
         order = np.argsort(gap, kind="stable")
         found: list[tuple[float, int, NDArray[np.float64], NDArray[np.float64]]] = []
         best = np.inf
         for p in order:
             if gap[p] > best + within:
                 break
-            d = self._pair_distance(gdata, int(p))
+            p = int(p)
+            d = self._pair_distance(state, p, hull=True, points=True) if hull else None
+            use_hull = d is not None and d > 0
+            if not use_hull:
+                d = self._pair_distance(state, p, points=True)
             if d <= best + within:
-                res = self._result
-                found.append((d, int(p), np.array(res.getNearestPoint1()),
-                              np.array(res.getNearestPoint2())))  # fmt: skip
+                p1, p2 = state.points[(p, use_hull)]
+                found.append((d, p, p1.copy(), p2.copy()))
                 best = min(best, d)
         out = []
         for d, p, p1, p2 in sorted(found, key=lambda f: f[0]):
@@ -346,17 +383,34 @@ class ExactDistance:
         return np.array([self.clearance(row) for row in self._rows(q)], dtype=float)
 
     # ------------------------------------------------------------------------------ helpers
-    def _gaps(self, gdata) -> NDArray[np.float64]:
+    def _state(self, q: NDArray[np.float64]) -> _QueryState:
+        """The per-configuration state of q: placements, pair bounds and the pairs measured.
+
+        The last configuration's state is kept, so ``witnesses`` after ``clearance`` at the same
+        q (each escape step asks both) measures no pair twice; Coal is deterministic, so a kept
+        distance is the one a new call would return.
+        """
+        last = self._last
+        if last is not None and np.array_equal(last.q, q):
+            return last
+        gdata = self.robot.geometry_data(q)
+        n = len(self._geoms)
+        # One conversion per geometry: Pinocchio's placements as 4x4 arrays (the centres) and
+        # as Coal transforms (made when a pair first needs them, at most once per geometry).
+        # copies: oMg[i] is a view into the robot's cached data, which the next call overwrites
+        placements = [gdata.oMg[i].copy() for i in range(n)]
+        homogeneous = np.array([m.homogeneous for m in placements]).reshape(n, 4, 4)
+        centres = (
+            np.einsum("gij,gj->gi", homogeneous[:, :3, :3], self._g_centre) + homogeneous[:, :3, 3]
+        )
+        state = _QueryState(q.copy(), placements, [None] * n, self._gaps(centres))
+        self._last = state
+        return state
+
+    def _gaps(self, centres: NDArray[np.float64]) -> NDArray[np.float64]:
         """Per pair, a lower bound on its distance [m]: the exact signed distance from the
-        geometry's bounding-sphere centre to the obstacle minus the sphere's radius, or the gap
-        between two bounding spheres."""
-        centres = np.array(
-            [
-                np.asarray(gdata.oMg[i].rotation) @ self._g_centre[i]
-                + np.asarray(gdata.oMg[i].translation)
-                for i in range(len(self._geoms))
-            ]
-        ).reshape(-1, 3)
+        geometry's bounding-sphere centre (``centres``, (n_geoms, 3) in the world) to the
+        obstacle minus the sphere's radius, or the gap between two bounding spheres."""
         gap = np.empty(len(self._pairs))
         a, b = self._pairs[:, 0], self._pairs[:, 1]
         p = self._obstacle_pair
@@ -371,27 +425,37 @@ class ExactDistance:
         )
         return gap
 
-    def _pair_distance(self, gdata, p: int, *, hull: bool = False) -> float | None:
-        """Coal's distance of pair p [m]; with ``hull``, of the convex hulls of its meshes (a
-        lower bound when positive), or None when neither member is a mesh."""
+    def _pair_distance(
+        self, state: _QueryState, p: int, *, hull: bool = False, points: bool = False
+    ) -> float | None:
+        """Coal's distance of pair p [m] at the state's configuration; with ``hull``, of the
+        convex hulls of its meshes (a lower bound when positive), or None when neither member
+        is a mesh. With ``points`` the closest points go to ``state.points[(p, hull)]``."""
+        key = (p, hull)
+        if key in state.distances and (not points or key in state.points):
+            return state.distances[key]
         a, b = (int(i) for i in self._pairs[p])
-        ma = gdata.oMg[a]
-        tf_a = coal.Transform3s(ma.rotation, ma.translation)
+        tf_a = state.transform(a)
         geom_a = self._geoms[a]
         if self._is_self[p]:
-            mb = gdata.oMg[b]
-            geom_b, tf_b = self._geoms[b], coal.Transform3s(mb.rotation, mb.translation)
+            geom_b, tf_b = self._geoms[b], state.transform(b)
             hull_b = self._hulls[b]
         else:
             geom_b, tf_b = self._obstacles[b]
             hull_b = self._obstacle_hulls[b]
         if hull:
             if self._hulls[a] is None and hull_b is None:
+                state.distances[key] = None
                 return None
             geom_a = self._hulls[a] or geom_a
             geom_b = hull_b or geom_b
-        self._result.clear()
-        return float(coal.distance(geom_a, tf_a, geom_b, tf_b, self._request, self._result))
+        res = self._result
+        res.clear()
+        d = float(coal.distance(geom_a, tf_a, geom_b, tf_b, self._request, res))
+        state.distances[key] = d
+        if points:
+            state.points[key] = (np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2()))
+        return d
 
     def _configuration(self, q: ArrayLike) -> NDArray[np.float64]:
         arr = np.asarray(q, dtype=float)
