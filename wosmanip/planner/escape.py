@@ -56,8 +56,12 @@ class EscapeChain:
     reason: str
 
 
-def _pair_gradient(robot, data, witness: Witness) -> NDArray[np.float64]:
-    """∂d/∂q (n,) of one witnessed pair at the configuration of ``data``."""
+def _pair_gradient(robot, data, witness: Witness, joint_jacobians: dict) -> NDArray[np.float64]:
+    """∂d/∂q (n,) of one witnessed pair at the configuration of ``data``.
+
+    ``joint_jacobians`` caches each joint's Jacobian at this configuration: the near pairs of
+    one step mostly share the hand's joints.
+    """
     import pinocchio as pin
 
     geoms = robot.collision_model.geometryObjects
@@ -71,9 +75,19 @@ def _pair_gradient(robot, data, witness: Witness) -> NDArray[np.float64]:
         jid = int(geoms[gi].parentJoint)
         if jid == 0:
             return np.zeros((3, robot.dim))
-        jac = pin.getJointJacobian(robot.model, data, jid, pin.LOCAL_WORLD_ALIGNED)
+        jac = joint_jacobians.get(jid)
+        if jac is None:
+            jac = joint_jacobians[jid] = pin.getJointJacobian(
+                robot.model, data, jid, pin.LOCAL_WORLD_ALIGNED
+            )
         r = point - np.asarray(data.oMi[jid].translation)
-        lin = jac[:3] - np.cross(r[:, None], jac[3:], axis=0)
+        w = jac[3:]
+        # r x w column by column, written out: np.cross's axis handling costs more than the
+        # product (the same operations, so the same bits)
+        cross = np.array(
+            [r[1] * w[2] - r[2] * w[1], r[2] * w[0] - r[0] * w[2], r[0] * w[1] - r[1] * w[0]]
+        )
+        lin = jac[:3] - cross
         return lin[:, robot.v_index]
 
     jac = point_jacobian(witness.first, witness.point_first)
@@ -105,12 +119,15 @@ def escape_direction(
     import pinocchio as pin
 
     robot = exact.robot
-    witnesses = exact.witnesses(q, band)
+    # Hull witnesses: the direction is only a choice (the step is certified by the exact
+    # radius), and hulls are ~10x cheaper to measure than meshes.
+    witnesses = exact.witnesses(q, band, hull=True)
     if not witnesses:
         return np.zeros(robot.dim), -np.inf
     data = robot.model.createData()
     pin.computeJointJacobians(robot.model, data, robot.configuration(q))
-    grads = np.array([_pair_gradient(robot, data, w) for w in witnesses])
+    joint_jacobians: dict = {}
+    grads = np.array([_pair_gradient(robot, data, w, joint_jacobians) for w in witnesses])
     norms = np.linalg.norm(grads, axis=1)
     keep = norms > 1e-12
     if not np.any(keep):
