@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, Protocol, runtime_checkable
 
 import numba
@@ -64,6 +65,41 @@ class CompiledDistance:
         data = np.ascontiguousarray(self.data, dtype=np.float64).reshape(-1)
         object.__setattr__(self, "data", data)
 
+    @cached_property
+    def pointer(self) -> Any:
+        """``fn`` as compiled code takes it, its address looked up once.
+
+        A dispatcher passed to a compiled function is unboxed by numba at every call: its
+        compile result and two function addresses are looked up again (~50-100 µs, twenty
+        times a one-point query). This object (numba's wrapper address protocol) hands over
+        the same compiled function's address, kept: the same code runs, with the same bits.
+        """
+        return _FunctionPointer.of(self.fn)
+
+
+class _FunctionPointer(types.WrapperAddressProtocol):
+    """A compiled distance function's cfunc-wrapper address, for compiled callers."""
+
+    def __init__(self, fn: Any, address: int) -> None:
+        self.fn = fn  # keeps the compiled code (and so the address) alive
+        self._address = address
+
+    @classmethod
+    def of(cls, fn: Any) -> Any:
+        """A pointer to ``fn``, or ``fn`` itself where numba offers no address lookup."""
+        try:
+            from numba.experimental.function_type import _get_wrapper_address
+
+            return cls(fn, int(_get_wrapper_address(fn, DISTANCE_SIGNATURE)))
+        except (ImportError, AttributeError, TypeError):  # another numba: the slow path works
+            return fn
+
+    def __wrapper_address__(self) -> int:
+        return self._address
+
+    def signature(self) -> Any:
+        return DISTANCE_SIGNATURE
+
 
 @runtime_checkable
 class Domain(Protocol):
@@ -116,7 +152,7 @@ def batched(compiled: CompiledDistance) -> Callable[[NDArray[np.float64]], NDArr
         if not pts.flags.writeable:  # the compiled signature takes writeable arrays
             pts = pts.copy()
         run = _batched_parallel if pts.shape[0] >= _PARALLEL_MIN else _batched_serial
-        return run(compiled.fn, compiled.data, pts)
+        return run(compiled.pointer, compiled.data, pts)
 
     return clearance
 

@@ -524,7 +524,7 @@ def grow_trees(
     else:
         try:
             while True:
-                code = _search(distance.fn, distance.data, nodes, radii, parents, sizes, lo, hi,
+                code = _search(distance.pointer, distance.data, nodes, radii, parents, sizes, lo, hi,
                                rng, counters, packed, link, settings.chunk, pending,
                                pending_meta, n_pending, kd_perm, kd_meta, kd_box, kd_rmax,
                                kd_built)  # fmt: skip

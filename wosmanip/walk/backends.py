@@ -146,7 +146,7 @@ class CompiledBackend:
 
         def job() -> NDArray[np.float64]:
             with _threads(problem.n_threads):  # thread-local in numba: set on the walk thread
-                return loop(compiled.fn, compiled.data, x0, n_walks, BLOCK, np.uint64(seed),
+                return loop(compiled.pointer, compiled.data, x0, n_walks, BLOCK, np.uint64(seed),
                             offset, problem.args, stop)  # fmt: skip
 
         rows = _watched(job, stop, deadline)
