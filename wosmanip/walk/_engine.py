@@ -297,12 +297,25 @@ RUN_SIGNATURE = numba.types.float64[:, ::1](
 )
 
 
+#: Walks per parallel task of ``run_compiled``: a planner's 64-walk estimate is one block of
+#: 256, and a block per task left every thread but one idle.
+CHUNK = 32
+#: Blocks per group (``run_compiled``): the walks of a group keep their outcomes until its
+#: blocks are summed, so memory stays bounded for any walk count.
+GROUP_BLOCKS = 64
+
+
 @numba.njit(RUN_SIGNATURE, cache=True, parallel=True, nogil=True)
 def run_compiled(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, problem, stop):
     """Run ``n_walks`` walks from x0 with a compiled distance; returns per-block sums.
 
     It holds no GIL, so another thread can watch the clock and Ctrl-C: once it sets ``stop[0]``
     to nonzero every walk ends at its next step, and the sums are incomplete (to be discarded).
+
+    Walks run in parallel tasks of ``CHUNK`` walks, a group of ``GROUP_BLOCKS`` blocks at a
+    time; each walk's outcome is kept, and the group's blocks are then summed in walk order.
+    Every walk draws from its own stream, so the sums have the same bits as one task per
+    block, however many threads run them.
     """
     n = x0.shape[0]
     n_blocks = (n_walks + block - 1) // block
@@ -311,35 +324,54 @@ def run_compiled(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, prob
     fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi = problem
     # Every walk starts at x0: its first clearance is computed once, not once per walk.
     r0 = dist_fn(x0, dist_data)
-    # The walk state is made inside the parallel loop as plain arrays, not as a tuple: numba's
-    # parfor lowering lost the writes made through a tuple built there, and a block run by a
-    # separate compiled function made the planar walk step 2.4x slower.
-    for b in numba.prange(n_blocks):
-        m = min(block, n_walks - b * block)
-        pos = np.empty((m, n))
-        lw = np.empty(m)
-        hx = np.empty(m)
-        acc = np.empty(m)
-        steps = np.empty(m, dtype=np.int64)
-        status = np.empty(m, dtype=np.int8)
-        rng = np.empty(m, dtype=np.uint64)
-        first_dir = np.zeros((m, n))
-        omega = np.zeros(m)
-        ybuf = np.empty(n)
-        udir = np.empty(n)
-        near = np.empty(n, dtype=np.int64)
-        _init_arrays(pos, lw, hx, acc, steps, status, rng, x0, seed, walk_offset + b * block,
-                     log_h0)  # fmt: skip
-        for i in range(m):
-            r_obs = r0
-            while stop[0] == 0:
-                _advance(i, r_obs,
-                         pos, lw, hx, acc, steps, status, rng, first_dir, omega, ybuf, udir, near,
-                         fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi)  # fmt: skip
-                if status[i] != ACTIVE:
-                    break
-                r_obs = dist_fn(pos[i], dist_data)
-        accumulate_walks(out[b], 0, m, acc, steps, status, first_dir, omega, n)
+    group = GROUP_BLOCKS * block
+    for g0 in range(0, n_walks, group):
+        gm = min(group, n_walks - g0)
+        g_acc = np.empty(gm)
+        g_steps = np.empty(gm, dtype=np.int64)
+        g_status = np.empty(gm, dtype=np.int8)
+        g_first_dir = np.empty((gm, n))
+        g_omega = np.empty(gm)
+        # The walk state is made inside the parallel loop as plain arrays, not as a tuple:
+        # numba's parfor lowering lost the writes made through a tuple built there, and a
+        # block run by a separate compiled function made the planar walk step 2.4x slower.
+        for c in numba.prange((gm + CHUNK - 1) // CHUNK):
+            i0 = c * CHUNK
+            m = min(CHUNK, gm - i0)
+            pos = np.empty((m, n))
+            lw = np.empty(m)
+            hx = np.empty(m)
+            acc = np.empty(m)
+            steps = np.empty(m, dtype=np.int64)
+            status = np.empty(m, dtype=np.int8)
+            rng = np.empty(m, dtype=np.uint64)
+            first_dir = np.zeros((m, n))
+            omega = np.zeros(m)
+            ybuf = np.empty(n)
+            udir = np.empty(n)
+            near = np.empty(n, dtype=np.int64)
+            _init_arrays(pos, lw, hx, acc, steps, status, rng, x0, seed, walk_offset + g0 + i0,
+                         log_h0)  # fmt: skip
+            for i in range(m):
+                r_obs = r0
+                while stop[0] == 0:
+                    _advance(i, r_obs,
+                             pos, lw, hx, acc, steps, status, rng, first_dir, omega, ybuf, udir,
+                             near, fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi)  # fmt: skip
+                    if status[i] != ACTIVE:
+                        break
+                    r_obs = dist_fn(pos[i], dist_data)
+            for i in range(m):
+                g_acc[i0 + i] = acc[i]
+                g_steps[i0 + i] = steps[i]
+                g_status[i0 + i] = status[i]
+                g_omega[i0 + i] = omega[i]
+                for a in range(n):
+                    g_first_dir[i0 + i, a] = first_dir[i, a]
+        for b in range(g0 // block, (g0 + gm + block - 1) // block):
+            i0 = b * block - g0
+            accumulate_walks(out[b], i0, min(i0 + block, gm), g_acc, g_steps, g_status,
+                             g_first_dir, g_omega, n)  # fmt: skip
     return out
 
 
