@@ -1,16 +1,20 @@
 """Lipschitz-based C-space clearance: d̃(q) = d_τ(q) / K ≤ d_Q(q) (paper, "Distance-to-Boundary for
 Manipulators").
 
-d_τ is the task-space distance between the robot's collision geometry and the obstacles and K the
-Lipschitz constant of the forward kinematics (``wosmanip.robot.fk_lipschitz_constant``). Two paths
-compute it:
+d_τ is the task-space distance from the robot's collision geometry to the obstacles and to itself
+(its allowed self pairs, ``collision_model.collisionPairs``: two links close their gap no faster
+than K either, since a joint that moves both moves them rigidly together), and K the Lipschitz
+constant of the forward kinematics (``wosmanip.robot.fk_lipschitz_constant``). Leaving the self
+pairs out would certify balls that reach into self collision on a 7-joint arm. Two paths compute
+it:
 
-- exact: Coal distances on the placed Pinocchio geometry (``wosmanip.robot.task_distances``), a
-  Python loop, used for checks and for any robot;
+- exact: Coal distances on the placed Pinocchio geometry (``wosmanip.robot.ExactDistance``), a
+  Python loop (~1-3 ms per configuration on a 7-joint arm), used for checks and for any robot;
 - fast: for planar chains (every joint revolute about the world z axis, links that are segments,
   capsules, cylinders or spheres) against sphere/point obstacles, a numba forward kinematics of the
   chain plus point-to-segment distances, packed in one flat array and exposed as ``compiled`` so
-  the walk engine runs it inside its loop. A cylinder link is measured as its enclosing capsule,
+  the walk engine runs it inside its loop; it measures no self pair, so it is used only for a
+  robot without any (the RR arm). A cylinder link is measured as its enclosing capsule,
   so the fast distance never exceeds the exact one; for segments they agree to rounding. A
   serial chain (each joint's parent the joint before it or the world, as for the RR arm) gets
   ``_serial_chain_distance``: one running frame, each joint's cos and sin taken once, no array
@@ -26,7 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validate import positive
 from ..errors import InvalidInputError
-from ..robot.distance import task_distances
+from ..robot.distance import ExactDistance
 from ..robot.lipschitz import fk_lipschitz_constant
 from ..robot.model import Robot
 from ..scene.scene import Scene
@@ -298,14 +302,15 @@ class LipschitzDomain:
         robot: the robot.
         scene: the obstacles.
         lipschitz: K [m/rad], by default ``fk_lipschitz_constant(robot)``.
-        compiled: the fast compiled distance, or None when the robot is not a planar chain or an
-            obstacle is not a sphere (then ``clearance`` runs Coal).
+        compiled: the fast compiled distance, or None when the robot is not a planar chain, has
+            self-collision pairs, or an obstacle is not a sphere (then ``clearance`` runs Coal).
     """
 
     robot: Robot
     scene: Scene
     lipschitz: float
     compiled: CompiledDistance | None = field(repr=False)
+    _exact: ExactDistance = field(init=False, repr=False)
 
     def __init__(
         self, robot: Robot, scene: Scene, *, lipschitz: float | None = None, fast: bool = True
@@ -330,8 +335,11 @@ class LipschitzDomain:
         object.__setattr__(self, "robot", robot)
         object.__setattr__(self, "scene", scene)
         object.__setattr__(self, "lipschitz", float(k))
+        # One pair table for every query (building it costs more than a query).
+        exact = ExactDistance(robot, scene)
+        object.__setattr__(self, "_exact", exact)
         compiled = None
-        if fast and all(o.type == "sphere" for o in scene.obstacles):
+        if fast and not exact.self_pairs and all(o.type == "sphere" for o in scene.obstacles):
             chain = planar_chain(robot)
             if chain is not None:
                 fn = _serial_chain_distance if chain.serial else _planar_chain_distance
@@ -358,8 +366,9 @@ class LipschitzDomain:
         return self.task_distance(points) / self.lipschitz
 
     def task_distance(self, points: ArrayLike) -> NDArray[np.float64]:
-        """Coal task-space distance d_τ; points (m, n) [rad] -> (m,) [m]."""
-        return task_distances(self.robot, self.scene, points)
+        """Coal task-space distance d_τ to the obstacles and the allowed self pairs; points
+        (m, n) [rad] -> (m,) [m]."""
+        return self._exact.task_distances(points)
 
     def fast_task_distance(self, points: ArrayLike) -> NDArray[np.float64]:
         """Task-space distance from the compiled planar path; points (m, n) [rad] -> (m,) [m].

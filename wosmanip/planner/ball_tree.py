@@ -12,7 +12,10 @@ point of it is within r(a) of a or within r(b) of b. The trees connect through s
 So every path a tree returns is a chain of safe balls, each segment certified by the balls of its
 two ends (``PlanResult.certified`` checks exactly that).
 
-Radii come from a compiled distance (the sphere cover, ~1-2 µs). Near a start or goal that is
+Radii come from a compiled distance (the sphere cover, ~1-2 µs), or from a Python point distance
+(say the exact Coal distance over a Lipschitz constant, ~1-3 ms) that the compiled search calls
+through an object-mode bridge (``_python_distance``): the same search, the same bits for the same
+radii, only slower per query. Near a start or goal that is
 close to contact the compiled distance reads tiny or ≤ 0 while the exact one reads a few mm. There
 the compiled search does not add the node: it files it as a request (configuration, tree, parent)
 and goes on; between chunks the Python driver asks the exact oracle (``ExactDistance``, ~1 ms)
@@ -38,6 +41,25 @@ from .._validate import as_point, positive, positive_int
 from ..domains.base import DISTANCE_SIGNATURE, CompiledDistance
 from ..errors import InvalidInputError
 from ..walk._random import next_uniform, stream_seed, uniform_direction
+
+#: Python point distances the compiled search calls through ``_python_distance``: key -> q (n,)
+#: -> radius [rad]. A registry rather than a closure, so that the bridge is compiled (and cached
+#: on disk) once for every function: its data carries the key.
+_PYTHON_DISTANCES: dict[int, Callable[[NDArray[np.float64]], float]] = {}
+
+
+def _call_python_distance(key: int, x: NDArray[np.float64]) -> float:
+    return float(_PYTHON_DISTANCES[key](x))
+
+
+@numba.njit(DISTANCE_SIGNATURE, cache=True)
+def _python_distance(x, data):
+    # Object mode takes the GIL around the one Python call; an exception (Ctrl-C included)
+    # propagates out of the compiled search to the driver.
+    with numba.objmode(r="float64"):
+        r = _call_python_distance(int(data[0]), x)
+    return r
+
 
 __all__ = ["TreeResult", "TreeSettings", "grow_trees"]
 
@@ -422,7 +444,7 @@ def _search(dist_fn, dist_data, nodes, radii, parents, sizes, lo, hi, rng, count
 
 # ---------------------------------------------------------------------------------- driver
 def grow_trees(
-    distance: CompiledDistance,
+    distance: CompiledDistance | Callable[[NDArray[np.float64]], float],
     start: ArrayLike,
     goal: ArrayLike,
     lower: ArrayLike,
@@ -440,7 +462,9 @@ def grow_trees(
     """Connect start and goal by two certified ball trees.
 
     Args:
-        distance: compiled lower bound on the C-space distance to collision [rad].
+        distance: lower bound on the C-space distance to collision [rad]: a compiled one, or a
+            Python function q (n,) -> float (a domain without a compiled distance, such as
+            ``LipschitzDomain`` on a 7-joint arm; each query then costs its Python call).
         start, goal: configurations, shape (n,), inside the closed box [rad].
         lower, upper: the joint box, finite, shape (n,).
         start_radius, goal_radius: certified safe radii of the roots (> 0), e.g. the larger of
@@ -479,7 +503,29 @@ def grow_trees(
                 f"{name} must be > 0 (a certified safe radius), got {r!r}", name=name, value=r
             )
     positive(time_budget, "time_budget", allow_inf=True)
+    if isinstance(distance, CompiledDistance):
+        return _grow(distance, q0, q1, lo, hi, r0, r1, settings, exact, time_budget, seed,
+                     start_chains, goal_chains)  # fmt: skip
+    if not callable(distance):
+        raise InvalidInputError(
+            f"distance must be a CompiledDistance or a function q -> float, got {distance!r}",
+            name="distance",
+            value=distance,
+        )
+    key = max(_PYTHON_DISTANCES, default=-1) + 1
+    _PYTHON_DISTANCES[key] = distance
+    try:
+        bridge = CompiledDistance(_python_distance, np.array([float(key)]))
+        return _grow(bridge, q0, q1, lo, hi, r0, r1, settings, exact, time_budget, seed,
+                     start_chains, goal_chains)  # fmt: skip
+    finally:
+        del _PYTHON_DISTANCES[key]
 
+
+def _grow(distance, q0, q1, lo, hi, r0, r1, settings, exact, time_budget, seed, start_chains,
+          goal_chains) -> TreeResult:  # fmt: skip
+    """``grow_trees`` on checked arguments and a compiled distance."""
+    n = lo.shape[0]
     cap = settings.max_nodes
     nodes = np.zeros((2, cap, n))
     radii = np.zeros((2, cap))

@@ -74,8 +74,9 @@ def plan_guided(
     """Plan from ``start`` to a goal hidden behind obstacles (module docstring).
 
     Args:
-        domain: the compiled free space: ``clearance(points)`` and ``compiled`` (e.g. the sphere
-            cover), a lower bound on the C-space distance to collision [rad].
+        domain: the free space: ``clearance(points)``, a lower bound on the C-space distance
+            to collision [rad], and for speed ``compiled`` (e.g. the sphere cover); without it
+            (``LipschitzDomain`` on a 7-joint arm) the tree calls ``clearance`` per node.
         start: start configuration, shape (n,), in the closed box [rad].
         goal: the goal, a ``GoalBall`` with one centre (the goal configuration); its radius is
             not used for reaching (the path ends exactly at the centre).
@@ -141,8 +142,11 @@ def plan_guided(
     t_escape = time.perf_counter() - t0
 
     # 2. The guide.
+    # A domain without a compiled distance (the exact Lipschitz one on a 7-joint arm) grows the
+    # same trees through its Python clearance, one query per call.
+    compiled = getattr(domain, "compiled", None)
     tree = grow_trees(
-        domain.compiled,
+        compiled if compiled is not None else _point_distance(domain),
         q0,
         q1,
         lo,
@@ -253,6 +257,15 @@ def _root_radius(domain, exact, q: NDArray[np.float64]) -> float:
             value=q,
         )
     return r
+
+
+def _point_distance(domain) -> Callable[[NDArray[np.float64]], float]:
+    """The domain's clearance at one configuration, q (n,) -> [rad]."""
+
+    def distance(q: NDArray[np.float64]) -> float:
+        return float(domain.clearance(q[None])[0])
+
+    return distance
 
 
 def _length(w: NDArray[np.float64]) -> float:
