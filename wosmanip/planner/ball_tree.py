@@ -15,12 +15,12 @@ two ends (``PlanResult.certified`` checks exactly that).
 Radii come from a compiled distance (the sphere cover, ~1-2 µs), or from a Python point distance
 (say the exact Coal distance over a Lipschitz constant, ~1-3 ms) that the compiled search calls
 through an object-mode bridge (``_python_distance``): the same search, the same bits for the same
-radii, only slower per query. Near a start or goal that is
-close to contact the compiled distance reads tiny or ≤ 0 while the exact one reads a few mm. There
-the compiled search does not add the node: it files it as a request (configuration, tree, parent)
-and goes on; between chunks the Python driver asks the exact oracle (``ExactDistance``, ~1 ms)
-and adds each requested node whose exact radius is large enough, under the parent it was grown
-from (it lies inside that parent's ball). Both distances are lower bounds of the same C-space
+radii, only slower per query. Near a start or goal that is close to contact the compiled
+distance reads tiny or ≤ 0 while the exact one reads a few mm. There the compiled search does not
+add the node: it files it as a request (configuration, tree, parent) and goes on; between chunks
+the Python driver asks the exact oracle (``ExactDistance``, ~1 ms) and adds each requested node
+whose exact radius is large enough, under the parent it was grown from (it lies inside that
+parent's ball). Both distances are lower bounds of the same C-space
 distance, so their maximum is one too.
 
 The search runs in compiled chunks of iterations; the Python driver checks the time budget and
