@@ -383,6 +383,15 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
         "--robot", required=True, help="robot name (see 'wosmanip robots') or a URDF path"
     )
     p.add_argument(
+        "--srdf",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="SRDF whose disabled collision pairs leave the self-collision check (default: the "
+        "named robot's; for a URDF without one, one is generated, as MoveIt's setup assistant "
+        "does, and its path recorded in path.json)",
+    )
+    p.add_argument(
         "--scene",
         type=Path,
         default=None,
@@ -817,7 +826,8 @@ def _plan_command(args: argparse.Namespace) -> int:
     from .robot.model import default_scene, packaged_path
     from .scene import load_scene
 
-    robot = load_robot(args.robot)
+    srdf = None if args.srdf is None else packaged_path(args.srdf)
+    robot = load_robot(args.robot, srdf=srdf)
     folder = args.out
     _clear_out(folder, robot, args.force)
     timing = _timing_settings(args, robot) if args.timing else None

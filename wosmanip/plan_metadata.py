@@ -1,8 +1,9 @@
 """The robot and scene a path was planned for, rebuilt from its metadata.
 
 ``plan_robot`` records ``metadata["robot"]`` (a registry name or a URDF path),
-``metadata["locked"]`` (joints held fixed, name -> value) and ``metadata["scene"]`` (the scene
-file). ``verify`` and ``replay`` both read them here, so they rebuild the same robot, with the
+``metadata["locked"]`` (joints held fixed, name -> value), ``metadata["self_collision"]`` (the
+SRDF whose pairs were checked: ``source`` "srdf", "generated" or "none", ``path``, ``pairs``) and
+``metadata["scene"]`` (the scene file). ``verify`` and ``replay`` both read them here, so they rebuild the same robot, with the
 same locked joints, from the same files. A file is looked up as recorded, then by its name next
 to the path.json (``source_dir``), then, for a path through a ``robots`` folder or a relative
 one, among the shipped robot files (``ROBOTS_DIR``): a path.json moved with its scene, or
@@ -70,9 +71,41 @@ def metadata_robot(
         )
     key = str(name)
     locked = metadata.get("locked")  # None (not recorded): the registry's own locked joints
-    if key.lower() not in available_robots() and Path(key).suffix.lower() == ".urdf":
-        return load_robot(resolve_file(key, source_dir), visual=visual, locked=locked)
-    return load_robot(key, visual=visual, locked=locked)
+    named = not (key.lower() not in available_robots() and Path(key).suffix.lower() == ".urdf")
+    srdf = _metadata_srdf(metadata.get("self_collision"), source_dir, named)
+    if not named:
+        return load_robot(resolve_file(key, source_dir), visual=visual, locked=locked, srdf=srdf)
+    return load_robot(key, visual=visual, locked=locked, srdf=srdf)
+
+
+def _metadata_srdf(record: Any, source_dir: Path | None, named: bool) -> Path | bool | None:
+    """The ``srdf`` argument that rebuilds the recorded self-collision model.
+
+    None (not recorded, or a generated SRDF no longer there: generating again gives the same
+    file) loads the default; a named robot whose recorded SRDF is missing (planned by another
+    install) falls back to its registry's, and ``verify`` compares the pair counts.
+
+    Raises:
+        InvalidInputError: an SRDF given by the user for a URDF, not found.
+    """
+    if not isinstance(record, Mapping):
+        return None
+    source, path = record.get("source"), record.get("path")
+    if source == "none":
+        return False
+    if not isinstance(path, (str, Path)) or not path:
+        return None
+    found = resolve_file(path, source_dir)
+    if found.is_file():
+        return found
+    if source == "srdf" and not named:
+        raise InvalidInputError(
+            f"the path was planned with SRDF {str(path)!r}, which is not found (nor next to the "
+            "path.json): put it back, or plan again",
+            name="srdf",
+            value=str(path),
+        )
+    return None
 
 
 def metadata_scene(

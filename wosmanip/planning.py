@@ -424,6 +424,7 @@ def plan_robot(
     Returns:
         The plan; its metadata holds the robot, the scene file, the distance backend and
         whether it is a proven lower bound (``lower_bound``: without it nothing is certified),
+        the self-collision model checked (``self_collision``: source, SRDF path, pairs),
         the goal region (``goal_region``) when the goals have tolerances, and for a pose goal
         ``metadata["pose_goal"]``: the goal, the IK counts (found, in collision, kept), the
         time in IK, the attempts, and the pose error at the goal reached by forward
@@ -489,6 +490,8 @@ def plan_robot(
         "lower_bound": lower_bound,
         "goal_model": goal_model,
         "strategy": planner.strategy,
+        # The pairs checked (after the scene's allowed collisions), so verify checks the same.
+        "self_collision": robot.self_collision(),
     }
     if region is not None:
         meta["goal_region"] = region

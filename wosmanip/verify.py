@@ -14,6 +14,10 @@ the scene's allowed collisions) and checks what the path promises:
   constant being at most K), so d(q) + d(q') > K·|q' - q| proves the whole piece free. Where that
   fails the piece is bisected (to a bounded depth); a piece that can be neither proved free nor
   refined further counts as a collision;
+- **self-collision model**: the robot is rebuilt with the SRDF recorded in
+  ``metadata["self_collision"]`` (the registry's, the user's or the generated one), and its pair
+  count must match the recorded one: a path is not checked against fewer self pairs than it was
+  planned with;
 - **certificate**: a path planned with a proven lower bound on the distance has overlapping
   safe balls on every segment (``PlanResult.balls_cover``, recomputed from the stored radii); a
   path planned with an approximate distance (the paper's "ik") claims no certificate, and the
@@ -177,6 +181,15 @@ def verify_path(
         robot, scene, result.waypoints, resolution=resolution, tolerance=tolerance
     )
     problems = list(report.problems)
+    record = result.metadata.get("self_collision") if isinstance(result.metadata, dict) else None
+    if isinstance(record, dict) and "pairs" in record:
+        rebuilt = robot.self_collision()
+        if rebuilt["pairs"] != record["pairs"]:
+            problems.append(
+                f"the self-collision model differs: planned with {record['pairs']} pairs "
+                f"({record.get('source')}, {record.get('path')}), rebuilt with "
+                f"{rebuilt['pairs']} ({rebuilt['source']}, {rebuilt['path']})"
+            )
     if result.success and result.lower_bound and not result.balls_cover:
         problems.append("the stored safe radii do not certify every segment")
     reaches = None

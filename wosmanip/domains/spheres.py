@@ -320,8 +320,8 @@ def coal_self_distances(robot: Robot, q: ArrayLike,
     Args:
         robot: the robot.
         q: (m, n) planning configurations.
-        pairs: geometry index pairs; default the robot's collision pairs (after ``load_robot(...,
-            srdf=...)``, the SRDF-filtered non-adjacent pairs).
+        pairs: geometry index pairs; default the robot's collision pairs (the non-adjacent pairs
+            its SRDF, the registry's or a generated one, leaves enabled).
 
     Returns:
         (m,) distances [m]; +inf where there are no pairs.
@@ -446,8 +446,8 @@ class SphereCoverDomain:
         """Build the domain.
 
         Args:
-            robot: the robot; for self collision load it with ``srdf=True`` (its
-                ``collision_model.collisionPairs`` are the pairs checked).
+            robot: the robot (its ``collision_model.collisionPairs`` are the self pairs
+                checked: ``load_robot`` applies the registry's SRDF or a generated one).
             scene: the obstacles.
             self_collision: also bound the self distance over the allowed pairs.
             margin: clearance required [m] (>= 0).
@@ -469,10 +469,12 @@ class SphereCoverDomain:
         body_pl = [kin.attach(int(g.parentJoint), g.placement) for g in objs]
         body = [b for b, _ in body_pl]
         pairs = _allowed_pairs(robot) if self.self_collision else []
-        if self.self_collision and not pairs and len(objs) > 2:
-            warnings.warn(f"robot {robot.name!r} has no collision pairs: self collision is not "
-                          "checked (load it with srdf=True)", WosmanipWarning,
-                          stacklevel=2)  # fmt: skip
+        # Only srdf=False leaves a robot without pairs that it needs: by default load_robot
+        # applies the registry's SRDF or generates one (an all-adjacent arm has no pairs).
+        if self.self_collision and not pairs and robot.self_collision_source == "none":
+            warnings.warn(f"robot {robot.name!r} was loaded with srdf=False: self collision is "
+                          "not checked (load it with the default srdf=None, or an SRDF path)",
+                          WosmanipWarning, stacklevel=2)  # fmt: skip
         self.geometry_pairs = tuple(pairs)
         self._moving = [i for i in range(len(objs)) if body[i] >= 0]
 

@@ -184,13 +184,17 @@ class Robot:
         collision_model: collision geometry (Coal shapes attached to joints).
         visual_model: visual geometry, or None if it was not loaded.
         urdf_path: the URDF file.
-        srdf_path: the SRDF whose disabled collision pairs were applied, or None.
+        srdf_path: the SRDF whose disabled collision pairs were applied (the registry's, the
+            user's, or the one generated for a URDF without one), or None.
         planning_joints: names of the n planning joints, in model order.
         lower: (n,) lower joint limits of the planning joints [rad] (or [m], prismatic).
         upper: (n,) upper joint limits of the planning joints.
         q_neutral: (nq,) full configuration; locked joints keep their values from it.
         locked: the locked joints, name -> value.
         ee_frame: name of the end-effector frame, or None.
+        self_collision_source: where the self-collision pairs come from: "srdf" (an SRDF file:
+            the registry's or one passed in), "generated" (generated for a URDF without one,
+            ``wosmanip.robot.self_collision``) or "none" (``srdf=False``: no self pairs).
     """
 
     name: str
@@ -205,6 +209,7 @@ class Robot:
     q_neutral: NDArray[np.float64]
     locked: Mapping[str, float]
     ee_frame: str | None = None
+    self_collision_source: str = "none"
     _data: Any = field(init=False, repr=False)
     _geom_data: Any = field(init=False, repr=False)
     _q_index: NDArray[np.intp] = field(init=False, repr=False)
@@ -410,6 +415,16 @@ class Robot:
                 collision.removeCollisionPair(pair)
         return dataclasses.replace(self, collision_model=collision)
 
+    def self_collision(self) -> dict[str, Any]:
+        """The self-collision model checked, as path.json records it: ``source`` (see
+        ``self_collision_source``), ``path`` (the SRDF file, or None) and ``pairs`` (geometry
+        pairs checked, after any allowed collisions)."""
+        return {
+            "source": self.self_collision_source,
+            "path": None if self.srdf_path is None else str(self.srdf_path),
+            "pairs": len(self.collision_model.collisionPairs),
+        }
+
     def within_limits(self, q: ArrayLike) -> NDArray[np.bool_]:
         """Whether planning configurations lie in the closed joint box; q (..., n) -> (...)."""
         arr = np.asarray(q, dtype=float)
@@ -507,7 +522,11 @@ def load_robot(
         package_dirs: folders searched for ``package://`` meshes, added to the registry's own.
         srdf: an SRDF file whose disabled collision pairs are removed from the (then fully paired)
             collision model; True uses the registry's SRDF of a named robot; None (the default)
-            uses it when the robot has one, so a named arm checks self-collision; False: no pairs.
+            uses it when the robot has one, and otherwise generates one
+            (``wosmanip.robot.self_collision``: every pair of links except adjacent ones and
+            those colliding at the neutral configuration or always), written to the user cache
+            and recorded in ``srdf_path``, so every robot checks self collision; False: no
+            pairs (self collision unchecked).
         locked: joints held fixed: name -> value, or names (held at the neutral value). None
             uses the registry's default (Panda: both fingers at 0 m); {} locks nothing.
         visual: also load the visual geometry (slower for mesh robots).
@@ -524,27 +543,40 @@ def load_robot(
     dirs = ([] if spec is None else spec.package_dirs()) + [Path(p) for p in package_dirs or []]
     model, collision, visual_model = _build(urdf, dirs, visual)
 
+    # Neutral: Pinocchio's neutral clipped into the limits (Panda's joint 4 has 0 outside them).
+    q0 = np.clip(pin.neutral(model), model.lowerPositionLimit, model.upperPositionLimit)
+
     srdf_path: Path | None = None
-    if srdf is None:
-        srdf = spec is not None and spec.srdf is not None
-    if srdf is True:
-        if spec is None or spec.srdf is None:
+    source = "none"
+    registered = spec is not None and spec.srdf is not None
+    if srdf is True or (srdf is None and registered):
+        if not registered:
             raise InvalidInputError(
-                f"robot {name!r} has no registered SRDF; pass a path", name="srdf", value=srdf
+                f"robot {name!r} has no registered SRDF; pass a path, or leave srdf out to "
+                "generate one",
+                name="srdf",
+                value=srdf,
             )
-        srdf_path = spec.base() / spec.srdf
-    elif srdf not in (None, False):
-        srdf_path = Path(srdf)  # type: ignore[arg-type]
+        srdf_path, source = spec.base() / spec.srdf, "srdf"  # type: ignore[union-attr]
+    elif srdf is None:
+        from .self_collision import generated_srdf
+
+        # A URDF alone has no collision pairs: without this, self collision went unchecked.
+        srdf_path, source = generated_srdf(name, urdf, model, collision, q0), "generated"
+    elif srdf is not False:
+        srdf_path, source = Path(srdf), "srdf"  # type: ignore[arg-type]
     if srdf_path is not None:
         if not srdf_path.is_file():
             raise InvalidInputError(
                 f"SRDF file {str(srdf_path)!r} does not exist", name="srdf", value=str(srdf_path)
             )
         collision.addAllCollisionPairs()
-        pin.removeCollisionPairs(model, collision, str(srdf_path))
-
-    # Neutral: Pinocchio's neutral clipped into the limits (Panda's joint 4 has 0 outside them).
-    q0 = np.clip(pin.neutral(model), model.lowerPositionLimit, model.upperPositionLimit)
+        try:
+            pin.removeCollisionPairs(model, collision, str(srdf_path))
+        except (ValueError, RuntimeError) as exc:
+            raise InvalidInputError(
+                f"cannot read SRDF {str(srdf_path)!r}: {exc}", name="srdf", value=str(srdf_path)
+            ) from exc
     lock = _locked_values(
         model, (spec.locked if spec is not None else {}) if locked is None else locked, q0
     )
@@ -582,4 +614,5 @@ def load_robot(
         q_neutral=q0,
         locked=dict(lock),
         ee_frame=ee,
+        self_collision_source=source,
     )
