@@ -160,3 +160,30 @@ def test_a_plan_records_its_self_collision_model_and_verify_checks_it(tmp_path):
     meta = {**result.metadata, "self_collision": {**robot.self_collision(), "pairs": 0}}
     report = verify_path(dataclasses.replace(result, metadata=meta))
     assert not report.ok and any("self-collision model differs" in p for p in report.problems)
+
+
+def test_cli_plan_takes_an_srdf_and_verify_rebuilds_it(tmp_path, capsys):
+    """``wosmanip plan --srdf PATH`` plans with the given pairs, path.json records them, and
+    ``wosmanip verify`` checks the same ones; a missing SRDF is one line, exit 2."""
+    import json
+
+    from wosmanip.cli import main
+
+    urdf = _urdf(tmp_path)
+    srdf = tmp_path / "mine.srdf"
+    srdf.write_text(load_robot(urdf).srdf_path.read_text())
+    scene = tmp_path / "empty.yaml"
+    scene.write_text("name: empty\nobstacles: []\n")
+    out = tmp_path / "out"
+    args = ["plan", "--robot", str(urdf), "--srdf", str(srdf), "--scene", str(scene),
+            "--start", "0", "0.3", "0.3", "--goal", "0.4", "1.2", "0.9", "--distance",
+            "lipschitz", "--time-budget", "10", "--quiet", "--out", str(out)]  # fmt: skip
+    assert main(args) == 0
+    record = json.loads((out / "path.json").read_text())["metadata"]["self_collision"]
+    assert record == {"source": "srdf", "path": str(srdf), "pairs": len(NON_ADJACENT)}
+    assert main(["verify", str(out)]) == 0
+    capsys.readouterr()
+    args[args.index("--srdf") + 1] = str(tmp_path / "missing.srdf")
+    assert main([*args, "--force"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "missing.srdf" in err[0] and "Traceback" not in err[0]
