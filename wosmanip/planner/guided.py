@@ -119,6 +119,10 @@ def plan_guided(
         exact_below=planner.exact_below,
         max_exact=planner.max_exact,
     )
+    # Shortcuts measure with the compiled distance alone: near contact their chains would ask
+    # the exact one at every bisection point (two thirds of the shortcutting time on the shared
+    # MBM problems), and the pieces there are the escape chains' nearly straight runs.
+    shortcut_radius = RadiusFunction(domain.clearance)
     r0, r1 = _root_radius(domain, exact, q0), _root_radius(domain, exact, q1)
     n_exact = 2 if exact is not None else 0
     lo, hi = np.asarray(box.lower, float), np.asarray(box.upper, float)
@@ -135,7 +139,8 @@ def plan_guided(
             for guide in (None, *escape_guides, lambda x, o=other: o - x):
                 ch = escape_chain(exact, domain.clearance, q, lo, hi, radius0=r, guide=guide,
                                   open_radius=planner.open_radius,
-                                  max_steps=planner.escape_steps)  # fmt: skip
+                                  max_steps=planner.escape_steps,
+                                  stall_steps=planner.escape_stall_steps)  # fmt: skip
                 n_exact += ch.exact_queries
                 if len(ch.nodes) > 1:
                     chains[side].append((ch.nodes, ch.radii))
@@ -183,7 +188,7 @@ def plan_guided(
     guide_w, guide_r = tree.path, tree.radii
     if planner.simplify and budget_left() > 0:
         t = time.perf_counter()
-        guide_w, guide_r = shortcut(radius, guide_w, guide_r, attempts=planner.simplify_attempts,
+        guide_w, guide_r = shortcut(shortcut_radius, guide_w, guide_r, attempts=planner.simplify_attempts,
                                     time_budget=min(planner.simplify_time, budget_left()),
                                     seed=walk.seed)  # fmt: skip
         timings["guide_shortcut_s"] = time.perf_counter() - t
@@ -232,11 +237,12 @@ def plan_guided(
     # 4. Certified shortcutting of the result.
     if planner.simplify and budget_left() > 0:
         t = time.perf_counter()
-        path, radii = shortcut(radius, path, radii, attempts=planner.simplify_attempts,
+        path, radii = shortcut(shortcut_radius, path, radii, attempts=planner.simplify_attempts,
                                time_budget=min(planner.simplify_time, max(budget_left(), 0.0)),
                                seed=walk.seed + 1)  # fmt: skip
         timings["shortcut_s"] = time.perf_counter() - t
     n_walks = ascent.n_walks
+    stats["shortcut_queries"] = shortcut_radius.n_fast
     reason = (
         f"goal reached along a certified guide of {len(guide_w)} balls "
         f"({method.value}; WoS made {stats['wos_fraction']:.0%} of the raw path)"
@@ -480,6 +486,7 @@ def _result(status, reason, path, radii, q0, goals, goal_index, t0, timings, n_w
         n_distance_queries=radius.n_fast
         + n_exact
         + int(stats.get("tree_fast_queries", 0))
+        + int(stats.get("shortcut_queries", 0))
         + int(stats.get("walk_steps", 0)),
         settings={
             "walk": dataclasses.asdict(walk),
