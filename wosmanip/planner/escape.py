@@ -20,8 +20,7 @@ Each step is step_fraction times the exact safe radius of the current node
 says; the linear program only chooses where to go.
 
 The chain stops once the compiled (fast) distance alone reads ``open_radius``, the exact radius
-reaches it, a step fails to open the pairs (t <= 0), its radius stalls (``stall_steps``), or
-``max_steps`` is spent.
+reaches it, a step fails to open the pairs (t <= 0), or ``max_steps`` is spent.
 """
 
 from __future__ import annotations
@@ -162,8 +161,6 @@ def escape_chain(
     band: float = 0.02,
     max_steps: int = 100,
     guide: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
-    stall_steps: int | None = None,
-    stall_gain: float = 1.25,
 ) -> EscapeChain:
     """Grow a certified chain from q0 out of near contact (module docstring).
 
@@ -179,11 +176,6 @@ def escape_chain(
         max_steps: most steps.
         guide: None opens every near pair at each step; a function q -> joint direction c (n,)
             makes progress along c without closing a near pair.
-        stall_steps: stop (reason "stalled") once the largest radius of the last
-            ``stall_steps`` steps is below ``stall_gain`` times the largest before them: a chain
-            that crawls along a wall (its radius flat for hundreds of steps) costs an exact
-            query per step and rarely opens later. None never stops for that.
-        stall_gain: the growth a window must show, > 1.
     """
     nodes, radii = [np.array(q0, dtype=float)], [float(radius0)]
     queries = 0
@@ -208,9 +200,4 @@ def escape_chain(
         if r_fast >= open_radius or r_exact >= open_radius:
             reason = "open"
             break
-        k = len(radii) - 1
-        if stall_steps is not None and k >= 2 * stall_steps:
-            if max(radii[k - stall_steps :]) < stall_gain * max(radii[: k - stall_steps]):
-                reason = f"stalled: radius grew less than {stall_gain:g}x in {stall_steps} steps"
-                break
     return EscapeChain(np.array(nodes), np.array(radii), queries, reason)

@@ -50,10 +50,6 @@ class PlannerSettings:
             problems); stopping at a few millimetres leaves the tree to crawl out through
             balls of the conservative compiled distance.
         escape_steps: most steps of one escape chain ("guided").
-        escape_stall_steps: an escape chain whose radius grows less than 1.25x over this many
-            steps stops ("guided"; ``wosmanip.planner.escape.escape_chain``). On the shared
-            MBM problems the chains that open do so in 60-250 steps; those that crawl ran
-            all 400 steps for nothing.
         exact_below: compiled radius under which the exact distance is asked in certified
             chains and shortcuts, [rad] ("guided").
         max_exact: exact queries allowed to chains and shortcuts ("guided").
@@ -92,7 +88,6 @@ class PlannerSettings:
     tree: TreeSettings = field(default_factory=TreeSettings)
     open_radius: float = 0.1
     escape_steps: int = 400
-    escape_stall_steps: int = 60
     exact_below: float = 5e-3
     max_exact: int = 2_000
     wos_min_radius: float = 6e-3
@@ -124,7 +119,6 @@ class PlannerSettings:
                      "lookahead_radii", "step_radii", "simplify_time"):  # fmt: skip
             positive(getattr(self, name), name, allow_zero=name == "exact_below")
         positive_int(self.escape_steps, "escape_steps", minimum=0)
-        positive_int(self.escape_stall_steps, "escape_stall_steps")
         positive_int(self.max_exact, "max_exact", minimum=0)
         positive_int(self.ascent_steps, "ascent_steps")
         positive_int(self.simplify_attempts, "simplify_attempts", minimum=0)
