@@ -139,11 +139,14 @@ def plan_guided(
             for guide in (None, *escape_guides, lambda x, o=other: o - x):
                 ch = escape_chain(exact, domain.clearance, q, lo, hi, radius0=r, guide=guide,
                                   open_radius=planner.open_radius,
-                                  max_steps=planner.escape_steps,
-                                  stall_steps=planner.escape_stall_steps)  # fmt: skip
+                                  max_steps=planner.escape_steps)  # fmt: skip
                 n_exact += ch.exact_queries
                 if len(ch.nodes) > 1:
                     chains[side].append((ch.nodes, ch.radii))
+                # One chain out to open space is a way out for the tree; the next guides
+                # would cost up to escape_steps exact queries each for a second one.
+                if planner.escape_first_open and ch.reason == "open":
+                    break
     t_escape = time.perf_counter() - t0
 
     # 2. The guide.

@@ -50,6 +50,9 @@ class PlannerSettings:
             problems); stopping at a few millimetres leaves the tree to crawl out through
             balls of the conservative compiled distance.
         escape_steps: most steps of one escape chain ("guided").
+        escape_first_open: the escape chains of a start or goal are tried in order (open every
+            near pair, back out along the approach axis, head for the other end) until one
+            reaches ``open_radius``; False grows all of them ("guided").
         exact_below: compiled radius under which the exact distance is asked in certified
             chains and shortcuts, [rad] ("guided").
         max_exact: exact queries allowed to chains and shortcuts ("guided").
@@ -88,6 +91,7 @@ class PlannerSettings:
     tree: TreeSettings = field(default_factory=TreeSettings)
     open_radius: float = 0.1
     escape_steps: int = 400
+    escape_first_open: bool = True
     exact_below: float = 5e-3
     max_exact: int = 2_000
     wos_min_radius: float = 6e-3
