@@ -470,3 +470,26 @@ def test_report_clearance_speed(domains):
         f"{exact * 1e6:.0f} µs per configuration: {exact / best:.0f}x faster"
     )
     assert best < exact
+
+
+def test_the_function_pointer_runs_the_same_compiled_distance(domains):
+    """``CompiledDistance.pointer`` hands compiled callers the distance's address, looked up
+    once; the batched clearance through it has the bits of the dispatcher passed itself (the
+    slow path), for serial and parallel batches."""
+    from numba.core.types import WrapperAddressProtocol
+
+    from wosmanip.domains.base import _batched_parallel, _batched_serial
+
+    for domain in domains.values():
+        compiled = domain.compiled
+        assert isinstance(compiled.pointer, WrapperAddressProtocol)  # not the fallback
+        assert compiled.pointer is compiled.pointer  # looked up once
+        rng = np.random.default_rng(11)
+        q = np.ascontiguousarray(rng.uniform(domain.robot.lower, domain.robot.upper, (600, 7)))
+        for run in (_batched_serial, _batched_parallel):
+            np.testing.assert_array_equal(
+                run(compiled.pointer, compiled.data, q), run(compiled.fn, compiled.data, q)
+            )
+        np.testing.assert_array_equal(
+            domain.clearance(q[:3]), _batched_serial(compiled.fn, compiled.data, q[:3])
+        )

@@ -112,3 +112,29 @@ def test_default_7dof_planner_solves_shared_problems_and_verify_passes(name):
     report = verify_path(result, resolution=0.01)
     assert report.ok, report.problems
     assert report.min_clearance > 0
+
+
+@pytest.mark.slow
+def test_escape_stops_at_the_first_chain_out_and_the_plan_stays_certified():
+    """``escape_first_open``: a shelf grasp's escape chains are grown in order until one
+    reaches open space; the chains after it (each up to ``escape_steps`` exact queries) are
+    not grown, and the plan is still reached, certified and verified."""
+    panda = load_robot("panda")
+    problem = _problem(panda, MBM / "bookshelf_small/scene0001.yaml")
+    d = default_settings(panda)
+    walk = WalkSettings(n_walks=d["n_walks"], eps=d["eps"], screening=d["screening"],
+                        importance=True, seed=1)  # fmt: skip
+    results = {}
+    for first_open in (True, False):
+        planner = PlannerSettings(strategy=d["strategy"], step_max=d["step_max"],
+                                  step_fraction=d["step_fraction"], time_budget=60.0,
+                                  escape_first_open=first_open)  # fmt: skip
+        results[first_open] = plan_robot(problem, goal_model="ball", walk=walk, planner=planner)
+    for result in results.values():
+        assert result.status == PlanStatus.REACHED, result.reason
+        assert result.certified
+        assert verify_path(result, resolution=0.01).ok
+    fewer, every = (results[k].metadata for k in (True, False))
+    # the goal side: the retreat chain opens, so the chain toward the start is not grown
+    assert fewer["stats"]["escape_chains"][1] < every["stats"]["escape_chains"][1]
+    assert fewer["exact_queries"] < every["exact_queries"]

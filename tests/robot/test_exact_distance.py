@@ -165,3 +165,58 @@ def test_bad_subsets_are_rejected_naming_the_value(panda, scene, kwargs, name):
     with pytest.raises(InvalidInputError) as err:
         ExactDistance(panda, scene, **kwargs)
     assert err.value.name == name
+
+
+def test_the_kept_state_answers_as_a_fresh_query(panda, scene):
+    """``ExactDistance`` keeps the last configuration's placements and measured pairs; queries
+    that alternate configurations, and other users of the robot's cached Pinocchio data in
+    between, must not change an answer (the kept placements are copies, not views)."""
+    kept = ExactDistance(panda, scene)
+    qs = _samples(panda, 12, 5)
+
+    def fresh() -> ExactDistance:  # no kept state: it places the geometry itself
+        return ExactDistance(panda, scene)
+
+    for k, q in enumerate(qs):
+        panda.geometry_data(qs[(k + 5) % len(qs)])  # another user overwrites the shared data
+        assert kept.clearance(q) == fresh().clearance(q)
+        panda.geometry_data(qs[(k + 3) % len(qs)])
+        # a wide band measures geometries the clearance did not place
+        mine, ref = kept.witnesses(q, 1.0), fresh().witnesses(q, 1.0)
+        assert [(w.first, w.second, w.distance) for w in mine] == [
+            (w.first, w.second, w.distance) for w in ref
+        ]
+        for a, b in zip(mine, ref, strict=True):
+            np.testing.assert_array_equal(a.point_first, b.point_first)
+            np.testing.assert_array_equal(a.point_second, b.point_second)
+        assert kept.task_distance(qs[k - 1]) == fresh().task_distance(qs[k - 1])
+
+
+def test_hull_witnesses_bound_the_mesh_witnesses(xarm7, scene):
+    """``witnesses(hull=True)`` measures a clear mesh by its hull: each distance is at most the
+    mesh distance of its pair (plain Coal), its points are a hull pair (their gap is the
+    distance), and the nearest is no farther than the nearest mesh pair. The xArm7's links are
+    not convex, so hulls do read nearer there."""
+    exact = ExactDistance(xarm7, scene)
+    n_geoms = len(xarm7.collision_model.geometryObjects)
+    used = 0
+    for q in _samples(xarm7, 20, 6):
+        plain = pair_distances(
+            xarm7, scene, q, range(n_geoms), range(len(scene.obstacles)), _collision_pairs(xarm7)
+        )[0]
+        hull = exact.witnesses(q, 0.02, hull=True)
+        mesh = exact.witnesses(q, 0.02)
+        assert hull and mesh
+        index = {(a, b, s): i for i, (a, b, s) in enumerate(
+            [(g, o, False) for g in range(n_geoms) for o in range(len(scene.obstacles))]
+            + [(a, b, True) for a, b in _collision_pairs(xarm7)])}  # fmt: skip
+        for w in hull:
+            ref = plain[index[(w.first, w.second, w.self_pair)]]
+            assert w.distance <= ref + GJK_TOLERANCE
+            gap = np.linalg.norm(w.point_first - w.point_second)
+            if w.distance > 0:
+                assert gap == pytest.approx(w.distance, abs=1e-9)
+            used += w.distance < ref - 1e-9
+        # the closest pair by mesh distance is within the hull band
+        assert hull[0].distance <= mesh[0].distance + GJK_TOLERANCE
+    assert used > 0  # some witnesses did come from hulls
