@@ -55,6 +55,16 @@ def test_bench_rows_are_verified_and_identical_on_a_dask_cluster(tmp_path):
     rows = [row for p in serial["problems"] for row in p["rows"]]
     assert len(rows) == 2 and all(r["status"] == "reached" and r["verified"] for r in rows)
     assert serial["summary"][-1]["verified"] == 2
+    # the cost table: each phase's median, and the setup outside the planner, add up to about
+    # the median row time
+    phases = serial["summary"][-1]["median_phase_s"]
+    assert set(phases) == {"escape_s", "tree_s", "guide_shortcut_s", "ascent_s", "walks_s",
+                           "shortcut_s", "setup_s"}  # fmt: skip
+    assert all(v is not None and v >= 0 for v in phases.values())
+    assert phases["walks_s"] <= phases["ascent_s"]
+    times = sorted(r["seconds"] for r in rows)
+    parts = sum(v for k, v in phases.items() if k != "walks_s")
+    assert times[0] * 0.5 <= parts <= times[-1] * 1.5
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True) as cluster:
         remote = run_mbm_benchmark(config, cluster=cluster.scheduler_address)
 

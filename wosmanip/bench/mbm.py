@@ -419,8 +419,24 @@ def _summary_row(scene: str, planner: str, n_problems: int, rows: list[dict]) ->
         "median_mid_clearance_m": _stat([r.get("mid_clearance") for r in verified], np.median),
         "methods": methods,
         "median_wos_fraction": _stat([r.get("wos_fraction") for r in verified], np.median),
+        "median_phase_s": _phases(rows),
         "failures": statuses,
     }
+
+
+#: The planner's phases (``PlanResult.timings`` keys) in the cost table, in planning order.
+PHASES = ("escape_s", "tree_s", "guide_shortcut_s", "ascent_s", "walks_s", "shortcut_s")
+
+
+def _phases(rows: list[dict]) -> dict[str, float | None]:
+    """Median seconds of each phase over the rows that report timings (WoS planners), and
+    ``setup_s``: the row's time outside the planner (validity check, domain build), so that
+    the phases and the setup add up to about the row's time. ``walks_s`` is inside
+    ``ascent_s``."""
+    timed = [r for r in rows if r.get("timings")]
+    out = {k: _stat([r["timings"].get(k, 0.0) for r in timed], np.median) for k in PHASES}
+    out["setup_s"] = _stat([r["seconds"] - r["timings"]["total_s"] for r in timed], np.median)
+    return out
 
 
 def format_report(doc: dict[str, Any]) -> str:
@@ -453,6 +469,14 @@ def format_report(doc: dict[str, Any]) -> str:
         lines.append(
             "  ".join(f"{c:>{w}s}" if w else c for c, w in zip(cells, widths, strict=True))
         )
+    for s in doc["summary"]:
+        phases = s.get("median_phase_s") or {}
+        if s["scene"] == "all" and any(v is not None for v in phases.values()):
+            lines.append(
+                f"{s['planner']} median phase times [s]: "
+                + ", ".join(f"{k[:-2]} {v:.3f}" for k, v in phases.items() if v is not None)
+                + " (walks are part of the ascent)"
+            )
     invalid = [p for p in doc["problems"] if not p["valid"]]
     if invalid:
         lines.append(f"invalid problems (not counted): {len(invalid)}")
