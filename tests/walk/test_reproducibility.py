@@ -192,3 +192,28 @@ def test_batches_inside_an_estimate_do_not_change_the_bits(kind, python_driver, 
     batched = _run(kind, domain=domain, n_walks=5 * 256 + 17, batch_size=256)
     assert calls == [256] * 5 + [17]
     _assert_identical(whole, batched)
+
+
+@pytest.mark.parametrize("kind", ["point source 3-D c=1", "goal ball 5-D importance c=1"])
+def test_walk_tasks_and_groups_do_not_change_the_block_sums(kind):
+    """The compiled loop runs walks in tasks of ``CHUNK`` inside groups of ``GROUP_BLOCKS``
+    blocks: one call across a group boundary gives the block sums of two calls split there
+    (each with its own walk offset), and a ragged last task (44 walks) is summed like the rest.
+    An error in a task's or group's stream offset or block index changes the bits."""
+    from wosmanip.walk import _engine as E
+    from wosmanip.walk.backends import BLOCK
+
+    dom, x0, goal, kw, box = _problem(kind)
+    walker = wosmanip.Walker(dom, goal, wosmanip.WalkSettings(eps=1e-4, seed=3, **kw), box=box)
+    backend, problem, distance = walker.backend, walker.problem, walker.distance
+    group = E.GROUP_BLOCKS * BLOCK
+    whole = backend.run(problem, distance, x0, group + 300, 3, 7)
+    first = backend.run(problem, distance, x0, group, 3, 7)
+    rest = backend.run(problem, distance, x0, 300, 3, 7 + group)
+    assert whole.shape[0] == E.GROUP_BLOCKS + 2
+    np.testing.assert_array_equal(whole, np.vstack([first, rest]))
+    # the same walks, run one block per call: their own offsets, their own tasks
+    for b in (0, E.GROUP_BLOCKS - 1, E.GROUP_BLOCKS + 1):
+        m = min(BLOCK, group + 300 - b * BLOCK)
+        one = backend.run(problem, distance, x0, m, 3, 7 + b * BLOCK)
+        np.testing.assert_array_equal(whole[b], one[0])
