@@ -143,8 +143,8 @@ def plan_guided(
                 n_exact += ch.exact_queries
                 if len(ch.nodes) > 1:
                     chains[side].append((ch.nodes, ch.radii))
-                # One chain out to open space is a way out for the tree; the next guides
-                # would cost up to escape_steps exact queries each for a second one.
+                # One chain out to open space is a way out for the tree; the next guides cost
+                # up to escape_steps exact queries each for a second one (often the shorter).
                 if planner.escape_first_open and ch.reason == "open":
                     break
     t_escape = time.perf_counter() - t0

@@ -50,9 +50,13 @@ class PlannerSettings:
             problems); stopping at a few millimetres leaves the tree to crawl out through
             balls of the conservative compiled distance.
         escape_steps: most steps of one escape chain ("guided").
-        escape_first_open: the escape chains of a start or goal are tried in order (open every
-            near pair, back out along the approach axis, head for the other end) until one
-            reaches ``open_radius``; False grows all of them ("guided").
+        escape_first_open: grow the escape chains of a start or goal in order (open every
+            near pair, back out along the approach axis, head for the other end) only until one
+            reaches ``open_radius``; False (the default) grows all of them ("guided"). True
+            plans faster and longer: on 23 of the shared MBM problems the median plan took
+            1.10 s instead of 1.49 s, with a median length of 5.03 rad instead of 4.65 (the
+            chain toward the other end, skipped once the retreat opened, gives the shorter way
+            out, and shortcuts cannot straighten the near-contact piece).
         exact_below: compiled radius under which the exact distance is asked in certified
             chains and shortcuts, [rad] ("guided").
         max_exact: exact queries allowed to chains and shortcuts ("guided").
@@ -91,7 +95,7 @@ class PlannerSettings:
     tree: TreeSettings = field(default_factory=TreeSettings)
     open_radius: float = 0.1
     escape_steps: int = 400
-    escape_first_open: bool = True
+    escape_first_open: bool = False
     exact_below: float = 5e-3
     max_exact: int = 2_000
     wos_min_radius: float = 6e-3
