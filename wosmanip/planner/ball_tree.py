@@ -570,8 +570,8 @@ def _grow(distance, q0, q1, lo, hi, r0, r1, settings, exact, time_budget, seed, 
     else:
         try:
             while True:
-                code = _search(distance.pointer, distance.data, nodes, radii, parents, sizes, lo, hi,
-                               rng, counters, packed, link, settings.chunk, pending,
+                code = _search(distance.pointer, distance.data, nodes, radii, parents, sizes, lo,
+                               hi, rng, counters, packed, link, settings.chunk, pending,
                                pending_meta, n_pending, kd_perm, kd_meta, kd_box, kd_rmax,
                                kd_built)  # fmt: skip
                 if code == CONNECTED:

@@ -191,7 +191,8 @@ def plan_guided(
     guide_w, guide_r = tree.path, tree.radii
     if planner.simplify and budget_left() > 0:
         t = time.perf_counter()
-        guide_w, guide_r = shortcut(shortcut_radius, guide_w, guide_r, attempts=planner.simplify_attempts,
+        guide_w, guide_r = shortcut(shortcut_radius, guide_w, guide_r,
+                                    attempts=planner.simplify_attempts,
                                     time_budget=min(planner.simplify_time, budget_left()),
                                     seed=walk.seed)  # fmt: skip
         timings["guide_shortcut_s"] = time.perf_counter() - t
@@ -240,7 +241,8 @@ def plan_guided(
     # 4. Certified shortcutting of the result.
     if planner.simplify and budget_left() > 0:
         t = time.perf_counter()
-        path, radii = shortcut(shortcut_radius, path, radii, attempts=planner.simplify_attempts,
+        path, radii = shortcut(shortcut_radius, path, radii,
+                               attempts=planner.simplify_attempts,
                                time_budget=min(planner.simplify_time, max(budget_left(), 0.0)),
                                seed=walk.seed + 1)  # fmt: skip
         timings["shortcut_s"] = time.perf_counter() - t
