@@ -3,12 +3,12 @@
 ``plan_robot`` records ``metadata["robot"]`` (a registry name or a URDF path),
 ``metadata["locked"]`` (joints held fixed, name -> value), ``metadata["self_collision"]`` (the
 SRDF whose pairs were checked: ``source`` "srdf", "generated" or "none", ``path``, ``pairs``) and
-``metadata["scene"]`` (the scene file). ``verify`` and ``replay`` both read them here, so they rebuild the same robot, with the
-same locked joints, from the same files. A file is looked up as recorded, then by its name next
-to the path.json (``source_dir``), then, for a path through a ``robots`` folder or a relative
-one, among the shipped robot files (``ROBOTS_DIR``): a path.json moved with its scene, or
-planned in a shipped scene by another install, still resolves, and nothing else stands in for
-a missing file.
+``metadata["scene"]`` (the scene file). ``verify`` and ``replay`` both read them here, so they
+rebuild the same robot, with the same locked joints, from the same files. A file is looked up
+as recorded, then by its name next to the path.json (``source_dir``), then, for a path through
+a ``robots`` folder or a relative one, among the shipped robot files (``ROBOTS_DIR``): a
+path.json moved with its scene, or planned in a shipped scene by another install, still
+resolves, and nothing else stands in for a missing file.
 """
 
 from __future__ import annotations

@@ -120,7 +120,7 @@ def escape_direction(
 
     robot = exact.robot
     # Hull witnesses: the direction is only a choice (the step is certified by the exact
-    # radius), and hulls are ~10x cheaper to measure than meshes.
+    # radius), and hulls are cheaper to measure than meshes.
     witnesses = exact.witnesses(q, band, hull=True)
     if not witnesses:
         return np.zeros(robot.dim), -np.inf

@@ -120,8 +120,8 @@ def plan_guided(
         max_exact=planner.max_exact,
     )
     # Shortcuts measure with the compiled distance alone: near contact their chains would ask
-    # the exact one at every bisection point (two thirds of the shortcutting time on the shared
-    # MBM problems), and the pieces there are the escape chains' nearly straight runs.
+    # the exact one at every bisection point (about two thirds of the shortcutting time on 12
+    # shared MBM problems), and the pieces there are the escape chains' nearly straight runs.
     shortcut_radius = RadiusFunction(domain.clearance)
     r0, r1 = _root_radius(domain, exact, q0), _root_radius(domain, exact, q1)
     n_exact = 2 if exact is not None else 0

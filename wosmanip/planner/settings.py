@@ -57,9 +57,10 @@ class PlannerSettings:
             1.10 s instead of 1.49 s, with a median length of 5.03 rad instead of 4.65 (the
             chain toward the other end, skipped once the retreat opened, gives the shorter way
             out, and shortcuts cannot straighten the near-contact piece).
-        exact_below: compiled radius under which the exact distance is asked in certified
-            chains and shortcuts, [rad] ("guided").
-        max_exact: exact queries allowed to chains and shortcuts ("guided").
+        exact_below: compiled radius under which the exact distance is asked in the ascent's
+            certified chains (its steps and rejoins; the shortcuts use the compiled distance
+            alone), [rad] ("guided").
+        max_exact: exact queries allowed to those chains ("guided").
         wos_min_radius: the ascent runs where the guide's safe radius is at least this; closer
             to contact the path follows the guide's balls, [rad] ("guided").
         lookahead: a sub-goal lies at most this far ahead along the guide, [rad] ("guided").

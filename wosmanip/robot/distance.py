@@ -321,10 +321,9 @@ class ExactDistance:
             within: band above the smallest distance [m], >= 0.
             hull: measure a mesh by its convex hull where the hull is clear of the other member
                 (its distance is then a lower bound, and its closest points are the hull's);
-                False measures meshes as meshes. A hull query is ~10x cheaper than a mesh
-                query, and on nearly convex links (the Panda's) its points are the mesh's to
-                well under a millimetre: enough to choose a direction (``escape``), not to
-                certify anything.
+                False measures meshes as meshes. A hull query is cheaper (about 20 against
+                56 µs a pair through this class, on a loaded machine), and its points are good
+                enough to choose a direction (``escape``); they certify nothing.
 
         Returns:
             The pairs, closest first.
