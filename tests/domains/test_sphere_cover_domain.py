@@ -493,3 +493,47 @@ def test_the_function_pointer_runs_the_same_compiled_distance(domains):
         np.testing.assert_array_equal(
             domain.clearance(q[:3]), _batched_serial(compiled.fn, compiled.data, q[:3])
         )
+
+
+def _walk_points(domain, rng, x0, n_steps):
+    """A walk-on-spheres path from x0: each point on the sphere of the last point's clearance
+    (capped at 0.3 rad, as the joint-box cap caps it), ending near contact."""
+    pts = [np.asarray(x0, dtype=float)]
+    for _ in range(n_steps):
+        r = float(domain.clearance(pts[-1][None])[0])
+        if r < 1e-4:
+            break
+        u = rng.standard_normal(domain.dim)
+        pts.append(pts[-1] + min(r, 0.3) * u / np.linalg.norm(u))
+    return np.array(pts)
+
+
+def test_the_memo_gives_the_fresh_distance(domains, scene):
+    """A walk's copy of the data, told how far the walk moved at each call, answers with the
+    bits of a fresh call at every point of 40 walk paths per arm (most of them ending near
+    contact, where the memo skips the most); the shared data's memo is never touched. Told
+    that the walk did not move while it did, the memo skips terms it must not: the distances
+    then differ, which shows that the comparison sees the memo at work."""
+    rng = np.random.default_rng(21)
+    for domain in domains.values():
+        compiled = domain.compiled
+        assert compiled.memo > 0 and compiled.data[-1] == -1.0
+        shared = compiled.data.copy()
+        starts = _near_contact(domain, rng, 40, width=0.2)
+        starts = starts[domain.clearance(starts) > 0.02]
+        assert len(starts) >= 20
+        lied = 0
+        for x0 in starts:
+            pts = _walk_points(domain, rng, x0, 60)
+            fresh = domain.clearance(pts)
+            local, wrong = compiled.data.copy(), compiled.data.copy()
+            got, bad = [], []
+            for k, x in enumerate(pts):
+                moved = np.inf if k == 0 else float(np.linalg.norm(x - pts[k - 1]))
+                local[-1], wrong[-1] = moved, (np.inf if k == 0 else 0.0)
+                got.append(compiled.fn(np.ascontiguousarray(x), local))
+                bad.append(compiled.fn(np.ascontiguousarray(x), wrong))
+            np.testing.assert_array_equal(got, fresh)
+            lied += int(np.any(np.asarray(bad) != fresh))
+        assert lied > len(starts) // 2
+        np.testing.assert_array_equal(compiled.data, shared)

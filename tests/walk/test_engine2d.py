@@ -118,7 +118,7 @@ def test_stopped_walks_leave_the_same_sums():
     walker = Walker(domain, goal, WalkSettings(**kwargs), box=box)
     c, x0 = domain.compiled, np.asarray(x0, dtype=float)
     stop = np.ones(1, dtype=np.int64)  # set before the first step: every walk is left active
-    args = (c.fn, c.data, x0, 3 * BLOCK, BLOCK, np.uint64(0), 0, walker.problem.args, stop)
+    args = (c.fn, c.data, x0, 3 * BLOCK, BLOCK, np.uint64(0), 0, walker.problem.args, stop, 0)
     fast, generic = run_compiled_2d(*args), E.run_compiled(*args)
     assert fast[:, E.S_COUNT].sum() == 3 * BLOCK and fast[:, E.S_STEPS].sum() == 0
     np.testing.assert_array_equal(fast, generic)

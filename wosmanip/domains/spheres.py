@@ -53,7 +53,8 @@ Packed data (one float64 array, ``SphereCoverDomain.pack``; integers stored as f
                   [6] n_obstacles       [7] offset of the obstacle rows
                   [8] n_pairs           [9] offset of the pair rows
                   [10] constant term (value of the parts that never move) [11] margin [m]
-                  [12] 1 (layout version)  [13:16] unused
+                  [12] 2 (layout version)  [13] offset of the memo  [14] memo floats, the
+                  move slot included  [15] unused
     kinematics:   ``PackedKinematics.pack()`` (its own layout)
     group (9):    [body (-1 world), first ball, n balls, C (3) in the body frame, R, min weight,
                    1 if checked against obstacles else 0]
@@ -65,6 +66,20 @@ Packed data (one float64 array, ``SphereCoverDomain.pack``; integers stored as f
                    the inflation is subtracted from sd (Coal's swept-sphere radius).
     pair (4):     [group a, group b, min weight, offset of the weights]
     weights:      per pair, n_a × n_b row-major weights 1/K_st (or 1).
+    memo:         [D, row of the last minimum, one row per (obstacle, group) then per pair]
+    move (1):     the last float: -1 (no memo), +inf (fresh, recorded) or the move since the
+                  last call [rad]
+
+The walks' memo. A walk asks the distance at every step, from a point at most the last radius
+away, and near the boundary most terms are far above the minimum. The walk engine gives each
+task its own copy of the data (``CompiledDistance.memo`` floats at its end are the walk's own)
+and writes into the move slot how far the walk moved since the last call. Every term (an
+obstacle and a group, or a self pair) is a minimum of 1-Lipschitz functions of q, so a lower
+bound of it at the last call, minus the move, holds now; a term whose bound cannot lower the
+running minimum is skipped without its enclosing-ball bound. The skipped terms are exactly
+those that cannot change the result: the same minimum, the same bits as a fresh call
+(``test_the_memo_gives_the_fresh_distance``). Every other caller (batches, the tree) shares
+the data with -1 in the move slot, so it neither reads nor writes the memo.
 """
 
 from __future__ import annotations
@@ -150,22 +165,28 @@ def _place_balls(data, g, og, ob, buf, sw, done):  # pragma: no cover - compiled
 
 
 @numba.njit(inline="always")
-def _group_obstacle(data, g, e, og, ob, buf, sw, margin, best):  # pragma: no cover - compiled
-    """min(best, min over group g's balls of (sd - r - margin) * weight) for obstacle row e."""
+def _group_obstacle(data, g, e, og, ob, buf, sw, margin):  # pragma: no cover - compiled
+    """Min over group g's balls of (sd - r - margin) * weight for obstacle row e."""
     b = og + _GROUP * g
     first, count = int(data[b + 1]), int(data[b + 2])
+    own = np.inf
     for s in range(first, first + count):
         k = ob + _BALL * s
         d = _sd(data, e, buf[sw + 3 * s], buf[sw + 3 * s + 1], buf[sw + 3 * s + 2])
         v = (d - data[k + 3] - margin) * data[k + 4]
-        if v < best:
-            best = v
-    return best
+        if v < own:
+            own = v
+    return own
 
 
 @numba.njit(inline="always")
 def _pair(data, e, og, ob, buf, sw, gw, margin, best):  # pragma: no cover - compiled
-    """min(best, weighted ball-ball distances of the self pair row e)."""
+    """(min(best, weighted ball-ball distances of the self pair row e), a lower bound on the
+    pair's own minimum).
+
+    A ball of group a whose bound against group b's enclosing ball cannot lower ``best`` is
+    skipped; its bound enters the pair's own lower bound instead of its distances.
+    """
     ga, gb = int(data[e]), int(data[e + 1])
     ba, bb = og + _GROUP * ga, og + _GROUP * gb
     fa, na = int(data[ba + 1]), int(data[ba + 2])
@@ -174,6 +195,7 @@ def _pair(data, e, og, ob, buf, sw, gw, margin, best):  # pragma: no cover - com
     wmin = data[e + 2]
     cbx, cby, cbz = buf[gw + 3 * gb], buf[gw + 3 * gb + 1], buf[gw + 3 * gb + 2]
     rb = data[bb + 6]
+    own = np.inf
     for i in range(na):
         sa = fa + i
         ax, ay, az = buf[sw + 3 * sa], buf[sw + 3 * sa + 1], buf[sw + 3 * sa + 2]
@@ -181,6 +203,7 @@ def _pair(data, e, og, ob, buf, sw, gw, margin, best):  # pragma: no cover - com
         dx, dy, dz = ax - cbx, ay - cby, az - cbz
         bound = np.sqrt(dx * dx + dy * dy + dz * dz) - ra - rb
         if bound > 0.0 and bound * wmin >= best:
+            own = min(own, bound * wmin)
             continue
         for j in range(nb2):
             sb = fb + j
@@ -189,8 +212,79 @@ def _pair(data, e, og, ob, buf, sw, gw, margin, best):  # pragma: no cover - com
             dz = az - buf[sw + 3 * sb + 2]
             d = np.sqrt(dx * dx + dy * dy + dz * dz) - ra - data[ob + _BALL * sb + 3]
             v = d * data[w + i * nb2 + j]
+            if v < own:
+                own = v
             if v < best:
                 best = v
+    return best, own
+
+
+#: Slack of the memo's decay per call, relative and absolute [rad]: it covers the rounding of
+#: the distances and of the running sum, so that a skip the memo makes holds in floating point.
+_MEMO_REL, _MEMO_ABS = 1e-9, 1e-12
+
+
+@numba.njit(inline="always")
+def _replay(
+    data, mo, moved, best, margin, buf, done, ng, og, ob, no, oo, npair, op, sw, gw
+):  # pragma: no cover - compiled
+    """The distance from the memo of the last call, the point having moved at most ``moved``.
+
+    Each memo row r holds a lower bound of its term (an obstacle and a group, or a self pair)
+    at the last call plus the running sum D of the moves before it. Every term is 1-Lipschitz
+    in q (weight 1/K_s, K_s bounding the speed of the ball's centre), so at the new point it is
+    at least row - D, D now including this move. A term whose bound cannot lower the running
+    minimum is skipped, as the enclosing-ball bounds skip it in a fresh call: the minimum is
+    the same. The term that gave the last minimum goes first.
+    """
+    total = data[mo] + moved * (1.0 + _MEMO_REL) + _MEMO_ABS
+    data[mo] = total
+    lb = data[mo + 2 : mo + 2 + no * ng + npair]
+    first = int(data[mo + 1])
+    arg = first
+    nterms = no * ng + npair
+    for k in range(-1, nterms):
+        i = first if k < 0 else k
+        if i < 0 or (k >= 0 and i == first):
+            continue
+        row = lb[i]
+        if row - total >= best:
+            continue
+        if i < no * ng:
+            g = i % ng
+            b = og + _GROUP * g
+            e = oo + _OBSTACLE * (i // ng)
+            bound = _sd(data, e, buf[gw + 3 * g], buf[gw + 3 * g + 1], buf[gw + 3 * g + 2]) \
+                - data[b + 6] - margin  # fmt: skip
+            key = bound * data[b + 7]
+            if bound > 0.0 and key >= best:
+                lb[i] = max(row, key + total)
+                continue
+            _place_balls(data, g, og, ob, buf, sw, done)
+            own = _group_obstacle(data, g, e, og, ob, buf, sw, margin)
+            lb[i] = own + total
+            if own < best:
+                best, arg = own, i
+        else:
+            p = i - no * ng
+            e = op + _PAIR * p
+            ga, gb = int(data[e]), int(data[e + 1])
+            dx = buf[gw + 3 * ga] - buf[gw + 3 * gb]
+            dy = buf[gw + 3 * ga + 1] - buf[gw + 3 * gb + 1]
+            dz = buf[gw + 3 * ga + 2] - buf[gw + 3 * gb + 2]
+            bound = np.sqrt(dx * dx + dy * dy + dz * dz) - data[og + _GROUP * ga + 6] - data[
+                og + _GROUP * gb + 6] - margin  # fmt: skip
+            key = bound * data[e + 2]
+            if bound > 0.0 and key >= best:
+                lb[i] = max(row, key + total)
+                continue
+            _place_balls(data, ga, og, ob, buf, sw, done)
+            _place_balls(data, gb, og, ob, buf, sw, done)
+            new, own = _pair(data, e, og, ob, buf, sw, gw, margin, best)
+            lb[i] = own + total
+            if new < best:
+                best, arg = new, i
+    data[mo + 1] = arg
     return best
 
 
@@ -209,6 +303,11 @@ def _sphere_cover_distance(q, data):  # pragma: no cover - compiled
     npair, op = int(data[8]), int(data[9])
     best = data[10]
     margin = data[11]
+    # The memo (module docstring): -1 in the last slot (every shared copy) leaves it alone.
+    mo = int(data[13])
+    moved = data[data.shape[0] - 1] if mo > 0 else -1.0
+    record = moved == np.inf
+    replay = moved >= 0.0 and not record
     nj = int(data[ok])
     # Scratch: frames | ball centres | group centres | group placed flags | obstacle bounds
     sw = FRAME_SIZE * nj
@@ -230,6 +329,10 @@ def _sphere_cover_distance(q, data):  # pragma: no cover - compiled
         buf[gw + 3 * g] = buf[f + 9] + buf[f] * x + buf[f + 1] * y + buf[f + 2] * z
         buf[gw + 3 * g + 1] = buf[f + 10] + buf[f + 3] * x + buf[f + 4] * y + buf[f + 5] * z
         buf[gw + 3 * g + 2] = buf[f + 11] + buf[f + 6] * x + buf[f + 7] * y + buf[f + 8] * z
+    if replay:
+        return _replay(data, mo, moved, best, margin, buf, done, ng, og, ob, no, oo, npair, op,
+                       sw, gw)  # fmt: skip
+    lb = data[mo + 2 : mo + 2 + no * ng + npair] if record else bounds  # memo rows (record)
     # Pass 1: a bound per (obstacle, group) and per self pair, from the groups' enclosing balls.
     # The most promising of each kind is evaluated first, so that the running minimum is near its
     # final value before the others are tested against it.
@@ -260,16 +363,33 @@ def _sphere_cover_distance(q, data):  # pragma: no cover - compiled
         key = bound * data[e + 2]
         if key < pseed_key:
             pseed, pseed_key = p, key
+    arg = -1  # the memo row that gave the minimum (record)
+    if record:
+        for i in range(no * ng):
+            b = og + _GROUP * (i % ng)
+            lb[i] = np.inf if bounds[i] == np.inf else (
+                bounds[i] * data[b + 7] if bounds[i] > 0.0 else -np.inf)  # fmt: skip
+        for p in range(npair):
+            lb[no * ng + p] = pbounds[p] * data[op + _PAIR * p + 2] if pbounds[p] > 0.0 else -np.inf
     if seed >= 0:
         g = seed % ng
         _place_balls(data, g, og, ob, buf, sw, done)
-        best = _group_obstacle(data, g, oo + _OBSTACLE * (seed // ng), og, ob, buf, sw, margin,
-                               best)  # fmt: skip
+        own = _group_obstacle(data, g, oo + _OBSTACLE * (seed // ng), og, ob, buf, sw, margin)
+        if record:
+            lb[seed] = own
+            if own < best:
+                arg = seed
+        best = min(best, own)
     if pseed >= 0 and not (pseed_key > 0.0 and pseed_key >= best):
         e = op + _PAIR * pseed
         _place_balls(data, int(data[e]), og, ob, buf, sw, done)
         _place_balls(data, int(data[e + 1]), og, ob, buf, sw, done)
-        best = _pair(data, e, og, ob, buf, sw, gw, margin, best)
+        new, own = _pair(data, e, og, ob, buf, sw, gw, margin, best)
+        if record:
+            lb[no * ng + pseed] = own
+            if new < best:
+                arg = no * ng + pseed
+        best = new
     # Pass 2: the rest, skipping what cannot lower the minimum.
     for o in range(no):
         e = oo + _OBSTACLE * o
@@ -281,7 +401,12 @@ def _sphere_cover_distance(q, data):  # pragma: no cover - compiled
             if bound > 0.0 and bound * data[og + _GROUP * g + 7] >= best:
                 continue
             _place_balls(data, g, og, ob, buf, sw, done)
-            best = _group_obstacle(data, g, e, og, ob, buf, sw, margin, best)
+            own = _group_obstacle(data, g, e, og, ob, buf, sw, margin)
+            if record:
+                lb[i] = own
+                if own < best:
+                    arg = i
+            best = min(best, own)
     for p in range(npair):
         bound = pbounds[p]
         e = op + _PAIR * p
@@ -291,7 +416,15 @@ def _sphere_cover_distance(q, data):  # pragma: no cover - compiled
             continue
         _place_balls(data, int(data[e]), og, ob, buf, sw, done)
         _place_balls(data, int(data[e + 1]), og, ob, buf, sw, done)
-        best = _pair(data, e, og, ob, buf, sw, gw, margin, best)
+        new, own = _pair(data, e, og, ob, buf, sw, gw, margin, best)
+        if record:
+            lb[no * ng + p] = own
+            if new < best:
+                arg = no * ng + p
+        best = new
+    if record:
+        data[mo] = 0.0
+        data[mo + 1] = arg
     return best
 
 
@@ -559,7 +692,8 @@ class SphereCoverDomain:
         self._obstacles = obstacle_rows(scene)
         self._enclosing_balls = tuple(_enclosing(g.centres, g.radii) for g in groups)  # per pack
         self._data = {mode: self.pack(mode) for mode in ("clearance", "task", "global")}
-        self.compiled = CompiledDistance(_sphere_cover_distance, self._data["clearance"])
+        self.compiled = CompiledDistance(_sphere_cover_distance, self._data["clearance"],
+                                         memo=int(self._data["clearance"][14]))  # fmt: skip
         self._task = CompiledDistance(_sphere_cover_distance, self._data["task"])
         self._global = CompiledDistance(_sphere_cover_distance, self._data["global"])
         moving_data = self._data["task"].copy()
@@ -624,8 +758,12 @@ class SphereCoverDomain:
         for row, block in zip(pair_rows, wblocks, strict=True):
             row[3] = off_w
             off_w += len(block)
+        # The walks' memo (module docstring): D, the last minimum's row, a row per term; then
+        # the move slot, -1: the shared copy never reads or writes the memo.
+        off_memo = off_w
+        n_memo = 2 + len(obstacles) * len(group_rows) + len(pair_rows)
         head = np.zeros(_HEADER)
-        head[:13] = [
+        head[:15] = [
             self.robot.dim,
             off_kin,
             len(group_rows),
@@ -638,12 +776,14 @@ class SphereCoverDomain:
             off_p,
             const,
             self.margin,
-            1.0,
+            2.0,
+            off_memo,
+            n_memo + 1,
         ]
         parts = [head, kin, np.array(group_rows, dtype=float).reshape(-1),
                  np.vstack(ball_rows).reshape(-1) if ball_rows else np.zeros(0),
                  obstacles.reshape(-1), np.array(pair_rows, dtype=float).reshape(-1),
-                 *wblocks]  # fmt: skip
+                 *wblocks, np.zeros(n_memo), [-1.0]]  # fmt: skip
         return np.concatenate(parts)
 
     # ----------------------------------------------------------------------------- queries

@@ -294,6 +294,7 @@ RUN_SIGNATURE = numba.types.float64[:, ::1](
     numba.types.int64,
     PROBLEM_TYPE,
     numba.types.int64[::1],
+    numba.types.int64,
 )
 
 
@@ -306,7 +307,8 @@ GROUP_BLOCKS = 64
 
 
 @numba.njit(RUN_SIGNATURE, cache=True, parallel=True, nogil=True)
-def run_compiled(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, problem, stop):
+def run_compiled(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, problem, stop,
+                 memo):  # fmt: skip
     """Run ``n_walks`` walks from x0 with a compiled distance; returns per-block sums.
 
     It holds no GIL, so another thread can watch the clock and Ctrl-C: once it sets ``stop[0]``
@@ -316,14 +318,24 @@ def run_compiled(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, prob
     time; each walk's outcome is kept, and the group's blocks are then summed in walk order.
     Every walk draws from its own stream, so the sums have the same bits as one task per
     block, however many threads run them.
+
+    ``memo`` > 0 (``CompiledDistance.memo``): each task runs on its own copy of ``dist_data``,
+    whose last ``memo`` floats are the walk's memo; every walk starts from the memo recorded at
+    x0, and before each call the last float says how far the walk moved since the last one.
+    The distances are the same, so are the bits.
     """
     n = x0.shape[0]
     n_blocks = (n_walks + block - 1) // block
     out = np.zeros((n_blocks, block_width(n)))
     log_h0 = _start_log_h(x0, problem)
     fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi = problem
-    # Every walk starts at x0: its first clearance is computed once, not once per walk.
-    r0 = dist_fn(x0, dist_data)
+    # Every walk starts at x0: its first clearance is computed once, not once per walk, and so
+    # is the memo there.
+    size = dist_data.shape[0]
+    base = dist_data.copy() if memo > 0 else dist_data
+    if memo > 0:
+        base[size - 1] = np.inf
+    r0 = dist_fn(x0, base)
     group = GROUP_BLOCKS * block
     for g0 in range(0, n_walks, group):
         gm = min(group, n_walks - g0)
@@ -350,17 +362,28 @@ def run_compiled(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, prob
             ybuf = np.empty(n)
             udir = np.empty(n)
             near = np.empty(n, dtype=np.int64)
+            prev = np.empty(n)
+            local = base.copy() if memo > 0 else base
             _init_arrays(pos, lw, hx, acc, steps, status, rng, x0, seed, walk_offset + g0 + i0,
                          log_h0)  # fmt: skip
             for i in range(m):
                 r_obs = r0
+                if memo > 0:
+                    local[size - memo :] = base[size - memo :]
                 while stop[0] == 0:
+                    if memo > 0:
+                        prev[:] = pos[i]
                     _advance(i, r_obs,
                              pos, lw, hx, acc, steps, status, rng, first_dir, omega, ybuf, udir,
                              near, fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi)  # fmt: skip
                     if status[i] != ACTIVE:
                         break
-                    r_obs = dist_fn(pos[i], dist_data)
+                    if memo > 0:
+                        moved = 0.0
+                        for a in range(n):
+                            moved += (pos[i, a] - prev[a]) ** 2
+                        local[size - 1] = np.sqrt(moved)
+                    r_obs = dist_fn(pos[i], local)
             for i in range(m):
                 g_acc[i0 + i] = acc[i]
                 g_steps[i0 + i] = steps[i]

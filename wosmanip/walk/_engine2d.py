@@ -47,8 +47,10 @@ def _absorbing_limits(lo, hi, kind, a):
 # No division here has a zero divisor (radii exceed eps > 0, the polar pair's r² > 0), so numpy's
 # error model only drops Python's zero checks from the loop.
 @numba.njit(E.RUN_SIGNATURE, cache=True, parallel=True, nogil=True, error_model="numpy")
-def run_compiled_2d(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, problem, stop):
-    """``_engine.run_compiled`` for a problem that ``applies``."""
+def run_compiled_2d(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, problem, stop,
+                    memo):  # fmt: skip
+    """``_engine.run_compiled`` for a problem that ``applies`` (its distance keeps no memo:
+    ``memo`` is not used, and the shared data's move slot, -1, keeps the distance plain)."""
     n = 2
     n_blocks = (n_walks + block - 1) // block
     out = np.zeros((n_blocks, E.block_width(n)))

@@ -147,7 +147,7 @@ class CompiledBackend:
         def job() -> NDArray[np.float64]:
             with _threads(problem.n_threads):  # thread-local in numba: set on the walk thread
                 return loop(compiled.pointer, compiled.data, x0, n_walks, BLOCK, np.uint64(seed),
-                            offset, problem.args, stop)  # fmt: skip
+                            offset, problem.args, stop, compiled.memo)  # fmt: skip
 
         rows = _watched(job, stop, deadline)
         return None if stop[0] else rows
