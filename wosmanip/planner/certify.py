@@ -21,6 +21,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from ..domains.base import CompiledDistance
+from ._chain import chain_compiled
+
 __all__ = ["RadiusFunction", "certified_chain", "shortcut"]
 
 
@@ -33,6 +36,9 @@ class RadiusFunction:
         exact: lower bound at one point, q (n,) -> [rad], or None.
         exact_below: fast radius under which ``exact`` is asked, [rad].
         max_exact: exact queries allowed in all.
+        compiled: ``fast`` as a ``CompiledDistance`` (``fast`` is its batched form), or None.
+            Without ``exact``, ``certified_chain`` then bisects in one compiled call
+            (``wosmanip.planner._chain``), with the same result.
         n_fast, n_exact: queries made so far.
     """
 
@@ -40,6 +46,7 @@ class RadiusFunction:
     exact: Callable[[NDArray[np.float64]], float] | None = None
     exact_below: float = 5e-3
     max_exact: int = 2_000
+    compiled: CompiledDistance | None = None
     n_fast: int = field(default=0)
     n_exact: int = field(default=0)
 
@@ -86,8 +93,10 @@ def certified_chain(
             ends[i] = float(r)
     if not (ends[0] > 0 and ends[1] > 0):
         return None
-    ts, rs = [0.0, 1.0], [float(ends[0]), float(ends[1])]
     length = float(np.linalg.norm(b - a))
+    if radius.compiled is not None and radius.exact is None:
+        return _compiled_chain(radius, a, b, float(ends[0]), float(ends[1]), length, max_points)
+    ts, rs = [0.0, 1.0], [float(ends[0]), float(ends[1])]
     while True:
         gaps = [i for i in range(len(ts) - 1) if (ts[i + 1] - ts[i]) * length >= rs[i] + rs[i + 1]]
         if not gaps:
@@ -103,6 +112,22 @@ def certified_chain(
             ts.insert(i + 1, float(mids[j]))
             rs.insert(i + 1, float(r_mid[j]))
     return _on_segment(a, b, np.array(ts)), np.array(rs)
+
+
+def _compiled_chain(radius: RadiusFunction, a, b, r_a: float, r_b: float, length: float,
+                    max_points: int) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:  # fmt: skip
+    """``certified_chain``'s rounds in one compiled call (``radius.compiled``, no exact)."""
+    compiled = radius.compiled
+    a, b = np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(b, dtype=float)
+    points = np.empty((max(max_points, 2), a.shape[0]))
+    radii = np.empty(max(max_points, 2))
+    counts = np.zeros(1, dtype=np.int64)
+    m = chain_compiled(compiled.pointer, compiled.data, a, b, r_a, r_b, length, max_points,
+                       points, radii, counts)  # fmt: skip
+    radius.n_fast += int(counts[0])
+    if m < 0:
+        return None
+    return points[:m].copy(), radii[:m].copy()
 
 
 def _on_segment(a: NDArray[np.float64], b: NDArray[np.float64], t: NDArray[np.float64]):

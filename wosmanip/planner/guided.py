@@ -122,7 +122,8 @@ def plan_guided(
     # Shortcuts measure with the compiled distance alone: near contact their chains would ask
     # the exact one at every bisection point (about two thirds of the shortcutting time on 12
     # shared MBM problems), and the pieces there are the escape chains' nearly straight runs.
-    shortcut_radius = RadiusFunction(domain.clearance)
+    # The compiled distance bisects each chain in one call (the same chains).
+    shortcut_radius = RadiusFunction(domain.clearance, compiled=getattr(domain, "compiled", None))
     r0, r1 = _root_radius(domain, exact, q0), _root_radius(domain, exact, q1)
     n_exact = 2 if exact is not None else 0
     lo, hi = np.asarray(box.lower, float), np.asarray(box.upper, float)
