@@ -142,12 +142,20 @@ def test_kd_tree_finds_the_ball_nearest_to_a_target_like_a_scan():
 
 
 def test_a_chain_that_leaves_its_ball_is_refused():
-    """A seeded branch must step inside the safe ball of each node: a proof, not a hint."""
+    """Each step of a seeded branch must be certified by the balls of its two ends: a proof,
+    not a hint. A step longer than its own ball but within the two is kept."""
     r0 = float(ENV.clearance(START[None])[0])
-    bad = (np.array([START, START + np.array([3.0, 0, 0])]), np.array([r0, 0.1]))
-    with pytest.raises(InvalidInputError, match="inside the safe ball"):
+    bad = (np.array([START, START + np.array([r0 + 0.1 + 1e-9, 0, 0])]), np.array([r0, 0.1]))
+    with pytest.raises(InvalidInputError, match="certified by the safe balls of its two ends"):
         grow_trees(ENV.compiled, START, GOAL, BOX.lower, BOX.upper, start_radius=r0,
                    goal_radius=1.0, start_chains=[bad])  # fmt: skip
+    x = START + np.array([1.5 * r0, 0, 0])
+    good = (np.array([START, x]), np.array([r0, float(ENV.clearance(x[None])[0])]))
+    assert good[1][1] > 0.5 * r0
+    tree = grow_trees(ENV.compiled, START, GOAL, BOX.lower, BOX.upper, start_radius=r0,
+                      goal_radius=1.0, start_chains=[good], settings=TreeSettings(max_nodes=50),
+                      time_budget=1.0)  # fmt: skip
+    assert tree.nodes[0] >= 2
 
 
 def test_chain_points_stay_in_the_box_the_ends_span_despite_rounding():

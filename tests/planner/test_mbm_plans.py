@@ -138,3 +138,35 @@ def test_escape_stops_at_the_first_chain_out_and_the_plan_stays_certified():
     # the goal side: the retreat chain opens, so the chain toward the start is not grown
     assert fewer["stats"]["escape_chains"][1] < every["stats"]["escape_chains"][1]
     assert fewer["exact_queries"] < every["exact_queries"]
+
+
+def test_two_ball_escape_steps_are_certified_and_need_fewer_queries():
+    """``step_radii``: the retreat chain out of a shelf grasp tries steps of 1.9 safe radii and
+    keeps those that the balls of both ends certify. Every edge of the chain holds
+    |q_{k+1} - q_k| < r_k + r_{k+1} with radii that the exact distance recomputes (never
+    above them), some edges leave their start ball (the long steps are taken), the chain opens,
+    and it costs fewer exact queries than the chain of one-ball steps."""
+    from wosmanip.planner.escape import escape_chain
+    from wosmanip.planning import _retreat_guide, make_domain
+
+    panda = load_robot("panda")
+    problem = _problem(panda, MBM / "bookshelf_small/scene0001.yaml")
+    exact = check_free(problem)
+    robot, q = problem.robot, problem.goals[0]
+    domain = make_domain(robot, problem.scene, "spheres")
+    r0 = max(float(domain.clearance(q[None])[0]), exact.clearance(q))
+    chains = {}
+    for step_radii in (0.0, 1.9):
+        chains[step_radii] = escape_chain(exact, domain.clearance, q, robot.lower, robot.upper,
+                                          radius0=r0, guide=_retreat_guide(robot),
+                                          open_radius=0.1, max_steps=400,
+                                          step_radii=step_radii)  # fmt: skip
+    one, two = chains[0.0], chains[1.9]
+    assert one.reason == two.reason == "open"
+    gaps = np.linalg.norm(np.diff(two.nodes, axis=0), axis=1)
+    assert np.all(gaps < two.radii[:-1] + two.radii[1:])
+    assert np.sum(gaps >= two.radii[:-1]) >= len(gaps) // 2
+    fresh = np.maximum(domain.clearance(two.nodes), [exact.clearance(x) for x in two.nodes])
+    assert np.all(two.radii <= fresh + 1e-12)
+    assert all(robot.within_limits(x) for x in two.nodes)
+    assert two.exact_queries < one.exact_queries

@@ -607,7 +607,10 @@ def _grow(distance, q0, q1, lo, hi, r0, r1, settings, exact, time_budget, seed, 
 
 
 def _add_branch(nodes, radii, parents, sizes, t, chain, lo, hi) -> None:
-    """Append a certified chain out of tree t's root as a branch (checked, then copied)."""
+    """Append a certified chain out of tree t's root as a branch (checked, then copied).
+
+    Each edge must be certified as a path segment is: |q_{k+1} - q_k| < r_k + r_{k+1}.
+    """
     n = nodes.shape[2]
     c_nodes = np.atleast_2d(np.asarray(chain[0], dtype=float))
     c_radii = np.asarray(chain[1], dtype=float).reshape(-1)
@@ -616,13 +619,13 @@ def _add_branch(nodes, radii, parents, sizes, t, chain, lo, hi) -> None:
         and len(c_nodes) == len(c_radii)
         and np.array_equal(c_nodes[0], nodes[t, 0])
         and np.all(c_radii > 0)
-        and np.all(np.linalg.norm(np.diff(c_nodes, axis=0), axis=1) < c_radii[:-1])
+        and np.all(np.linalg.norm(np.diff(c_nodes, axis=0), axis=1) < c_radii[:-1] + c_radii[1:])
         and np.all((c_nodes >= lo) & (c_nodes <= hi))
     )
     if not ok:
         raise InvalidInputError(
-            f"a {'start' if t == 0 else 'goal'} chain must start at its root and step inside "
-            "the safe ball of each node, in the box",
+            f"a {'start' if t == 0 else 'goal'} chain must start at its root, stay in the box "
+            "and have every step certified by the safe balls of its two ends",
             name="chain",
             value=None,
         )

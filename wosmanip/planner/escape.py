@@ -161,6 +161,7 @@ def escape_chain(
     band: float = 0.02,
     max_steps: int = 100,
     guide: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
+    step_radii: float = 0.0,
 ) -> EscapeChain:
     """Grow a certified chain from q0 out of near contact (module docstring).
 
@@ -176,6 +177,8 @@ def escape_chain(
         max_steps: most steps.
         guide: None opens every near pair at each step; a function q -> joint direction c (n,)
             makes progress along c without closing a near pair.
+        step_radii: > step_fraction tries a step this many safe radii long first, kept when
+            the two balls certify it (|q' - q| < r + r'); else (or 0) step_fraction·r.
     """
     nodes, radii = [np.array(q0, dtype=float)], [float(radius0)]
     queries = 0
@@ -187,11 +190,21 @@ def escape_chain(
         if not (score > 1e-9 if guide is not None else score >= 0):
             reason = "no direction keeps every near pair open"
             break
-        nxt = np.clip(q + step_fraction * r * v, lower, upper)
-        r_fast = float(fast(nxt[None])[0])
-        r_exact = exact.clearance(nxt)
-        queries += 1
-        r_next = max(r_fast, r_exact)
+        r_next = -1.0
+        if step_radii > step_fraction:
+            nxt = np.clip(q + step_radii * r * v, lower, upper)
+            r_fast = float(fast(nxt[None])[0])
+            r_exact = exact.clearance(nxt)
+            queries += 1
+            r_next = max(r_fast, r_exact)
+            if not float(np.linalg.norm(nxt - q)) < r + r_next:
+                r_next = -1.0
+        if r_next < 0:
+            nxt = np.clip(q + step_fraction * r * v, lower, upper)
+            r_fast = float(fast(nxt[None])[0])
+            r_exact = exact.clearance(nxt)
+            queries += 1
+            r_next = max(r_fast, r_exact)
         if not r_next > 0:
             reason = "the step closed a pair"
             break

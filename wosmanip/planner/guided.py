@@ -140,7 +140,8 @@ def plan_guided(
             for guide in (None, *escape_guides, lambda x, o=other: o - x):
                 ch = escape_chain(exact, domain.clearance, q, lo, hi, radius0=r, guide=guide,
                                   open_radius=planner.open_radius,
-                                  max_steps=planner.escape_steps)  # fmt: skip
+                                  max_steps=planner.escape_steps,
+                                  step_radii=planner.escape_step_radii)  # fmt: skip
                 n_exact += ch.exact_queries
                 if len(ch.nodes) > 1:
                     chains[side].append((ch.nodes, ch.radii))

@@ -50,6 +50,9 @@ class PlannerSettings:
             problems); stopping at a few millimetres leaves the tree to crawl out through
             balls of the conservative compiled distance.
         escape_steps: most steps of one escape chain ("guided").
+        escape_step_radii: an escape step first tries this many safe radii, kept when the
+            balls of its two ends certify it; else (or 0) ``step_fraction`` of one radius
+            ("guided"; ``wosmanip.planner.escape.escape_chain``).
         escape_first_open: grow the escape chains of a start or goal in order (open every
             near pair, back out along the approach axis, head for the other end) only until one
             reaches ``open_radius``; False (the default) grows all of them ("guided"). True
@@ -96,6 +99,7 @@ class PlannerSettings:
     tree: TreeSettings = field(default_factory=TreeSettings)
     open_radius: float = 0.1
     escape_steps: int = 400
+    escape_step_radii: float = 0.0
     escape_first_open: bool = False
     exact_below: float = 5e-3
     max_exact: int = 2_000
@@ -128,6 +132,7 @@ class PlannerSettings:
                      "lookahead_radii", "step_radii", "simplify_time"):  # fmt: skip
             positive(getattr(self, name), name, allow_zero=name == "exact_below")
         positive_int(self.escape_steps, "escape_steps", minimum=0)
+        positive(self.escape_step_radii, "escape_step_radii", allow_zero=True)
         positive_int(self.max_exact, "max_exact", minimum=0)
         positive_int(self.ascent_steps, "ascent_steps")
         positive_int(self.simplify_attempts, "simplify_attempts", minimum=0)
