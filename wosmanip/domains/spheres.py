@@ -401,7 +401,93 @@ def _axis_bounds(kin: PackedKinematics, bodies_centres) -> list[NDArray[np.float
     def build() -> list[NDArray[np.float64]]:
         return [np.array([axis_distance_bounds(kin, b, x) for x in c]) for b, c in bodies_centres]
 
-    return cached_arrays(_AXIS_BOUNDS_CACHE, parts, build)
+    return cached_arrays(_AXIS_BOUNDS_CACHE, parts, build,
+                         check=lambda rho: axis_bounds_problem(kin, bodies_centres, rho))  # fmt: skip
+
+
+#: Spot check of cached axis-distance bounds: random configurations, balls re-derived, seed.
+_CHECK_CONFIGURATIONS = 4
+_CHECK_FRESH = 4
+_CHECK_SEED = 20261
+
+
+def _joint_frames(kin: PackedKinematics, q: NDArray[np.float64]):
+    """World rotations (nj, 3, 3) and origins (nj, 3) of the packed joints at q (plain numpy,
+    from the packed tree's fields: the spot check must not trust the compiled FK either)."""
+    nj = kin.n_joints
+    rot, org = np.zeros((nj, 3, 3)), np.zeros((nj, 3))
+    for i in range(nj):
+        theta = float(q[kin.q_index[i]])
+        u = kin.axes[i]
+        local_t = np.array(kin.translations[i], dtype=float)
+        if kin.kinds[i] == 0:  # revolute: R_fix Rot(u, θ)
+            k = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
+            local_r = kin.rotations[i] @ (np.eye(3) + np.sin(theta) * k
+                                          + (1.0 - np.cos(theta)) * (k @ k))  # fmt: skip
+        else:  # prismatic: a travel along R_fix u
+            local_r = np.array(kin.rotations[i], dtype=float)
+            local_t = local_t + theta * (kin.rotations[i] @ u)
+        p = int(kin.parents[i])
+        if p < 0:
+            rot[i], org[i] = local_r, local_t
+        else:
+            rot[i], org[i] = rot[p] @ local_r, org[p] + rot[p] @ local_t
+    return rot, org
+
+
+def axis_bounds_problem(kin: PackedKinematics, bodies_centres,
+                        rho: Sequence[NDArray[np.float64]]) -> str | None:  # fmt: skip
+    """Spot check of axis-distance bounds read from a cache (``_axis_bounds``): None when they
+    pass, else what is wrong, in one line.
+
+    Each ρ_{j,s} bounds the distance from joint j's axis to ball centre s over every
+    configuration (1 for a prismatic joint), so at ``_CHECK_CONFIGURATIONS`` seeded random
+    configurations (revolute joints over [-π, π], prismatic ones within their limits) every
+    cached ρ must be at least the measured distance; and at ``_CHECK_FRESH`` seeded balls the
+    cached row must be at least a fresh ``axis_distance_bounds``. A bound below either is proof
+    that the file is not the derivation of these inputs (scaled, edited or foreign).
+    """
+    if len(rho) != len(bodies_centres):
+        return f"{len(rho)} bound arrays for {len(bodies_centres)} ball groups"
+    nj = kin.n_joints
+    for (_, c), r in zip(bodies_centres, rho, strict=True):
+        if np.shape(r) != (len(c), nj) or not np.all(np.isfinite(r)) or np.any(r < 0):
+            return f"bounds of shape {np.shape(r)} for {len(c)} balls and {nj} joints, or not " \
+                   "finite and >= 0"  # fmt: skip
+    rng = np.random.default_rng(_CHECK_SEED)
+    lo = np.where(kin.kinds == 0, -np.pi, kin.lower)
+    hi = np.where(kin.kinds == 0, np.pi, kin.upper)
+    dim = int(np.max(kin.q_index)) + 1 if nj else 0
+    for _ in range(_CHECK_CONFIGURATIONS):
+        q = np.zeros(dim)
+        q[kin.q_index] = lo + rng.random(nj) * (hi - lo)
+        rot, org = _joint_frames(kin, q)
+        for (b, c), r in zip(bodies_centres, rho, strict=True):
+            if b < 0:
+                continue
+            pts = np.asarray(c, dtype=float) @ rot[b].T + org[b]
+            for j in kin.ancestors(b):
+                if kin.kinds[j] == 0:
+                    axis = rot[j] @ kin.axes[j]
+                    need = np.linalg.norm(np.cross(pts - org[j], axis), axis=1)
+                else:
+                    need = np.ones(len(pts))
+                bad = np.flatnonzero(r[:, j] < need * (1.0 - 1e-9) - 1e-12)
+                if len(bad):
+                    s = int(bad[0])
+                    return (f"joint {j}, ball {s} of body {b}: cached bound {r[s, j]:.6g} below "
+                            f"the measured axis distance {need[s]:.6g}")  # fmt: skip
+    groups = [g for g, (_, c) in enumerate(bodies_centres) if len(c)]
+    for _ in range(min(_CHECK_FRESH, sum(len(bodies_centres[g][1]) for g in groups))):
+        g = groups[int(rng.integers(len(groups)))]
+        b, c = bodies_centres[g]
+        s = int(rng.integers(len(c)))
+        fresh = axis_distance_bounds(kin, b, c[s])
+        if np.any(rho[g][s] < fresh):
+            j = int(np.argmax(fresh - rho[g][s]))
+            return (f"joint {j}, ball {s} of body {b}: cached bound {rho[g][s][j]:.6g} below "
+                    f"the fresh {fresh[j]:.6g}")  # fmt: skip
+    return None
 
 
 def _enclosing(centres: NDArray[np.float64], radii: NDArray[np.float64]):

@@ -11,11 +11,23 @@ default parameters), then the user cache folder: ``$WOSMANIP_CACHE_DIR`` if set,
 ``$XDG_CACHE_HOME/wosmanip`` (``~/.cache/wosmanip`` by default), under ``covers/``. Writes go to
 the user folder through a temporary file and a rename, so concurrent processes never read a
 partial file; a folder that cannot be written only costs the cache.
+
+A cache must not lie: a cached bound that is too small certifies a colliding path. So each file
+(covers and ``cached_arrays`` alike, ``FILE_FORMAT``) carries a record with the digest of its
+inputs (its key) and a SHA-256 of its own arrays (names, dtypes, shapes, bytes); a file whose
+record is missing or disagrees is rebuilt, with a one-line warning. A digest only catches
+accidents (a bit flip, a file copied under another key): whoever edits the arrays can recompute
+it. Each loader therefore also passes a ``check``, a spot check of the loaded values against a
+fresh computation (a few configurations, a few points: milliseconds), and a file that fails it is
+rebuilt too: ``robot_sphere_cover`` checks that the balls still contain points of the geometry
+they cover, ``SphereCoverDomain`` that the axis-distance bounds are at least the distances
+measured at a few random configurations and equal a fresh derivation at a few balls.
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 import logging
 import os
 import tempfile
@@ -27,12 +39,23 @@ from pathlib import Path
 import coal
 import numpy as np
 
-__all__ = ["COVER_FORMAT", "cache_dir", "cached_arrays", "cached_covers", "cover_key"]
+__all__ = ["COVER_FORMAT", "FILE_FORMAT", "cache_dir", "cached_arrays", "cached_covers",
+           "contents_digest", "cover_key"]  # fmt: skip
 
 log = logging.getLogger(__name__)
 
 #: Bumped whenever the cover algorithm changes what it returns: old entries then miss.
 COVER_FORMAT = "wosmanip-cover-v1"
+
+#: Layout of every cache file (the arrays plus a ``_record`` of digests); part of every key, so
+#: files of an older layout simply miss.
+FILE_FORMAT = "wosmanip-cache-file-v2"
+
+#: Name of the record array in a cache file.
+_RECORD = "_record"
+
+#: A spot check of loaded arrays: None when they pass, else why not (one line).
+Check = Callable[[list[np.ndarray]], "str | None"]
 
 
 def cache_dir() -> Path:
@@ -58,8 +81,9 @@ def _geometry_bytes(gobj) -> bytes:
 
 
 def cover_key(robot, geometries: Sequence[int], params: dict[str, float]) -> str:
-    """Hex SHA-256 of the covered geometries, the parameters and ``COVER_FORMAT``."""
-    h = hashlib.sha256(COVER_FORMAT.encode())
+    """Hex SHA-256 of the covered geometries, the parameters, ``COVER_FORMAT`` and
+    ``FILE_FORMAT``."""
+    h = hashlib.sha256(f"{COVER_FORMAT}|{FILE_FORMAT}".encode())
     objs = robot.collision_model.geometryObjects
     for i in geometries:
         h.update(str(int(i)).encode() + b"|" + _geometry_bytes(objs[int(i)]))
@@ -76,30 +100,70 @@ def _shipped_dir() -> Path | None:
     return path if path.is_dir() else None
 
 
-def _read(path: Path, n: int) -> list[dict[str, np.ndarray]] | None:
+def contents_digest(arrays: dict[str, np.ndarray]) -> str:
+    """Hex SHA-256 of named arrays: each name, dtype, shape and bytes, in name order."""
+    h = hashlib.sha256(FILE_FORMAT.encode())
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        head = f"|{name}|{a.dtype.str}|{a.shape}|".encode()
+        h.update(head + len(a.tobytes()).to_bytes(8, "little") + a.tobytes())
+    return h.hexdigest()
+
+
+def _load(path: Path, key: str) -> dict[str, np.ndarray] | None:
+    """The arrays of a cache file whose record matches ``key`` and its contents, else None
+    (logged: unreadable, no record, or a digest that differs)."""
     try:
         with np.load(path) as data:
-            out = [
-                {k: np.array(data[f"{i}_{k}"]) for k in ("centres", "radii", "excess")}
-                for i in range(n)
-            ]
+            arrays = {k: np.array(data[k]) for k in data.files}
     except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        log.warning("ignoring unreadable cover cache %s: %s", path, exc)
+        log.warning("ignoring unreadable cache %s: %s", path, exc)
         return None
-    return out
+    try:
+        record = json.loads(str(arrays.pop(_RECORD)))
+        fmt, inputs, contents = record["format"], record["inputs"], record["contents"]
+    except (KeyError, ValueError, TypeError) as exc:
+        log.warning("ignoring cache %s: no valid digest record (%s); rebuilding", path, exc)
+        return None
+    if fmt != FILE_FORMAT or inputs != key:
+        log.warning("ignoring cache %s: it was written for other inputs; rebuilding", path)
+        return None
+    if contents != contents_digest(arrays):
+        log.warning("ignoring cache %s: its contents do not match their digest; rebuilding", path)
+        return None
+    return arrays
 
 
-def _write(path: Path, covers: list[dict[str, np.ndarray]]) -> None:
+def _store(path: Path, key: str, arrays: dict[str, np.ndarray]) -> None:
+    """Write ``arrays`` with their digest record (temporary file and rename)."""
+    record = json.dumps({"format": FILE_FORMAT, "inputs": key, "contents": contents_digest(arrays)})
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        arrays = {f"{i}_{k}": v for i, c in enumerate(covers) for k, v in c.items()}
         with tempfile.NamedTemporaryFile(
             dir=path.parent, prefix=path.stem, suffix=".tmp.npz", delete=False
         ) as tmp:
-            np.savez(tmp, **arrays)
+            np.savez(tmp, **arrays, **{_RECORD: np.array(record)})
         os.replace(tmp.name, path)
     except OSError as exc:  # a read-only home only costs the cache
-        log.warning("cannot write the cover cache %s: %s", path, exc)
+        log.warning("cannot write the cache %s: %s", path, exc)
+
+
+def _checked(path: Path, values: list, check: Check | None, what: str) -> bool:
+    """Whether loaded ``values`` pass the spot check (a failure is logged)."""
+    if check is None:
+        return True
+    try:
+        problem = check(values)
+    except (ValueError, IndexError, TypeError) as exc:  # wrong shapes: not what was cached
+        problem = f"{type(exc).__name__}: {exc}"
+    if problem is None:
+        return True
+    log.warning("ignoring %s cache %s: it fails a spot check against a fresh computation (%s); "
+                "rebuilding", what, path, problem)  # fmt: skip
+    return False
+
+
+_COVER_FIELDS = ("centres", "radii", "excess")
 
 
 def cached_covers(
@@ -109,6 +173,7 @@ def cached_covers(
     build: Callable[[], list[dict[str, np.ndarray]]],
     *,
     use_cache: bool = True,
+    check: Callable[[list[dict[str, np.ndarray]]], str | None] | None = None,
 ) -> list[dict[str, np.ndarray]]:
     """The covers of ``geometries`` from the cache, or ``build()`` them and store them.
 
@@ -119,48 +184,64 @@ def cached_covers(
         build: computes the covers: one dict (centres (k, 3), radii (k,), excess (k,)) per
             geometry, in the parent joint's frame [m].
         use_cache: False always builds (and stores nothing).
+        check: spot check of loaded covers (None: they pass; else why not); a file that fails
+            it is rebuilt (module docstring).
     """
     if not use_cache:
         return build()
-    name = cover_key(robot, geometries, params) + ".npz"
+    key = cover_key(robot, geometries, params)
+    name = key + ".npz"
     for folder in (_shipped_dir(), cache_dir() / "covers"):
-        if folder is not None and (folder / name).is_file():
-            found = _read(folder / name, len(geometries))
-            if found is not None:
-                log.debug("cover cache hit %s", folder / name)
-                return found
+        path = None if folder is None else folder / name
+        if path is None or not path.is_file():
+            continue
+        arrays = _load(path, key)
+        if arrays is None:
+            continue
+        try:
+            found = [{k: arrays[f"{i}_{k}"] for k in _COVER_FIELDS} for i in range(len(geometries))]
+        except KeyError as exc:
+            log.warning("ignoring cover cache %s: no array %s; rebuilding", path, exc)
+            continue
+        if _checked(path, found, check, "cover"):
+            log.debug("cover cache hit %s", path)
+            return found
     covers = build()
-    _write(cache_dir() / "covers" / name, covers)
+    _store(cache_dir() / "covers" / name, key,
+           {f"{i}_{k}": v for i, c in enumerate(covers) for k, v in c.items()})  # fmt: skip
     return covers
 
 
 def cached_arrays(
-    kind: str, parts: Sequence[bytes], build: Callable[[], list[np.ndarray]]
+    kind: str,
+    parts: Sequence[bytes],
+    build: Callable[[], list[np.ndarray]],
+    *,
+    check: Check | None = None,
 ) -> list[np.ndarray]:
     """Arrays that ``build()`` derives from ``parts`` alone, from the user cache or built and
-    stored there (under ``kind/``, keyed by a SHA-256 of ``kind`` and ``parts``).
+    stored there (under ``kind/``, keyed by a SHA-256 of ``kind``, ``FILE_FORMAT`` and ``parts``).
 
     ``kind`` names the derivation and its version (e.g. "axis-bounds-v1"): a change to the code
-    behind ``build`` must change it, as ``COVER_FORMAT`` does for covers.
+    behind ``build`` must change it, as ``COVER_FORMAT`` does for covers. ``check`` spot-checks
+    loaded arrays against a fresh computation (None: they pass; else why not): a file failing it,
+    or its digests, is rebuilt with a one-line warning (module docstring).
     """
-    h = hashlib.sha256(kind.encode())
+    h = hashlib.sha256(f"{kind}|{FILE_FORMAT}".encode())
     for part in parts:
         h.update(len(part).to_bytes(8, "little") + part)
-    path = cache_dir() / kind / (h.hexdigest() + ".npz")
+    key = h.hexdigest()
+    path = cache_dir() / kind / (key + ".npz")
     if path.is_file():
-        try:
-            with np.load(path) as data:
-                return [np.array(data[f"a{i}"]) for i in range(len(data.files))]
-        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-            log.warning("ignoring unreadable cache %s: %s", path, exc)
-    arrays = build()
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(
-            dir=path.parent, prefix=path.stem, suffix=".tmp.npz", delete=False
-        ) as tmp:
-            np.savez(tmp, **{f"a{i}": a for i, a in enumerate(arrays)})
-        os.replace(tmp.name, path)
-    except OSError as exc:  # a read-only home only costs the cache
-        log.warning("cannot write the cache %s: %s", path, exc)
-    return arrays
+        arrays = _load(path, key)
+        if arrays is not None:
+            try:
+                found = [arrays[f"a{i}"] for i in range(len(arrays))]
+            except KeyError as exc:
+                log.warning("ignoring cache %s: no array %s; rebuilding", path, exc)
+            else:
+                if _checked(path, found, check, kind):
+                    return found
+    built = build()
+    _store(path, key, {f"a{i}": a for i, a in enumerate(built)})
+    return built

@@ -64,8 +64,8 @@ from numpy.typing import NDArray
 from .._validate import positive, positive_int
 from ..errors import InvalidInputError
 
-__all__ = ["COVERS", "Coverer", "SphereCover", "cover_geometry", "coverer", "geometry_cover",
-           "mesh_triangles", "robot_sphere_cover"]  # fmt: skip
+__all__ = ["COVERS", "Coverer", "SphereCover", "cover_geometry", "cover_problem", "coverer",
+           "geometry_cover", "mesh_triangles", "robot_sphere_cover", "surface_points"]  # fmt: skip
 
 _PAD_REL = 1e-12
 _PAD_ABS = 1e-12
@@ -624,8 +624,89 @@ def robot_sphere_cover(robot, *, max_spheres: int = 64, tolerance: float = 0.0,
         return out
 
     params = {"max_spheres": cap, "tolerance": tol, "subdivision": sub}
-    built = cached_covers(robot, idx, params, build, use_cache=cache)
+    built = cached_covers(robot, idx, params, build, use_cache=cache,
+                          check=lambda covers: cover_problem(objs, idx, covers))  # fmt: skip
     return tuple(SphereCover(geometry_index=i, name=objs[i].name,
                              joint_id=int(objs[i].parentJoint), centres=b["centres"],
                              radii=b["radii"], excess=b["excess"])
                  for i, b in zip(idx, built, strict=True))  # fmt: skip
+
+
+#: Points per geometry of the spot check of a loaded cover (``cover_problem``), and its seed.
+_CHECK_POINTS = 48
+_CHECK_SEED = 20260
+
+#: Containment slack of the spot check [m]: the covers' own padding is 1e-12 m relative + absolute.
+_CHECK_SLACK = 1e-9
+
+
+def surface_points(geometry, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
+    """Points on the surface of a Coal geometry, in its own frame [m]: ``n`` random ones, plus
+    every vertex of a mesh and the corners of a box or of the local AABB (any other shape)."""
+    u = rng.random((n, 3))
+    if isinstance(geometry, coal.BVHModelBase):
+        tris = mesh_triangles(geometry)
+        t = tris[rng.integers(len(tris), size=n)]
+        a, b = u[:, :1], u[:, 1:2]
+        flip = (a + b) > 1.0
+        a, b = np.where(flip, 1.0 - a, a), np.where(flip, 1.0 - b, b)
+        inside = t[:, 0] + a * (t[:, 1] - t[:, 0]) + b * (t[:, 2] - t[:, 0])
+        verts = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
+        return np.vstack([verts, inside])
+    direction = rng.normal(size=(n, 3))
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    if isinstance(geometry, coal.Sphere):
+        return geometry.radius * direction
+    if isinstance(geometry, (coal.Capsule, coal.Cylinder)):
+        rho, h = float(geometry.radius), float(geometry.halfLength)
+        phi = 2.0 * np.pi * u[:, 0]
+        rim = np.column_stack([rho * np.cos(phi), rho * np.sin(phi), h * (2.0 * u[:, 1] - 1.0)])
+        if isinstance(geometry, coal.Capsule):
+            cap = rho * direction
+            cap[:, 2] += np.where(cap[:, 2] >= 0, h, -h)
+        else:  # the end discs
+            r, z = rho * np.sqrt(u[:, 2]), np.where(u[:, 1] < 0.5, h, -h)
+            cap = np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+        return np.vstack([rim, cap])
+    if isinstance(geometry, coal.Box):
+        half = np.asarray(geometry.halfSide, dtype=float)
+        lo, hi = -half, half
+    else:
+        lo, hi = _local_aabb(geometry)
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                        for z in (lo[2], hi[2])])  # fmt: skip
+    face = lo + u * (hi - lo)
+    axis = rng.integers(3, size=n)
+    face[np.arange(n), axis] = np.where(u[:, 0] < 0.5, lo[axis], hi[axis])
+    return np.vstack([corners, face])
+
+
+def cover_problem(objs, geometries: Sequence[int],
+                  covers: Sequence[dict[str, NDArray[np.float64]]]) -> str | None:  # fmt: skip
+    """Spot check of covers read from a cache: None when each cover has finite centres (k, 3)
+    and radii (k,) > 0 and holds ``surface_points`` of its geometry (placed on its parent
+    joint; seeded), else what is wrong, in one line.
+
+    A cover holds its whole geometry (or surface), so a point outside every ball is proof that
+    the cached cover is not the cover of this geometry (a scaled, shifted or foreign file).
+    """
+    if len(covers) != len(geometries):
+        return f"{len(covers)} covers for {len(geometries)} geometries"
+    rng = np.random.default_rng(_CHECK_SEED)
+    for i, cov in zip(geometries, covers, strict=True):
+        gobj = objs[int(i)]
+        c = np.asarray(cov["centres"], dtype=float)
+        r = np.asarray(cov["radii"], dtype=float)
+        if c.ndim != 2 or c.shape[1] != 3 or r.shape != (len(c),) or not len(c):
+            return f"{gobj.name}: centres {c.shape} and radii {r.shape} are not a cover"
+        if not (np.all(np.isfinite(c)) and np.all(np.isfinite(r)) and np.all(r > 0)):
+            return f"{gobj.name}: a centre or radius is not finite, or a radius is <= 0"
+        local = surface_points(gobj.geometry, _CHECK_POINTS, rng)
+        rot = np.asarray(gobj.placement.rotation)
+        pts = local @ rot.T + np.asarray(gobj.placement.translation)
+        gap = np.min(np.linalg.norm(pts[:, None, :] - c[None], axis=2) - r[None], axis=1)
+        worst = int(np.argmax(gap))
+        if gap[worst] > _CHECK_SLACK * (1.0 + float(np.abs(pts[worst]).max())):
+            return (f"{gobj.name}: the point {np.round(pts[worst], 6).tolist()} of the geometry "
+                    f"lies {gap[worst]:.3g} m outside every ball")  # fmt: skip
+    return None
