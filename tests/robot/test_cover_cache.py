@@ -59,11 +59,16 @@ def test_domain_bounds_from_the_cache_equal_a_fresh_computation(cache, monkeypat
         fresh = np.array([axis_distance_bounds(kin, g.body, c) for c in g.centres])
         np.testing.assert_array_equal(g.rho, fresh)
 
-    def refuse(*args, **kwargs):
-        raise AssertionError("the bounds were recomputed despite the cache")
+    calls = []
 
-    monkeypatch.setattr(sphere_domain, "axis_distance_bounds", refuse)
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return axis_distance_bounds(*args, **kwargs)
+
+    monkeypatch.setattr(sphere_domain, "axis_distance_bounds", counted)
     again = sphere_domain.SphereCoverDomain(robot, scene)
+    # Only the spot check's few balls are derived again, not the bounds of every ball.
+    assert len(calls) <= sphere_domain._CHECK_FRESH
     for a, b in zip(built.groups, again.groups, strict=True):
         np.testing.assert_array_equal(a.rho, b.rho)
     np.testing.assert_array_equal(built._data["clearance"], again._data["clearance"])
@@ -75,3 +80,138 @@ def test_cover_key_changes_with_the_geometry_and_the_parameters():
     assert cover_key(robot, [1, 2], {"max_spheres": 128, "tolerance": 0.0}) == base
     assert cover_key(robot, [1, 3], {"max_spheres": 128, "tolerance": 0.0}) != base
     assert cover_key(robot, [1, 2], {"max_spheres": 64, "tolerance": 0.0}) != base
+
+
+# ------------------------------------------------------------------ caches cannot lie (issue 21)
+def _restore(path, scale: float) -> None:
+    """Rewrite a cache file with every array (but the record) times ``scale``, in the valid
+    format and with a recomputed contents digest: only a spot check can catch it."""
+    import json
+
+    from wosmanip.robot.cover_cache import _load, _store
+
+    key = json.loads(str(np.load(path)["_record"]))["inputs"]
+    arrays = _load(path, key)
+    assert arrays is not None
+    _store(path, key, {k: v * scale for k, v in arrays.items()})
+    assert _load(path, key) is not None  # well formed, digests valid
+
+
+def test_a_contents_digest_mismatch_rebuilds_with_a_warning(cache, caplog):
+    calls = []
+
+    def build():
+        calls.append(1)
+        return [np.arange(4.0)]
+
+    cached_arrays("test-v1", [b"x"], build)
+    (path,) = (cache / "test-v1").glob("*.npz")
+    with np.load(path) as data:
+        arrays = {k: np.array(data[k]) for k in data.files}
+    arrays["a0"] = arrays["a0"] * 0.001  # edited, the old record kept
+    np.savez(path, **arrays)
+    out = cached_arrays("test-v1", [b"x"], build)
+    assert len(calls) == 2
+    np.testing.assert_array_equal(out[0], np.arange(4.0))
+    assert "do not match their digest" in caplog.text
+    # A valid file copied under another key is not trusted either.
+    cached_arrays("test-v1", [b"y"], build)
+    (other,) = set((cache / "test-v1").glob("*.npz")) - {path}
+    other.write_bytes(path.read_bytes())
+    cached_arrays("test-v1", [b"y"], build)
+    assert len(calls) == 4 and "written for other inputs" in caplog.text
+
+
+def test_a_file_without_a_digest_record_is_rebuilt(cache):
+    calls = []
+    cached_arrays("test-v1", [b"x"], lambda: calls.append(1) or [np.ones(2)])
+    (path,) = (cache / "test-v1").glob("*.npz")
+    np.savez(path, a0=np.full(2, 9.0))  # the old layout: arrays only
+    out = cached_arrays("test-v1", [b"x"], lambda: calls.append(1) or [np.ones(2)])
+    assert len(calls) == 2 and np.array_equal(out[0], np.ones(2))
+
+
+def test_a_scaled_axis_bounds_file_with_valid_digests_is_caught_by_the_spot_check(
+    cache, caplog, monkeypatch
+):
+    """Issue 21 item 3: the axis-bounds file x 0.001, rewritten in a valid format with a
+    recomputed digest, used to give certified paths in collision. The spot check rebuilds it:
+    the domain gets the fresh bounds and the fresh clearance."""
+    robot = load_robot("panda")
+    scene = load_scene(ROBOTS_DIR / "scenes" / "table.yaml")
+    fresh = sphere_domain.SphereCoverDomain(robot, scene)
+    (path,) = (cache / sphere_domain._AXIS_BOUNDS_CACHE).glob("*.npz")
+    q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8])
+    expected = float(fresh.clearance(q[None])[0])
+    assert expected > 0
+
+    _restore(path, 0.001)
+    again = sphere_domain.SphereCoverDomain(robot, scene)
+    assert "fails a spot check" in caplog.text
+    for a, b in zip(fresh.groups, again.groups, strict=True):
+        np.testing.assert_array_equal(a.rho, b.rho)
+    assert float(again.clearance(q[None])[0]) == expected
+    # The file was rewritten with the fresh bounds: a third load trusts it, with no warning.
+    caplog.clear()
+    third = sphere_domain.SphereCoverDomain(robot, scene)
+    assert "spot check" not in caplog.text
+    np.testing.assert_array_equal(third._data["clearance"], fresh._data["clearance"])
+
+    # Without the spot check the tampered bounds would be used: a clearance ~1000x too large.
+    _restore(path, 0.001)
+    monkeypatch.setattr(sphere_domain, "axis_bounds_problem", lambda *a: None)
+    trusting = sphere_domain.SphereCoverDomain(robot, scene)
+    assert float(trusting.clearance(q[None])[0]) > 100 * expected
+
+
+def test_a_shrunk_cover_file_with_valid_digests_is_caught_by_the_spot_check(cache, caplog):
+    """A cached cover whose radii (and centres) are scaled no longer holds its geometry: the
+    spot check rebuilds it."""
+    from wosmanip.robot.spheres import robot_sphere_cover
+
+    robot = load_robot("rr")
+    fresh = robot_sphere_cover(robot, max_spheres=12)
+    (path,) = (cache / "covers").glob("*.npz")
+    _restore(path, 0.001)
+    again = robot_sphere_cover(robot, max_spheres=12)
+    assert "fails a spot check" in caplog.text
+    for a, b in zip(fresh, again, strict=True):
+        np.testing.assert_array_equal(a.centres, b.centres)
+        np.testing.assert_array_equal(a.radii, b.radii)
+
+
+def test_the_spot_checks_accept_what_was_built_and_cost_milliseconds():
+    import time
+
+    from wosmanip.robot.spheres import cover_problem
+
+    robot = load_robot("panda")
+    dom = sphere_domain.SphereCoverDomain(robot, load_scene(ROBOTS_DIR / "scenes" / "table.yaml"))
+    bodies = [(g.body, g.centres) for g in dom.groups]
+    covers = [{"centres": c.centres, "radii": c.radii, "excess": c.excess} for c in dom.covers]
+    idx = [c.geometry_index for c in dom.covers]
+    objs = robot.collision_model.geometryObjects
+    t0 = time.perf_counter()
+    assert sphere_domain.axis_bounds_problem(dom.kinematics, bodies, [g.rho for g in dom.groups]) \
+        is None  # fmt: skip
+    assert cover_problem(objs, idx, covers) is None
+    assert time.perf_counter() - t0 < 0.25  # ~20 ms; loose for a loaded machine
+    # Small tampering is caught too: bounds x 0.99, radii x 0.9.
+    assert sphere_domain.axis_bounds_problem(dom.kinematics, bodies,
+                                             [0.99 * g.rho for g in dom.groups])  # fmt: skip
+    assert cover_problem(objs, idx, [{**c, "radii": 0.9 * c["radii"]} for c in covers])
+
+
+def test_the_shipped_covers_load_without_a_build(cache, monkeypatch):
+    """The covers shipped for the named robots (re-keyed for the digest format) are found and
+    pass their spot check: nothing is built."""
+    from wosmanip.robot import spheres
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a shipped cover was rebuilt")
+
+    monkeypatch.setattr(spheres, "_allocate", refuse)
+    scene = load_scene(ROBOTS_DIR / "scenes" / "table.yaml")
+    for name in ("panda", "xarm7"):
+        sphere_domain.SphereCoverDomain(load_robot(name), scene)
+    assert not (cache / "covers").exists()
