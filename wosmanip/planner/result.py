@@ -56,8 +56,8 @@ FIELD_DOCS: dict[str, str] = {
     "(zeros for segments that are not gradient steps)",
     "gradient_se": "standard error of each gradient component, shape (K, n)",
     "direction_se": "angular standard error of each step direction [rad], shape (K,)",
-    "certified": "True when the distance backend is a proven lower bound (metadata.lower_bound) "
-    "and every segment q_k -> q_k+1 lies in the union of the safe balls of its two ends "
+    "certified": "True when the path has at least one segment, the distance backend is a proven "
+    "lower bound (metadata.lower_bound) and every segment q_k -> q_k+1 lies in the union of the safe balls of its two ends "
     "(|q_k+1 - q_k| < d(q_k) + d(q_k+1)) and every waypoint in the joint box",
     "start": "start configuration, shape (n,)",
     "goal": "goal configuration(s), shape (k, n)",
@@ -139,9 +139,23 @@ class PlanResult:
 
     @property
     def certified(self) -> bool:
-        """A proof that the path is collision-free: the distance is a proven lower bound
-        (``lower_bound``) and the safe balls cover the path (``balls_cover``)."""
-        return self.lower_bound and self.balls_cover
+        """A proof that the path is collision-free: it has at least one segment, the distance is
+        a proven lower bound (``lower_bound``) and the safe balls cover the path
+        (``balls_cover``). A result of 0 segments (a failed, timed-out or empty plan) proves
+        nothing: it is never certified (``uncertified_reason``)."""
+        return self.uncertified_reason is None
+
+    @property
+    def uncertified_reason(self) -> str | None:
+        """Why the result is not certified (one line), or None when it is."""
+        if len(self.waypoints) < 2:
+            return "the path has no segment (0 segments): nothing is certified"
+        if not self.lower_bound:
+            meta = self.metadata if isinstance(self.metadata, dict) else {}
+            return f"approximate distance {meta.get('distance')!r}, not a proven bound"
+        if not self.balls_cover:
+            return "the stored safe radii do not cover every segment"
+        return None
 
     @property
     def balls_cover(self) -> bool:
