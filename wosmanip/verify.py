@@ -19,7 +19,11 @@ the scene's allowed collisions) and checks what the path promises:
   count must match the recorded one: a path is not checked against fewer self pairs than it was
   planned with;
 - **certificate**: a path planned with a proven lower bound on the distance has overlapping
-  safe balls on every segment (``PlanResult.balls_cover``, recomputed from the stored radii); a
+  safe balls on every segment (``PlanResult.balls_cover``) and at least one segment; the stored
+  radii are not trusted: each is recomputed with the certified distance the path names
+  (``metadata["distance"]``, rebuilt for its robot and scene, and the exact Coal clearance that
+  the guided planner's chains use: a stored radius may be either, so the larger counts), and a
+  stored radius above the recomputed one (beyond ``RADIUS_TOLERANCE``) fails the certificate. A
   path planned with an approximate distance (the paper's "ik") claims no certificate, and the
   report says so;
 - **goal**: a path with status "reached" ends at one of its goals, or inside its goal region
@@ -43,10 +47,14 @@ from numpy.typing import NDArray
 from .errors import InvalidInputError
 from .planner.result import PlanResult
 
-__all__ = ["VerifyReport", "verify_path", "verify_waypoints"]
+__all__ = ["VerifyReport", "recomputed_radii", "verify_path", "verify_waypoints"]
 
 #: A waypoint closer than this to a goal reaches it, [rad].
 GOAL_TOLERANCE = 1e-9
+
+#: A stored safe radius may exceed the recomputed one by this much (relative, and as many
+#: radians): rounding, not a looser bound.
+RADIUS_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -75,6 +83,8 @@ class VerifyReport:
         problems: one line per failed check.
         segment_min_clearance: smallest exact clearance found on each segment [m], shape (K,)
             (for a single configuration, its clearance).
+        uncertified_reason: why ``certified`` is False, in one line (None when it holds or
+            for a bare polyline).
     """
 
     collision_free: bool
@@ -93,6 +103,7 @@ class VerifyReport:
     reaches_goal: bool | None = None
     problems: tuple[str, ...] = field(default_factory=tuple)
     segment_min_clearance: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    uncertified_reason: str | None = None
 
     @property
     def ok(self) -> bool:
@@ -113,6 +124,7 @@ class VerifyReport:
             "within_limits": self.within_limits,
             "outside_limits": list(self.outside_limits),
             "certified": self.certified,
+            "uncertified_reason": self.uncertified_reason,
             "lower_bound": self.lower_bound,
             "reaches_goal": self.reaches_goal,
             "min_clearance": self.min_clearance if np.isfinite(self.min_clearance) else None,
@@ -192,6 +204,14 @@ def verify_path(
             )
     if result.success and result.lower_bound and not result.balls_cover:
         problems.append("the stored safe radii do not certify every segment")
+    elif result.success and result.lower_bound and len(result.waypoints) < 2:
+        problems.append(str(result.uncertified_reason))
+    uncertified = result.uncertified_reason
+    if result.lower_bound and len(result.safe_radii) == len(result.waypoints):
+        radius_problem = _radius_problem(result, robot, scene)
+        if radius_problem is not None:
+            uncertified = uncertified or radius_problem
+            problems.append(radius_problem)
     reaches = None
     if result.success:
         reaches, why = _reaches_goal(result)
@@ -204,11 +224,55 @@ def verify_path(
     return VerifyReport(
         **{
             **report.__dict__,
-            "certified": result.certified,
+            "certified": uncertified is None,
+            "uncertified_reason": uncertified,
             "lower_bound": result.lower_bound,
             "reaches_goal": reaches,
             "problems": tuple(problems),
         }
+    )
+
+
+def recomputed_radii(result: PlanResult, robot, scene) -> tuple[NDArray[np.float64], str]:
+    """The certified safe radius at each waypoint, recomputed: the larger of the clearance of
+    the distance the path names (``metadata["distance"]``, rebuilt for this robot and scene) and
+    the exact Coal clearance (``ExactDistance.clearance``) [rad], and what was used (for the
+    report). A distance that cannot be rebuilt (unknown, or not for this robot) leaves the
+    exact clearance alone."""
+    from .planning import DISTANCES, make_domain
+    from .robot.distance import ExactDistance
+    from .walk.walker import Distance
+
+    w = np.atleast_2d(np.asarray(result.waypoints, dtype=float))
+    exact = ExactDistance(robot, scene).clearances(w)
+    name = result.metadata.get("distance") if isinstance(result.metadata, dict) else None
+    backend = DISTANCES.get(name) if isinstance(name, str) else None
+    if backend is None or not backend.lower_bound:
+        return exact, "the exact clearance"
+    try:
+        domain = make_domain(robot, scene, name)
+    except InvalidInputError:
+        return exact, "the exact clearance"
+    fresh = np.asarray(Distance.of(domain).clearance(w), dtype=float).reshape(len(w))
+    return np.maximum(fresh, exact), f"the {name!r} distance and the exact clearance"
+
+
+def _radius_problem(result: PlanResult, robot, scene) -> str | None:
+    """One line naming the stored safe radii above the recomputed ones, or None."""
+    stored = np.asarray(result.safe_radii, dtype=float)
+    fresh, what = recomputed_radii(result, robot, scene)
+    over = np.flatnonzero(~(stored <= fresh + RADIUS_TOLERANCE * np.maximum(np.abs(fresh), 1.0)))
+    if not len(over):
+        return None
+    k = int(over[0])
+    n_seg = len(stored) - 1
+    segs = [s for s in (k - 1, k) if 0 <= s < n_seg]
+    where = (f"segment{'s' if len(segs) > 1 else ''} {' and '.join(map(str, segs))}"
+             if segs else "no segment")  # fmt: skip
+    return (
+        f"the certificate fails: {len(over)} stored safe radi{'i' if len(over) > 1 else 'us'} "
+        f"exceed the recomputed ones ({what}), first at waypoint {k} ({where}): stored "
+        f"{stored[k]:.6g} rad > recomputed {fresh[k]:.6g} rad"
     )
 
 
