@@ -951,11 +951,11 @@ def _plan_command(args: argparse.Namespace) -> int:
     print(f"status     {result.status}: {result.reason}")
     if result.certified:
         certificate = "certified: True"
-    elif not result.lower_bound:
+    elif not result.lower_bound and len(result.waypoints) > 1:
         certificate = f"certified: False, approximate distance {result.metadata.get('distance')!r}"
         certificate += ", not certified"
     else:
-        certificate = "certified: False"
+        certificate = f"certified: False, {result.uncertified_reason}"
     print(
         f"length     {result.length:.4f} rad over {len(result.waypoints) - 1} segments "
         f"({certificate}; found by {result.method})"
@@ -1038,7 +1038,47 @@ def _time_arguments(p: argparse.ArgumentParser) -> None:
         default=None,
         help="output folder (default: the folder of path.json, whose path.json is updated)",
     )
+    _force_argument(p, "time")
     _timing_arguments(p)
+
+
+def _force_argument(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help=f"{what} a path that is not certified (an approximate distance, safe radii that "
+        "verify does not recompute, 0 segments) or that verify finds in collision, with a "
+        "warning; without it such a path is refused (one line, exit 2)",
+    )
+
+
+def _refuse_uncertified(path: Path, what: str, force: bool, report=None):
+    """Verify ``path`` (unless ``report`` is given) and refuse it, unless ``force``, when it is
+    not certified or collides: a ``UsageError`` (exit 2) naming why; with ``force`` a one-line
+    warning. Returns the report (None when verification could not run and ``force`` is set)."""
+    from .verify import verify_path
+
+    if report is None:
+        try:
+            report = verify_path(path)
+        except InvalidInputError as exc:
+            why = f"it cannot be verified ({_one_line(exc)})"
+            if not force:
+                raise UsageError(f"refusing to {what} {path}: {why}; --force to {what} it "
+                                 "anyway") from exc  # fmt: skip
+            print(f"{PROG}: warning: {what} {path} although {why} (--force)", file=sys.stderr)
+            return None
+    if not report.collision_free:
+        why = f"verify finds it IN COLLISION on segments {list(report.collisions)} (clearance " \
+              f"{report.min_clearance:.3g} m)"  # fmt: skip
+    elif not report.certified:
+        why = f"it is not certified: {report.uncertified_reason}"
+    else:
+        return report
+    if not force:
+        raise UsageError(f"refusing to {what} {path}: {why}; --force to {what} it anyway")
+    print(f"{PROG}: warning: {what} {path} although {why} (--force)", file=sys.stderr)
+    return report
 
 
 def _run_time(args: argparse.Namespace) -> int:
@@ -1054,6 +1094,9 @@ def _run_time(args: argparse.Namespace) -> int:
     folder = args.path.parent if args.out is None else args.out
     out = folder / "path.json"
     _check_writable(out)
+    if result.success:  # a failed plan is refused by time_result, with its reason
+        source = args.path / "path.json" if args.path.is_dir() else args.path
+        _refuse_uncertified(source, "time", args.force)
     timed = time_result(result, robot, settings)
     try:
         timed.to_json(out)
@@ -1147,9 +1190,11 @@ def _replay_arguments(p: argparse.ArgumentParser) -> None:
         "--verify",
         action=argparse.BooleanOptionalAction,
         default=True,
-        help="verify the path first (as 'wosmanip verify'), warn when it fails and show the "
-        "verdict in the legend (default on)",
+        help="verify the path first (as 'wosmanip verify') and show the verdict in the legend; "
+        "an uncertified or colliding path is refused unless --force, any other failure is a "
+        "warning (default on; --no-verify trusts the certificate stored in path.json)",
     )
+    _force_argument(p, "replay")
 
 
 def _run_replay(args: argparse.Namespace) -> int:
@@ -1164,6 +1209,7 @@ def _run_replay(args: argparse.Namespace) -> int:
 
         report = verify_path(path)
         verification = report.summary()
+        _refuse_uncertified(path, "replay", args.force, report)
         if not report.collision_free:
             print(
                 f"{PROG}: warning: {path} is IN COLLISION "
@@ -1175,6 +1221,15 @@ def _run_replay(args: argparse.Namespace) -> int:
                 f"{PROG}: warning: {path} failed verification: {'; '.join(report.problems)}",
                 file=sys.stderr,
             )
+    else:
+        from .planner import PlanResult
+
+        stored = PlanResult.from_json(path)
+        if not stored.certified:
+            why = f"it is not certified: {stored.uncertified_reason}"
+            if not args.force:
+                raise UsageError(f"refusing to replay {path}: {why}; --force to replay it anyway")
+            print(f"{PROG}: warning: replay {path} although {why} (--force)", file=sys.stderr)
     out = write_replay(
         path,
         html,
@@ -1262,14 +1317,18 @@ COMMANDS: dict[str, Command | Group] = {
         description="Time the certified path of a path.json along the same polyline (toppra by "
         "default) within the URDF's velocity limits and the robot's acceleration limits; "
         "path.json gains the trajectory, and trajectory.yaml (a MoveIt RobotTrajectory), "
-        "trajectory.csv and joint_space.png are written next to it. Exit 2 on bad input.",
+        "trajectory.csv and joint_space.png are written next to it. The path is verified first "
+        "(as 'wosmanip verify'): one that is not certified or is in collision is refused (exit "
+        "2) unless --force. Exit 2 on bad input.",
         add_arguments=_time_arguments,
         run=_run_time,
     ),
     "replay": Command(
         help="write a standalone offline HTML replay of a path.json",
         description="Write one HTML file with the viewer and all geometry inline: the robot, the "
-        "obstacles, the end-effector trace, start and goal ghosts, play and scrub controls.",
+        "obstacles, the end-effector trace, start and goal ghosts, play and scrub controls. The "
+        "path is verified first: one that is not certified or is in collision is refused (exit "
+        "2) unless --force.",
         add_arguments=_replay_arguments,
         run=_run_replay,
     ),
