@@ -132,17 +132,50 @@ def test_the_progress_bar_shows_the_time_budget(tmp_path, capsys):
     assert "budget 30 s" in capsys.readouterr().err
 
 
-def test_replay_of_a_colliding_path_warns_and_shows_the_verdict(tmp_path, capsys):
-    """A path through the collision curve: a warning on stderr, and the legend says FAILED."""
+def test_replay_of_a_colliding_path_is_refused_unless_forced(tmp_path, capsys):
+    """A path through the collision curve: refused in one line (exit 2, no file); with --force
+    a warning on stderr, and the legend says FAILED."""
     from tests.test_verify import _path_json
 
     path = _path_json(tmp_path, [[1.0, 0.2], [1.2, 0.2], [1.2, 1.2]])
-    assert main(["replay", str(path), "--html", str(tmp_path / "r.html")]) == 0
-    assert "is IN COLLISION" in capsys.readouterr().err
+    assert main(["replay", str(path), "--html", str(tmp_path / "r.html")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"wosmanip: error: refusing to replay {path}: verify finds it IN "
+                          "COLLISION on segments [1]") and "--force" in err  # fmt: skip
+    assert "\n" not in err and not (tmp_path / "r.html").exists()
+    assert main(["replay", str(path), "--html", str(tmp_path / "r.html"), "--force"]) == 0
+    err = capsys.readouterr().err
+    assert f"warning: replay {path} although verify finds it IN COLLISION" in err
+    assert "is IN COLLISION" in err
     page = (tmp_path / "r.html").read_text()
     assert "verification FAILED: in collision on segments [1]" in page
-    assert main(["replay", str(path), "--html", str(tmp_path / "n.html"), "--no-verify"]) == 0
+    # --no-verify reads the stored certificate only: these radii do not cover the path
+    argv = ["replay", str(path), "--html", str(tmp_path / "n.html"), "--no-verify"]
+    assert main(argv) == 2
+    assert "the stored safe radii do not cover every segment" in capsys.readouterr().err
+    assert main([*argv, "--force"]) == 0
     assert "not verified" in (tmp_path / "n.html").read_text()
+
+
+def test_replay_refuses_an_uncertified_path_unless_forced(tmp_path, capsys):
+    """Issue 21 item 4: a path of the approximate distance, or of one waypoint, is refused."""
+    from tests.test_verify import _path_json
+
+    path = _path_json(tmp_path, [[0.2, 0.3], [0.3, 0.3]])
+    doc = json.loads(path.read_text())
+    doc["metadata"].update(distance="ik", lower_bound=False)
+    path.write_text(json.dumps(doc))
+    for extra in ([], ["--no-verify"]):
+        assert main(["replay", str(path), *extra]) == 2
+        err = capsys.readouterr().err.strip()
+        assert "refusing to replay" in err and "not certified: approximate distance 'ik'" in err
+        assert main(["replay", str(path), *extra, "--force"]) == 0
+        assert "warning: replay" in capsys.readouterr().err
+    doc["waypoints"], doc["safe_radii"] = doc["waypoints"][:1], doc["safe_radii"][:1]
+    doc["metadata"].update(distance="ik-conservative", lower_bound=True)
+    path.write_text(json.dumps(doc))
+    assert main(["replay", str(path)]) == 2
+    assert "0 segments" in capsys.readouterr().err
 
 
 def test_the_package_docstring_maps_every_public_name():

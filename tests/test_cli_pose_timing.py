@@ -79,11 +79,27 @@ def _refuse(token: str):
     raise ValueError(f"not strict JSON: {token}")
 
 
+def _certified_panda(tmp_path, n: int = 6):
+    """A straight Panda path over the table, with the safe radii ``verify`` recomputes: a
+    certified path (``wosmanip time`` refuses any other without --force)."""
+    import dataclasses
+
+    from wosmanip.robot.model import ROBOTS_DIR
+    from wosmanip.verify import _robot_and_scene, recomputed_radii
+
+    meta = {"robot": "panda", "scene": str(ROBOTS_DIR / "scenes" / "table.yaml"),
+            "distance": "spheres", "lower_bound": True,
+            "locked": {"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.04}}  # fmt: skip
+    result = make_result(PANDA_START, PANDA_GOAL, n, meta)
+    radii, _ = recomputed_radii(result, *_robot_and_scene(result, None))
+    result = dataclasses.replace(result, safe_radii=radii)
+    assert result.certified
+    return result
+
+
 @pytest.fixture()
 def panda_path(tmp_path):
-    result = make_result(PANDA_START, PANDA_GOAL, 6, {"robot": "panda", "locked": {
-        "panda_finger_joint1": 0.04, "panda_finger_joint2": 0.04}})  # fmt: skip
-    return result.to_json(tmp_path / "plan" / "path.json")
+    return _certified_panda(tmp_path).to_json(tmp_path / "plan" / "path.json")
 
 
 def test_time_writes_the_trajectory_files_within_the_limits(panda_path, capsys):
@@ -133,6 +149,37 @@ def test_bad_time_input_exits_2(panda_path, argv, message, capsys):
     code = main(["time", str(panda_path), *argv])
     err = capsys.readouterr().err.strip()
     assert code == 2 and message in err and "\n" not in err
+
+
+def test_time_refuses_an_uncertified_or_colliding_path_unless_forced(tmp_path, capsys):
+    """Issue 21 item 4: `time` exported trajectories of colliding or uncertified paths without
+    a word. Now one line, exit 2, unless --force (then a one-line warning)."""
+    import dataclasses
+
+    good = _certified_panda(tmp_path)
+    through_table = np.add(good.waypoints, [0, 2.0, 0, 1.5, 0, 0, 0])  # the hand in the table top
+    cases = {
+        # radii above the recomputed ones: the stored certificate is false
+        "radii": (dataclasses.replace(good, safe_radii=np.full(6, 5.0)),
+                  "it is not certified: the certificate fails"),
+        # the paper's approximate distance claims no certificate
+        "approximate": (dataclasses.replace(good, metadata={**good.metadata, "distance": "ik",
+                                                            "lower_bound": False}),
+                        "it is not certified: approximate distance 'ik'"),
+        "colliding": (dataclasses.replace(good, waypoints=through_table,
+                                          safe_radii=np.full(6, 5.0)), "IN COLLISION"),
+    }  # fmt: skip
+    for name, (result, why) in cases.items():
+        path = result.to_json(tmp_path / name / "path.json")
+        assert main(["time", str(path)]) == 2, name
+        err = capsys.readouterr().err.strip()
+        assert err.startswith(f"wosmanip: error: refusing to time {path}: "), err
+        assert why in err and "--force" in err and "\n" not in err, err
+        assert json.loads(path.read_text())["trajectory"] is None
+        assert main(["time", str(path), "--force"]) == 0, name
+        err = capsys.readouterr().err.strip()
+        assert f"wosmanip: warning: time {path} although" in err and why in err, err
+        assert json.loads(path.read_text())["trajectory"] is not None
 
 
 def test_time_refuses_a_failed_plan(tmp_path, capsys):

@@ -114,3 +114,82 @@ def test_a_path_with_an_approximate_distance_claims_and_is_asked_no_certificate(
     doc["metadata"]["lower_bound"] = True  # the same balls under a proven bound: a problem
     path.write_text(json.dumps(doc))
     assert verify_path(path).problems == ("the stored safe radii do not certify every segment",)
+
+
+def _certified_rr(tmp_path, waypoints, *, radii=None):
+    """An RR path whose safe radii are the ones verify recomputes (or ``radii``)."""
+    from wosmanip.planner.result import PlanResult
+    from wosmanip.verify import _robot_and_scene, recomputed_radii
+
+    path = _path_json(tmp_path, waypoints)
+    doc = json.loads(path.read_text())
+    doc["metadata"].update(distance="ik-conservative", lower_bound=True)
+    path.write_text(json.dumps(doc))
+    result = PlanResult.from_json(path)
+    fresh, _ = recomputed_radii(result, *_robot_and_scene(result, path.parent))
+    doc["safe_radii"] = (fresh if radii is None else np.broadcast_to(radii, fresh.shape)).tolist()
+    path.write_text(json.dumps(doc))
+    return path, fresh
+
+
+def test_verify_recomputes_every_safe_radius_and_fails_a_stored_one_above_it(tmp_path, capsys):
+    """Issue 21 item 4: stored radii of 5 rad used to print "certified: True" (the balls of the
+    stored radii cover the path). verify recomputes them with the path's certified distance: a
+    stored radius above the recomputed one fails the certificate, naming the waypoint, its
+    segments and both radii."""
+    path, fresh = _certified_rr(tmp_path, [[0.2, 0.3], [0.25, 0.3], [0.3, 0.3]])
+    report = verify_path(path)
+    assert report.ok and report.certified and report.uncertified_reason is None, report.problems
+    assert main(["verify", str(path)]) == 0
+    assert "certified: True" in capsys.readouterr().out
+
+    path, fresh = _certified_rr(tmp_path, [[0.2, 0.3], [0.25, 0.3], [0.3, 0.3]], radii=5.0)
+    report = verify_path(path)
+    assert not report.ok and report.certified is False
+    assert main(["verify", str(path)]) == 1
+    out = capsys.readouterr().out
+    assert "certified: False" in out and "certified: True" not in out
+    (line,) = [x for x in out.splitlines() if "the certificate fails" in x]
+    assert (f"3 stored safe radii exceed the recomputed ones (the 'ik-conservative' distance and "
+            f"the exact clearance), first at waypoint 0 (segment 0): stored 5 rad > recomputed "
+            f"{fresh[0]:.6g} rad") in line  # fmt: skip
+
+
+def test_a_colliding_path_with_inflated_radii_is_not_certified(tmp_path, capsys):
+    """The issue's case: "FAILED: IN COLLISION ... certified: True" with radii of 5."""
+    path = _path_json(tmp_path, [[1.0, 0.2], [1.2, 0.2], [1.2, 1.2]])
+    doc = json.loads(path.read_text())
+    doc["safe_radii"] = [5.0, 5.0, 5.0]
+    doc["metadata"].update(distance="ik-conservative", lower_bound=True)
+    path.write_text(json.dumps(doc))
+    assert main(["verify", str(path)]) == 1
+    out = capsys.readouterr().out
+    assert "IN COLLISION" in out and "certified: False" in out and "certified: True" not in out
+    assert "the certificate fails" in out
+
+
+def test_a_result_of_zero_segments_is_never_certified(tmp_path):
+    """Issue 21 item 4: an empty or failed result (one waypoint) printed "certified: True"."""
+    from wosmanip.planner.result import PlanResult
+
+    doc = path_doc([[0.2, 0.3]], {"robot": "rr", "scene": str(ROBOTS_DIR / "rr_scene.yaml")})
+    for status in ("reached", "timeout", "stalled", "interrupted"):
+        result = PlanResult.from_dict({**doc, "status": status})
+        assert result.certified is False
+        assert "0 segments" in result.uncertified_reason
+        assert result.to_dict()["certified"] is False
+    path = tmp_path / "path.json"
+    path.write_text(json.dumps(doc))
+    report = verify_path(path)
+    assert not report.ok and report.certified is False and "0 segments" in report.uncertified_reason
+
+
+def test_a_timed_out_plan_of_zero_segments_prints_certified_false(tmp_path, capsys):
+    """`wosmanip plan` out of time before its first step: 0 segments, "certified: False" and why."""
+    out = tmp_path / "rr"
+    code = main(["plan", "--robot", "rr", "--start", "0.785", "0.8", "--goal", "2.042", "0.2",
+                 "--walks", "1e7", "--time-budget", "0.5", "--quiet", "--out", str(out)])  # fmt: skip
+    printed = capsys.readouterr().out
+    assert code == 1
+    assert "over 0 segments (certified: False, the path has no segment (0 segments)" in printed
+    assert json.loads((out / "path.json").read_text())["certified"] is False
