@@ -176,6 +176,8 @@ def test_time_refuses_an_uncertified_or_colliding_path_unless_forced(tmp_path, c
         assert err.startswith(f"wosmanip: error: refusing to time {path}: "), err
         assert why in err and "--force" in err and "\n" not in err, err
         assert json.loads(path.read_text())["trajectory"] is None
+        assert main(["time", str(path.parent)]) == 2  # the folder plan wrote names its path.json
+        assert f"refusing to time {path}" in capsys.readouterr().err
         assert main(["time", str(path), "--force"]) == 0, name
         err = capsys.readouterr().err.strip()
         assert f"wosmanip: warning: time {path} although" in err and why in err, err

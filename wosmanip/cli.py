@@ -1086,16 +1086,16 @@ def _run_time(args: argparse.Namespace) -> int:
     from .robot import load_robot
     from .trajectory.timing import time_result
 
-    result = PlanResult.from_json(args.path)
+    source = args.path / "path.json" if args.path.is_dir() else args.path  # or plan's folder
+    result = PlanResult.from_json(source)
     if "robot" not in result.metadata:
-        raise UsageError(f"{args.path} names no robot (metadata['robot']); plan it with wosmanip")
+        raise UsageError(f"{source} names no robot (metadata['robot']); plan it with wosmanip")
     robot = load_robot(result.metadata["robot"], locked=result.metadata.get("locked"))
     settings = _timing_settings(args, robot)
-    folder = args.path.parent if args.out is None else args.out
+    folder = source.parent if args.out is None else args.out
     out = folder / "path.json"
     _check_writable(out)
     if result.success:  # a failed plan is refused by time_result, with its reason
-        source = args.path / "path.json" if args.path.is_dir() else args.path
         _refuse_uncertified(source, "time", args.force)
     timed = time_result(result, robot, settings)
     try:
