@@ -52,7 +52,11 @@ class PlannerSettings:
         escape_steps: most steps of one escape chain ("guided").
         escape_step_radii: an escape step first tries this many safe radii, kept when the
             balls of its two ends certify it; else (or 0) ``step_fraction`` of one radius
-            ("guided"; ``wosmanip.planner.escape.escape_chain``).
+            ("guided"; ``wosmanip.planner.escape.escape_chain``). The two balls certify up to
+            about 2 radii where the radius grows along the chain. On the chains of 23 shared
+            MBM problems, 1.8 made 32% fewer exact queries than 0 (and 54 of 99 chains opened
+            against 49), and 3 made 50% more (each long step failed and cost a query); on 12
+            of them 1.95 made 11% fewer than 1.8.
         escape_first_open: grow the escape chains of a start or goal in order (open every
             near pair, back out along the approach axis, head for the other end) only until one
             reaches ``open_radius``; False (the default) grows all of them ("guided"). True
@@ -99,7 +103,7 @@ class PlannerSettings:
     tree: TreeSettings = field(default_factory=TreeSettings)
     open_radius: float = 0.1
     escape_steps: int = 400
-    escape_step_radii: float = 0.0
+    escape_step_radii: float = 1.9
     escape_first_open: bool = False
     exact_below: float = 5e-3
     max_exact: int = 2_000

@@ -117,7 +117,7 @@ class _QueryState:
 
     Attributes:
         q: (n,) the configuration [rad].
-        placements: world placement of each robot geometry (``pin.SE3``).
+        placements: (n_geoms, 4, 4) world placement of each robot geometry (homogeneous).
         transforms: the same as Coal transforms, made on first use (None until then).
         gap: (n_pairs,) lower bound of each pair's distance [m].
         distances: measured pairs, (pair, hull) -> distance [m] (None: no hull to measure).
@@ -125,7 +125,7 @@ class _QueryState:
     """
 
     q: NDArray[np.float64]
-    placements: list
+    placements: NDArray[np.float64]
     transforms: list
     gap: NDArray[np.float64]
     distances: dict = field(default_factory=dict)
@@ -134,7 +134,8 @@ class _QueryState:
     def transform(self, i: int) -> coal.Transform3s:
         tf = self.transforms[i]
         if tf is None:
-            tf = self.transforms[i] = coal.Transform3s(self.placements[i])
+            m = self.placements[i]
+            tf = self.transforms[i] = coal.Transform3s(m[:3, :3], m[:3, 3])
         return tf
 
 
@@ -394,15 +395,14 @@ class ExactDistance:
             return last
         gdata = self.robot.geometry_data(q)
         n = len(self._geoms)
-        # One conversion per geometry: Pinocchio's placements as 4x4 arrays (the centres) and
-        # as Coal transforms (made when a pair first needs them, at most once per geometry).
-        # copies: oMg[i] is a view into the robot's cached data, which the next call overwrites
-        placements = [gdata.oMg[i].copy() for i in range(n)]
-        homogeneous = np.array([m.homogeneous for m in placements]).reshape(n, 4, 4)
+        # One conversion per geometry: Pinocchio's placements as 4x4 arrays (new arrays: oMg[i]
+        # is a view into the robot's cached data, which the next call overwrites), made into
+        # Coal transforms when a pair first needs them (the same rotation and translation).
+        homogeneous = np.array([gdata.oMg[i].homogeneous for i in range(n)]).reshape(n, 4, 4)
         centres = (
             np.einsum("gij,gj->gi", homogeneous[:, :3, :3], self._g_centre) + homogeneous[:, :3, 3]
         )
-        state = _QueryState(q.copy(), placements, [None] * n, self._gaps(centres))
+        state = _QueryState(q.copy(), homogeneous, [None] * n, self._gaps(centres))
         self._last = state
         return state
 
