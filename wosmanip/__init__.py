@@ -20,8 +20,9 @@ load on first use, so ``import wosmanip`` stays fast):
 - **Robots and scenes**: ``load_robot`` (URDF, or "rr", "panda", "xarm7"), ``load_scene``
   (our YAML or a MoveIt planning scene), ``load_motion_request`` (a MoveIt request),
   ``ExactDistance`` (exact Coal distances and clearances), ``RobotProblem`` and ``plan_robot``
-  (plan for a robot in a scene, recording what ``verify`` and ``replay`` need),
-  ``verify_path`` (the independent certified re-check).
+  (plan for a robot in a scene, recording what ``verify`` and ``replay`` need), ``Planner``
+  (prepared once for a robot in a scene: ``Planner(robot, scene).plan(start, goal)`` many
+  times, and ``plan_many``), ``verify_path`` (the independent certified re-check).
 - **Pose goals and motion**: ``PoseGoal`` (a frame's target pose, solved by IK into a goal
   set: ``plan_robot(..., goal_pose=...)``), ``GoalSetSettings``, ``IKSettings``; ``time_result``
   (a time law along the certified path within the joint limits), ``TimingSettings``,
@@ -76,6 +77,7 @@ _LAZY = {
     "load_scene": ".scene",
     "RobotProblem": ".planning",
     "plan_robot": ".planning",
+    "Planner": ".prepared",
     "PoseGoal": ".pose",
     "GoalSetSettings": ".goal_set",
     "IKSettings": ".robot.ik",
@@ -101,6 +103,7 @@ __all__ = [
     "PlanResult",
     "PlanStatus",
     "PlanarEnvironment",
+    "Planner",
     "PlannerSettings",
     "PointSource",
     "PoseGoal",

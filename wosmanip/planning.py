@@ -401,6 +401,7 @@ def plan_robot(
     metadata: dict[str, Any] | None = None,
     goal_pose: PoseGoal | None = None,
     goal_set: GoalSetSettings | None = None,
+    exact: ExactDistance | None = None,
 ) -> PlanResult:
     """Plan a path for ``problem`` and record the context needed to replay and verify it.
 
@@ -420,6 +421,8 @@ def plan_robot(
             (``wosmanip.goal_set``); the guided strategy plans to them one at a time, in
             order, and stops at the first reached.
         goal_set: how the pose goal becomes a goal set (IK seeds, order, attempts).
+        exact: prebuilt exact distances of the problem's robot (with the scene's allowed
+            collisions) in its scene (skips building them; ``wosmanip.Planner`` passes its own).
 
     Returns:
         The plan; its metadata holds the robot, the scene file, the distance backend and
@@ -450,7 +453,7 @@ def plan_robot(
             name="goals",
             value=problem.goals,
         )
-    exact = check_free(dataclasses.replace(problem, robot=robot))
+    exact = check_free(dataclasses.replace(problem, robot=robot), exact=exact)
     pose_info: dict[str, Any] | None = None
     if goal_pose is not None:
         from .goal_set import GoalSetSettings, pose_goal_set
@@ -589,7 +592,7 @@ def _retreat_guide(robot: Robot):
 COLLISION_TOLERANCE = 1e-6
 
 
-def check_free(problem: RobotProblem) -> ExactDistance:
+def check_free(problem: RobotProblem, *, exact: ExactDistance | None = None) -> ExactDistance:
     """Reject a start or goal outside the joint limits or in collision, with the exact numbers.
 
     Validity is decided by exact Coal on the robot's own geometry: a configuration is valid when
@@ -597,6 +600,11 @@ def check_free(problem: RobotProblem) -> ExactDistance:
     self pair is more than ``COLLISION_TOLERANCE`` apart. Near-contact configurations (a grasp a
     few millimetres from the object) are valid; the planner reaches them through certified
     chains of exact safe balls.
+
+    Args:
+        problem: the problem.
+        exact: the exact distance of the problem's robot and scene, if built already; it must
+            be of that robot and scene.
 
     Returns:
         The exact distance of the problem's robot and scene, for the planner to reuse.
@@ -608,7 +616,15 @@ def check_free(problem: RobotProblem) -> ExactDistance:
     from .robot.distance import ExactDistance
 
     robot = problem.robot
-    exact = ExactDistance(robot, problem.scene)
+    if exact is None:
+        exact = ExactDistance(robot, problem.scene)
+    elif exact.robot is not robot or exact.scene is not problem.scene:
+        raise InvalidInputError(
+            "exact must be the exact distance of the problem's robot (with the scene's allowed "
+            "collisions) in its scene",
+            name="exact",
+            value=exact,
+        )
     named = [("start", problem.start)] + [
         (f"goal[{k}]" if len(problem.goals) > 1 else "goal", g) for k, g in enumerate(problem.goals)
     ]

@@ -405,14 +405,19 @@ class Robot:
                 collision matrix; pairs naming a link without collision geometry are ignored.
 
         Returns:
-            A new ``Robot`` sharing the kinematic model; ``self`` is unchanged.
+            A new ``Robot`` sharing the kinematic model; ``self`` is unchanged. When no pair
+            is left out (they are all gone already), ``self``: a robot in its scene stays the
+            same object however often the scene's pairs are applied.
         """
         allowed = {frozenset(p) for p in link_pairs}
         links = self.geometry_links()
+        drop = [pair for pair in self.collision_model.collisionPairs
+                if frozenset((links[pair.first], links[pair.second])) in allowed]  # fmt: skip
+        if not drop:
+            return self
         collision = self.collision_model.copy()
-        for pair in list(collision.collisionPairs):
-            if frozenset((links[pair.first], links[pair.second])) in allowed:
-                collision.removeCollisionPair(pair)
+        for pair in drop:
+            collision.removeCollisionPair(pair)
         return dataclasses.replace(self, collision_model=collision)
 
     def self_collision(self) -> dict[str, Any]:
