@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._validate import positive_int
-from .errors import InvalidInputError
+from .errors import InvalidInputError, TimeBudgetExceeded
 from .planner import PlannerSettings, PlanResult
 from .pose import PoseGoal
 
@@ -127,6 +127,7 @@ def pose_goal_set(
     start: NDArray[np.float64],
     goal: PoseGoal,
     settings: GoalSetSettings | None = None,
+    deadline: float | None = None,
 ) -> GoalSet:
     """Solve ``goal`` by IK and keep the distinct collision-free solutions (module docstring).
 
@@ -136,8 +137,12 @@ def pose_goal_set(
         start: (n,) the start configuration, the first IK seed [rad].
         goal: the pose goal.
         settings: goal-set settings.
+        deadline: a ``time.monotonic()`` time [s] after which IK starts no further seed (the
+            plan's time budget).
 
     Raises:
+        TimeBudgetExceeded: the deadline passed in IK before a collision-free solution was
+            found.
         InvalidInputError: an unknown frame; no IK solution within the tolerances (the message
             gives the best residual); or every solution in collision (the message gives the
             closest pair and the best residual).
@@ -147,7 +152,7 @@ def pose_goal_set(
 
     settings = GoalSetSettings() if settings is None else settings
     t0 = time.perf_counter()
-    ik = solve_ik(robot, goal, seeds=start, settings=settings.ik)
+    ik = solve_ik(robot, goal, seeds=start, settings=settings.ik, deadline=deadline)
     where = (
         f"goal pose of frame {ik.frame!r} at {np.round(goal.position, 4).tolist()} "
         f"quaternion {np.round(goal.quaternion, 4).tolist()}"
@@ -157,7 +162,13 @@ def pose_goal_set(
         f"over {ik.n_seeds} IK seeds (tolerances {goal.position_tolerance:g} m, "
         f"{goal.orientation_tolerance.max():g} rad)"
     )
+    spent = (
+        f"the time budget ran out in IK after {ik.n_seeds} of "
+        f"{settings.ik.n_seeds + 1} seeds ({time.perf_counter() - t0:.1f} s)"
+    )
     if len(ik.solutions) == 0:
+        if ik.timed_out:
+            raise TimeBudgetExceeded(f"{spent}, before any solution of the {where} was found")
         raise InvalidInputError(
             f"{where} is unreachable: no IK solution within the joint limits; {residual}",
             name="goal_pose",
@@ -166,6 +177,10 @@ def pose_goal_set(
     closest = [exact.closest(q) for q in ik.solutions]
     clear = np.array([c.distance for c in closest])
     free = clear > COLLISION_TOLERANCE
+    if not np.any(free) and ik.timed_out:
+        raise TimeBudgetExceeded(
+            f"{spent}; the {len(ik.solutions)} solutions found so far of the {where} collide"
+        )
     if not np.any(free):
         worst = closest[int(np.argmax(clear))]
         what = "robot link" if worst.self_pair else "obstacle"
@@ -198,6 +213,7 @@ def plan_goal_set(
     goals: NDArray[np.float64],
     planner: PlannerSettings,
     attempts: int,
+    deadline: float | None = None,
 ) -> tuple[PlanResult, list[dict[str, Any]]]:
     """Plan to the first reachable goal of an ordered set, with a one-goal planner.
 
@@ -209,6 +225,8 @@ def plan_goal_set(
         goals: (k, n) goals in the order to try [rad].
         planner: planner settings; ``time_budget`` is shared by all attempts [s].
         attempts: at most this many goals are tried.
+        deadline: a ``time.monotonic()`` time [s] the whole set must end by (the plan's time
+            budget less what IK spent); None: ``planner.time_budget`` from the call.
 
     Returns:
         The plan (``goal`` is the whole set and ``goal_index`` the goal reached, -1 if none;
@@ -224,6 +242,8 @@ def plan_goal_set(
     result = None
     for k in range(n):
         left = planner.time_budget - (time.perf_counter() - t0)
+        if deadline is not None:
+            left = min(left, deadline - time.monotonic())
         if k > 0 and left <= 0:
             break
         share = dataclasses.replace(planner, time_budget=max(left, 1e-3) / (n - k))

@@ -8,6 +8,7 @@ objects of the engine and planner, and stores what it used in the result's metad
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .domains.base import is_lower_bound
-from .errors import InvalidInputError
+from .errors import InvalidInputError, TimeBudgetExceeded
 from .pde import GoalBall, GoalModel, PointSource
 from .planner import PlannerSettings, PlanResult, plan
 from .walk import WalkSettings
@@ -430,12 +431,21 @@ def plan_robot(
         time in IK, the attempts, and the pose error at the goal reached by forward
         kinematics. ``goal_index`` is the index of the goal reached in ``goal``.
 
+    The time budget (``planner.time_budget``) covers the whole call from here: the checks, the
+    IK of a pose goal (it starts no seed past the budget), the domain, and the planner, which
+    gets what is left. A budget spent before planning gives status "timeout", not an error.
+    ``walk.importance`` is honoured by the guided planner too (its default, with ``walk``
+    None, is importance sampling toward each sub-goal).
+
     Raises:
         InvalidInputError: a bad start or goal (``check_free``), both joint goals and a pose
             goal, or neither, an unknown backend or goal model, a goal ball that holds the
             start or is wider than the joint box, or a pose goal with no collision-free IK
             solution (with the best residual).
     """
+    planner = PlannerSettings() if planner is None else planner
+    started = time.monotonic()
+    deadline = started + planner.time_budget if np.isfinite(planner.time_budget) else None
     robot = robot_in_scene(problem.robot, problem.scene)
     if goal_pose is not None and len(problem.goals):
         raise InvalidInputError(
@@ -452,11 +462,16 @@ def plan_robot(
         )
     exact = check_free(dataclasses.replace(problem, robot=robot))
     pose_info: dict[str, Any] | None = None
+    spent: str | None = None  # why the budget ran out before planning, if it did
     if goal_pose is not None:
         from .goal_set import GoalSetSettings, pose_goal_set
 
         goal_set = GoalSetSettings() if goal_set is None else goal_set
-        found = pose_goal_set(robot, exact, problem.start, goal_pose, goal_set)
+        try:
+            found = pose_goal_set(robot, exact, problem.start, goal_pose, goal_set, deadline)
+        except TimeBudgetExceeded as exc:
+            spent = str(exc)
+    if goal_pose is not None and spent is None:
         # the pose's own tolerances made the goal set: no joint tolerance box
         problem = dataclasses.replace(problem, goals=found.goals, goal_tolerances=None)
         goal_pose = goal_pose.with_frame(found.ik.frame)
@@ -467,7 +482,6 @@ def plan_robot(
         }
     distance = default_distance(robot, problem.scene) if distance is None else distance
     distance_backend(distance)
-    planner = PlannerSettings() if planner is None else planner
     if planner.strategy == "guided" and goal_model != "ball":
         raise InvalidInputError(
             f"the guided strategy climbs goal balls; goal model {goal_model!r} needs the "
@@ -475,9 +489,11 @@ def plan_robot(
             name="goal_model",
             value=goal_model,
         )
-    goal = _goal_model(
-        problem.goals, goal_model, goal_radius, problem.start, robot, planner.strategy
-    )
+    goal = None
+    if spent is None:
+        goal = _goal_model(
+            problem.goals, goal_model, goal_radius, problem.start, robot, planner.strategy
+        )
     domain = make_domain(robot, problem.scene, distance) if domain is None else domain
     lower_bound = DISTANCES[distance].lower_bound and is_lower_bound(domain)
     region = problem.goal_region()
@@ -496,6 +512,10 @@ def plan_robot(
     if region is not None:
         meta["goal_region"] = region
     meta.update(metadata or {})
+    if spent is not None:
+        return _budget_spent(problem, robot, walk, planner, meta, goal_model, goal_radius,
+                             f"time budget {planner.time_budget:g} s spent: {spent}",
+                             time.monotonic() - started)  # fmt: skip
     if planner.strategy == "guided":
         from .planner.guided import plan_guided
 
@@ -513,6 +533,8 @@ def plan_robot(
                 exact=exact,
                 escape_guides=guides,
                 metadata=meta,
+                deadline=deadline,
+                importance=True if walk is None else walk.importance,
             )
 
         if pose_info is None:
@@ -520,7 +542,7 @@ def plan_robot(
         from .goal_set import plan_goal_set
 
         result, attempts = plan_goal_set(
-            plan_one, problem.goals, planner, pose_info["max_attempts"]
+            plan_one, problem.goals, planner, pose_info["max_attempts"], deadline
         )
         pose_info["attempts"] = attempts
     else:
@@ -534,6 +556,7 @@ def plan_robot(
             metadata=meta,
             # the ascent stops on entering the ball inscribed in the tolerance box
             goal_tolerance=0.0 if region is None else min(r["inscribed_radius"] for r in region),
+            deadline=deadline,
         )
         if pose_info is None:
             return result
@@ -541,6 +564,43 @@ def plan_robot(
             {"goal": "all", "status": result.status.value, "seconds": result.timings["total_s"]}
         ]
     return _with_pose_info(result, robot, goal_pose, pose_info)
+
+
+def _budget_spent(problem, robot, walk, planner, meta, goal_model, goal_radius, reason,
+                  seconds) -> PlanResult:  # fmt: skip
+    """A "timeout" result at the start, for a budget spent before the planner ran (in the IK
+    of a pose goal): no path, no certificate (the start's radius is not computed: NaN)."""
+    n = robot.dim
+    walk = WalkSettings() if walk is None else walk
+    box = robot.joint_box()
+    return PlanResult(
+        status="timeout",
+        reason=reason,
+        waypoints=np.asarray(problem.start, dtype=float).reshape(1, n),
+        safe_radii=np.array([np.nan]),
+        gradients=np.zeros((0, n)),
+        gradient_se=np.zeros((0, n)),
+        direction_se=np.zeros(0),
+        start=np.asarray(problem.start, dtype=float),
+        goal=np.zeros((0, n)),
+        goal_index=-1,
+        timings={"total_s": seconds, "walks_s": 0.0, "per_step_s": seconds},
+        n_walks=0,
+        n_distance_queries=0,
+        settings={
+            "walk": dataclasses.asdict(walk),
+            "planner": dataclasses.asdict(planner),
+            "goal_model": goal_model,
+            "goal_radius": goal_radius,
+            "box": {
+                "lower": box.lower.tolist(),
+                "upper": box.upper.tolist(),
+                "reflecting": box.reflecting.tolist(),
+            },
+        },
+        metadata=dict(meta),
+        method="none",
+    )
 
 
 def _with_pose_info(

@@ -472,7 +472,8 @@ def grow_trees(
         settings: search settings.
         exact: the exact oracle, q (n,) -> a lower bound on the C-space distance [rad]; None
             never asks.
-        time_budget: wall-clock budget [s].
+        time_budget: wall-clock budget [s]; 0 (a plan whose budget is already spent) searches
+            nothing and returns status "timeout".
         seed: seed of the sampler.
         start_chains, goal_chains: (nodes (k, n), radii (k,)) certified chains out of the root
             (``wosmanip.planner.escape``): nodes[0] is the root, each node inside the ball of
@@ -502,7 +503,7 @@ def grow_trees(
             raise InvalidInputError(
                 f"{name} must be > 0 (a certified safe radius), got {r!r}", name=name, value=r
             )
-    positive(time_budget, "time_budget", allow_inf=True)
+    positive(time_budget, "time_budget", allow_zero=True, allow_inf=True)
     if isinstance(distance, CompiledDistance):
         return _grow(distance, q0, q1, lo, hi, r0, r1, settings, exact, time_budget, seed,
                      start_chains, goal_chains)  # fmt: skip
@@ -567,6 +568,8 @@ def _grow(distance, q0, q1, lo, hi, r0, r1, settings, exact, time_budget, seed, 
     if np.linalg.norm(q1 - q0) < r0 + r1:
         status = "reached"
         link[:] = 0
+    elif time_budget <= 0:
+        pass  # the budget is spent: status "timeout", nothing searched
     else:
         try:
             while True:

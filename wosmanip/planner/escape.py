@@ -25,6 +25,7 @@ reaches it, a step fails to open the pairs (t <= 0), or ``max_steps`` is spent.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -161,6 +162,7 @@ def escape_chain(
     band: float = 0.02,
     max_steps: int = 100,
     guide: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
+    deadline: float | None = None,
 ) -> EscapeChain:
     """Grow a certified chain from q0 out of near contact (module docstring).
 
@@ -176,11 +178,16 @@ def escape_chain(
         max_steps: most steps.
         guide: None opens every near pair at each step; a function q -> joint direction c (n,)
             makes progress along c without closing a near pair.
+        deadline: a ``time.monotonic()`` time [s]; no step starts after it (the chain so
+            far is kept, with reason "time budget"). None: no deadline.
     """
     nodes, radii = [np.array(q0, dtype=float)], [float(radius0)]
     queries = 0
     reason = f"{max_steps} steps"
     for _ in range(max_steps):
+        if deadline is not None and time.monotonic() >= deadline:
+            reason = "time budget"
+            break
         q, r = nodes[-1], radii[-1]
         v, score = escape_direction(exact, q, band, None if guide is None else guide(q))
         queries += 1

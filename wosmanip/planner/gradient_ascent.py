@@ -22,7 +22,7 @@ from .._validate import as_point, positive
 from ..box import Box
 from ..domains.base import is_lower_bound
 from ..errors import InvalidInputError, TimeBudgetExceeded, WosmanipWarning
-from ..pde import GoalModel
+from ..pde import GoalModel, PointSource
 from ..walk.estimate import Estimate
 from ..walk.settings import WalkSettings
 from ..walk.walker import Distance, DistanceLike, Walker
@@ -47,8 +47,16 @@ def planning_radius(domain: DistanceLike, q: NDArray[np.float64], box: Box | Non
 
 
 def _check_configuration(
-    domain: DistanceLike, q: ArrayLike, name: str, dim: int | None, box: Box | None
+    domain: DistanceLike,
+    q: ArrayLike,
+    name: str,
+    dim: int | None,
+    box: Box | None,
+    on_limit: bool = False,
 ) -> tuple[NDArray[np.float64], float]:
+    """``q`` checked: inside the closed box and clear of the obstacles; ``on_limit`` accepts a
+    configuration exactly on a limit face (a goal: the path ends there, the segment into it
+    lies in the ball of the waypoint before), else the faces count in its radius."""
     q = as_point(q, name, dim)
     if box is not None and not box.contains(q):
         lo, hi = box.lower, box.upper
@@ -59,7 +67,7 @@ def _check_configuration(
             name=name,
             value=q,
         )
-    d = planning_radius(domain, q, box)
+    d = planning_radius(domain, q, None if on_limit else box)
     if not d > 0:
         raise InvalidInputError(
             f"{name} = {np.round(q, 4).tolist()} is in collision or on the "
@@ -92,7 +100,8 @@ def check_endpoints(
             value=goal,
         )
     for j, g in enumerate(goals):
-        _check_configuration(domain, g, f"goal[{j}]" if len(goals) > 1 else "goal", n, box)
+        _check_configuration(domain, g, f"goal[{j}]" if len(goals) > 1 else "goal", n, box,
+                             on_limit=True)  # fmt: skip
     return q, d, goals
 
 
@@ -113,6 +122,7 @@ def plan(
     box: Box | None = None,
     metadata: dict[str, Any] | None = None,
     goal_tolerance: float = 0.0,
+    deadline: float | None = None,
 ) -> PlanResult:
     """Plan from ``start`` to the goal by following the WoS gradient of u.
 
@@ -133,6 +143,9 @@ def plan(
         goal_tolerance: radius of the goal region around each goal, [rad] (a ball inscribed in
             a request's tolerance box): the goal is reached once the safe ball meets it, and the
             path ends at the region's point nearest the last waypoint. 0 ends exactly at a goal.
+        deadline: a ``time.monotonic()`` time [s] the plan must end by, besides
+            ``planner.time_budget`` from the call (what a caller that spent part of the budget,
+            in IK say, leaves); None: the budget alone.
 
     Returns:
         The result; ``status`` says whether the goal was reached, and ``reason`` why not.
@@ -144,6 +157,16 @@ def plan(
     planner = PlannerSettings() if planner is None else planner
     q, d, goals = check_endpoints(domain, start, goal, box)
     n = q.shape[0]
+    if isinstance(goal, PointSource) and box is not None:
+        on = [j for j, g in enumerate(goals) if box.face_distance(g, absorbing_only=True) <= 0]
+        if on:
+            raise InvalidInputError(
+                f"goal {np.round(goals[on[0]], 4).tolist()} lies on an absorbing joint limit "
+                "(u = 0 there): a point source on it has no potential to climb; make the "
+                "limits reflecting or use a goal ball",
+                name="goal",
+                value=goals[on[0]],
+            )
     walker = Walker(domain, goal, walk, box=box)
     tol = positive(goal_tolerance, "goal_tolerance", allow_zero=True)
     meta = dict(metadata or {})
@@ -156,7 +179,8 @@ def plan(
     n_queries = 1 + len(goals)
     n_estimates = 0
     t_start = time.perf_counter()
-    deadline = time.monotonic() + planner.time_budget if np.isfinite(planner.time_budget) else None
+    own = time.monotonic() + planner.time_budget if np.isfinite(planner.time_budget) else None
+    deadline = own if deadline is None else deadline if own is None else min(own, deadline)
     t_walks = 0.0
     status, reason, goal_index = PlanStatus.MAX_STEPS, "", -1
 
@@ -185,7 +209,9 @@ def plan(
                 reason = f"{where} {j} entered the safe ball after {step} steps"
                 break
             elapsed = time.perf_counter() - t_start
-            if elapsed > planner.time_budget:
+            if elapsed > planner.time_budget or (
+                deadline is not None and time.monotonic() >= deadline
+            ):
                 status = PlanStatus.TIMEOUT
                 reason = f"time budget {planner.time_budget:g} s spent after {step} steps"
                 break
@@ -250,7 +276,11 @@ def plan(
                 break
         else:
             reason = f"{planner.max_steps} steps without reaching the goal (distance {goal_dist[-1]:.4f})"
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        cost = getattr(exc, "wos_cost", None)  # the estimate Ctrl-C stopped: what ran counts
+        if cost is not None:
+            n_walks += cost.walks
+            t_walks += cost.seconds
         status, goal_index = PlanStatus.INTERRUPTED, -1
         reason = f"interrupted (Ctrl-C) after {step} steps; the path so far is kept"
         # Keep the whole steps only: Ctrl-C may land between the appends of one step.
@@ -331,6 +361,11 @@ def _gradient(
                     # the user.
                     warnings.simplefilter("ignore", WosmanipWarning)
                     est = walker.estimate(q, walk_offset=offset, previous=est, deadline=deadline)
+            except KeyboardInterrupt as exc:  # Ctrl-C: the caller counts the walks that ran
+                cost.walks += int(getattr(exc, "walks_done", 0))
+                cost.seconds = time.perf_counter() - t0
+                exc.wos_cost = cost
+                raise
             except TimeBudgetExceeded as exc:
                 partial = est if exc.partial is None else exc.partial
                 if partial is not None:

@@ -70,6 +70,8 @@ def plan_guided(
     exact=None,
     escape_guides: Sequence[Callable[[NDArray[np.float64]], NDArray[np.float64]]] = (),
     metadata: dict[str, Any] | None = None,
+    deadline: float | None = None,
+    importance: bool = True,
 ) -> PlanResult:
     """Plan from ``start`` to a goal hidden behind obstacles (module docstring).
 
@@ -90,6 +92,12 @@ def plan_guided(
             the gripper out along its approach axis), besides opening every near pair.
         metadata: context stored in the result; ``lower_bound`` is added (whether ``domain``
             is a proven lower bound, without which nothing is certified).
+        deadline: a ``time.monotonic()`` time [s] the plan must end by, besides
+            ``planner.time_budget`` from the call (a caller that spent part of the budget
+            already, in IK say, passes what is left as a deadline); None: the budget alone.
+        importance: the ascent's walks draw their sphere points toward the sub-goal
+            (importance sampling, the default, whatever ``walk.importance`` says: plain walks
+            rarely reach a sub-goal in 7-D); False runs them as ``walk`` says.
 
     The time budget holds inside each gradient estimate (its walks stop between batches; the
     ascent then follows the certified guide), and Ctrl-C during the ascent or the shortcutting
@@ -128,7 +136,11 @@ def plan_guided(
     lo, hi = np.asarray(box.lower, float), np.asarray(box.upper, float)
 
     def budget_left() -> float:
-        return planner.time_budget - (time.perf_counter() - t0)
+        left = planner.time_budget - (time.perf_counter() - t0)
+        return left if deadline is None else min(left, deadline - time.monotonic())
+
+    left0 = budget_left()
+    escape_deadline = time.monotonic() + left0 if np.isfinite(left0) else None
 
     # 1. Escape chains out of near contact.
     chains: list[list[tuple[NDArray[np.float64], NDArray[np.float64]]]] = [[], []]
@@ -139,7 +151,8 @@ def plan_guided(
             for guide in (None, *escape_guides, lambda x, o=other: o - x):
                 ch = escape_chain(exact, domain.clearance, q, lo, hi, radius0=r, guide=guide,
                                   open_radius=planner.open_radius,
-                                  max_steps=planner.escape_steps)  # fmt: skip
+                                  max_steps=planner.escape_steps,
+                                  deadline=escape_deadline)  # fmt: skip
                 n_exact += ch.exact_queries
                 if len(ch.nodes) > 1:
                     chains[side].append((ch.nodes, ch.radii))
@@ -184,6 +197,12 @@ def plan_guided(
             f"{tree.iterations} iterations ({tree.nodes[0]} + {tree.nodes[1]} nodes, "
             f"{tree.seconds:.1f} s)"
         )
+        if tree.status == "timeout":
+            reason = (
+                f"time budget spent before the certified guide connected start and goal "
+                f"({tree.iterations} tree iterations, {tree.nodes[0]} + {tree.nodes[1]} nodes; "
+                f"{t_escape:.1f} s in escape chains, {tree.seconds:.1f} s in the tree)"
+            )
         return _result(status, reason, np.array([q0]), np.array([r0]), q0, goals, -1, t0,
                        timings, 0, radius, n_exact, walk, planner, box, goal, metadata, stats,
                        PlanMethod.NONE)  # fmt: skip
@@ -201,7 +220,8 @@ def plan_guided(
 
     # 3. Guided ascent along the guide (or, for comparison, the guide itself).
     t = time.perf_counter()
-    ascent = _GuidedAscent(domain, radius, guide_w, guide_r, box, walk, planner, budget_left)
+    ascent = _GuidedAscent(domain, radius, guide_w, guide_r, box, walk, planner, budget_left,
+                           importance=importance)  # fmt: skip
     try:
         if planner.ascent:
             path, radii, kinds = ascent.run()
@@ -210,7 +230,11 @@ def plan_guided(
             kinds = [_FALLBACK] * (len(path) - 1)
     except KeyboardInterrupt:
         # The ascent's partial path does not reach the goal: keep the start only, and say so.
+        # What ran is counted: the walks and their time, the estimates.
         timings["ascent_s"] = time.perf_counter() - t
+        timings["walks_s"] = ascent.walk_seconds
+        stats["n_estimates"] = ascent.n_estimates
+        stats["walk_steps"] = ascent.n_walk_steps
         reason = (
             f"interrupted (Ctrl-C) during the guided ascent, after {ascent.n_estimates} "
             "gradient estimates; no path to the goal was kept"
@@ -286,7 +310,8 @@ def _length(w: NDArray[np.float64]) -> float:
 class _GuidedAscent:
     """WoS gradient ascent through sub-goal balls on a certified guide (module docstring)."""
 
-    def __init__(self, domain, radius, guide_w, guide_r, box, walk, planner, budget_left):
+    def __init__(self, domain, radius, guide_w, guide_r, box, walk, planner, budget_left,
+                 importance=True):  # fmt: skip
         self.domain, self.radius = domain, radius
         self.guide_w, self.guide_r = guide_w, guide_r
         # What the walks see: the compiled distance alone (the guide's radii may be exact ones).
@@ -295,7 +320,7 @@ class _GuidedAscent:
         # The walks see the joint limits as Neumann walls: the limits are kept by clipping the
         # steps, not by u = 0 there.
         self.walk_box = Box(box.lower, box.upper, reflecting=True)
-        self.walk = dataclasses.replace(walk, importance=True)
+        self.walk = dataclasses.replace(walk, importance=True) if importance else walk
         self.planner = planner
         self.budget_left = budget_left
         cum = np.linalg.norm(np.diff(guide_w, axis=0), axis=1)
@@ -442,6 +467,11 @@ class _GuidedAscent:
                 self.n_walks += done - (0 if est is None else est.stats.n_walks)
                 self.walk_seconds += time.perf_counter() - t
                 return None, "time budget"
+            except KeyboardInterrupt as exc:  # count the walks that ran before Ctrl-C
+                self.n_estimates += 1
+                self.n_walks += int(getattr(exc, "walks_done", 0))
+                self.walk_seconds += time.perf_counter() - t
+                raise
             self.n_estimates += 1
             self.n_walks += self.walk.n_walks
             norm = float(np.linalg.norm(est.gradient))

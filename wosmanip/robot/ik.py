@@ -89,6 +89,8 @@ class IKResult:
         best_position_error: its position error [m].
         best_orientation_error: its rotation angle [rad].
         seconds: wall-clock time [s].
+        timed_out: the deadline passed before every seed ran (``n_seeds`` counts those that
+            did).
     """
 
     solutions: NDArray[np.float64]
@@ -101,6 +103,7 @@ class IKResult:
     best_position_error: float
     best_orientation_error: float
     seconds: float
+    timed_out: bool = False
 
 
 def resolve_goal_frame(robot: Robot, goal: PoseGoal) -> tuple[str, int]:
@@ -154,6 +157,7 @@ def solve_ik(
     *,
     seeds: ArrayLike | None = None,
     settings: IKSettings | None = None,
+    deadline: float | None = None,
 ) -> IKResult:
     """Every distinct joint configuration that places the goal's frame at its pose.
 
@@ -163,6 +167,8 @@ def solve_ik(
         seeds: (m, n) or (n,) configurations to start from first (e.g. the start) [rad];
             clipped into the joint box.
         settings: IK settings.
+        deadline: a ``time.monotonic()`` time [s] after which no further seed is started (a
+            plan's time budget); None: every seed runs.
 
     Returns:
         The solutions within the tolerances and the best residual over all runs.
@@ -183,17 +189,33 @@ def solve_ik(
             value=seeds,
         )
     rng = np.random.default_rng(settings.seed)
-    drawn = lo + rng.random((settings.n_seeds, robot.dim)) * (hi - lo)
-    starts = np.clip(np.concatenate([given, drawn]), lo, hi)
+
+    def seeds_in_order():
+        """The given seeds, then the drawn ones, drawn in chunks as they are needed (the same
+        values as one draw of all: the generator fills rows in order), clipped into the box."""
+        yield from np.clip(given, lo, hi)
+        left = settings.n_seeds
+        while left > 0:
+            m = min(left, 4096)
+            yield from np.clip(lo + rng.random((m, robot.dim)) * (hi - lo), lo, hi)
+            left -= m
+
+    n_starts = len(given) + settings.n_seeds
 
     target = pin.SE3(goal.rotation, goal.position)
     data = robot.model.createData()
     stop_p = settings.precision * goal.position_tolerance
     stop_o = settings.precision * goal.orientation_tolerance
     found, perr, oerr = [], [], []
-    best_q, best = starts[0], (np.inf, np.inf, np.inf)
+    best_q, best = None, (np.inf, np.inf, np.inf)
     n_conv = 0
-    for q0 in starts:
+    n_run = 0
+    for q0 in seeds_in_order():
+        if best_q is None:
+            best_q = q0
+        if deadline is not None and n_run and time.monotonic() >= deadline:
+            break
+        n_run += 1
         q, dp, do = _descend(robot, data, fid, target, goal, q0, settings, stop_p, stop_o)
         score = dp / goal.position_tolerance + float(
             np.max(np.abs(do) / goal.orientation_tolerance)
@@ -209,18 +231,19 @@ def solve_ik(
                 oerr.append(angle)
     seconds = time.perf_counter() - t0
     log.info("IK for %s: %d of %d runs converged, %d distinct, %.2f s", frame, n_conv,
-             len(starts), len(found), seconds)  # fmt: skip
+             n_run, len(found), seconds)  # fmt: skip
     return IKResult(
         solutions=np.array(found, dtype=float).reshape(-1, robot.dim),
         position_errors=np.array(perr, dtype=float),
         orientation_errors=np.array(oerr, dtype=float),
         frame=frame,
-        n_seeds=len(starts),
+        n_seeds=n_run,
         n_converged=n_conv,
         best=np.asarray(best_q, dtype=float),
         best_position_error=float(best[1]),
         best_orientation_error=float(best[2]),
         seconds=seconds,
+        timed_out=n_run < n_starts,
     )
 
 

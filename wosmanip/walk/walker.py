@@ -191,7 +191,11 @@ def _run_batches(run_batch, n_walks: int, total, deadline: float | None, first: 
             break
         m = min(size, n_walks - done)
         t0 = time.perf_counter()
-        rows = run_batch(done, m)
+        try:
+            rows = run_batch(done, m)
+        except KeyboardInterrupt as exc:
+            exc.walks_done = done  # whole batches run before Ctrl-C, for the caller's counts
+            raise
         if rows is None:
             break
         total = _fold(total, rows)
