@@ -74,8 +74,21 @@ def metadata_robot(
     named = not (key.lower() not in available_robots() and Path(key).suffix.lower() == ".urdf")
     srdf = _metadata_srdf(metadata.get("self_collision"), source_dir, named)
     if not named:
-        return load_robot(resolve_file(key, source_dir), visual=visual, locked=locked, srdf=srdf)
-    return load_robot(key, visual=visual, locked=locked, srdf=srdf)
+        robot = load_robot(resolve_file(key, source_dir), visual=visual, locked=locked, srdf=srdf)
+    else:
+        robot = load_robot(key, visual=visual, locked=locked, srdf=srdf)
+    recorded = metadata.get("planning_joints")
+    if isinstance(recorded, list) and list(recorded) != list(robot.planning_joints):
+        # Another robot's path (say, its "robot" field edited): the locked joints it records
+        # are not this robot's, so name the joints the robot plans as it is registered.
+        own = robot if not named or locked is None else load_robot(key, srdf=srdf)
+        raise InvalidInputError(
+            f"the path plans {len(recorded)} joints {recorded}, but robot {key!r} plans "
+            f"{own.dim} ({list(own.planning_joints)}): it was not planned for this robot",
+            name="planning_joints",
+            value=recorded,
+        )
+    return robot
 
 
 def _metadata_srdf(record: Any, source_dir: Path | None, named: bool) -> Path | bool | None:

@@ -229,6 +229,11 @@ def _reaches_goal(result: PlanResult) -> tuple[bool, str]:
     return False, f"the path ends outside every goal's tolerance box ({gap:.3g} rad from a goal)"
 
 
+#: Most configurations ``verify_waypoints`` checks (each an exact Coal query, about 0.1-1 ms on
+#: the 7-joint arms): a finer resolution is refused rather than left running for hours.
+MAX_CHECKS = 10**6
+
+
 def verify_waypoints(
     robot,
     scene,
@@ -268,6 +273,16 @@ def verify_waypoints(
             f"waypoint {k} joint {robot.planning_joints[j]!r} is {what}: not a configuration",
             name="waypoints",
             value=w[k].tolist(),
+        )
+    lengths = np.linalg.norm(np.diff(w, axis=0), axis=1)
+    n_checks = float(np.sum(np.maximum(2, np.ceil(lengths / resolution) + 1))) if len(w) > 1 else 1
+    if n_checks > MAX_CHECKS:
+        raise InvalidInputError(
+            f"resolution {resolution:g} rad asks {n_checks:.3g} exact checks along this "
+            f"{lengths.sum():.4g} rad path, more than the limit of {MAX_CHECKS:.0e}; use a "
+            f"resolution of at least {lengths.sum() / max(MAX_CHECKS - 2 * len(lengths), 1):.2g} rad",
+            name="resolution",
+            value=resolution,
         )
     outside = tuple(int(k) for k in np.flatnonzero(~robot.within_limits(w)))
     lipschitz = fk_lipschitz_constant(robot)

@@ -29,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import re
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -39,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InvalidInputError, WosmanipWarning
+from ..errors import InvalidInputError, WosmanipError, WosmanipWarning
 from ..robot.model import ROBOTS_DIR
 
 __all__ = [
@@ -342,7 +343,36 @@ def run_mbm_benchmark(
     return strict_json(json.loads(json.dumps(doc, default=_jsonable)))
 
 
+#: Seconds a Dask scheduler has to answer before ``--cluster`` gives up.
+CLUSTER_CONNECT_TIMEOUT = 10.0
+
+#: Dask scheduler addresses: [protocol://]host:port.
+_CLUSTER_ADDRESS = re.compile(
+    r"^(?:(?:tcp|tls|ws|wss|ucx)://)?(\[[0-9a-fA-F:.]+\]|[\w.-]+):(\d{1,5})$"
+)
+
+
+def check_cluster_address(address: str) -> str:
+    """The address of a Dask scheduler, checked for form only: ``[protocol://]host:port`` with
+    protocol tcp, tls, ws, wss or ucx and a port in 1..65535 (``tcp://10.0.0.5:8786``).
+
+    Raises:
+        InvalidInputError: any other string, named with the expected form.
+    """
+    match = _CLUSTER_ADDRESS.match(str(address))
+    if match is None or not 1 <= int(match.group(2)) <= 65535:
+        raise InvalidInputError(
+            f"cluster {address!r} is not a Dask scheduler address: expected "
+            "[protocol://]host:port, e.g. tcp://10.0.0.5:8786 (protocol tcp, tls, ws, wss or "
+            "ucx; port 1 to 65535)",
+            name="cluster",
+            value=address,
+        )
+    return str(address)
+
+
 def _run_on_cluster(address, specs, config, progress) -> list[dict[str, Any]]:
+    check_cluster_address(address)
     try:
         from distributed import Client
     except ImportError as exc:
@@ -351,7 +381,15 @@ def _run_on_cluster(address, specs, config, progress) -> list[dict[str, Any]]:
             name="cluster",
             value=address,
         ) from exc
-    with Client(address) as client:
+    try:
+        client = Client(address, timeout=CLUSTER_CONNECT_TIMEOUT)
+    except (OSError, TimeoutError) as exc:  # refused, unknown host, no answer in time
+        raise WosmanipError(
+            f"--cluster {address}: no Dask scheduler answered within "
+            f"{CLUSTER_CONNECT_TIMEOUT:g} s ({type(exc).__name__}); start one there "
+            "(dask scheduler) or check the address"
+        ) from None
+    with client:
         futures = client.map(run_problem, specs, config=config, pure=False)
         results = []
         for k, fut in enumerate(futures):

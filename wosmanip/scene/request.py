@@ -500,10 +500,9 @@ def _is_pose_goal(entry: Any) -> bool:
 def _one(entry: Mapping[str, Any], key: str, where: str) -> Mapping[str, Any]:
     items = entry.get(key)
     if not isinstance(items, list) or len(items) != 1 or not isinstance(items[0], Mapping):
-        other = "orientation" if key.startswith("position") else "position"
         raise InvalidInputError(
             f"{where}: field {key!r} must hold exactly one constraint for a pose goal (one "
-            f"position and one {other} constraint on the same link), got {items!r}",
+            f"position and one orientation constraint on the same link), got {items!r}",
             name=key,
             value=items,
         )

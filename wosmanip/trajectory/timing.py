@@ -476,6 +476,11 @@ class _PolylinePath:
 
 
 # ------------------------------------------------------------------------------- the sampler
+#: Most samples of a trajectory (``time_waypoints``): about 170 MB for a 7-joint arm's positions,
+#: velocities and accelerations. A Panda path at its URDF limits takes a few hundred at 0.01 s.
+MAX_SAMPLES = 10**6
+
+
 def time_waypoints(
     waypoints: ArrayLike,
     velocity_limits: ArrayLike,
@@ -500,7 +505,9 @@ def time_waypoints(
         The trajectory, sampled every ``dt`` and at every waypoint.
 
     Raises:
-        InvalidInputError: non-finite waypoints, limits of the wrong size or not > 0.
+        InvalidInputError: non-finite waypoints, limits of the wrong size or not > 0, or limits
+            so small (or ``dt`` so short) that the trajectory would have more than
+            ``MAX_SAMPLES`` samples.
         WosmanipError: toppra found no law (``_toppra_pieces``); the trapezoid always does.
     """
     settings = TimingSettings() if settings is None else settings
@@ -541,6 +548,17 @@ def time_waypoints(
         scale = max(1.0, float(np.max(v_peak / vel)), float(np.sqrt(np.max(a_peak / acc))))
         if scale > 1.0:
             law = _Law(line, [(k, t * scale, u / scale**2) for k, t, u in pieces])
+    n_samples = law.total / settings.dt + len(w)
+    if not n_samples <= MAX_SAMPLES:
+        slow = np.flatnonzero(vel == vel.min())[0]
+        raise InvalidInputError(
+            f"velocity_limits (the smallest {vel.min():g} rad/s, joint {names[slow]}) and "
+            f"acceleration limits (the smallest {acc.min():g} rad/s²) make the trajectory last "
+            f"{law.total:.3g} s, {n_samples:.3g} samples every {settings.dt:g} s: more than "
+            f"the limit of {MAX_SAMPLES:.0e} samples; raise the limits or the sample period",
+            name="velocity_limits",
+            value=float(vel.min()),
+        )
     times = law.sample_times(settings.dt)
     q, dq, ddq = law.evaluate(times)
     traj_info = {
