@@ -8,8 +8,9 @@ functions.
 
 Exit codes: 0 success; 1 a run failed (with a traceback: it is a bug or an environment problem);
 2 bad input (bad options, invalid values, an output path that cannot be written: OSErrors there are
-turned into ``UsageError``), reported as one line ``wosmanip: error: ...`` on stderr; 130
-interrupted.
+turned into ``UsageError``, and a ``plan --out`` folder another plan is writing into),
+reported as one line ``wosmanip: error: ...`` on stderr; 130 interrupted by Ctrl-C (SIGINT), 143
+terminated by SIGTERM, which is handled as Ctrl-C is (``plan`` writes the path so far).
 
 Library code never prints; this module does.
 """
@@ -33,6 +34,16 @@ __all__ = ["COMMANDS", "Command", "Group", "main"]
 
 PROG = "wosmanip"
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_TERMINATED = 128 + 15  # SIGTERM
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where Ctrl-C would raise KeyboardInterrupt, so that every path that
+    handles Ctrl-C (a partial path written, walks stopped) handles it too."""
+
+
+#: Set by the SIGTERM handler ``main`` installs: the run ends with ``EXIT_TERMINATED``.
+_signals = {"terminated": False}
 
 
 class UsageError(Exception):
@@ -303,6 +314,8 @@ def _run_bench_mbm(args: argparse.Namespace) -> int:
 
     from .bench import mbm as bench
 
+    if args.cluster is not None:
+        bench.check_cluster_address(args.cluster)
     if args.json is not None:
         _check_writable(args.json)
     if args.limit is not None and args.limit < 1:
@@ -721,6 +734,16 @@ _PLAN_FLAGS = {
     "goal_radius": "--goal-radius",
     "goal_model": "--goal-model",
     "distance": "--distance",
+    # the IK of --goal-pose, the timing (plan --timing and time), verify
+    "n_seeds": "--ik-seeds",
+    "velocity_limits": "--velocity-limits",
+    "acceleration_limits": "--acceleration-limits",
+    "velocity_scale": "--velocity-scale",
+    "acceleration_scale": "--acceleration-scale",
+    "dt": "--dt",
+    "corner_tolerance": "--corner-tolerance",
+    "resolution": "--resolution",
+    "cluster": "--cluster",
 }
 
 #: PlannerSettings fields that ``wosmanip plan`` sets with a flag of their own (not ``--set``).
@@ -734,7 +757,8 @@ _OWN_FLAGS = {
     "simplify": "--simplify/--no-simplify",
 }
 
-#: Files of a previous ``wosmanip plan`` (or ``make demo``) run, removed when a new run starts.
+#: Files of a previous ``wosmanip plan`` (or ``make demo``) run, replaced (or removed) once the
+#: new run's files are written.
 _RUN_FILES = (
     "path.json",
     "replay.html",
@@ -747,6 +771,8 @@ _RUN_FILES = (
 
 def _flagged(exc: WosmanipError, overrides: Sequence[str] = ()) -> WosmanipError | UsageError:
     """The error with the settings field it names replaced by its command-line flag."""
+    import re
+
     from .errors import InvalidInputError
 
     name = getattr(exc, "name", None)
@@ -757,7 +783,11 @@ def _flagged(exc: WosmanipError, overrides: Sequence[str] = ()) -> WosmanipError
     flag = f"--set {name}" if name in given else _PLAN_FLAGS.get(name)
     if flag is None:
         return exc
-    return UsageError(flag + text[len(name) :])
+    rest = text[len(name) :]
+    item = re.match(r"\[(\d+)\]", rest)  # velocity_limits[0] = ... -> value 1 of the flag
+    if item:
+        rest = f" value {int(item.group(1)) + 1}{rest[item.end() :]}"
+    return UsageError(flag + rest)
 
 
 def _cores() -> int:
@@ -774,13 +804,14 @@ def _robot_key(robot) -> str:
     return robot.name if robot.name in available_robots() else str(robot.urdf_path)
 
 
-def _clear_out(folder: Path, robot, force: bool) -> None:
-    """Remove the files a previous run left in ``folder`` (``_RUN_FILES``), first of all, so that
-    no failure (bad input included) leaves an older result behind; create nothing.
+def _check_out(folder: Path, robot, force: bool) -> None:
+    """Check that ``folder`` can take this run's results; remove and create nothing. The files
+    of a previous run (``_RUN_FILES``) stay until the new ones are written (``_write_run``):
+    bad input, a crash or a kill leave them as they were.
 
     Raises:
         UsageError: the folder cannot be written, or it holds another robot's results (or an
-            unreadable path.json) and ``force`` is not set; nothing is removed then.
+            unreadable path.json) and ``force`` is not set.
     """
     _check_dir_creatable(folder)
     previous = folder / "path.json"
@@ -800,13 +831,96 @@ def _clear_out(folder: Path, robot, force: bool) -> None:
                 f"--out {folder} holds the results of robot {theirs!r}, not {_robot_key(robot)!r}; "
                 "give another --out, or --force to replace them"
             )
-    if not folder.is_dir():
-        return
+
+
+#: The lock file of a ``plan --out`` folder: one plan writes into a folder at a time.
+LOCK_NAME = ".wosmanip.lock"
+
+
+class _OutLock:
+    """Hold the lock of a ``plan --out`` folder for one run (fail fast: a second run into the
+    same folder stops at once with one line, exit 2, naming the first run's process).
+
+    The lock is ``fcntl.flock`` on ``folder/.wosmanip.lock``: the kernel drops it when the
+    holder exits, killed or not, so a stale file never blocks. On release the file is removed,
+    and the folders too that this run created and left empty (bad input leaves nothing).
+    """
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = folder
+        self.path = folder / LOCK_NAME
+        self.created = []  # the folders this run creates, deepest first
+        parent = folder
+        while not parent.exists() and parent != parent.parent:
+            self.created.append(parent)
+            parent = parent.parent
+        self.fd: int | None = None
+
+    def __enter__(self) -> _OutLock:
+        import fcntl
+
+        for _ in range(20):  # another run may remove the file (or the folder) meanwhile
+            try:
+                self.folder.mkdir(parents=True, exist_ok=True)
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            except FileNotFoundError:
+                continue
+            except OSError as exc:
+                raise UsageError(f"cannot write into {self.folder}: {exc}") from exc
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                holder = os.read(fd, 64).decode(errors="replace").strip() or "?"
+                os.close(fd)
+                raise UsageError(
+                    f"--out {self.folder} is in use: another wosmanip plan (pid {holder}) is "
+                    "writing into it; wait for it to end, or give another --out"
+                ) from None
+            try:  # the file we locked must still be the one at the path
+                same = os.stat(self.path).st_ino == os.fstat(fd).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                os.ftruncate(fd, 0)
+                os.write(fd, f"{os.getpid()}\n".encode())
+                self.fd = fd
+                return self
+            os.close(fd)
+        raise UsageError(f"cannot lock {self.path}: it keeps being replaced")
+
+    def __exit__(self, *exc_info) -> None:
+        if self.fd is None:
+            return
+        try:
+            os.unlink(self.path)
+        except OSError:
+            pass
+        os.close(self.fd)  # releases the lock
+        self.fd = None
+        for created in self.created:
+            try:
+                created.rmdir()  # only if empty
+            except OSError:
+                break
+
+
+def _warn_model_name(path: Path, robot, what: str) -> None:
+    """One warning line when a MoveIt scene or request names another robot
+    (``robot_model_name``) than the one planned: its obstacles and joint values were made for
+    that robot."""
+    from .scene.scene import read_yaml
+
     try:
-        for name in _RUN_FILES:
-            (folder / name).unlink(missing_ok=True)
-    except OSError as exc:
-        raise UsageError(f"cannot clear {folder}: {exc}") from exc
+        doc = read_yaml(path)
+    except Exception:  # the loaders report unreadable files; this is only a hint
+        return
+    named = doc.get("robot_model_name") if isinstance(doc, dict) else None
+    if isinstance(named, str) and named and named.lower() != robot.name.lower():
+        print(
+            f"{PROG}: warning: {what} {path} was made for robot {named!r} (robot_model_name), "
+            f"not {robot.name!r}, which is planned",
+            file=sys.stderr,
+        )
 
 
 def _run_plan(args: argparse.Namespace) -> int:
@@ -820,21 +934,31 @@ def _run_plan(args: argparse.Namespace) -> int:
 
 
 def _plan_command(args: argparse.Namespace) -> int:
-    from .planner import PlannerSettings
-    from .planning import RobotProblem, configuration_vector, default_settings, plan_robot
     from .robot import load_robot
-    from .robot.model import default_scene, packaged_path
-    from .scene import load_scene
+    from .robot.model import packaged_path
 
     srdf = None if args.srdf is None else packaged_path(args.srdf)
     robot = load_robot(args.robot, srdf=srdf)
+    _check_out(args.out, robot, args.force)
+    with _OutLock(args.out):
+        return _plan_locked(args, robot)
+
+
+def _plan_locked(args: argparse.Namespace, robot) -> int:
+    """``plan`` once its ``--out`` folder is locked."""
+    from .planner import PlannerSettings
+    from .planning import RobotProblem, configuration_vector, default_settings, plan_robot
+    from .robot.model import default_scene, packaged_path
+    from .scene import load_scene
+
     folder = args.out
-    _clear_out(folder, robot, args.force)
+    _check_out(folder, robot, args.force)  # again, under the lock
     timing = _timing_settings(args, robot) if args.timing else None
     scene_path = default_scene(robot) if args.scene is None else packaged_path(args.scene)
     if scene_path is None:
         raise UsageError(f"--scene is required for robot {robot.name!r}")
     scene = load_scene(scene_path)
+    _warn_model_name(scene_path, robot, "scene")
     request_time = None
     goal_pose = None
     if args.goal_frame is not None and args.goal_pose is None:
@@ -848,6 +972,7 @@ def _plan_command(args: argparse.Namespace) -> int:
         from .scene import load_motion_request
 
         request = load_motion_request(packaged_path(args.request))
+        _warn_model_name(packaged_path(args.request), robot, "request")
         start, goals = request.to_vectors(robot.planning_joints, ignore=robot.locked)
         goal_pose = request.pose_goal
         if len(goals):  # joint goals: their tolerance box is the goal region
@@ -941,6 +1066,10 @@ def _plan_command(args: argparse.Namespace) -> int:
         goal_pose=goal_pose,
         goal_set=goal_set,
     )
+    if _signals["terminated"] and result.status == "interrupted":
+        import dataclasses
+
+        result = dataclasses.replace(result, reason=result.reason.replace("Ctrl-C", "SIGTERM"))
     if timing is not None and result.success:
         from .trajectory.timing import time_result
 
@@ -986,7 +1115,9 @@ def _plan_command(args: argparse.Namespace) -> int:
 def _write_run(result, robot, folder: Path, *, html: bool) -> list[Path]:
     """Write path.json (and the timed files, and replay.html) into a staging folder inside
     ``folder``, then rename each into place: an interrupted or failed write leaves none of
-    them. Returns the paths written, path.json first."""
+    them, and the previous run's files as they were. Once renamed, the previous run's files
+    this run did not write (``_RUN_FILES``: an old replay or trajectory) are removed, so no
+    older result stays beside the new one. Returns the paths written, path.json first."""
     import shutil
 
     stage = folder / f".wosmanip-{os.getpid()}.partial"
@@ -1003,6 +1134,9 @@ def _write_run(result, robot, folder: Path, *, html: bool) -> list[Path]:
         for f in files:
             os.replace(f, folder / f.name)
             final.append(folder / f.name)
+        for name in _RUN_FILES:
+            if name not in {f.name for f in final}:
+                (folder / name).unlink(missing_ok=True)
         return final
     except OSError as exc:
         raise UsageError(f"cannot write {folder}: {exc}") from exc
@@ -1421,21 +1555,54 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USAGE
     except SystemExit as exc:  # --help and --version exit through argparse
         return int(exc.code or 0)
+    previous = _on_sigterm()
     try:
-        return int(args.run(args))
+        code = int(args.run(args))
+        if _signals["terminated"] and code == EXIT_INTERRUPTED:
+            code = EXIT_TERMINATED
+        return code
     except (InvalidInputError, UsageError) as exc:
-        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        flagged = _flagged(exc) if isinstance(exc, InvalidInputError) else exc
+        print(f"{PROG}: error: {_one_line(flagged)}", file=sys.stderr)
         return EXIT_USAGE
     except WosmanipError as exc:  # not the input's fault (say, a dependency missing): no traceback
         print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_FAILED
     except KeyboardInterrupt:
+        if _signals["terminated"]:
+            print(f"{PROG}: terminated (SIGTERM)", file=sys.stderr)
+            return EXIT_TERMINATED
         print(f"{PROG}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except Exception:
         traceback.print_exc()
         print(f"{PROG}: error: the run failed (traceback above)", file=sys.stderr)
         return EXIT_FAILED
+    finally:
+        if previous is not None:
+            import signal
+
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _on_sigterm():
+    """Handle SIGTERM as Ctrl-C for the run (``Terminated``, a KeyboardInterrupt, raised in the
+    main thread, once: a second SIGTERM while the partial path is written is ignored). Returns
+    the previous handler, or None where none can be installed (not the main thread)."""
+    import signal
+    import threading
+
+    _signals["terminated"] = False
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        if _signals["terminated"]:
+            return
+        _signals["terminated"] = True
+        raise Terminated
+
+    return signal.signal(signal.SIGTERM, handler)
 
 
 if __name__ == "__main__":
