@@ -31,13 +31,16 @@ def test_a_failed_run_leaves_no_older_success_behind(tmp_path):
     assert json.loads((out / "path.json").read_text())["status"] == "max_steps"
 
 
-def test_bad_input_removes_the_previous_results_and_creates_no_folder(tmp_path, capsys):
-    """A start outside the limits: exit 2, the old results are gone, and a missing --out folder
-    is not created (no empty folder left behind)."""
+def test_bad_input_keeps_the_previous_results_and_creates_no_folder(tmp_path, capsys):
+    """A start outside the limits: exit 2, the old results stay as they were (nothing in --out
+    is removed before a new result replaces it), and a missing --out folder is not created (no
+    empty folder left behind)."""
     out = tmp_path / "rr"
     main([*RR, "--max-steps", "2", "--out", str(out)])
+    old = (out / "path.json").read_bytes()
     assert main([*RR[:4], "5.0", *RR[5:], "--out", str(out)]) == 2
-    assert list(out.iterdir()) == []
+    assert [p.name for p in out.iterdir()] == ["path.json"]
+    assert (out / "path.json").read_bytes() == old
     new = tmp_path / "new" / "sub"
     assert main([*RR[:4], "5.0", *RR[5:], "--out", str(new)]) == 2
     assert not (tmp_path / "new").exists()
@@ -61,7 +64,8 @@ def test_another_robots_results_are_kept_unless_forced(tmp_path, capsys):
 
 
 def test_files_are_renamed_into_place_only_when_all_are_written(tmp_path, monkeypatch):
-    """Ctrl-C while the replay is written: no path.json, no replay.html, no temporary file."""
+    """Ctrl-C while the replay is written: no path.json, no replay.html, no temporary file, no
+    lock file, and not the folder the run created."""
     import wosmanip.replay
 
     def interrupted(*args, **kwargs):
@@ -69,6 +73,9 @@ def test_files_are_renamed_into_place_only_when_all_are_written(tmp_path, monkey
 
     monkeypatch.setattr(wosmanip.replay, "write_replay", interrupted)
     out = tmp_path / "rr"
+    assert main([*RR, "--max-steps", "2", "--out", str(out), "--html"]) == 130
+    assert not out.exists()
+    out.mkdir()  # a folder that was there stays, empty
     assert main([*RR, "--max-steps", "2", "--out", str(out), "--html"]) == 130
     assert list(out.iterdir()) == []
 

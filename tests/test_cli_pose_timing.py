@@ -45,11 +45,11 @@ def _plan(tmp_path, *argv) -> list[str]:
         ),
         (
             ["--goal", "2.042", "0.2", "--timing", "--acceleration-limits", "-1"],
-            "acceleration_limits[0] = -1 is not a valid limit",
+            "--acceleration-limits value 1 = -1 is not a valid limit",
         ),
         (
             ["--goal", "2.042", "0.2", "--timing", "--velocity-scale", "2"],
-            "velocity_scale must be in (0, 1]",
+            "--velocity-scale must be in (0, 1]",
         ),
         (
             ["--goal", "2.042", "0.2", "--goal-pose", "1", "1", "0", "0", "0", "0", "1"],
@@ -124,9 +124,9 @@ def test_time_with_scaled_limits_is_slower_by_the_scale(panda_path, tmp_path, ca
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--acceleration-limits", "1", "2"], "has 2 values; robot 'panda' has 7"),
-        (["--acceleration-limits", "0"], "acceleration_limits[0] = 0 is not a valid limit"),
-        (["--dt", "0"], "dt must be a finite number > 0"),
+        (["--acceleration-limits", "1", "2"], "--acceleration-limits has 2 values; robot 'panda' has 7"),
+        (["--acceleration-limits", "0"], "--acceleration-limits value 1 = 0 is not a valid limit"),
+        (["--dt", "0"], "--dt must be a finite number > 0"),
     ],
 )
 def test_bad_time_input_exits_2(panda_path, argv, message, capsys):

@@ -1384,10 +1384,13 @@ COMMANDS: dict[str, Command | Group] = {
         help="plan a path for a robot and write path.json",
         description="Plan from --start to --goal (joint values), --goal-pose (a pose of a "
         "frame, solved by IK into a goal set) or a MoveIt --request, with WoS, and write "
-        "OUT/path.json (a previous run's files in OUT are removed first); --timing also writes "
-        "the trajectory. Exit 0 when the goal is reached, 1 when planning failed or timed out "
-        "(with the reason), 2 on bad input, 130 on Ctrl-C (path.json then holds the path so "
-        "far, or nothing was written).",
+        "OUT/path.json (a previous run's files in OUT are replaced once the new ones are "
+        "written; bad input leaves them as they were); --timing also writes the trajectory. "
+        "The time budget covers the whole plan (IK, escape, tree, ascent, shortcuts). One plan "
+        "writes into OUT at a time: a second one fails at once (exit 2). Exit 0 when the goal "
+        "is reached, 1 when planning failed or timed out (with the reason), 2 on bad input, "
+        "130 on Ctrl-C and 143 on SIGTERM (path.json then holds the path so far, or nothing "
+        "was written).",
         add_arguments=_plan_arguments,
         run=_run_plan,
     ),
