@@ -140,7 +140,10 @@ def test_time_with_scaled_limits_is_slower_by_the_scale(panda_path, tmp_path, ca
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--acceleration-limits", "1", "2"], "--acceleration-limits has 2 values; robot 'panda' has 7"),
+        (
+            ["--acceleration-limits", "1", "2"],
+            "--acceleration-limits has 2 values; robot 'panda' has 7",
+        ),
         (["--acceleration-limits", "0"], "--acceleration-limits value 1 = 0 is not a valid limit"),
         (["--dt", "0"], "--dt must be a finite number > 0"),
     ],
