@@ -131,16 +131,20 @@ def test_a_second_plan_into_a_locked_out_fails_at_once(tmp_path, capsys):
 
 # ------------------------------------------------------------------------------ user errors
 def test_time_with_tiny_velocity_limits_is_one_line_naming_the_flag(tmp_path, capsys):
-    """--velocity-limits 1e-9 would make 10^11 samples (2 TiB): refused, exit 2."""
+    """--velocity-limits 1e-9 would make 10^11 samples (2 TiB): refused, exit 2. The made-up
+    path has no scene to verify against, so ``time`` needs --force (one warning line) to reach
+    the limits."""
     from tests.helpers import make_result
 
     result = make_result([0.785, 0.8], [1.2, 0.6], 5, {"robot": "rr", "locked": {}})
     result.to_json(tmp_path / "path.json")
     capsys.readouterr()
     code = main(["time", str(tmp_path / "path.json"), "--velocity-limits", "1e-9",
-                 "--acceleration-limits", "1"])  # fmt: skip
-    err = _one_line(capsys)
+                 "--acceleration-limits", "1", "--force"])  # fmt: skip
+    lines = capsys.readouterr().err.strip().splitlines()
     assert code == 2
+    assert len(lines) == 2 and "warning" in lines[0] and "Traceback" not in lines[1], lines
+    err = lines[1]
     assert "--velocity-limits (the smallest 1e-09 rad/s" in err and "limit of 1e+06 samples" in err
 
 
