@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import shutil
+import sys
 
+import numpy as np
 import pytest
 
 from wosmanip.bench.mbm import MbmConfig, discover, run_mbm_benchmark, run_problem
@@ -118,3 +121,196 @@ def test_plan_set_refuses_unknown_or_bad_settings(tmp_path, capsys, flag, words)
     assert code == 2 and err.count("\n") == 1
     for word in words:
         assert word in err, err
+
+
+# ----------------------------------------------------------------------------- the VAMP row
+def _rz_ry_rx(a, b, c):
+    ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
+    rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
+    ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
+    rz = np.array([[cc, -sc, 0], [sc, cc, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def _hand_made_scene():
+    from wosmanip.scene import Obstacle, Scene
+
+    s = np.sqrt(0.5)
+    return Scene(
+        (
+            Obstacle("ball", "sphere", position=(0.4, 0.1, 0.3), radius=0.05),
+            # a box turned 0.3 rad about z, then a general orientation, then gimbal lock
+            Obstacle(
+                "shelf",
+                "box",
+                position=(0.5, -0.2, 0.1),
+                orientation=(0, 0, np.sin(0.15), np.cos(0.15)),
+                half_extents=(0.3, 0.2, 0.01),
+            ),
+            Obstacle(
+                "tilted",
+                "box",
+                position=(0.1, 0.6, 0.2),
+                orientation=(0.2, -0.4, 0.3, 0.84),
+                half_extents=(0.1, 0.05, 0.02),
+            ),
+            Obstacle(
+                "locked",
+                "box",
+                position=(0, 0, 1),
+                orientation=(0, s, 0, s),
+                half_extents=(0.1, 0.1, 0.1),
+            ),
+            Obstacle(
+                "can",
+                "cylinder",
+                position=(0.6, 0.3, -0.3),
+                orientation=(s, 0, 0, s),
+                radius=0.03,
+                length=0.14,
+            ),
+            Obstacle("rod", "capsule", position=(-0.3, 0.0, 0.5), radius=0.02, length=0.4),
+        ),
+        name="hand",
+    )
+
+
+def test_vamp_primitives_of_a_hand_made_scene():
+    """Scene -> VAMP primitives without VAMP: kinds, sizes, and Euler XYZ angles that rebuild
+    each obstacle's rotation as Rz Ry Rx (VAMP's factory convention)."""
+    from wosmanip.baselines.vamp import euler_xyz, vamp_primitives
+    from wosmanip.scene import Obstacle, Scene
+
+    scene = _hand_made_scene()
+    prims = vamp_primitives(scene)
+    assert [(p["name"], p["kind"]) for p in prims] == [
+        ("ball", "sphere"), ("shelf", "cuboid"), ("tilted", "cuboid"), ("locked", "cuboid"),
+        ("can", "capsule"), ("rod", "capsule")]  # fmt: skip
+    by = {p["name"]: p for p in prims}
+    assert by["ball"]["radius"] == 0.05 and by["ball"]["center"] == [0.4, 0.1, 0.3]
+    np.testing.assert_allclose(by["shelf"]["euler_xyz"], [0, 0, 0.3], atol=1e-12)
+    np.testing.assert_allclose(by["shelf"]["half_extents"], [0.3, 0.2, 0.01])
+    assert by["can"]["radius"] == 0.03 and by["can"]["length"] == 0.14
+    np.testing.assert_allclose(by["locked"]["euler_xyz"][1], np.pi / 2)
+    for ob in scene.obstacles:
+        if ob.type != "sphere":
+            np.testing.assert_allclose(_rz_ry_rx(*by[ob.name]["euler_xyz"]), ob.rotation,
+                                       atol=1e-9, err_msg=ob.name)  # fmt: skip
+    for angles in ([0.3, -1.2, 2.9], [-2.0, 0.4, -0.7]):
+        np.testing.assert_allclose(euler_xyz(_rz_ry_rx(*angles)), angles, atol=1e-12)
+    # the box scene's rule: a cylinder as its bounding cuboid
+    cub = {p["name"]: p for p in vamp_primitives(scene, cylinder_as="cuboid")}["can"]
+    assert cub["kind"] == "cuboid" and cub["half_extents"] == [0.03, 0.03, 0.07]
+    cone = Scene((Obstacle("funnel", "cone", radius=0.1, length=0.2),))
+    with pytest.raises(InvalidInputError, match="'funnel' of type 'cone' has no VAMP primitive"):
+        vamp_primitives(cone)
+    with pytest.raises(InvalidInputError, match="cylinder_as"):
+        vamp_primitives(scene, cylinder_as="sphere")
+
+
+@pytest.fixture
+def no_vamp(monkeypatch):
+    """`import vamp` fails, whether or not it is installed."""
+    from wosmanip.baselines import vamp as vb
+
+    vb.vamp_missing.cache_clear()
+    monkeypatch.setitem(sys.modules, "vamp", None)
+    yield
+    monkeypatch.undo()
+    vb.vamp_missing.cache_clear()
+
+
+def test_vamp_row_is_skipped_with_a_note_when_vamp_is_missing(tmp_path, capsys, no_vamp):
+    folder = _folder(tmp_path, [("box", 2)])
+    out = tmp_path / "b.json"
+    code = main(["bench", "mbm", str(folder), "--planners", "rrt_connect", "vamp", "--quiet",
+                 "--time-budget", "20", "--json", str(out)])  # fmt: skip
+    cap = capsys.readouterr()
+    assert code == 0, cap.err
+    assert "Traceback" not in cap.err + cap.out
+    notes = [line for line in cap.out.splitlines() if line.startswith("note (vamp)")]
+    assert len(notes) == 1 and "vamp row skipped: vamp is not importable" in notes[0]
+    assert "make vamp" in notes[0]
+    doc = json.loads(out.read_text())
+    assert {s["planner"] for s in doc["summary"]} == {"rrt_connect"}
+    assert [r["planner"] for r in doc["problems"][0]["rows"]] == ["rrt_connect"]
+    assert doc["config"]["planners"] == ["rrt_connect"] and "vamp" in doc["notes"]
+    # vamp alone: nothing to run, one line, exit 1 (a missing dependency, not bad input)
+    code = main(["bench", "mbm", str(folder), "--planners", "vamp", "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 1 and err.count("\n") == 1 and "nothing to run: vamp is not importable" in err
+
+
+def test_vamp_environment_holds_the_scene_primitives():
+    """With VAMP: its cuboids' axes are the obstacles' rotation columns, its capsules' ends the
+    cylinder's cap centres (checks the Euler convention against VAMP's own factory)."""
+    pytest.importorskip("vamp")
+    from wosmanip.baselines.vamp import vamp_environment, vamp_primitives
+
+    scene = _hand_made_scene()
+    env = vamp_environment(vamp_primitives(scene))
+    obs = {ob.name: ob for ob in scene.obstacles}
+    cuboids = {c.name: c for c in [*env.cuboids, *env.z_aligned_cuboids]}
+    assert set(cuboids) == {"shelf", "tilted", "locked"}
+    for name, c in cuboids.items():
+        axes = np.array([[c.axis_1_x, c.axis_1_y, c.axis_1_z], [c.axis_2_x, c.axis_2_y,
+                         c.axis_2_z], [c.axis_3_x, c.axis_3_y, c.axis_3_z]]).T  # fmt: skip
+        np.testing.assert_allclose(axes, obs[name].rotation, atol=1e-6, err_msg=name)
+        np.testing.assert_allclose([c.axis_1_r, c.axis_2_r, c.axis_3_r], obs[name].half_extents,
+                                   atol=1e-7)  # fmt: skip
+        np.testing.assert_allclose([c.x, c.y, c.z], obs[name].position, atol=1e-6)
+    capsules = {c.name: c for c in [*env.capsules, *env.z_aligned_capsules]}
+    for name in ("can", "rod"):
+        c, ob = capsules[name], obs[name]
+        half = 0.5 * ob.length * ob.rotation[:, 2]
+        ends = {tuple(np.round([c.x1, c.y1, c.z1], 5)), tuple(np.round([c.x2, c.y2, c.z2], 5))}
+        assert ends == {tuple(np.round(ob.position + half, 5)),
+                        tuple(np.round(ob.position - half, 5))}, name  # fmt: skip
+        assert c.r == pytest.approx(ob.radius)
+    assert [s.name for s in env.spheres] == ["ball"]
+
+
+def test_vamp_path_verify_agrees_with_an_independent_dense_check():
+    """A real MBM problem planned by VAMP: the row's verdict is wosmanip verify's, and a dense
+    exact check (0.002 rad, our robot) agrees: verified -> no sample within 1 um of contact and
+    every waypoint in the limits; not verified -> a sample in contact or a waypoint outside."""
+    pytest.importorskip("vamp")
+    from wosmanip.planning import robot_in_scene
+    from wosmanip.robot import load_robot
+    from wosmanip.robot.distance import ExactDistance
+    from wosmanip.scene import load_scene
+
+    spec = next(s for s in discover(MbmConfig(folder=MBM, scenes=("table_pick",))) if s.index == 2)
+    config = MbmConfig(folder=MBM, planners=("vamp",))
+    out = run_problem(spec, config)
+    assert out["valid"]
+    (row,) = out["rows"]
+    assert row["planner"] == "vamp" and row["status"] == "reached", row["reason"]
+    assert row["certified"] is False and row["vamp_seconds"] > 0 and row["seconds"] > 0
+    again = run_problem(spec, config)["rows"][0]  # the same seed: the same path
+    assert again["length"] == row["length"]
+    # the path itself: rerun VAMP through the baseline to get the waypoints (the row drops them)
+    from wosmanip.baselines.vamp import vamp_primitives, vamp_rrtc
+    from wosmanip.scene import load_motion_request
+
+    scene = load_scene(spec.scene)
+    robot = load_robot("panda")
+    start, goals = load_motion_request(spec.request).to_vectors(robot.planning_joints,
+                                                                ignore=robot.locked)  # fmt: skip
+    robot = robot_in_scene(robot, scene)
+    res = vamp_rrtc("panda", robot.planning_joints, start, goals[0],
+                    vamp_primitives(scene), skip=config.seed + spec.index)  # fmt: skip
+    w = res["waypoints"]
+    assert res["length"] == pytest.approx(row["length"])
+    np.testing.assert_array_equal(w[0], start)
+    np.testing.assert_array_equal(w[-1], goals[0])
+    exact = ExactDistance(robot, scene)
+    dense = [a + t * (b - a) for a, b in itertools.pairwise(w)
+             for t in np.linspace(0, 1, max(2, int(np.ceil(np.linalg.norm(b - a) / 0.002)) + 1))]  # fmt: skip
+    d = np.array([exact.closest(q).distance for q in dense])
+    in_limits = bool(np.all(robot.within_limits(w)))
+    if row["verified"]:
+        assert in_limits and d.min() > 1e-6
+        assert row["min_clearance"] == pytest.approx(d.min(), abs=2e-3)
+    else:
+        assert not in_limits or d.min() <= 1e-4, (row["verify_problems"], d.min())

@@ -272,11 +272,12 @@ def _bench_mbm_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--planners",
         nargs="+",
-        choices=("wos", "tree", "ascent", "rrt_connect"),
+        choices=("wos", "tree", "ascent", "rrt_connect", "vamp"),
         default=["wos", "rrt_connect"],
         help="planners to run side by side (default wos rrt_connect); tree is the certified "
         "ball-tree guide without the WoS ascent, ascent the plain ascent on the goal's "
-        "potential with the former 7-DoF settings",
+        "potential with the former 7-DoF settings, vamp VAMP's RRT-Connect and simplifier "
+        "(optional: `make vamp` builds it; skipped with a note where it cannot be imported)",
     )
     p.add_argument(
         "--time-budget",

@@ -1,4 +1,4 @@
-"""``wosmanip bench mbm``: WoS and RRT-Connect on MotionBenchMaker problems, every path verified.
+"""``wosmanip bench mbm``: WoS, RRT-Connect and VAMP on MotionBenchMaker problems, every path verified.
 
 Each problem is a MoveIt planning scene (``sceneNNNN.yaml``) and motion-plan request
 (``requestNNNN.yaml``) in a scene folder (default: the shared development subset shipped under
@@ -13,9 +13,15 @@ Each problem is a MoveIt planning scene (``sceneNNNN.yaml``) and motion-plan req
 3. **RRT-Connect** (OMPL) with the same collision model (the same ``ExactDistance``, the same
    allowed pairs and tolerance), the same time budget, discrete edge checks at
    ``edge_resolution`` and OMPL's simplifier.
-4. **Verification** of every returned path by ``wosmanip.verify`` (limits, dense exact check
-   certified between samples). A WoS success counts only when it also passes; RRT-Connect does
-   not certify its edges, so its paths count when the verification passes.
+4. **VAMP** (optional, ``--planners vamp``; ``make vamp`` builds it): VAMP's RRT-Connect and
+   simplifier with its default settings, on VAMP's primitives made from the same MoveIt scene
+   (``wosmanip.baselines.vamp``) and VAMP's own spherized Panda. Its time is the wall time
+   around the planning and simplification calls (VAMP's own count is in the JSON). Where
+   ``vamp`` cannot be imported the row is skipped with a one-line note.
+5. **Verification** of every returned path by ``wosmanip.verify`` (limits, dense exact check
+   certified between samples) on our robot model. A WoS success counts only when it also
+   passes; RRT-Connect and VAMP do not certify their edges, so their paths count when the
+   verification passes.
 
 Per scene and overall the report gives valid problems, solved, verified, median and p95 time,
 raw and simplified length, minimum clearance, how each WoS path was found, and the failure
@@ -39,7 +45,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InvalidInputError, WosmanipWarning
+from ..errors import InvalidInputError, WosmanipError, WosmanipWarning
 from ..robot.model import ROBOTS_DIR
 
 __all__ = [
@@ -67,6 +73,9 @@ ASCENT_SETTINGS = {
     "step_fraction": 0.9,
 }
 
+#: Planners that do not certify their edges: a path of theirs counts when verify passes.
+UNCERTIFIED = ("rrt_connect", "vamp")
+
 #: The "middle" of a path for ``mid_clearance``: between these fractions of its length.
 MID_PATH = (0.1, 0.9)
 
@@ -82,7 +91,8 @@ class MbmConfig:
         planners: "wos" (the default planner), "tree" (the same certified ball-tree guide and
             shortcutting without the WoS ascent: the design it is compared with), "ascent"
             (plain gradient ascent on the goal's potential with the former 7-DoF settings,
-            ``ASCENT_SETTINGS``) and/or "rrt_connect".
+            ``ASCENT_SETTINGS``), "rrt_connect" and/or "vamp" (VAMP's RRT-Connect, when
+            ``vamp`` is importable).
         time_budget: per plan and planner [s]; None (the default) takes each request's
             allowed_planning_time, as ``wosmanip plan --request`` does (60 s where it has none).
         edge_resolution: RRT-Connect's discrete edge-check spacing [rad].
@@ -97,7 +107,7 @@ class MbmConfig:
     robot: str = "panda"
     planners: tuple[str, ...] = ("wos", "rrt_connect")
     #: Every planner the benchmark knows.
-    KNOWN = ("wos", "tree", "ascent", "rrt_connect")
+    KNOWN = ("wos", "tree", "ascent", "rrt_connect", "vamp")
     time_budget: float | None = None
     edge_resolution: float = 0.05
     verify_resolution: float = 0.01
@@ -200,6 +210,10 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
     for planner in config.planners:
         if planner in ("wos", "tree", "ascent"):
             row = _run_wos(problem, budget, seed, variant=planner)
+        elif planner == "vamp":
+            if _vamp_missing() is not None:
+                continue  # the driver notes it once
+            row = _run_vamp(problem, spec.scene_name, config.robot, seed)
         else:
 
             def is_valid(q, exact=exact):
@@ -275,6 +289,29 @@ def _run_rrt(problem, is_valid, budget: float, seed: int, edge_resolution: float
     }
 
 
+def _vamp_missing() -> str | None:
+    from ..baselines.vamp import vamp_missing
+
+    return vamp_missing()
+
+
+def _run_vamp(problem, scene_name: str, robot_name: str, seed: int) -> dict[str, Any]:
+    from ..baselines.vamp import vamp_primitives, vamp_rrtc
+
+    # VAMP's own MBM conversion: cylinders as capsules, as bounding cuboids in the box scene.
+    cylinders = "cuboid" if scene_name == "box" else "capsule"
+    base = {"method": "vamp_rrtc", "certified": False, "distance_queries": None,
+            "vamp_cylinders": cylinders}  # fmt: skip
+    try:
+        primitives = vamp_primitives(problem.scene, cylinder_as=cylinders)
+    except InvalidInputError as exc:
+        return {**base, "status": "refused", "reason": str(exc), "seconds": 0.0,
+                "length": None, "raw_length": None, "waypoints": None}  # fmt: skip
+    res = vamp_rrtc(robot_name, problem.robot.planning_joints, problem.start, problem.goals[0],
+                    primitives, skip=seed)  # fmt: skip
+    return {**base, **res, "vamp_seed_skip": seed}
+
+
 def _verify(robot, scene, waypoints, row, resolution: float) -> dict[str, Any]:
     from ..verify import verify_waypoints
 
@@ -312,6 +349,19 @@ def run_mbm_benchmark(
 
     t0 = time.perf_counter()
     specs = discover(config)
+    notes: dict[str, str] = {}
+    if "vamp" in config.planners:
+        from ..baselines.vamp import VAMP_MODEL_NOTE, vamp_missing
+
+        missing = vamp_missing()
+        if missing is not None:
+            rest = tuple(p for p in config.planners if p != "vamp")
+            if not rest:  # not the input's fault: exit 1 through the CLI, one line
+                raise WosmanipError(f"nothing to run: {missing}")
+            notes["vamp"] = f"vamp row skipped: {missing}"
+            config = dataclasses.replace(config, planners=rest)
+        else:
+            notes["vamp"] = VAMP_MODEL_NOTE
     total = len(specs)
     results: list[dict[str, Any]] = []
     if cluster is not None:
@@ -332,6 +382,8 @@ def run_mbm_benchmark(
         "config": json.loads(json.dumps(dataclasses.asdict(config), default=str)),
         "problems": results,
         "summary": summarize(results, config.planners),
+        "notes": notes,
+        "vamp": _vamp_info() if "vamp" in config.planners else None,
         "startup": startup_times(config.robot, specs[0].scene, specs[0].request),
         "wall_seconds": time.perf_counter() - t0,
         "cpu_count": os.cpu_count(),
@@ -340,6 +392,26 @@ def run_mbm_benchmark(
 
     # Strict JSON: a NaN or inf (a failed plan's length, an empty mean) becomes null.
     return strict_json(json.loads(json.dumps(doc, default=_jsonable)))
+
+
+def _vamp_info() -> dict[str, Any]:
+    """VAMP's version, robot model and settings, for the JSON."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    from ..baselines.vamp import VAMP_MODEL_NOTE
+
+    try:
+        ver = version("vamp-planner")
+    except PackageNotFoundError:
+        ver = None
+    return {
+        "version": ver,
+        "planner": "rrtc and simplify, vamp.configure_robot_and_planner_with_kwargs defaults, "
+        "Halton sampler skipped by each problem's seed",
+        "time": "seconds = wall time around vamp's rrtc and simplify calls; vamp_seconds = "
+        "VAMP's own nanoseconds of both",
+        "model": VAMP_MODEL_NOTE,
+    }
 
 
 def _run_on_cluster(address, specs, config, progress) -> list[dict[str, Any]]:
@@ -392,7 +464,7 @@ def _stat(values, fn) -> float | None:
 
 def _summary_row(scene: str, planner: str, n_problems: int, rows: list[dict]) -> dict[str, Any]:
     solved = [r for r in rows if r["status"] == "reached"]
-    verified = [r for r in solved if r["verified"] and (planner == "rrt_connect" or r["certified"])]
+    verified = [r for r in solved if r["verified"] and (planner in UNCERTIFIED or r["certified"])]
     times = [r["seconds"] for r in rows]
     statuses: dict[str, int] = {}
     for r in rows:
@@ -420,6 +492,7 @@ def _summary_row(scene: str, planner: str, n_problems: int, rows: list[dict]) ->
         "methods": methods,
         "median_wos_fraction": _stat([r.get("wos_fraction") for r in verified], np.median),
         "median_phase_s": _phases(rows),
+        "median_vamp_time_s": _stat([r.get("vamp_seconds") for r in rows], np.median),
         "failures": statuses,
     }
 
@@ -449,6 +522,12 @@ def format_report(doc: dict[str, Any]) -> str:
     def fmt(v, spec, scale=1.0):
         return f"{v * scale:{spec}}" if v is not None else "-"
 
+    def secs(v):
+        # VAMP plans in well under a millisecond: small times in ms rather than "0.00".
+        if v is not None and v < 0.01:
+            return f"{v * 1e3:.2f}ms"
+        return fmt(v, ".2f")
+
     for s in doc["summary"]:
         how = ", ".join(f"{k} {v}" for k, v in sorted(s["methods"].items()))
         fail = ", ".join(f"{k} {v}" for k, v in sorted(s["failures"].items()))
@@ -458,8 +537,8 @@ def format_report(doc: dict[str, Any]) -> str:
             s["planner"],
             str(s["valid"]),
             f"{s['verified']}/{s['valid']}",
-            fmt(s["median_time_s"], ".2f"),
-            fmt(s["p95_time_s"], ".2f"),
+            secs(s["median_time_s"]),
+            secs(s["p95_time_s"]),
             fmt(s["median_raw_length"], ".2f"),
             fmt(s["median_length"], ".2f"),
             fmt(s["median_min_clearance_m"], ".1f", 1000.0),
@@ -477,6 +556,13 @@ def format_report(doc: dict[str, Any]) -> str:
                 + ", ".join(f"{k[:-2]} {v:.3f}" for k, v in phases.items() if v is not None)
                 + " (walks are part of the ascent)"
             )
+    for s in doc["summary"]:
+        if s["scene"] == "all" and s.get("median_vamp_time_s") is not None:
+            lines.append(
+                f"{s['planner']}: times are wall time around VAMP's planning + simplification "
+                f"calls; VAMP's own count has median {s['median_vamp_time_s'] * 1e3:.3f} ms"
+            )
+    lines += [f"note ({k}): {v}" for k, v in sorted((doc.get("notes") or {}).items())]
     invalid = [p for p in doc["problems"] if not p["valid"]]
     if invalid:
         lines.append(f"invalid problems (not counted): {len(invalid)}")
@@ -489,7 +575,8 @@ def format_report(doc: dict[str, Any]) -> str:
         )
     lines.append(
         f"wall time {doc['wall_seconds']:.0f} s on {doc['cpu_count']} cores; verified = the path "
-        "passed wosmanip verify (WoS and tree: and is certified); clear = median minimum "
+        "passed wosmanip verify (WoS and tree: and is certified; rrt_connect and vamp: verify "
+        "alone); clear = median minimum "
         "clearance; mid = the same over the middle 80 % of the path's length"
     )
     return "\n".join(lines)
