@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-fast lint format figures bench clean
+.PHONY: demo test test-fast lint format figures bench vamp clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -34,6 +34,11 @@ figures: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/wosmanip bench engine --json out/engine.json
+
+# VAMP (vamp-planner 0.6.4) as an optional baseline of `wosmanip bench mbm --planners vamp`: built
+# offline from its sdist into the venv, 15-30 min on 2 cores. CI does not need it.
+vamp: $(STAMP)
+	../shared/tools/install-vamp.sh $(BIN)/python
 
 clean:
 	rm -rf out .pytest_cache

@@ -270,17 +270,23 @@ def test_vamp_environment_holds_the_scene_primitives():
     assert [s.name for s in env.spheres] == ["ball"]
 
 
-def test_vamp_path_verify_agrees_with_an_independent_dense_check():
+@pytest.mark.parametrize(("scene_name", "index"), [("table_pick", 2), ("box", 1)])
+def test_vamp_path_verify_agrees_with_an_independent_dense_check(scene_name, index):
     """A real MBM problem planned by VAMP: the row's verdict is wosmanip verify's, and a dense
     exact check (0.002 rad, our robot) agrees: verified -> no sample within 1 um of contact and
-    every waypoint in the limits; not verified -> a sample in contact or a waypoint outside."""
+    every waypoint in the limits; not verified -> a sample in contact or a waypoint outside.
+    (With the build here, table_pick 2's path touches a box by 0.6 mm on our Panda and box 1's
+    passes: both branches are taken.)"""
     pytest.importorskip("vamp")
+    from wosmanip.baselines.vamp import mbm_cylinder_as
     from wosmanip.planning import robot_in_scene
     from wosmanip.robot import load_robot
     from wosmanip.robot.distance import ExactDistance
     from wosmanip.scene import load_scene
 
-    spec = next(s for s in discover(MbmConfig(folder=MBM, scenes=("table_pick",))) if s.index == 2)
+    spec = next(
+        s for s in discover(MbmConfig(folder=MBM, scenes=(scene_name,))) if s.index == index
+    )
     config = MbmConfig(folder=MBM, planners=("vamp",))
     out = run_problem(spec, config)
     assert out["valid"]
@@ -299,7 +305,8 @@ def test_vamp_path_verify_agrees_with_an_independent_dense_check():
                                                                 ignore=robot.locked)  # fmt: skip
     robot = robot_in_scene(robot, scene)
     res = vamp_rrtc("panda", robot.planning_joints, start, goals[0],
-                    vamp_primitives(scene), skip=config.seed + spec.index)  # fmt: skip
+                    vamp_primitives(scene, cylinder_as=mbm_cylinder_as(scene_name)),
+                    skip=config.seed + spec.index)  # fmt: skip
     w = res["waypoints"]
     assert res["length"] == pytest.approx(row["length"])
     np.testing.assert_array_equal(w[0], start)

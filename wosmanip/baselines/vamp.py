@@ -36,9 +36,11 @@ from numpy.typing import NDArray
 from ..errors import InvalidInputError
 
 __all__ = [
+    "CUBOID_CYLINDER_SCENES",
     "VAMP_MODEL_NOTE",
     "VAMP_ROBOTS",
     "euler_xyz",
+    "mbm_cylinder_as",
     "vamp_environment",
     "vamp_missing",
     "vamp_primitives",
@@ -47,6 +49,10 @@ __all__ = [
 
 #: wosmanip robot name -> VAMP robot module name.
 VAMP_ROBOTS = {"panda": "panda"}
+
+#: MotionBenchMaker scenes whose cylinders VAMP's own conversion (``vamp.problem_dict_to_vamp``)
+#: makes bounding cuboids: the box scene's goal grasps a can from above.
+CUBOID_CYLINDER_SCENES = ("box",)
 
 #: What differs between VAMP's collision model and the one every path is verified on.
 VAMP_MODEL_NOTE = (
@@ -69,6 +75,11 @@ def vamp_missing() -> str | None:
             "with `make vamp`"
         )
     return None
+
+
+def mbm_cylinder_as(scene_name: str) -> str:
+    """How VAMP's MBM conversion takes the cylinders of a scene folder: "cuboid" or "capsule"."""
+    return "cuboid" if scene_name in CUBOID_CYLINDER_SCENES else "capsule"
 
 
 def euler_xyz(rotation: NDArray[np.float64]) -> tuple[float, float, float]:

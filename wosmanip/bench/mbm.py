@@ -296,10 +296,10 @@ def _vamp_missing() -> str | None:
 
 
 def _run_vamp(problem, scene_name: str, robot_name: str, seed: int) -> dict[str, Any]:
-    from ..baselines.vamp import vamp_primitives, vamp_rrtc
+    from ..baselines.vamp import mbm_cylinder_as, vamp_primitives, vamp_rrtc
 
     # VAMP's own MBM conversion: cylinders as capsules, as bounding cuboids in the box scene.
-    cylinders = "cuboid" if scene_name == "box" else "capsule"
+    cylinders = mbm_cylinder_as(scene_name)
     base = {"method": "vamp_rrtc", "certified": False, "distance_queries": None,
             "vamp_cylinders": cylinders}  # fmt: skip
     try:
