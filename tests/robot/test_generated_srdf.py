@@ -187,3 +187,41 @@ def test_cli_plan_takes_an_srdf_and_verify_rebuilds_it(tmp_path, capsys):
     assert main([*args, "--force"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "missing.srdf" in err[0] and "Traceback" not in err[0]
+
+
+@pytest.mark.parametrize(
+    ("entry", "why"),
+    [
+        ('link1="l1" link2="l3" reason="Always"', "marked Always but does not collide"),
+        ('link1="l1" link2="tool" reason="Default"', "marked Default but does not collide"),
+        ('link1="base" link2="l3" reason="Adjacent"', "is not a parent and child"),
+        ('link1="l1" link2="l3" reason="Never"', "has reason 'Never'"),
+        ('link1="l1" link2="nowhere" reason="Always"', "names a link without collision"),
+    ],
+)
+def test_a_tampered_cached_srdf_is_caught_by_the_spot_check_and_rebuilt(tmp_path, caplog,
+                                                                       entry, why):  # fmt: skip
+    """A cached SRDF that disables a pair the generator would check (here the l1-l3 pair that
+    a folded arm collides through) is refused with one warning naming why, and rebuilt: the
+    robot checks every non-adjacent pair again and the folded arm is in collision."""
+    urdf = _urdf(tmp_path)
+    path = load_robot(urdf).srdf_path
+    text = path.read_text()
+    path.write_text(text.replace("</robot>", f"  <disable_collisions {entry}/>\n</robot>"))
+    with caplog.at_level("WARNING", logger="wosmanip.robot.self_collision"):
+        robot = load_robot(urdf)
+    assert [why in r.getMessage() for r in caplog.records] == [True]
+    assert _link_pairs(robot) == NON_ADJACENT
+    assert path.read_text() == text
+    assert ExactDistance(robot, Scene(obstacles=())).closest(FOLDED).distance < 0
+
+
+def test_the_generators_own_file_passes_the_spot_check(tmp_path, caplog):
+    """Files the generator wrote (with "Default" pairs, and with none) load without a warning."""
+    for tall in (False, True):
+        urdf = _urdf(tmp_path, tall_base=tall)
+        first = load_robot(urdf)
+        with caplog.at_level("WARNING", logger="wosmanip.robot.self_collision"):
+            again = load_robot(urdf)
+        assert again.srdf_path == first.srdf_path and not caplog.records
+        assert _link_pairs(again) == _link_pairs(first)

@@ -19,7 +19,10 @@ Pinocchio never pairs their geometries (``addAllCollisionPairs``), so they need 
 The file (``<robot><disable_collisions link1= link2= reason=/></robot>``) goes to the user cache
 folder (``wosmanip.robot.cover_cache.cache_dir()``, under ``srdf/``), keyed by a SHA-256 of the
 URDF text, the collision geometry and ``SRDF_FORMAT``; it is read back like any SRDF, and can be
-passed back as ``load_robot(..., srdf=path)`` (``wosmanip plan --srdf``).
+passed back as ``load_robot(..., srdf=path)`` (``wosmanip plan --srdf``). A cached file is
+spot-checked before it is used (``_spot_check``): a disabled pair it adds leaves the
+certificate, so one that is not adjacent, or does not collide where its reason says, means the
+file is rebuilt.
 """
 
 from __future__ import annotations
@@ -184,6 +187,65 @@ def _key(urdf: Path, collision: pin.GeometryModel) -> str:
     return h.hexdigest()
 
 
+#: Configurations at which a cached file's "Always" pairs must collide (the generator's first
+#: ones, so a file it wrote always passes).
+SPOT_CHECKS = 8
+
+
+def _spot_check(path: Path, model: pin.Model, collision: pin.GeometryModel,
+                q_ref: np.ndarray) -> str | None:  # fmt: skip
+    """Why the cached SRDF at ``path`` cannot be the generator's, or None.
+
+    A disabled pair leaves the certificate, so a cached file is checked before it is used:
+    every entry must name two links with collision geometry and a known reason, "Adjacent"
+    pairs must be a URDF parent and child, "Default" pairs must collide at the reference
+    configuration, and "Always" pairs at each of the generator's first ``SPOT_CHECKS`` random
+    configurations. About a millisecond per configuration on a 7-joint arm.
+    """
+    import xml.etree.ElementTree as ET
+
+    try:
+        entries = [(e.get("link1"), e.get("link2"), e.get("reason"))
+                   for e in ET.parse(path).getroot().iter("disable_collisions")]  # fmt: skip
+    except (ET.ParseError, OSError) as exc:
+        return f"unreadable: {exc}"
+    links = _links(model, collision)
+    parent = {name: p for name, _, p in links}
+    link_of = [model.frames[g.parentFrame].name for g in collision.geometryObjects]
+    probe = collision.copy()
+    probe.removeAllCollisionPairs()
+    index: dict[tuple[str, str, str], list[int]] = {}
+    for l1, l2, reason in entries:
+        if l1 not in parent or l2 not in parent:
+            return f"pair ({l1}, {l2}) names a link without collision geometry"
+        if reason == "Adjacent":
+            if parent[l1] != l2 and parent[l2] != l1:
+                return f"({l1}, {l2}) is not a parent and child"
+            continue
+        if reason not in ("Default", "Always"):
+            return f"({l1}, {l2}) has reason {reason!r}"
+        ids = index.setdefault((l1, l2, reason), [])
+        for i in range(len(link_of)):
+            for j in range(i + 1, len(link_of)):
+                if {link_of[i], link_of[j]} == {l1, l2}:
+                    probe.addCollisionPair(pin.CollisionPair(i, j))
+                    ids.append(len(probe.collisionPairs) - 1)
+    if not index:
+        return None
+    data, gdata = model.createData(), pin.GeometryData(probe)
+    q_ref = np.asarray(q_ref, dtype=float)
+    checks = [("Default", q_ref)] + [
+        ("Always", q) for q in _random_configurations(model, q_ref, SAMPLES, 0)[:SPOT_CHECKS]
+    ]
+    for reason, q in checks:
+        pin.computeCollisions(model, data, probe, gdata, q, False)
+        res = gdata.collisionResults
+        for (l1, l2, r), ids in index.items():
+            if r == reason and not any(res[p].isCollision() for p in ids):
+                return f"({l1}, {l2}) is marked {reason} but does not collide there"
+    return None
+
+
 def generated_srdf(
     name: str, urdf: Path, model: pin.Model, collision: pin.GeometryModel, q_ref: np.ndarray
 ) -> Path:
@@ -207,7 +269,11 @@ def generated_srdf(
     digest = _key(urdf, collision)
     path = cache_dir() / "srdf" / f"{digest}.srdf"
     if path.is_file():
-        return path
+        why = _spot_check(path, model, collision, q_ref)
+        if why is None:
+            return path
+        log.warning("the cached generated SRDF %s fails a spot check (%s): rebuilding it", path,
+                    why)  # fmt: skip
     pairs = disabled_pairs(model, collision, q_ref)
     text = srdf_text(
         name,
