@@ -39,9 +39,13 @@ class GoalModel(ABC):
     Attributes:
         kernel: name of the compiled kernel of ``wosmanip.walk._goals`` that runs the model.
         centers: goal configurations, shape (k, n) (a field or a property of the subclass).
+        boundary_goals: whether a centre on an absorbing boundary (a joint limit) leaves a
+            potential to climb: a goal set's value holds inside it, but a point source there
+            has u = 0.
     """
 
     kernel: ClassVar[str]
+    boundary_goals: ClassVar[bool] = True
     centers: NDArray[np.float64]
 
     @property
@@ -93,6 +97,7 @@ class PointSource(GoalModel):
     position: NDArray[np.float64]
     strength: float = 1.0
     kernel: ClassVar[str] = "point_source"
+    boundary_goals: ClassVar[bool] = False
 
     def __init__(self, position: ArrayLike, strength: float = 1.0) -> None:
         object.__setattr__(self, "position", as_point(position, "position"))

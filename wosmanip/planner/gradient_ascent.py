@@ -22,7 +22,7 @@ from .._validate import as_point, positive
 from ..box import Box
 from ..domains.base import is_lower_bound
 from ..errors import InvalidInputError, TimeBudgetExceeded, WosmanipWarning
-from ..pde import GoalModel, PointSource
+from ..pde import GoalModel
 from ..walk.estimate import Estimate
 from ..walk.settings import WalkSettings
 from ..walk.walker import Distance, DistanceLike, Walker
@@ -157,7 +157,7 @@ def plan(
     planner = PlannerSettings() if planner is None else planner
     q, d, goals = check_endpoints(domain, start, goal, box)
     n = q.shape[0]
-    if isinstance(goal, PointSource) and box is not None:
+    if not goal.boundary_goals and box is not None:
         on = [j for j, g in enumerate(goals) if box.face_distance(g, absorbing_only=True) <= 0]
         if on:
             raise InvalidInputError(
