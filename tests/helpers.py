@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
 import numpy as np
 
 import wosmanip
@@ -114,3 +120,16 @@ def path_doc(waypoints, metadata: dict, *, safe_radius: float = 0.1) -> dict:
         "settings": {},
         "metadata": metadata,
     }
+
+
+def running_cli(argv: list[str], *, module: str = "wosmanip",
+                wait: float = 15.0) -> subprocess.Popen:  # fmt: skip
+    """``python -m module ARGV`` from this checkout in a subprocess (stdout and stderr piped,
+    text), checked to be still running after ``wait`` seconds (imports and the first batches):
+    for the tests that signal a plan while it runs."""
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    proc = subprocess.Popen([sys.executable, "-m", module, *argv], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    time.sleep(wait)
+    assert proc.poll() is None
+    return proc

@@ -7,8 +7,6 @@ import fcntl
 import json
 import os
 import signal
-import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
@@ -207,13 +205,10 @@ def test_sigterm_writes_the_partial_path_and_exits_143(tmp_path):
     """SIGTERM during a 10^8-walk estimate: handled as Ctrl-C (path.json with status
     interrupted, the reason naming SIGTERM), exit 143, and the walks that ran are counted
     (they were reported as "0 walks, 0.00 s in walks")."""
+    from tests.helpers import running_cli
+
     out = tmp_path / "rr"
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    argv = [sys.executable, "-m", "wosmanip", *RR, "--walks", "1e8", "--out", str(out)]
-    proc = subprocess.Popen(argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)  # fmt: skip
-    time.sleep(15.0)  # imports and the first batches
-    assert proc.poll() is None
+    proc = running_cli([*RR, "--walks", "1e8", "--out", str(out)])
     proc.send_signal(signal.SIGTERM)
     stdout, _ = proc.communicate(timeout=30)
     assert proc.returncode == 143

@@ -119,21 +119,13 @@ def test_a_plan_result_with_non_finite_numbers_is_written_as_strict_json(tmp_pat
 def test_ctrl_c_on_a_cli_plan_writes_an_interrupted_path_within_a_second(tmp_path):
     """SIGINT during a 10^8-walk estimate: exit 130 within about a second, with a path.json
     whose status is "interrupted"."""
-    import os
     import signal
-    import subprocess
-    import sys
     import time
-    from pathlib import Path
+
+    from tests.helpers import running_cli
 
     out = tmp_path / "rr"
-    root = Path(__file__).resolve().parents[1]
-    env = {**os.environ, "PYTHONPATH": str(root)}
-    argv = [sys.executable, "-m", "wosmanip.cli", *RR, "--walks", "1e8", "--out", str(out)]
-    proc = subprocess.Popen(argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)  # fmt: skip
-    time.sleep(15.0)  # imports and the first batches
-    assert proc.poll() is None
+    proc = running_cli([*RR, "--walks", "1e8", "--out", str(out)], module="wosmanip.cli")
     sent = time.monotonic()
     proc.send_signal(signal.SIGINT)
     stdout, _ = proc.communicate(timeout=30)

@@ -45,6 +45,7 @@ __all__ = [
     "make_domain",
     "plan_robot",
     "robot_in_scene",
+    "settings_from",
 ]
 
 
@@ -171,6 +172,29 @@ def default_settings(robot: Robot) -> dict[str, Any]:
     """The defaults that apply to ``robot``: ``PAPER_DEFAULTS`` for two planning joints (the
     RR arm), ``ARM_DEFAULTS`` otherwise."""
     return dict(PAPER_DEFAULTS if robot.dim == 2 else ARM_DEFAULTS)
+
+
+def settings_from(
+    defaults: dict[str, Any], *, seed: int, time_budget: float, **planner: Any
+) -> tuple[WalkSettings, PlannerSettings]:
+    """The walk and planner settings of a defaults table (``default_settings``'s, or
+    ``ARM_DEFAULTS``-shaped), as ``wosmanip bench mbm`` and ``wosmanip.Planner`` plan with them:
+    importance sampling exactly for the goal-ball model.
+
+    Args:
+        defaults: the table (n_walks, eps, screening, goal_model, strategy, step_max,
+            step_fraction).
+        seed: seed of the walks (and the guided planner's tree).
+        time_budget: wall-clock budget of one plan [s].
+        planner: further ``PlannerSettings`` fields.
+    """
+    walk = WalkSettings(n_walks=defaults["n_walks"], eps=defaults["eps"],
+                        screening=defaults["screening"], seed=seed,
+                        importance=defaults["goal_model"] == "ball")  # fmt: skip
+    settings = PlannerSettings(strategy=defaults["strategy"], step_max=defaults["step_max"],
+                               step_fraction=defaults["step_fraction"],
+                               time_budget=time_budget, **planner)  # fmt: skip
+    return walk, settings
 
 
 def default_distance(robot: Robot, scene: Scene) -> str:

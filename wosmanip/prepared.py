@@ -33,6 +33,7 @@ from .planning import (
     make_domain,
     plan_robot,
     robot_in_scene,
+    settings_from,
 )
 from .robot.distance import ExactDistance
 from .robot.model import Robot
@@ -91,12 +92,9 @@ class Planner:
         d = default_settings(self.robot)
         self.goal_model: str = d["goal_model"]
         self.goal_radius: float = d["goal_radius"]
-        self.walk = walk if walk is not None else WalkSettings(
-            n_walks=d["n_walks"], eps=d["eps"], screening=d["screening"], seed=seed,
-            importance=d["goal_model"] == "ball")  # fmt: skip
-        self.planner = planner if planner is not None else PlannerSettings(
-            strategy=d["strategy"], step_max=d["step_max"], step_fraction=d["step_fraction"],
-            time_budget=time_budget)  # fmt: skip
+        walk_d, planner_d = settings_from(d, seed=seed, time_budget=time_budget)
+        self.walk = walk_d if walk is None else walk
+        self.planner = planner_d if planner is None else planner
         self.exact = ExactDistance(self.robot, scene)
         self.domain = make_domain(self.robot, scene, self.distance)
 

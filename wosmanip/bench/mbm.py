@@ -228,16 +228,10 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
 
 
 def _run_wos(problem, budget: float, seed: int, *, variant: str = "wos") -> dict[str, Any]:
-    from ..planner import PlannerSettings
-    from ..planning import default_settings, plan_robot
-    from ..walk import WalkSettings
+    from ..planning import default_settings, plan_robot, settings_from
 
     d = dict(ASCENT_SETTINGS) if variant == "ascent" else default_settings(problem.robot)
-    walk = WalkSettings(n_walks=d["n_walks"], eps=d["eps"], screening=d["screening"], seed=seed,
-                        importance=d["goal_model"] == "ball")  # fmt: skip
-    planner = PlannerSettings(strategy=d["strategy"], step_max=d["step_max"],
-                              step_fraction=d["step_fraction"], time_budget=budget,
-                              ascent=variant != "tree")  # fmt: skip
+    walk, planner = settings_from(d, seed=seed, time_budget=budget, ascent=variant != "tree")
     t0 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", WosmanipWarning)

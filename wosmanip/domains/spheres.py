@@ -225,6 +225,26 @@ _MEMO_REL, _MEMO_ABS = 1e-9, 1e-12
 
 
 @numba.njit(inline="always")
+def _group_bound(data, e, g, og, buf, gw, margin):  # pragma: no cover - compiled
+    """sd(C_g) - R_g - margin: group g's enclosing ball against obstacle row e; no ball of
+    the group is nearer (sd is 1-Lipschitz)."""
+    b = og + _GROUP * g
+    return _sd(data, e, buf[gw + 3 * g], buf[gw + 3 * g + 1], buf[gw + 3 * g + 2]) \
+        - data[b + 6] - margin  # fmt: skip
+
+
+@numba.njit(inline="always")
+def _pair_bound(data, e, og, buf, gw, margin):  # pragma: no cover - compiled
+    """|C_a - C_b| - R_a - R_b - margin for the self pair row e: no ball pair is nearer."""
+    ga, gb = int(data[e]), int(data[e + 1])
+    dx = buf[gw + 3 * ga] - buf[gw + 3 * gb]
+    dy = buf[gw + 3 * ga + 1] - buf[gw + 3 * gb + 1]
+    dz = buf[gw + 3 * ga + 2] - buf[gw + 3 * gb + 2]
+    return np.sqrt(dx * dx + dy * dy + dz * dz) - data[og + _GROUP * ga + 6] - data[
+        og + _GROUP * gb + 6] - margin  # fmt: skip
+
+
+@numba.njit(inline="always")
 def _replay(
     data, mo, moved, best, margin, buf, done, ng, og, ob, no, oo, npair, op, sw, gw
 ):  # pragma: no cover - compiled
@@ -252,11 +272,9 @@ def _replay(
             continue
         if i < no * ng:
             g = i % ng
-            b = og + _GROUP * g
             e = oo + _OBSTACLE * (i // ng)
-            bound = _sd(data, e, buf[gw + 3 * g], buf[gw + 3 * g + 1], buf[gw + 3 * g + 2]) \
-                - data[b + 6] - margin  # fmt: skip
-            key = bound * data[b + 7]
+            bound = _group_bound(data, e, g, og, buf, gw, margin)
+            key = bound * data[og + _GROUP * g + 7]
             if bound > 0.0 and key >= best:
                 lb[i] = max(row, key + total)
                 continue
@@ -268,18 +286,13 @@ def _replay(
         else:
             p = i - no * ng
             e = op + _PAIR * p
-            ga, gb = int(data[e]), int(data[e + 1])
-            dx = buf[gw + 3 * ga] - buf[gw + 3 * gb]
-            dy = buf[gw + 3 * ga + 1] - buf[gw + 3 * gb + 1]
-            dz = buf[gw + 3 * ga + 2] - buf[gw + 3 * gb + 2]
-            bound = np.sqrt(dx * dx + dy * dy + dz * dz) - data[og + _GROUP * ga + 6] - data[
-                og + _GROUP * gb + 6] - margin  # fmt: skip
+            bound = _pair_bound(data, e, og, buf, gw, margin)
             key = bound * data[e + 2]
             if bound > 0.0 and key >= best:
                 lb[i] = max(row, key + total)
                 continue
-            _place_balls(data, ga, og, ob, buf, sw, done)
-            _place_balls(data, gb, og, ob, buf, sw, done)
+            _place_balls(data, int(data[e]), og, ob, buf, sw, done)
+            _place_balls(data, int(data[e + 1]), og, ob, buf, sw, done)
             new, own = _pair(data, e, og, ob, buf, sw, gw, margin, best)
             lb[i] = own + total
             if new < best:
@@ -344,8 +357,7 @@ def _sphere_cover_distance(q, data):  # pragma: no cover - compiled
             if data[b + 8] == 0.0:
                 bounds[o * ng + g] = np.inf
                 continue
-            bound = _sd(data, e, buf[gw + 3 * g], buf[gw + 3 * g + 1], buf[gw + 3 * g + 2]) \
-                - data[b + 6] - margin  # fmt: skip
+            bound = _group_bound(data, e, g, og, buf, gw, margin)
             bounds[o * ng + g] = bound
             key = bound * data[b + 7]
             if key < seed_key:
@@ -353,12 +365,7 @@ def _sphere_cover_distance(q, data):  # pragma: no cover - compiled
     pseed, pseed_key = -1, np.inf
     for p in range(npair):
         e = op + _PAIR * p
-        ga, gb = int(data[e]), int(data[e + 1])
-        dx = buf[gw + 3 * ga] - buf[gw + 3 * gb]
-        dy = buf[gw + 3 * ga + 1] - buf[gw + 3 * gb + 1]
-        dz = buf[gw + 3 * ga + 2] - buf[gw + 3 * gb + 2]
-        bound = np.sqrt(dx * dx + dy * dy + dz * dz) - data[og + _GROUP * ga + 6] - data[
-            og + _GROUP * gb + 6] - margin  # fmt: skip
+        bound = _pair_bound(data, e, og, buf, gw, margin)
         pbounds[p] = bound
         key = bound * data[e + 2]
         if key < pseed_key:
