@@ -66,7 +66,7 @@ def test_domain_bounds_from_the_cache_equal_a_fresh_computation(cache, monkeypat
         return axis_distance_bounds(*args, **kwargs)
 
     monkeypatch.setattr(sphere_domain, "axis_distance_bounds", counted)
-    again = sphere_domain.SphereCoverDomain(robot, scene)
+    again = sphere_domain.SphereCoverDomain(load_robot("panda"), scene)  # reads the disk cache
     # Only the spot check's few balls are derived again, not the bounds of every ball.
     assert len(calls) <= sphere_domain._CHECK_FRESH
     for a, b in zip(built.groups, again.groups, strict=True):
@@ -146,21 +146,25 @@ def test_a_scaled_axis_bounds_file_with_valid_digests_is_caught_by_the_spot_chec
     assert expected > 0
 
     _restore(path, 0.001)
-    again = sphere_domain.SphereCoverDomain(robot, scene)
+    # The robot that derived the bounds keeps them (``Robot.derived``): no file is read again.
+    same = sphere_domain.SphereCoverDomain(robot, scene)
+    assert "spot check" not in caplog.text and float(same.clearance(q[None])[0]) == expected
+    # A robot loaded afresh (another process, say) reads the file: the spot check catches it.
+    again = sphere_domain.SphereCoverDomain(load_robot("panda"), scene)
     assert "fails a spot check" in caplog.text
     for a, b in zip(fresh.groups, again.groups, strict=True):
         np.testing.assert_array_equal(a.rho, b.rho)
     assert float(again.clearance(q[None])[0]) == expected
     # The file was rewritten with the fresh bounds: a third load trusts it, with no warning.
     caplog.clear()
-    third = sphere_domain.SphereCoverDomain(robot, scene)
+    third = sphere_domain.SphereCoverDomain(load_robot("panda"), scene)
     assert "spot check" not in caplog.text
     np.testing.assert_array_equal(third._data["clearance"], fresh._data["clearance"])
 
     # Without the spot check the tampered bounds would be used: a clearance ~1000x too large.
     _restore(path, 0.001)
     monkeypatch.setattr(sphere_domain, "axis_bounds_problem", lambda *a: None)
-    trusting = sphere_domain.SphereCoverDomain(robot, scene)
+    trusting = sphere_domain.SphereCoverDomain(load_robot("panda"), scene)
     assert float(trusting.clearance(q[None])[0]) > 100 * expected
 
 

@@ -36,6 +36,7 @@ import dataclasses
 import json
 import os
 import re
+import threading
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -189,11 +190,10 @@ def discover(config: MbmConfig) -> list[ProblemSpec]:
 def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
     """Validity, then each planner and the verification of its path; one row per planner."""
     from ..planning import COLLISION_TOLERANCE, RobotProblem, check_free, robot_in_scene
-    from ..robot import load_robot
     from ..scene import load_motion_request, load_scene
 
     base = {"scene": spec.scene_name, "problem": spec.index, "file": str(spec.scene)}
-    robot = load_robot(config.robot)
+    robot = _loaded_robot(config.robot)
     scene = load_scene(spec.scene)
     request = load_motion_request(spec.request)
     start, goals = request.to_vectors(robot.planning_joints, ignore=robot.locked)
@@ -225,6 +225,22 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
         row.update(_verify(robot, scene, waypoints, row, config.verify_resolution))
         rows.append({"planner": planner, **row})
     return {**base, "valid": True, "invalid_reason": None, "time_budget": budget, "rows": rows}
+
+
+#: The robots a worker has loaded, per thread (a ``Robot`` is not thread-safe).
+_ROBOTS = threading.local()
+
+
+def _loaded_robot(name: str):
+    """``load_robot(name)``, once per worker thread: a user planning many problems loads the
+    robot once, and what derives from the robot alone (Lipschitz radii, hulls, sphere covers,
+    ``Robot.derived``) is then computed once, not in every problem's timed plan."""
+    from ..robot import load_robot
+
+    robots = _ROBOTS.__dict__.setdefault("robots", {})
+    if name not in robots:
+        robots[name] = load_robot(name)
+    return robots[name]
 
 
 def _run_wos(problem, budget: float, seed: int, *, variant: str = "wos") -> dict[str, Any]:

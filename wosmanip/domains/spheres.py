@@ -85,7 +85,6 @@ the data with -1 in the move slot, so it neither reads nor writes the memo.
 from __future__ import annotations
 
 import warnings
-import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -126,9 +125,6 @@ _GROUP = 9
 _BALL = 5
 _PAIR = 4
 
-
-#: Covers already built per robot (they depend on the robot only): robot -> {params: covers}.
-_COVER_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 #: Smallest Lipschitz constant used (a ball centred on its only joint's axis does not move).
 _K_FLOOR = 1e-9
@@ -545,6 +541,14 @@ def _axis_bounds(kin: PackedKinematics, bodies_centres) -> list[NDArray[np.float
                          check=lambda rho: axis_bounds_problem(kin, bodies_centres, rho))  # fmt: skip
 
 
+def _robot_axis_bounds(robot: Robot, kin: PackedKinematics, bodies_centres):
+    """``_axis_bounds``, once per robot and ball groups: a robot planned in many scenes reads
+    (and spot-checks) the disk cache once, not once per domain."""
+    key = ("axis_bounds", *((int(b), np.ascontiguousarray(c, dtype=float).tobytes())
+                            for b, c in bodies_centres))  # fmt: skip
+    return robot.derived(key, lambda: _axis_bounds(kin, bodies_centres))
+
+
 #: Spot check of cached axis-distance bounds: random configurations, balls re-derived, seed.
 _CHECK_CONFIGURATIONS = 4
 _CHECK_FRESH = 4
@@ -715,7 +719,7 @@ class SphereCoverDomain:
         if covers is None:
             key = (positive_int(max_spheres, "max_spheres"),
                    positive(tolerance, "tolerance", allow_zero=True), tuple(needed))  # fmt: skip
-            cached = _COVER_CACHE.setdefault(robot, {})
+            cached = robot.derived("sphere_covers", dict)
             if key not in cached:
                 # The budget is for the moving geometry; world-fixed geometry in self pairs (the
                 # base) gets a quarter of it on top.
@@ -767,7 +771,7 @@ class SphereCoverDomain:
                 rs.append(cov.radii)
             balls.append((b, members, np.vstack(cs), np.concatenate(rs)))
         for (b, members, centres, radii), rho in zip(
-            balls, _axis_bounds(kin, [(b, c) for b, _, c, _ in balls]), strict=True
+            balls, _robot_axis_bounds(robot, kin, [(b, c) for b, _, c, _ in balls]), strict=True
         ):
             lip = np.linalg.norm(rho, axis=1)
             chunk_ids = []
@@ -783,7 +787,11 @@ class SphereCoverDomain:
                                    for ga in chunks_of[a] for gb in chunks_of[b]}))  # fmt: skip
         self.global_lipschitz = float(fk_lipschitz_constant(robot))
         self._obstacles = obstacle_rows(scene)
-        self._enclosing_balls = tuple(_enclosing(g.centres, g.radii) for g in groups)  # per pack
+        self._enclosing_balls = tuple(  # per pack; the same groups recur in every scene
+            robot.derived(("enclosing", g.centres.tobytes(), g.radii.tobytes()),
+                          lambda g=g: _enclosing(g.centres, g.radii))
+            for g in groups
+        )  # fmt: skip
         self._data = {mode: self.pack(mode) for mode in ("clearance", "task", "global")}
         self.compiled = CompiledDistance(_sphere_cover_distance, self._data["clearance"],
                                          memo=int(self._data["clearance"][14]))  # fmt: skip

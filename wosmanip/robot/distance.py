@@ -42,7 +42,6 @@ point, the common case for convex obstacles).
 
 from __future__ import annotations
 
-import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -65,9 +64,8 @@ __all__ = [
     "task_distances",
 ]
 
-#: Convex hulls of the robot's meshes: robot -> {geometry index: hull or None}. qhull on the
-#: xArm7's meshes takes ~80 ms, most of a build, and the hulls depend on the robot only.
-_ROBOT_HULLS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: Convex hulls of the robot's meshes are kept per robot (``Robot.derived("mesh_hulls")``:
+#: {geometry index: hull or None}): qhull on the xArm7's meshes takes ~80 ms, most of a build.
 
 
 @dataclass(frozen=True)
@@ -203,7 +201,7 @@ class ExactDistance:
         self.self_pairs = _pairs(self_pairs, n_geoms)
         self._geoms = [g.geometry for g in objects]
         used = set(self.geometries) | {i for pair in self.self_pairs for i in pair}
-        hulls = _ROBOT_HULLS.setdefault(robot, {})
+        hulls = robot.derived("mesh_hulls", dict)
         for i in used - hulls.keys():
             hulls[i] = _hull(self._geoms[i])
         self._hulls = [hulls.get(i) for i in range(n_geoms)]  # None: not a mesh, or not measured

@@ -141,6 +141,12 @@ def geometry_lipschitz_radii(robot: Robot) -> NDArray[np.float64]:
         InvalidInputError: a planning joint, or a joint between a planning joint and a geometry,
             is neither revolute nor prismatic (e.g. helical, spherical).
     """
+    # The robot's geometry and kinematics alone decide them; many domains of one robot ask.
+    radii = robot.derived("geometry_lipschitz_radii", lambda: _geometry_lipschitz_radii(robot))
+    return radii.copy()
+
+
+def _geometry_lipschitz_radii(robot: Robot) -> NDArray[np.float64]:
     model = robot.model
     axes = _joint_axes(robot)
     planning = set(robot.joint_ids)

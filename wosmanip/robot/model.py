@@ -214,6 +214,7 @@ class Robot:
     _geom_data: Any = field(init=False, repr=False)
     _q_index: NDArray[np.intp] = field(init=False, repr=False)
     _v_index: NDArray[np.intp] = field(init=False, repr=False)
+    _derived: dict = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         ids = [self.model.getJointId(n) for n in self.planning_joints]
@@ -225,6 +226,7 @@ class Robot:
         )
         object.__setattr__(self, "_data", self.model.createData())
         object.__setattr__(self, "_geom_data", pin.GeometryData(self.collision_model))
+        object.__setattr__(self, "_derived", {})
         for arr in (self.lower, self.upper, self.q_neutral):
             arr.flags.writeable = False
 
@@ -418,7 +420,28 @@ class Robot:
         collision = self.collision_model.copy()
         for pair in drop:
             collision.removeCollisionPair(pair)
-        return dataclasses.replace(self, collision_model=collision)
+        copy = dataclasses.replace(self, collision_model=collision)
+        # Same kinematics and geometry, fewer pairs: what ``derived`` holds still applies.
+        object.__setattr__(copy, "_derived", self._derived)
+        return copy
+
+    def derived(self, key: Any, build: Any) -> Any:
+        """``build()``, computed once per robot: a value that depends on the kinematic model,
+        the planning joints and the collision geometry only, never on the self-collision pairs
+        (Lipschitz radii, hulls, sphere covers, axis-distance bounds).
+
+        ``allow_collisions`` copies share these values (they change the pairs only); any other
+        copy (``dataclasses.replace``, say with other geometry) starts empty. Planning the same
+        robot in many scenes therefore derives them once, not once per scene.
+
+        Args:
+            key: a hashable name of the value and of every parameter it depends on.
+            build: computes the value (called at most once per key).
+        """
+        cache = self._derived
+        if key not in cache:
+            cache[key] = build()
+        return cache[key]
 
     def self_collision(self) -> dict[str, Any]:
         """The self-collision model checked, as path.json records it: ``source`` (see
