@@ -18,9 +18,11 @@ def test_a_derived_value_is_built_once_and_shared_by_allowed_collision_copies():
     links = robot.geometry_links()
     pair = robot.collision_model.collisionPairs[0]
     copy = robot.allow_collisions([(links[pair.first], links[pair.second])])
-    assert copy is not robot and len(copy.collision_model.collisionPairs) == len(
-        robot.collision_model.collisionPairs
-    ) - 1
+    assert (
+        copy is not robot
+        and len(copy.collision_model.collisionPairs)
+        == len(robot.collision_model.collisionPairs) - 1
+    )
     # The copy changes pairs only: the value derived from geometry and kinematics holds.
     assert (first, again, copy.derived("probe", lambda: 9), len(calls)) == (7, 7, 7, 1)
 
