@@ -164,14 +164,34 @@ def _batched_serial(fn, data, points):
     return out
 
 
+def entry_point(dispatcher: Any) -> Callable[..., Any]:
+    """The compiled code of a function compiled for one declared signature, called directly.
+
+    A numba dispatcher types every argument at each call to pick an overload; with a function
+    argument (a ``CompiledDistance.pointer``) that costs tens of µs, several times a one-point
+    query. Compiled with one explicit signature, the function has one overload, and its entry
+    point runs the same machine code (the same bits) without the lookup. The caller must pass
+    exactly the declared types (contiguous float64 arrays, writeable). Any other dispatcher
+    (lazily compiled, several overloads, another numba) is returned as it is.
+    """
+    overloads = getattr(dispatcher, "overloads", None)
+    if not isinstance(overloads, dict) or len(overloads) != 1:
+        return dispatcher
+    return getattr(next(iter(overloads.values())), "entry_point", dispatcher)
+
+
 def batched(compiled: CompiledDistance) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
     """Vectorized clearance from a compiled point distance; points (m, n) -> (m,)."""
+    serial, parallel = entry_point(_batched_serial), entry_point(_batched_parallel)
 
     def clearance(points: NDArray[np.float64]) -> NDArray[np.float64]:
         pts = np.ascontiguousarray(np.atleast_2d(points), dtype=float)
+        if pts.ndim != 2:
+            raise InvalidInputError(f"points must have shape (m, n), got {pts.shape}",
+                                    name="points", value=points)  # fmt: skip
         if not pts.flags.writeable:  # the compiled signature takes writeable arrays
             pts = pts.copy()
-        run = _batched_parallel if pts.shape[0] >= _PARALLEL_MIN else _batched_serial
+        run = parallel if pts.shape[0] >= _PARALLEL_MIN else serial
         return run(compiled.pointer, compiled.data, pts)
 
     return clearance

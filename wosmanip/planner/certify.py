@@ -21,8 +21,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ..domains.base import CompiledDistance
+from ..domains.base import CompiledDistance, entry_point
+from ..errors import InvalidInputError
 from ._chain import chain_compiled
+
+#: ``chain_compiled`` without the dispatcher's per-call typing (its arguments are built below).
+_CHAIN = entry_point(chain_compiled)
 
 __all__ = ["RadiusFunction", "certified_chain", "shortcut"]
 
@@ -118,12 +122,16 @@ def _compiled_chain(radius: RadiusFunction, a, b, r_a: float, r_b: float, length
                     max_points: int) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:  # fmt: skip
     """``certified_chain``'s rounds in one compiled call (``radius.compiled``, no exact)."""
     compiled = radius.compiled
-    a, b = np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(b, dtype=float)
+    # Fresh contiguous copies: the entry point takes exactly the declared (writeable) arrays.
+    a, b = np.array(a, dtype=np.float64, order="C"), np.array(b, dtype=np.float64, order="C")
+    if a.ndim != 1 or a.shape != b.shape:
+        raise InvalidInputError(f"chain ends must be two points of one shape (n,), got "
+                                f"{a.shape} and {b.shape}", name="a", value=a)  # fmt: skip
     points = np.empty((max(max_points, 2), a.shape[0]))
     radii = np.empty(max(max_points, 2))
     counts = np.zeros(1, dtype=np.int64)
-    m = chain_compiled(compiled.pointer, compiled.data, a, b, r_a, r_b, length, max_points,
-                       points, radii, counts)  # fmt: skip
+    m = _CHAIN(compiled.pointer, compiled.data, a, b, float(r_a), float(r_b), float(length),
+               int(max_points), points, radii, counts)  # fmt: skip
     radius.n_fast += int(counts[0])
     if m < 0:
         return None

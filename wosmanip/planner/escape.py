@@ -26,6 +26,7 @@ reaches it, a step fails to open the pairs (t <= 0), or ``max_steps`` is spent.
 from __future__ import annotations
 
 import time
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -38,6 +39,9 @@ if TYPE_CHECKING:  # the planner never imports Pinocchio or Coal itself; its cal
     from ..robot.distance import ExactDistance, Witness
 
 __all__ = ["EscapeChain", "escape_chain", "escape_direction"]
+
+#: Pinocchio data the escape directions compute Jacobians in, per robot (overwritten each time).
+_JACOBIAN_DATA: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 @dataclass(frozen=True)
@@ -125,7 +129,9 @@ def escape_direction(
     witnesses = exact.witnesses(q, band, hull=True)
     if not witnesses:
         return np.zeros(robot.dim), -np.inf
-    data = robot.model.createData()
+    data = _JACOBIAN_DATA.get(robot)
+    if data is None:  # one scratch per robot: a new Data costs more than the Jacobians
+        data = _JACOBIAN_DATA[robot] = robot.model.createData()
     pin.computeJointJacobians(robot.model, data, robot.configuration(q))
     joint_jacobians: dict = {}
     grads = np.array([_pair_gradient(robot, data, w, joint_jacobians) for w in witnesses])
