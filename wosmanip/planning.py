@@ -158,7 +158,7 @@ PAPER_DEFAULTS: dict[str, Any] = {
 ARM_DEFAULTS: dict[str, Any] = {
     "strategy": "guided",
     "goal_model": "ball",
-    "n_walks": 64,
+    "n_walks": 32,
     "eps": 2e-3,
     "screening": 10.0,
     "goal_radius": 0.1,

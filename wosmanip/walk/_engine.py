@@ -298,9 +298,9 @@ RUN_SIGNATURE = numba.types.float64[:, ::1](
 )
 
 
-#: Walks per parallel task of ``run_compiled``: a planner's 64-walk estimate is one block of
-#: 256, and a block per task left every thread but one idle.
-CHUNK = 32
+#: Walks per parallel task of ``run_compiled``: a planner's 32-walk estimate is one block of
+#: 256, and a block per task left every thread but one idle; 16 keeps two threads busy.
+CHUNK = 16
 #: Blocks per group (``run_compiled``): the walks of a group keep their outcomes until its
 #: blocks are summed, so memory stays bounded for any walk count.
 GROUP_BLOCKS = 64
