@@ -93,7 +93,7 @@ def test_plan_uses_7dof_defaults_and_the_request_budget(tmp_path, capsys):
     doc = json.loads((out / "path.json").read_text())
     assert doc["settings"]["planner"]["strategy"] == "guided"
     assert doc["settings"]["planner"]["time_budget"] == 60.0  # the request's
-    assert doc["settings"]["walk"]["n_walks"] == 64 and doc["method"] in ("guided_ascent", "tree")
+    assert doc["settings"]["walk"]["n_walks"] == 32 and doc["method"] in ("guided_ascent", "tree")
     assert doc["certified"] is True
     assert main(["verify", str(out / "path.json")]) == 0
     code = main(["plan", "--robot", "panda", "--scene", str(scene), "--request", str(request),

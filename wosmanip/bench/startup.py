@@ -42,7 +42,7 @@ start, goals = load_motion_request(sys.argv[4]).to_vectors(robot.planning_joints
 robot = robot_in_scene(robot, scene)
 check_free(RobotProblem(robot=robot, scene=scene, scene_path=None, start=start, goals=goals))
 domain = make_domain(robot, scene, "spheres")
-walk = WalkSettings(n_walks=64, eps=2e-3, screening=10.0, importance=True)
+walk = WalkSettings(n_walks=32, eps=2e-3, screening=10.0, importance=True)
 estimate(domain, start, GoalBall(goals[0], 0.1), walk, box=robot.joint_box(reflecting=True))
 print(time.time() - launched)
 """
