@@ -105,7 +105,11 @@ def test_task_distance_is_pinocchio_compute_distances_with_the_obstacles_added(p
 
 @pytest.mark.parametrize("name", ["panda", "xarm7"])
 def test_clearance_never_exceeds_the_plain_coal_clearance(panda, xarm7, scene, name):
-    """The certificate: min over pairs of d_p / K_p with Coal's mesh distances bounds it."""
+    """The certificate: min over pairs of each pair's radius from Coal's mesh distance (d_p/K_p,
+    or for an obstacle pair the larger local radius, module docstring) bounds it: skipping
+    pairs and measuring hulls never raise it."""
+    from wosmanip.robot.distance import _local_radius
+
     robot = {"panda": panda, "xarm7": xarm7}[name]
     exact = ExactDistance(robot, scene)
     q = _samples(robot, 40, 3)
@@ -115,7 +119,14 @@ def test_clearance_never_exceeds_the_plain_coal_clearance(panda, xarm7, scene, n
     )
     k = exact.pair_lipschitz
     with np.errstate(divide="ignore"):
-        plain = np.where(k > 0, d / k, np.where(d > 0, np.inf, -np.inf)).min(axis=1)
+        per_pair = np.where(k > 0, d / k, np.where(d > 0, np.inf, -np.inf))
+    n_obstacle_pairs = n_geoms * len(scene.obstacles)
+    g = np.repeat(np.arange(n_geoms), len(scene.obstacles))
+    for i, row in enumerate(q):
+        speed = exact._state(row, speed=True).speed
+        local = _local_radius(d[i, :n_obstacle_pairs], speed[g], exact._geom_growth[g])
+        per_pair[i, :n_obstacle_pairs] = np.maximum(per_pair[i, :n_obstacle_pairs], local)
+    plain = per_pair.min(axis=1)
     mine = exact.clearances(q)
     assert np.all(mine <= plain + GJK_TOLERANCE / k[k > 0].min())
     assert np.all(mine[plain > 0] > 0) and np.all(mine[plain <= 0] <= 0)

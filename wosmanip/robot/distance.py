@@ -20,10 +20,23 @@ Two questions are answered:
 - ``task_distance(q)``: the smallest signed distance over all pairs [m], with the closest pair
   (``closest``);
 - ``clearance(q)``: a certified lower bound on the C-space distance to collision [rad],
-  min over pairs of d_p(q) / K_p. K_g = ‖r_g‖₂ bounds the speed of geometry g per unit joint speed
-  (``geometry_lipschitz_radii``); a self pair (a, b) moves apart no faster than
+  min over pairs of d_p(q) / K_p (or the larger local radius below). K_g = ‖r_g‖₂ bounds the
+  speed of geometry g per unit joint speed (``geometry_lipschitz_radii``); a self pair (a, b) moves apart no faster than
   K_ab = sqrt(Σ_{j moves a only} r_aj² + Σ_{j moves b only} r_bj²), since a joint that moves both
   moves them rigidly together. So no pair closes its distance before ‖Δq‖ reaches d_p / K_p.
+
+For an obstacle pair the clearance also takes a configuration-dependent bound, often the
+larger one (on the 126 starts and goals of the 63 valid shared MBM problems, a median 1.37x and
+at most 1.64x the radius of d_p / K_p). K_g bounds the speed of g's points
+over every configuration; at q itself a point p of g moves at most ‖ρ(p)‖ per unit joint speed,
+ρ_j(p) being its distance from revolute joint j's axis (1 for a prismatic joint). ρ_j(p) is
+unchanged by j and the joints above it (they move p and the axis together), and the joints
+below j change it at most at sqrt(Σ_{i below j} r_gi²) =: L_gj. So along any unit-speed joint
+path from q, ‖ρ(t)‖ <= K_g(q) + M_g t with M_g = ‖L_g‖ and K_g(q) = ‖ρ_g(q)‖, ρ_gj(q) = min(r_gj,
+distance from j's axis to g's bounding-sphere centre + its radius); g's points move at most
+K_g(q) t + M_g t²/2 by time t, and the pair stays clear for ‖Δq‖ < R, the root of
+K_g(q) R + M_g R²/2 = d_p. Since R(q') >= R(q) - ‖q' - q‖ (solve the same quadratic at q' with
+the bounds moved by ‖q' - q‖), the radius stays a 1-Lipschitz lower bound, like d_p / K_p.
 
 Both skip pairs that cannot lower the minimum: a geometry inside its bounding sphere B(c_g, ρ_g)
 is at least sd_o(c_g) - ρ_g from a convex obstacle o (sd_o exact, ``wosmanip.scene.sdf``; an
@@ -118,6 +131,8 @@ class _QueryState:
         placements: (n_geoms, 4, 4) world placement of each robot geometry (homogeneous).
         transforms: the same as Coal transforms, made on first use (None until then).
         gap: (n_pairs,) lower bound of each pair's distance [m].
+        speed: (n_geoms,) K_g(q), the speed bound of each geometry at q [m/rad] (module
+            docstring), or None when not needed.
         distances: measured pairs, (pair, hull) -> distance [m] (None: no hull to measure).
         points: (pair, hull) -> the measured closest points ((3,), (3,)) in the world [m].
     """
@@ -126,6 +141,7 @@ class _QueryState:
     placements: NDArray[np.float64]
     transforms: list
     gap: NDArray[np.float64]
+    speed: NDArray[np.float64] | None = None
     distances: dict = field(default_factory=dict)
     points: dict = field(default_factory=dict)
 
@@ -232,6 +248,7 @@ class ExactDistance:
 
         radii = geometry_lipschitz_radii(robot)
         k_geom = np.linalg.norm(radii, axis=1)
+        self._local_speed(robot, radii)
         moves = radii > 0
         # Pair table: (a, b, is_self); obstacle pairs index the obstacle (in the scene) as b.
         pairs = [(g, o, False) for g in self.geometries for o in self.obstacles]
@@ -277,32 +294,40 @@ class ExactDistance:
         arr = self._configuration(q)
         if not len(self._pairs):
             return Closest(np.inf, np.inf, "", "", False)
-        state = self._state(arr)
+        clear = objective == "clearance"
+        state = self._state(arr, speed=clear)
         gap = state.gap
-        weight = self._inv_k if objective == "clearance" else np.ones(len(gap))
+        weight = self._inv_k if clear else np.ones(len(gap))
         key = np.where(gap > 0, gap * weight, -np.inf)  # a non-positive bound skips nothing
+        if clear:
+            key = np.maximum(key, self._local_clearance(state, gap))
         order = np.argsort(key, kind="stable")
         best_key, best = np.inf, -1
         best_d = np.inf
+
+        def value(p: int, d: float) -> float:
+            k = _weighted(d, weight[p])
+            return max(k, self._pair_local(state, p, d)) if clear else k
+
         for p in order:
             if key[p] >= best_key:
                 break
             d = self._pair_distance(state, int(p), hull=True)
             if d is not None and d > 0:
-                if _weighted(d, weight[p]) >= best_key:
+                if value(int(p), d) >= best_key:
                     continue  # the hull bound already rules the pair out
                 if objective == "distance":
                     d = None  # the exact mesh distance decides
             if d is None or d <= 0:
                 d = self._pair_distance(state, int(p), hull=False)
-            k = _weighted(d, weight[p])
+            k = value(int(p), d)
             if k < best_key:
                 best_key, best, best_d = k, int(p), d
         if best < 0:
             return Closest(np.inf, np.inf, "", "", False)
         ia, ib = (int(i) for i in self._pairs[best])
         selfp = bool(self._is_self[best])
-        clearance = _weighted(best_d, self._inv_k[best])
+        clearance = best_key if clear else _weighted(best_d, self._inv_k[best])
         return Closest(
             distance=float(best_d),
             clearance=float(clearance),
@@ -381,7 +406,7 @@ class ExactDistance:
         return np.array([self.clearance(row) for row in self._rows(q)], dtype=float)
 
     # ------------------------------------------------------------------------------ helpers
-    def _state(self, q: NDArray[np.float64]) -> _QueryState:
+    def _state(self, q: NDArray[np.float64], *, speed: bool = False) -> _QueryState:
         """The per-configuration state of q: placements, pair bounds and the pairs measured.
 
         The last configuration's state is kept, so ``witnesses`` after ``clearance`` at the same
@@ -390,6 +415,8 @@ class ExactDistance:
         """
         last = self._last
         if last is not None and np.array_equal(last.q, q):
+            if speed and last.speed is None:
+                last.speed = self._speeds(last.q, last.placements)
             return last
         gdata = self.robot.geometry_data(q)
         n = len(self._geoms)
@@ -401,8 +428,70 @@ class ExactDistance:
             np.einsum("gij,gj->gi", homogeneous[:, :3, :3], self._g_centre) + homogeneous[:, :3, 3]
         )
         state = _QueryState(q.copy(), homogeneous, [None] * n, self._gaps(centres))
+        if speed:
+            state.speed = self._speeds(q, homogeneous)
         self._last = state
         return state
+
+    def _local_speed(self, robot: Robot, radii: NDArray[np.float64]) -> None:
+        """The constants of the configuration-dependent speed bound (module docstring): per
+        geometry g, M_g = ‖(sqrt(Σ_{i distal to j} r_gi²))_j‖ over the revolute joints j moving
+        g [m/rad²]; and each planning joint's kind and axis in its own frame."""
+        from .lipschitz import joint_axes
+
+        axes = joint_axes(robot)
+        ids = robot.joint_ids
+        self._revolute = np.array([axes[j][0] == "revolute" for j in ids], dtype=bool)
+        self._axis_local = np.array([axes[j][1] for j in ids], dtype=float).reshape(-1, 3)
+        subtree = [set(robot.model.subtrees[j]) for j in ids]
+        # distal[j, i]: planning joint i lies below planning joint j (i moves a geometry
+        # relative to j's axis; j itself and the joints above it move both rigidly).
+        distal = np.array([[i != j and ids[i] in subtree[j] for i in range(len(ids))]
+                           for j in range(len(ids))], dtype=float).reshape(len(ids), len(ids))  # fmt: skip
+        rel = np.sqrt((radii**2) @ distal.T)  # (n_geoms, n)
+        rel[:, ~self._revolute] = 0.0  # a prismatic component is a constant 1
+        rel[radii <= 0] = 0.0  # a joint that does not move g adds nothing
+        self._geom_r = radii
+        self._geom_growth = np.linalg.norm(rel, axis=1)
+
+    def _speeds(self, q: NDArray[np.float64], placements: NDArray[np.float64]):
+        """K_g(q) (n_geoms,) [m/rad]: ‖ρ_g(q)‖ with ρ_gj(q) = min(r_gj, distance from joint j's
+        axis to g's bounding-sphere centre + its radius) for a revolute joint moving g, r_gj
+        (1) for a prismatic one, 0 otherwise (module docstring)."""
+        data = self.robot.forward(q)
+        ids = self.robot.joint_ids
+        rot = np.array([data.oMi[j].rotation for j in ids]).reshape(-1, 3, 3)
+        origin = np.array([data.oMi[j].translation for j in ids]).reshape(-1, 3)
+        axis = np.einsum("jab,jb->ja", rot, self._axis_local)
+        centres = (
+            np.einsum("gij,gj->gi", placements[:, :3, :3], self._g_centre) + placements[:, :3, 3]
+        )
+        arm = np.cross(centres[:, None, :] - origin[None, :, :], axis[None, :, :])
+        rho = np.linalg.norm(arm, axis=2) + self._g_radius[:, None]
+        rho = np.where(self._revolute[None, :], np.minimum(rho, self._geom_r), self._geom_r)
+        rho[self._geom_r <= 0] = 0.0
+        return np.linalg.norm(rho, axis=1)
+
+    def _local_clearance(self, state: _QueryState, d: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``_pair_local`` of every pair for distances d (n_pairs,): a lower bound wherever d is
+        (-inf for self pairs and d <= 0, which the global bound decides)."""
+        out = np.full(len(d), -np.inf)
+        p = self._obstacle_pair
+        if len(p):
+            g = self._pairs[p, 0]
+            out[p] = _local_radius(d[p], state.speed[g], self._geom_growth[g])
+        return out
+
+    def _pair_local(self, state: _QueryState, p: int, d: float) -> float:
+        if self._is_self[p] or not d > 0:
+            return -np.inf
+        g = int(self._pairs[p, 0])
+        return float(_local_radius(np.array([d]), state.speed[g:g + 1],
+                                   self._geom_growth[g:g + 1])[0])  # fmt: skip
+
+    def _weighted_clearance(self, state: _QueryState, p: int) -> float:
+        """Pair p's clearance with the configuration-free K_p alone (for comparison)."""
+        return _weighted(self._pair_distance(state, p), self._inv_k[p])
 
     def _gaps(self, centres: NDArray[np.float64]) -> NDArray[np.float64]:
         """Per pair, a lower bound on its distance [m]: the exact signed distance from the
@@ -499,6 +588,17 @@ def _pairs(values: Sequence[tuple[int, int]], n: int) -> tuple[tuple[int, int], 
             value=values,
         )
     return out
+
+
+def _local_radius(d, k0, growth) -> NDArray[np.float64]:
+    """The largest R with k0·R + growth·R²/2 <= d (module docstring), per entry; -inf where
+    d <= 0, and +inf where the geometry does not move (k0 = growth = 0)."""
+    d = np.asarray(d, dtype=float)
+    root = np.sqrt(k0 * k0 + 2.0 * growth * np.maximum(d, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = 2.0 * d / (k0 + root)  # the root of the quadratic, without cancellation
+    r = np.where((k0 + root) > 0, r, np.inf)
+    return np.where(d > 0, r, -np.inf)
 
 
 def _weighted(d: float, weight: float) -> float:

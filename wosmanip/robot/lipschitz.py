@@ -106,8 +106,9 @@ def geometry_hull(gobj: pin.GeometryObject) -> tuple[NDArray[np.float64], float]
     return verts @ np.asarray(pl.rotation).T + np.asarray(pl.translation), rho
 
 
-def _joint_axes(robot: Robot) -> dict[int, tuple[str, NDArray[np.float64]]]:
-    """Kind ("revolute" | "prismatic") and unit axis in the joint frame, for every model joint."""
+def joint_axes(robot: Robot) -> dict[int, tuple[str, NDArray[np.float64]]]:
+    """Kind ("revolute" | "prismatic" | "other") and unit axis in the joint frame, for every
+    model joint id."""
     model, data = robot.model, robot.model.createData()
     pin.computeJointJacobians(model, data, robot.q_neutral)
     out: dict[int, tuple[str, NDArray[np.float64]]] = {}
@@ -148,7 +149,7 @@ def geometry_lipschitz_radii(robot: Robot) -> NDArray[np.float64]:
 
 def _geometry_lipschitz_radii(robot: Robot) -> NDArray[np.float64]:
     model = robot.model
-    axes = _joint_axes(robot)
+    axes = joint_axes(robot)
     planning = set(robot.joint_ids)
     hulls = [(int(g.parentJoint), *geometry_hull(g)) for g in robot.collision_model.geometryObjects]
 
