@@ -39,7 +39,8 @@ for line in sys.stdin:
     out = run_problem(specs[(name, int(index))], config)
     rows = out.pop("rows")
     row = rows[0] if rows else {}
-    keep = ("status", "method", "seconds", "length", "certified", "verified", "min_clearance")
+    keep = ("status", "method", "seconds", "length", "certified", "verified", "min_clearance",
+            "timings", "distance_queries")
     print(json.dumps({**out, **{k: row.get(k) for k in keep}}, default=str), flush=True)
 """
 
