@@ -37,6 +37,26 @@ def test_every_subpackage_is_listed_for_the_wheel():
     assert on_disk | {"wosmanip.robots"} == _listed_packages()
 
 
+#: The MotionBenchMaker robots shipped under robots/ (robots/MBM_ROBOTS.md).
+MBM_ROBOTS = ("panda-mbm", "ur5", "fetch", "baxter")
+
+
+def test_package_data_holds_every_shipped_robot_file():
+    # every file of the MBM robots, their licences and problems matches a package-data pattern
+    doc = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    patterns = doc["tool"]["setuptools"]["package-data"]["wosmanip.robots"]
+    robots = ROOT / "robots"
+    listed = {p for pattern in patterns for p in robots.glob(pattern) if p.is_file()}
+    shipped = {p for name in (*MBM_ROBOTS, "mbm") for p in (robots / name).rglob("*")
+               if p.is_file()}  # fmt: skip
+    shipped |= {robots / "MBM_ROBOTS.md", *robots.glob("LICENSE-*.txt")}
+    assert len(list(robots.glob("LICENSE-*.txt"))) == 2
+    assert sorted(map(str, shipped - listed)) == []
+    assert not any("tools" in p.relative_to(robots).parts for p in listed)
+    # the models stay small: collision meshes stand in for visual ones
+    assert sum(p.stat().st_size for p in listed) < 30e6
+
+
 def _run(cmd: list[str], cwd: Path, env: dict[str, str], timeout: float = 900):
     proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
     assert proc.returncode == 0, f"{cmd} exited {proc.returncode}:\n{proc.stdout}\n{proc.stderr}"
@@ -84,6 +104,30 @@ def test_the_installed_package_is_the_wheel_not_the_checkout(installed):
     for name in ("rr.urdf", "rr_scene.yaml", "scenes/table.yaml", "mbm/panda/box/scene0001.yaml"):
         assert (robots / name).is_file(), name
     assert len(list(robots.glob("mbm/panda/*/*.yaml"))) == 140
+    for name in ("ur5", "fetch", "baxter"):
+        assert len(list(robots.glob(f"mbm/{name}/*/*.yaml"))) > 0, name
+
+
+@pytest.mark.slow
+def test_the_mbm_robots_load_from_the_wheel(installed):
+    # URDF, SRDF and package:// meshes resolve inside the installed package; the groups of
+    # the requests come from the shipped SRDFs
+    env_dir, env, work = installed
+    code = (
+        "import wosmanip.robot as r\n"
+        f"for name in {MBM_ROBOTS!r}:\n"
+        "    rb = r.load_robot(name, visual=True)\n"
+        "    assert rb.self_collision_source == 'srdf', rb.self_collision()\n"
+        "    assert rb.urdf_path.resolve().is_relative_to(r.ROBOTS_DIR.resolve())\n"
+        "    print(name, rb.dim, len(rb.collision_model.geometryObjects),\n"
+        "          len(rb.collision_model.collisionPairs))\n"
+    )
+    out = _run([str(env_dir / "bin" / "python"), "-c", code], work, env).stdout.split("\n")
+    dims = {line.split()[0]: int(line.split()[1]) for line in out if line.strip()}
+    assert dims == {"panda-mbm": 7, "ur5": 6, "fetch": 8, "baxter": 14}
+    wosmanip = str(env_dir / "bin" / "wosmanip")
+    listing = _run([wosmanip, "robots"], work, env).stdout
+    assert all(f"{name}: " in listing for name in MBM_ROBOTS)
 
 
 @pytest.mark.slow
