@@ -2,7 +2,10 @@
 
 ``load_robot("rr")`` reads ``robots/rr.urdf`` of this repository; ``"panda"`` and ``"xarm7"`` are
 read from the files of the installed ``example-robot-data`` package (only its data files are used:
-its Python loader is not needed). Any other ``.urdf`` path works as well.
+its Python loader is not needed); ``"panda-mbm"``, ``"ur5"``, ``"fetch"`` and ``"baxter"`` are the
+MotionBenchMaker models shipped under ``robots/`` (``robots/MBM_ROBOTS.md``). Any other ``.urdf``
+path works as well, with its SRDF and a planning group as MoveIt has them
+(``load_robot(path, srdf=..., group=..., start_state=request.start)``).
 
 The planning configuration ``q`` (shape (n,)) holds the planning joints only; ``configuration``
 expands it to Pinocchio's full configuration (shape (nq,)) by filling the locked joints (e.g.
@@ -35,8 +38,11 @@ __all__ = [
     "available_robots",
     "default_scene",
     "example_robot_data_dir",
+    "has_srdf",
     "load_robot",
     "packaged_path",
+    "robot_spec",
+    "search_dirs",
     "shipped_path",
 ]
 
@@ -120,6 +126,14 @@ class RobotSpec:
         ee_frame: name of the end-effector frame.
         scene: the scene planned in when none is given, relative to ``ROBOTS_DIR``, or None
             (a scene is then required).
+        group: the SRDF planning group the robot plans by default (informational: with no
+            group given, every 1-DoF joint that is not locked plans, which for the named
+            robots is this group), or None.
+        group_aliases: request group names -> this SRDF's group (example-robot-data's Panda
+            SRDF calls MotionBenchMaker's ``panda_arm`` ``arm``).
+        mbm: the folder of MotionBenchMaker problems made for this robot, relative to
+            ``ROBOTS_DIR`` (``wosmanip bench mbm --robot NAME``), or None.
+        notes: one line on where the model comes from (``wosmanip robots``).
     """
 
     urdf: str
@@ -128,6 +142,10 @@ class RobotSpec:
     locked: Mapping[str, float] = field(default_factory=dict)
     ee_frame: str | None = None
     scene: str | None = None
+    group: str | None = None
+    group_aliases: Mapping[str, str] = field(default_factory=dict)
+    mbm: str | None = None
+    notes: str = ""
 
     def base(self) -> Path:
         return ROBOTS_DIR if self.root == "repo" else example_robot_data_dir()
@@ -149,12 +167,57 @@ _REGISTRY: dict[str, RobotSpec] = {
         srdf="panda_description/srdf/panda.srdf",
         locked={"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.04},
         ee_frame="panda_hand_tcp",
+        group="arm",
+        group_aliases={"panda_arm": "arm"},
+        mbm="mbm/panda",
+        notes="example-robot-data's Panda (fingers locked open at 0.04 m)",
     ),
     "xarm7": RobotSpec(
         "xarm_description/urdf/xarm7.urdf",
         "erd",
         srdf="xarm_description/srdf/xarm7.srdf",
         ee_frame="link_eef",
+        group="xarm7",
+        notes="example-robot-data's xArm7",
+    ),
+    # The robots MotionBenchMaker's problems were made for (robots/<name>/README.md): their
+    # URDFs hold every joint outside the planning group fixed, and their collision meshes
+    # stand in for the visual ones.
+    "panda-mbm": RobotSpec(
+        "panda-mbm/panda.urdf",
+        "repo",
+        srdf="panda-mbm/panda.srdf",
+        ee_frame="panda_grasptarget",
+        group="panda_arm",
+        mbm="mbm/panda",
+        notes="MotionBenchMaker's Panda (fingers fixed at MBM's opening)",
+    ),
+    "ur5": RobotSpec(
+        "ur5/ur5.urdf",
+        "repo",
+        srdf="ur5/ur5.srdf",
+        ee_frame="tool0",
+        group="manipulator",
+        mbm="mbm/ur5",
+        notes="UR5 with a Robotiq 85 gripper and an FT300 sensor (MotionBenchMaker's)",
+    ),
+    "fetch": RobotSpec(
+        "fetch/fetch.urdf",
+        "repo",
+        srdf="fetch/fetch.srdf",
+        ee_frame="gripper_link",
+        group="arm_with_torso",
+        mbm="mbm/fetch",
+        notes="Fetch, arm and prismatic torso (MotionBenchMaker's)",
+    ),
+    "baxter": RobotSpec(
+        "baxter/baxter.urdf",
+        "repo",
+        srdf="baxter/baxter.srdf",
+        ee_frame="right_gripper",
+        group="both_arms",
+        mbm="mbm/baxter",
+        notes="Baxter, both arms (MotionBenchMaker's)",
     ),
 }
 
@@ -162,6 +225,11 @@ _REGISTRY: dict[str, RobotSpec] = {
 def available_robots() -> list[str]:
     """Names accepted by ``load_robot`` (besides a path to a URDF file)."""
     return sorted(_REGISTRY)
+
+
+def robot_spec(name: str) -> RobotSpec | None:
+    """The registry entry of a named robot, or None."""
+    return _REGISTRY.get(str(name).lower())
 
 
 def default_scene(robot: Robot) -> Path | None:
@@ -195,6 +263,13 @@ class Robot:
         self_collision_source: where the self-collision pairs come from: "srdf" (an SRDF file:
             the registry's or one passed in), "generated" (generated for a URDF without one,
             ``wosmanip.robot.self_collision``) or "none" (``srdf=False``: no self pairs).
+        group: the SRDF planning group whose joints plan, or None (every 1-DoF joint that is
+            not locked plans).
+        package_dirs: the folders given for ``package://`` meshes (besides the URDF's own
+            folder and its parents, always searched), recorded so the robot can be rebuilt.
+        state_notes: joints of a start state that were neither planned nor held at its value,
+            name -> why (fixed in the URDF, not in the URDF, several configuration variables,
+            held at another value by the robot's definition or the caller).
     """
 
     name: str
@@ -210,6 +285,9 @@ class Robot:
     locked: Mapping[str, float]
     ee_frame: str | None = None
     self_collision_source: str = "none"
+    group: str | None = None
+    package_dirs: tuple[Path, ...] = ()
+    state_notes: Mapping[str, str] = field(default_factory=dict)
     _data: Any = field(init=False, repr=False)
     _geom_data: Any = field(init=False, repr=False)
     _q_index: NDArray[np.intp] = field(init=False, repr=False)
@@ -464,22 +542,53 @@ def _resolve(name_or_path: str | Path) -> tuple[str, Path, RobotSpec | None]:
     )
 
 
-def _build(urdf: Path, package_dirs: Sequence[Path], visual: bool):
+def search_dirs(urdf: Path, package_dirs: Sequence[Path] = ()) -> list[Path]:
+    """The folders searched for a URDF's ``package://NAME/...`` and relative mesh paths, in
+    order: ``package_dirs``, then the URDF's own folder and each of its parents (a robot
+    folder holding ``meshes/`` next to its URDF, or a ROS workspace holding the package)."""
+    here = Path(urdf).resolve().parent
+    return list(dict.fromkeys([*(Path(p) for p in package_dirs), here, *here.parents]))
+
+
+def _build(urdf: Path, package_dirs: Sequence[Path], visual: bool, given: Sequence[Path] = ()):
     types = [pin.GeometryType.COLLISION] + ([pin.GeometryType.VISUAL] if visual else [])
     try:
         out = pin.buildModelsFromUrdf(
             str(urdf), package_dirs=[str(p) for p in package_dirs], geometry_types=types
         )
     except (ValueError, RuntimeError, OSError) as exc:
+        text = str(exc).strip()
+        if "could not be found" in text:  # a mesh: name where it was looked for
+            here = Path(urdf).resolve().parent
+            dirs = [str(p) for p in given] + [f"{here} and its parents"]
+            text += (f" (searched {', '.join(dirs)}; give the folder holding the package with "
+                     "--package-dir / package_dirs=)")  # fmt: skip
         raise InvalidInputError(
-            f"cannot load URDF {str(urdf)!r}: {exc}", name="urdf", value=str(urdf)
+            f"cannot load URDF {str(urdf)!r}: {text}", name="urdf", value=str(urdf)
         ) from exc
     model, collision = out[0], out[1]
     return model, collision, (out[2] if visual else None)
 
 
+def _check_value(
+    model: pin.Model, jname: str, v: float, what: str, name: str, source: str = ""
+) -> float:
+    iq = model.idx_qs[model.getJointId(jname)]
+    lo, hi = model.lowerPositionLimit[iq], model.upperPositionLimit[iq]
+    if not (np.isfinite(v) and lo <= v <= hi):
+        raise InvalidInputError(
+            f"{what} joint {jname!r}: value {v:g}{source} is outside its limits [{lo:g}, {hi:g}]",
+            name=name,
+            value=v,
+        )
+    return float(v)
+
+
 def _locked_values(
-    model: pin.Model, locked: Mapping[str, float] | Sequence[str], q0: NDArray[np.float64]
+    model: pin.Model,
+    locked: Mapping[str, float] | Sequence[str],
+    q0: NDArray[np.float64],
+    start_state: Mapping[str, float] | None = None,
 ) -> dict[str, float]:
     names = list(model.names)[1:]
     items = locked.items() if isinstance(locked, Mapping) else ((n, None) for n in locked)
@@ -500,16 +609,31 @@ def _locked_values(
                 value=jname,
             )
         iq = model.idx_qs[jid]
+        if value is None and start_state is not None and jname in start_state:
+            value = start_state[jname]
         v = float(q0[iq] if value is None else value)
-        lo, hi = model.lowerPositionLimit[iq], model.upperPositionLimit[iq]
-        if not lo <= v <= hi:
-            raise InvalidInputError(
-                f"locked joint {jname!r}: value {v} is outside its limits [{lo}, {hi}]",
-                name="locked",
-                value=value,
-            )
-        out[jname] = v
+        out[jname] = _check_value(model, jname, v, "locked", "locked")
     return out
+
+
+def _fixed_joints(urdf: Path) -> set[str]:
+    from .groups import urdf_tree
+
+    tree = urdf_tree(urdf)
+    return {j for j, t in tree.joint_type.items() if t == "fixed"}
+
+
+def _state_note(model: pin.Model, fixed: set[str], jname: str) -> str | None:
+    """Why a start-state joint cannot be held at its value, or None when it can."""
+    if not model.existJointName(jname):
+        return (
+            "fixed in the URDF: ignored" if jname in fixed else "not a joint of the URDF: ignored"
+        )
+    jid = model.getJointId(jname)
+    if model.nqs[jid] != 1 or model.nvs[jid] != 1:
+        return (f"{model.joints[jid].shortname()} with {model.nqs[jid]} configuration "
+                "variables: held at its neutral, value ignored")  # fmt: skip
+    return None
 
 
 def load_robot(
@@ -519,12 +643,16 @@ def load_robot(
     srdf: str | Path | bool | None = None,
     locked: Mapping[str, float] | Sequence[str] | None = None,
     visual: bool = False,
+    group: str | None = None,
+    start_state: Mapping[str, float] | None = None,
 ) -> Robot:
-    """Load a robot by name ("rr", "panda", "xarm7") or from a URDF file.
+    """Load a robot by name (``available_robots()``) or from a URDF file.
 
     Args:
         name_or_path: a name of ``available_robots()`` or a path to a ``.urdf`` file.
-        package_dirs: folders searched for ``package://`` meshes, added to the registry's own.
+        package_dirs: folders searched for ``package://NAME/...`` (and relative) mesh paths,
+            after the registry's own and before the URDF's folder and its parents, which are
+            always searched (``search_dirs``).
         srdf: an SRDF file whose disabled collision pairs are removed from the (then fully paired)
             collision model; True uses the registry's SRDF of a named robot; None (the default)
             uses it when the robot has one, and otherwise generates one
@@ -532,21 +660,35 @@ def load_robot(
             those colliding at the neutral configuration or always), written to the user cache
             and recorded in ``srdf_path``, so every robot checks self collision; False: no
             pairs (self collision unchecked).
-        locked: joints held fixed: name -> value, or names (held at the neutral value). None
-            uses the registry's default (Panda: both fingers at 0 m); {} locks nothing.
+        locked: joints held fixed: name -> value, or names (held at their ``start_state``
+            value, else the neutral one). None uses the registry's default (Panda: both fingers
+            at 0.04 m); {} locks nothing.
         visual: also load the visual geometry (slower for mesh robots).
+        group: an SRDF planning group (``wosmanip.robot.groups``; a named robot's
+            ``group_aliases`` apply): its joints plan, and every other 1-DoF joint is held, at
+            the value ``locked`` gives, else the registry's, else ``start_state``'s, else the
+            neutral one; joints with several variables outside the group stay at their neutral.
+            None: every 1-DoF joint that is not locked plans.
+        start_state: a start state (a MoveIt request's ``start_state``, name -> value): held
+            joints take their values from it; its joints that are fixed in the URDF, that the
+            URDF lacks, that have several configuration variables or that are held at another
+            value are not refused but recorded in ``state_notes`` with the reason.
 
     Returns:
-        The robot; every 1-DoF joint that is not locked is a planning joint.
+        The robot.
 
     Raises:
         InvalidInputError: unknown name (the message lists the available names), missing file,
-            unparsable URDF, an unknown or out-of-range locked joint, or a joint with more than
-            one configuration variable (e.g. continuous) that is not locked.
+            unparsable URDF, a mesh that cannot be found (naming the folders searched), an
+            unknown group or one naming joints the URDF lacks, an unknown or out-of-range
+            locked or held joint (named with its value and limits), a locked joint of the
+            group, or a planning joint with more than one configuration variable (e.g.
+            continuous).
     """
     name, urdf, spec = _resolve(name_or_path)
-    dirs = ([] if spec is None else spec.package_dirs()) + [Path(p) for p in package_dirs or []]
-    model, collision, visual_model = _build(urdf, dirs, visual)
+    given = [Path(p) for p in package_dirs or []]
+    dirs = search_dirs(urdf, ([] if spec is None else spec.package_dirs()) + given)
+    model, collision, visual_model = _build(urdf, dirs, visual, given)
 
     # Neutral: Pinocchio's neutral clipped into the limits (Panda's joint 4 has 0 outside them).
     q0 = np.clip(pin.neutral(model), model.lowerPositionLimit, model.upperPositionLimit)
@@ -582,26 +724,75 @@ def load_robot(
             raise InvalidInputError(
                 f"cannot read SRDF {str(srdf_path)!r}: {exc}", name="srdf", value=str(srdf_path)
             ) from exc
-    lock = _locked_values(
-        model, (spec.locked if spec is not None else {}) if locked is None else locked, q0
-    )
+    state = dict(start_state or {})
+    registry_lock = dict(spec.locked) if spec is not None else {}
+    notes: dict[str, str] = {}
+    if group is None:
+        lock = _locked_values(model, registry_lock if locked is None else locked, q0, state)
+        planning = _unlocked_joints(model, lock, locked)
+    else:
+        if source != "srdf" or srdf_path is None:
+            raise InvalidInputError(
+                f"group {group!r}: robot {name!r} has no SRDF with planning groups (its "
+                f"self-collision model is {source!r}); give its SRDF (--srdf)",
+                name="group",
+                value=group,
+            )
+        from .groups import group_joints
+
+        group = _group_name(spec, group, srdf_path)
+        planning = list(group_joints(urdf, srdf_path, group, list(model.names)[1:]))
+        for jname in planning:
+            if not model.existJointName(jname):
+                raise InvalidInputError(
+                    f"group {group!r}: joint {jname!r} is not a joint of the model",
+                    name="group",
+                    value=jname,
+                )
+            jid = model.getJointId(jname)
+            if model.nqs[jid] != 1 or model.nvs[jid] != 1:
+                raise InvalidInputError(
+                    f"group {group!r}: joint {jname!r} ({model.joints[jid].shortname()}) has "
+                    f"nq={model.nqs[jid]}; planning joints must have one configuration "
+                    "variable",
+                    name="group",
+                    value=jname,
+                )
+        user = {} if locked is None else locked
+        clash = [j for j in user if j in planning]
+        if clash:
+            raise InvalidInputError(
+                f"joint(s) {clash} are in group {group!r}, which plans them; they cannot also "
+                "be held",
+                name="locked",
+                value=clash,
+            )
+        lock = _locked_values(model, user, q0, state)
+        for jid in range(1, model.njoints):
+            jname = model.names[jid]
+            if jname in planning or jname in lock or model.nqs[jid] != 1:
+                continue
+            if jname in registry_lock:
+                value, source = registry_lock[jname], f" (robot {name!r}'s)"
+            elif jname in state:
+                value, source = state[jname], " (the start state's)"
+            else:
+                value, source = float(q0[model.idx_qs[jid]]), " (its neutral)"
+            lock[jname] = _check_value(model, jname, float(value), "held", "start_state", source)
     for jname, v in lock.items():
         q0[model.idx_qs[model.getJointId(jname)]] = v
-
-    planning: list[str] = []
-    for jid in range(1, model.njoints):
-        jname = model.names[jid]
-        if jname in lock:
-            continue
-        if model.nqs[jid] != 1 or model.nvs[jid] != 1:
-            raise InvalidInputError(
-                f"joint {jname!r} ({model.joints[jid].shortname()}) has "
-                f"nq={model.nqs[jid]}; planning joints must have one "
-                "configuration variable, lock it with locked=",
-                name="locked",
-                value=locked,
-            )
-        planning.append(jname)
+    if state:
+        fixed = _fixed_joints(urdf)
+        for jname, v in state.items():
+            if jname in planning:
+                continue
+            why = _state_note(model, fixed, jname)
+            if why is None and jname in lock and lock[jname] != v:
+                why = f"held at {lock[jname]:g}, not at the start state's {v:g}"
+            elif why is None and jname not in lock:
+                why = "neither planned nor held: ignored"
+            if why is not None:
+                notes[jname] = why
     iq = np.array([model.idx_qs[model.getJointId(n)] for n in planning], dtype=np.intp)
     lower = np.array(model.lowerPositionLimit[iq], dtype=float)
     upper = np.array(model.upperPositionLimit[iq], dtype=float)
@@ -620,4 +811,51 @@ def load_robot(
         locked=dict(lock),
         ee_frame=ee,
         self_collision_source=source,
+        group=group,
+        package_dirs=tuple(given),
+        state_notes=notes,
     )
+
+
+def _group_name(spec: RobotSpec | None, group: str, srdf: Path) -> str:
+    """The SRDF's group: ``group`` itself where the SRDF has it, else its registry alias."""
+    if spec is None or group not in spec.group_aliases:
+        return group
+    from .groups import srdf_groups
+
+    return group if group in srdf_groups(srdf) else spec.group_aliases[group]
+
+
+def _unlocked_joints(
+    model: pin.Model, lock: Mapping[str, float], locked: Mapping[str, float] | Sequence[str] | None
+) -> list[str]:
+    """Every joint that is not locked, in model order; each must have one variable."""
+    planning: list[str] = []
+    for jid in range(1, model.njoints):
+        jname = model.names[jid]
+        if jname in lock:
+            continue
+        if model.nqs[jid] != 1 or model.nvs[jid] != 1:
+            raise InvalidInputError(
+                f"joint {jname!r} ({model.joints[jid].shortname()}) has "
+                f"nq={model.nqs[jid]}; planning joints must have one "
+                "configuration variable, lock it with locked=",
+                name="locked",
+                value=locked,
+            )
+        planning.append(jname)
+    return planning
+
+
+def has_srdf(name_or_path: str | Path, srdf: str | Path | bool | None = None) -> bool:
+    """Whether ``load_robot(name_or_path, srdf=srdf)`` reads an SRDF file (one given, or the
+    named robot's), so that planning groups can be taken from it; a generated one has none."""
+    if srdf is False:
+        return False
+    if srdf is not None and srdf is not True:
+        return True
+    try:
+        _, _, spec = _resolve(name_or_path)
+    except InvalidInputError:
+        return False
+    return spec is not None and spec.srdf is not None
