@@ -269,4 +269,24 @@ def test_the_named_panda_plans_the_same_joints_through_the_request_group():
     assert by_group.planning_joints == plain.planning_joints
     assert by_group.locked == plain.locked
     np.testing.assert_array_equal(by_group.q_neutral, plain.q_neutral)
+    assert by_group.self_collision() == plain.self_collision()
     assert set(by_group.state_notes) == {"panda_finger_joint1", "panda_finger_joint2"}
+
+
+def test_a_robot_planned_by_group_is_rebuilt_from_its_metadata(toy, tmp_path):
+    # what plan_robot records (group, held joints, package folders) rebuilds the same robot
+    from wosmanip.plan_metadata import metadata_robot
+    from wosmanip.planning import _group_metadata
+
+    urdf, srdf = toy
+    robot = load_robot(urdf, srdf=srdf, group="arm", package_dirs=[tmp_path],
+                       start_state={"j1": 0.0, "j2": 0.0, "head_pan": 0.4, "wheel": 1.0})  # fmt: skip
+    meta = {"robot": str(urdf), "planning_joints": list(robot.planning_joints),
+            "locked": dict(robot.locked), "self_collision": robot.self_collision(),
+            **_group_metadata(robot)}  # fmt: skip
+    assert meta["group"] == "arm" and meta["package_dirs"] == [str(tmp_path.resolve())]
+    assert meta["start_state_ignored"] == {"wheel": "not a joint of the URDF: ignored"}
+    again = metadata_robot(meta)
+    assert again.planning_joints == robot.planning_joints and again.group == "arm"
+    np.testing.assert_array_equal(again.q_neutral, robot.q_neutral)
+    assert again.self_collision() == robot.self_collision()

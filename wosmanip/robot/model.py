@@ -773,12 +773,12 @@ def load_robot(
             if jname in planning or jname in lock or model.nqs[jid] != 1:
                 continue
             if jname in registry_lock:
-                value, source = registry_lock[jname], f" (robot {name!r}'s)"
+                value, origin = registry_lock[jname], f" (robot {name!r}'s)"
             elif jname in state:
-                value, source = state[jname], " (the start state's)"
+                value, origin = state[jname], " (the start state's)"
             else:
-                value, source = float(q0[model.idx_qs[jid]]), " (its neutral)"
-            lock[jname] = _check_value(model, jname, float(value), "held", "start_state", source)
+                value, origin = float(q0[model.idx_qs[jid]]), " (its neutral)"
+            lock[jname] = _check_value(model, jname, float(value), "held", "start_state", origin)
     for jname, v in lock.items():
         q0[model.idx_qs[model.getJointId(jname)]] = v
     if state:
