@@ -268,18 +268,22 @@ def _run_bench_plan(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------------------- bench mbm, startup
 def _bench_mbm_arguments(p: argparse.ArgumentParser) -> None:
-    from .bench.mbm import DEFAULT_FOLDER
-
     p.add_argument(
         "folder",
         nargs="?",
         type=Path,
-        default=DEFAULT_FOLDER,
+        default=None,
         help="folder of scene folders with sceneNNNN.yaml/requestNNNN.yaml pairs (default: the "
-        "shipped MotionBenchMaker Panda development subset)",
+        "robot's shipped MotionBenchMaker development subset, robots/mbm/<robot>)",
     )
     p.add_argument("--json", metavar="PATH", type=Path, default=None, help="write JSON to PATH")
-    p.add_argument("--robot", default="panda", help="robot name (default panda)")
+    p.add_argument(
+        "--robot",
+        default="panda",
+        help="robot name (default panda; panda-mbm, ur5, fetch and baxter are the robots the "
+        "problems were made for): it plans each request's group_name and holds every other "
+        "joint at its start_state",
+    )
     p.add_argument(
         "--planners",
         nargs="+",
@@ -404,6 +408,32 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
         help="SRDF whose disabled collision pairs leave the self-collision check (default: the "
         "named robot's; for a URDF without one, one is generated, as MoveIt's setup assistant "
         "does, and its path recorded in path.json)",
+    )
+    p.add_argument(
+        "--group",
+        default=None,
+        metavar="NAME",
+        help="SRDF planning group whose joints plan (a <chain>, <joint>s, <link>s or subgroups, "
+        "as MoveIt reads them); every other 1-DoF joint is held at --hold's value, else the "
+        "request's start_state value (default: the request's group_name; without either, every "
+        "joint that is not locked plans)",
+    )
+    p.add_argument(
+        "--package-dir",
+        type=Path,
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="a folder searched for package://NAME/... meshes (as DIR/NAME/...), before the "
+        "URDF's own folder and its parents; may be repeated",
+    )
+    p.add_argument(
+        "--hold",
+        action="append",
+        default=[],
+        metavar="JOINT=VALUE",
+        help="hold a joint outside the planning group at VALUE [rad or m] (in place of the "
+        "request's start_state value); may be repeated",
     )
     p.add_argument(
         "--scene",
@@ -916,7 +946,8 @@ def _warn_model_name(path: Path, robot, what: str) -> None:
     except Exception:  # the loaders report unreadable files; this is only a hint
         return
     named = doc.get("robot_model_name") if isinstance(doc, dict) else None
-    if isinstance(named, str) and named and named.lower() != robot.name.lower():
+    own = {robot.name.lower(), str(robot.model.name).lower()}  # its name, its URDF's name
+    if isinstance(named, str) and named and named.lower() not in own:
         print(
             f"{PROG}: warning: {what} {path} was made for robot {named!r} (robot_model_name), "
             f"not {robot.name!r}, which is planned",
@@ -934,18 +965,80 @@ def _run_plan(args: argparse.Namespace) -> int:
         raise flagged from exc
 
 
-def _plan_command(args: argparse.Namespace) -> int:
+def _holds(items: Sequence[str]) -> dict[str, float]:
+    """``--hold JOINT=VALUE`` options as name -> value."""
+    out: dict[str, float] = {}
+    for item in items:
+        name, eq, text = item.partition("=")
+        name = name.strip()
+        try:
+            value = _joint_value(text.strip()) if eq and name else None
+        except argparse.ArgumentTypeError as exc:
+            raise UsageError(f"--hold {item}: {exc}") from None
+        if value is None:
+            raise UsageError(f"--hold {item!r}: expected JOINT=VALUE, e.g. --hold head_pan=0.1")
+        if name in out:
+            raise UsageError(f"--hold {name} is given twice")
+        out[name] = value
+    return out
+
+
+def load_planned_robot(args: argparse.Namespace, request=None):
+    """The robot ``plan`` plans: ``--robot`` with ``--srdf``, ``--package-dir``, the group
+    (``--group``, else the request's group_name where the robot has an SRDF) and the held
+    joints (``--hold``, else the request's start_state)."""
     from .robot import load_robot
-    from .robot.model import packaged_path
+    from .robot.model import has_srdf, packaged_path
 
     srdf = None if args.srdf is None else packaged_path(args.srdf)
-    robot = load_robot(args.robot, srdf=srdf)
+    group = args.group
+    if group is None and request is not None and request.group_name:
+        if has_srdf(args.robot, srdf):
+            group = request.group_name
+        else:
+            print(f"{PROG}: warning: the request plans group {request.group_name!r}, but robot "
+                  f"{args.robot!r} has no SRDF (--srdf): every joint plans", file=sys.stderr)  # fmt: skip
+    holds = _holds(args.hold)
+    return load_robot(
+        args.robot,
+        srdf=srdf,
+        package_dirs=args.package_dir or None,
+        group=group,
+        locked=holds or None,
+        start_state=None if request is None else request.start,
+    )
+
+
+def _print_held(robot) -> None:
+    """The group planned, the joints held and the start-state joints not taken, one line each."""
+    group = f"group {robot.group!r}: " if robot.group is not None else ""
+    print(f"planned    {group}{robot.dim} joints; {len(robot.locked)} held")
+    if robot.state_notes:
+        reasons: dict[str, list[str]] = {}
+        for joint, why in robot.state_notes.items():
+            reasons.setdefault(why, []).append(joint)
+        text = "; ".join(f"{', '.join(js)} ({why})" for why, js in reasons.items())
+        print(f"start      not taken from start_state: {text}")
+
+
+def _plan_command(args: argparse.Namespace) -> int:
+    from .robot.model import packaged_path
+
+    request = None
+    if args.request is not None:
+        from .scene import load_motion_request
+
+        request = load_motion_request(packaged_path(args.request))
+    if args.hold and args.group is None and (request is None or not request.group_name):
+        raise UsageError("--hold holds joints outside a planning group: give --group (or a "
+                         "--request with a group_name)")  # fmt: skip
+    robot = load_planned_robot(args, request)
     _check_out(args.out, robot, args.force)
     with _OutLock(args.out):
-        return _plan_locked(args, robot)
+        return _plan_locked(args, robot, request)
 
 
-def _plan_locked(args: argparse.Namespace, robot) -> int:
+def _plan_locked(args: argparse.Namespace, robot, request=None) -> int:
     """``plan`` once its ``--out`` folder is locked."""
     from .planner import PlannerSettings
     from .planning import RobotProblem, configuration_vector, default_settings, plan_robot
@@ -970,11 +1063,10 @@ def _plan_locked(args: argparse.Namespace, robot) -> int:
             raise UsageError(
                 "give either --request or --start with --goal or --goal-pose, not both"
             )
-        from .scene import load_motion_request
-
-        request = load_motion_request(packaged_path(args.request))
         _warn_model_name(packaged_path(args.request), robot, "request")
-        start, goals = request.to_vectors(robot.planning_joints, ignore=robot.locked)
+        start, goals = request.to_vectors(
+            robot.planning_joints, ignore=[*robot.locked, *robot.state_notes]
+        )
         goal_pose = request.pose_goal
         if len(goals):  # joint goals: their tolerance box is the goal region
             tolerances = request.goal_tolerances(robot.planning_joints, locked=robot.locked)
@@ -1098,6 +1190,8 @@ def _plan_locked(args: argparse.Namespace, robot) -> int:
         f"{t['per_step_s'] * 1e3:.1f} ms per step)"
     )
     print(f"cost       {result.n_walks} walks, {result.n_distance_queries} distance queries")
+    if robot.group is not None or robot.state_notes:
+        _print_held(robot)
     pose = result.metadata.get("pose_goal")
     if pose is not None:
         _print_pose_goal(pose, result)
@@ -1217,15 +1311,15 @@ def _refuse_uncertified(path: Path, what: str, force: bool, report=None):
 
 
 def _run_time(args: argparse.Namespace) -> int:
+    from .plan_metadata import metadata_robot
     from .planner import PlanResult
-    from .robot import load_robot
     from .trajectory.timing import time_result
 
     source = args.path / "path.json" if args.path.is_dir() else args.path  # or plan's folder
     result = PlanResult.from_json(source)
     if "robot" not in result.metadata:
         raise UsageError(f"{source} names no robot (metadata['robot']); plan it with wosmanip")
-    robot = load_robot(result.metadata["robot"], locked=result.metadata.get("locked"))
+    robot = metadata_robot(result.metadata, source_dir=source.parent)
     settings = _timing_settings(args, robot)
     folder = source.parent if args.out is None else args.out
     out = folder / "path.json"
@@ -1289,6 +1383,7 @@ def _robots_arguments(p: argparse.ArgumentParser) -> None:
 
 def _run_robots(args: argparse.Namespace) -> int:
     from .robot import available_robots, load_robot
+    from .robot.model import robot_spec
 
     names = [args.name] if args.name else available_robots()
     for name in names:
@@ -1297,6 +1392,12 @@ def _run_robots(args: argparse.Namespace) -> int:
             f"{robot.name}: {robot.dim} planning joints, {len(robot.collision_model.geometryObjects)}"
             f" collision geometries ({robot.urdf_path.name})"
         )
+        spec = robot_spec(robot.name)
+        if spec is not None:
+            facts = [f"group {spec.group}" if spec.group else "",
+                     f"end effector {spec.ee_frame}" if spec.ee_frame else "",
+                     f"MBM problems robots/{spec.mbm}" if spec.mbm else "", spec.notes]  # fmt: skip
+            print("  " + "; ".join(f for f in facts if f))
         for j, joint in enumerate(robot.planning_joints):
             print(f"  {joint:28s} [{robot.lower[j]: .4f}, {robot.upper[j]: .4f}]")
         for joint, value in robot.locked.items():

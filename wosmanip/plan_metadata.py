@@ -3,7 +3,8 @@
 ``plan_robot`` records ``metadata["robot"]`` (a registry name or a URDF path),
 ``metadata["locked"]`` (joints held fixed, name -> value), ``metadata["self_collision"]`` (the
 SRDF whose pairs were checked: ``source`` "srdf", "generated" or "none", ``path``, ``pairs``) and
-``metadata["scene"]`` (the scene file). ``verify`` and ``replay`` both read them here, so they
+``metadata["scene"]`` (the scene file), and for a robot planned by SRDF group ``metadata["group"]``
+and ``metadata["package_dirs"]`` (the folders given for its meshes). ``verify`` and ``replay`` both read them here, so they
 rebuild the same robot, with the same locked joints, from the same files. A file is looked up
 as recorded, then by its name next to the path.json (``source_dir``), then, for a path through
 a ``robots`` folder or a relative one, among the shipped robot files (``ROBOTS_DIR``): a
@@ -73,10 +74,15 @@ def metadata_robot(
     locked = metadata.get("locked")  # None (not recorded): the registry's own locked joints
     named = not (key.lower() not in available_robots() and Path(key).suffix.lower() == ".urdf")
     srdf = _metadata_srdf(metadata.get("self_collision"), source_dir, named)
+    group = metadata.get("group")  # planned by SRDF group: every other joint is in locked
+    dirs = metadata.get("package_dirs") or None
+    extra = {"group": group if isinstance(group, str) and srdf is not None else None,
+             "package_dirs": dirs}  # fmt: skip
     if not named:
-        robot = load_robot(resolve_file(key, source_dir), visual=visual, locked=locked, srdf=srdf)
+        robot = load_robot(resolve_file(key, source_dir), visual=visual, locked=locked, srdf=srdf,
+                           **extra)  # fmt: skip
     else:
-        robot = load_robot(key, visual=visual, locked=locked, srdf=srdf)
+        robot = load_robot(key, visual=visual, locked=locked, srdf=srdf, **extra)
     recorded = metadata.get("planning_joints")
     if isinstance(recorded, list) and list(recorded) != list(robot.planning_joints):
         # Another robot's path (say, its "robot" field edited): the locked joints it records

@@ -528,6 +528,7 @@ def plan_robot(
         "robot": robot.name if robot.name in _registry_names() else str(robot.urdf_path),
         "planning_joints": list(robot.planning_joints),
         "locked": dict(robot.locked),
+        **_group_metadata(robot),
         "scene": None if problem.scene_path is None else str(Path(problem.scene_path).resolve()),
         "distance": distance,
         "lower_bound": lower_bound,
@@ -774,6 +775,20 @@ def robot_in_scene(robot: Robot, scene: Scene) -> Robot:
         )
     pairs = [p for p in scene.allowed_collisions if p[0] in links and p[1] in links]
     return robot.allow_collisions(pairs) if pairs else robot
+
+
+def _group_metadata(robot: Robot) -> dict[str, Any]:
+    """What rebuilds a robot planned by group (``wosmanip.plan_metadata``): the SRDF group,
+    the folders given for its meshes, and the start-state joints it did not take, with why.
+    Nothing for a robot loaded without them (the named robots' path.json stays as it was)."""
+    out: dict[str, Any] = {}
+    if robot.group is not None:
+        out["group"] = robot.group
+    if robot.package_dirs:
+        out["package_dirs"] = [str(Path(p).resolve()) for p in robot.package_dirs]
+    if robot.state_notes:
+        out["start_state_ignored"] = dict(robot.state_notes)
+    return out
 
 
 def _registry_names() -> list[str]:

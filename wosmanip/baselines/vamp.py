@@ -43,12 +43,15 @@ __all__ = [
     "mbm_cylinder_as",
     "vamp_environment",
     "vamp_missing",
+    "vamp_model_note",
     "vamp_primitives",
     "vamp_rrtc",
 ]
 
-#: wosmanip robot name -> VAMP robot module name.
-VAMP_ROBOTS = {"panda": "panda"}
+#: wosmanip robot name -> VAMP robot module name. VAMP's models are MotionBenchMaker's robots
+#: (its "panda" is MBM's Panda, which ``panda-mbm`` ships and ``panda`` approximates).
+VAMP_ROBOTS = {"panda": "panda", "panda-mbm": "panda", "ur5": "ur5", "fetch": "fetch",
+               "baxter": "baxter"}  # fmt: skip
 
 #: MotionBenchMaker scenes whose cylinders VAMP's own conversion (``vamp.problem_dict_to_vamp``)
 #: makes bounding cuboids: the box scene's goal grasps a can from above.
@@ -61,6 +64,20 @@ VAMP_MODEL_NOTE = (
     "conversion); its paths are verified like every other row, on example-robot-data's Panda "
     "(load_robot('panda'), exact Coal meshes) against the scene's exact obstacles"
 )
+
+
+def vamp_model_note(robot: str) -> str:
+    """What differs between VAMP's collision model of ``robot`` and the one its paths are
+    verified on (``VAMP_MODEL_NOTE`` for the Panda)."""
+    if robot == "panda":
+        return VAMP_MODEL_NOTE
+    module = VAMP_ROBOTS.get(robot, robot)
+    return (
+        f"VAMP plans with its own spherized model of {module!r} (VAMP's joint box) and "
+        "cylinders as capsules (bounding cuboids in the box scene, as VAMP's own MBM "
+        f"conversion); its paths are verified like every other row, on load_robot({robot!r}) "
+        "(exact Coal meshes, self collision included) against the scene's exact obstacles"
+    )
 
 
 @functools.cache

@@ -1,8 +1,12 @@
 """``wosmanip bench mbm``: WoS, RRT-Connect and VAMP on MotionBenchMaker problems, every path verified.
 
 Each problem is a MoveIt planning scene (``sceneNNNN.yaml``) and motion-plan request
-(``requestNNNN.yaml``) in a scene folder (default: the shared development subset shipped under
-``robots/mbm/panda``). For each problem, in this order:
+(``requestNNNN.yaml``) in a scene folder (default: the robot's development subset shipped under
+``robots/mbm/<robot>``: ``panda`` for ``panda`` and ``panda-mbm``, ``ur5``, ``fetch``,
+``baxter``). The robot plans the request's ``group_name`` (its SRDF group) and holds every other
+joint at the request's ``start_state`` (``load_robot(..., group=, start_state=)``); start-state
+joints the model fixes or lacks are recorded per problem (``start_state_ignored``). For each
+problem, in this order:
 
 1. **Validity**, decided by exact Coal on the robot's own meshes with the scene's allowed
    collisions (``wosmanip.planning.check_free``): start and goal in the closed joint limits and
@@ -15,7 +19,7 @@ Each problem is a MoveIt planning scene (``sceneNNNN.yaml``) and motion-plan req
    ``edge_resolution`` and OMPL's simplifier.
 4. **VAMP** (optional, ``--planners vamp``; ``make vamp`` builds it): VAMP's RRT-Connect and
    simplifier with its default settings, on VAMP's primitives made from the same MoveIt scene
-   (``wosmanip.baselines.vamp``) and VAMP's own spherized Panda. Its time is the wall time
+   (``wosmanip.baselines.vamp``) and VAMP's own spherized robot (``VAMP_ROBOTS``). Its time is the wall time
    around the planning and simplification calls (VAMP's own count is in the JSON). Where
    ``vamp`` cannot be imported the row is skipped with a one-line note.
 5. **Verification** of every returned path by ``wosmanip.verify`` (limits, dense exact check
@@ -87,8 +91,8 @@ class MbmConfig:
 
     Attributes:
         folder: a folder of scene folders (or one scene folder) holding sceneNNNN.yaml and
-            requestNNNN.yaml pairs.
-        robot: robot name.
+            requestNNNN.yaml pairs; None: the robot's shipped subset (``mbm_folder``).
+        robot: robot name (or a URDF path, with ``folder``).
         planners: "wos" (the default planner), "tree" (the same certified ball-tree guide and
             shortcutting without the WoS ascent: the design it is compared with), "ascent"
             (plain gradient ascent on the goal's potential with the former 7-DoF settings,
@@ -104,7 +108,7 @@ class MbmConfig:
         workers: processes (1: in this process).
     """
 
-    folder: Path = DEFAULT_FOLDER
+    folder: Path | None = None
     robot: str = "panda"
     planners: tuple[str, ...] = ("wos", "rrt_connect")
     #: Every planner the benchmark knows.
@@ -129,6 +133,28 @@ class MbmConfig:
             raise InvalidInputError(
                 f"workers must be >= 1, got {self.workers}", name="workers", value=self.workers
             )
+        if self.folder is None:
+            object.__setattr__(self, "folder", mbm_folder(self.robot))
+
+
+def mbm_folder(robot: str) -> Path:
+    """The shipped MotionBenchMaker development subset of a named robot.
+
+    Raises:
+        InvalidInputError: a robot with no shipped problems (give a folder).
+    """
+    from ..robot.model import available_robots, robot_spec
+
+    spec = robot_spec(robot)
+    if spec is None or spec.mbm is None:
+        with_mbm = [n for n in available_robots() if getattr(robot_spec(n), "mbm", None)]
+        raise InvalidInputError(
+            f"robot {robot!r} has no shipped MotionBenchMaker problems (robots with them: "
+            f"{with_mbm}); give the folder of its problems",
+            name="robot",
+            value=robot,
+        )
+    return ROBOTS_DIR / spec.mbm
 
 
 @dataclass(frozen=True)
@@ -189,14 +215,20 @@ def discover(config: MbmConfig) -> list[ProblemSpec]:
 def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
     """Validity, then each planner and the verification of its path; one row per planner."""
     from ..planning import COLLISION_TOLERANCE, RobotProblem, check_free, robot_in_scene
-    from ..robot import load_robot
     from ..scene import load_motion_request, load_scene
 
     base = {"scene": spec.scene_name, "problem": spec.index, "file": str(spec.scene)}
-    robot = load_robot(config.robot)
     scene = load_scene(spec.scene)
     request = load_motion_request(spec.request)
-    start, goals = request.to_vectors(robot.planning_joints, ignore=robot.locked)
+    try:
+        robot = _request_robot(config.robot, request.group_name, request.start)
+        start, goals = request.to_vectors(
+            robot.planning_joints, ignore=[*robot.locked, *robot.state_notes]
+        )
+    except InvalidInputError as exc:  # a request this robot cannot hold: reported, not hidden
+        return {**base, "valid": False, "invalid_reason": str(exc), "rows": []}
+    if robot.state_notes:
+        base["start_state_ignored"] = dict(robot.state_notes)
     robot = robot_in_scene(robot, scene)
     problem = RobotProblem(
         robot=robot, scene=scene, scene_path=spec.scene, start=start, goals=goals
@@ -225,6 +257,24 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
         row.update(_verify(robot, scene, waypoints, row, config.verify_resolution))
         rows.append({"planner": planner, **row})
     return {**base, "valid": True, "invalid_reason": None, "time_budget": budget, "rows": rows}
+
+
+def _request_robot(robot: str, group: str | None, start: dict[str, float]):
+    """The robot of a request: its group (where the robot has an SRDF) planned, every other
+    joint held at the start state. The last one is kept: problems of a scene mostly share
+    their group and start state, and a mesh robot takes a second or two to load."""
+    from ..robot import load_robot
+    from ..robot.model import has_srdf
+
+    group = group if group and has_srdf(robot) else None
+    key = (robot, group, tuple(sorted(start.items())))
+    if _LAST_ROBOT.get("key") != key:
+        _LAST_ROBOT.update(key=key, robot=load_robot(robot, group=group, start_state=start))
+    return _LAST_ROBOT["robot"]
+
+
+#: ``_request_robot``'s last robot, per process.
+_LAST_ROBOT: dict[str, Any] = {}
 
 
 def _run_wos(problem, budget: float, seed: int, *, variant: str = "wos") -> dict[str, Any]:
@@ -346,7 +396,7 @@ def run_mbm_benchmark(
     specs = discover(config)
     notes: dict[str, str] = {}
     if "vamp" in config.planners:
-        from ..baselines.vamp import VAMP_MODEL_NOTE, vamp_missing
+        from ..baselines.vamp import vamp_missing, vamp_model_note
 
         missing = vamp_missing()
         if missing is not None:
@@ -356,7 +406,7 @@ def run_mbm_benchmark(
             notes["vamp"] = f"vamp row skipped: {missing}"
             config = dataclasses.replace(config, planners=rest)
         else:
-            notes["vamp"] = VAMP_MODEL_NOTE
+            notes["vamp"] = vamp_model_note(config.robot)
     total = len(specs)
     results: list[dict[str, Any]] = []
     if cluster is not None:
@@ -378,7 +428,7 @@ def run_mbm_benchmark(
         "problems": results,
         "summary": summarize(results, config.planners),
         "notes": notes,
-        "vamp": _vamp_info() if "vamp" in config.planners else None,
+        "vamp": _vamp_info(config.robot) if "vamp" in config.planners else None,
         "startup": startup_times(config.robot, specs[0].scene, specs[0].request),
         "wall_seconds": time.perf_counter() - t0,
         "cpu_count": os.cpu_count(),
@@ -417,11 +467,11 @@ def check_cluster_address(address: str) -> str:
     return str(address)
 
 
-def _vamp_info() -> dict[str, Any]:
+def _vamp_info(robot: str) -> dict[str, Any]:
     """VAMP's version, robot model and settings, for the JSON."""
     from importlib.metadata import PackageNotFoundError, version
 
-    from ..baselines.vamp import VAMP_MODEL_NOTE
+    from ..baselines.vamp import vamp_model_note
 
     try:
         ver = version("vamp-planner")
@@ -433,7 +483,7 @@ def _vamp_info() -> dict[str, Any]:
         "Halton sampler skipped by each problem's seed",
         "time": "seconds = wall time around vamp's rrtc and simplify calls; vamp_seconds = "
         "VAMP's own nanoseconds of both",
-        "model": VAMP_MODEL_NOTE,
+        "model": vamp_model_note(robot),
     }
 
 

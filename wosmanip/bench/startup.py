@@ -35,10 +35,13 @@ from wosmanip.pde import GoalBall
 from wosmanip.robot import load_robot
 from wosmanip.scene import load_motion_request, load_scene
 from wosmanip.walk import WalkSettings, estimate
-robot = load_robot(sys.argv[2])
+from wosmanip.robot.model import has_srdf
+request = load_motion_request(sys.argv[4])
+group = request.group_name if request.group_name and has_srdf(sys.argv[2]) else None
+robot = load_robot(sys.argv[2], group=group, start_state=request.start)
 scene = load_scene(sys.argv[3])
-start, goals = load_motion_request(sys.argv[4]).to_vectors(robot.planning_joints,
-                                                             ignore=robot.locked)
+start, goals = request.to_vectors(robot.planning_joints,
+                                  ignore=[*robot.locked, *robot.state_notes])
 robot = robot_in_scene(robot, scene)
 check_free(RobotProblem(robot=robot, scene=scene, scene_path=None, start=start, goals=goals))
 domain = make_domain(robot, scene, "spheres")

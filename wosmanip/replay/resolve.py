@@ -140,7 +140,9 @@ def _with_visual(robot: Robot) -> Robot:
     """``robot`` reloaded with its visual geometry, the same joints locked at the same values."""
     key: str | Path = robot.name if robot.name in available_robots() else robot.urdf_path
     try:
-        loaded = load_robot(key, visual=True, locked=dict(robot.locked))
+        srdf = robot.srdf_path if robot.self_collision_source == "srdf" else None
+        loaded = load_robot(key, visual=True, locked=dict(robot.locked), srdf=srdf,
+                            group=robot.group, package_dirs=robot.package_dirs or None)  # fmt: skip
     except WosmanipError as exc:
         raise InvalidInputError(
             f"robot {robot.name!r} has no visual geometry and reloading it "
