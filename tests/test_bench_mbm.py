@@ -321,3 +321,45 @@ def test_vamp_path_verify_agrees_with_an_independent_dense_check(scene_name, ind
         assert row["min_clearance"] == pytest.approx(d.min(), abs=2e-3)
     else:
         assert not in_limits or d.min() <= 1e-4, (row["verify_problems"], d.min())
+
+
+@pytest.mark.parametrize(
+    ("robot", "folder", "scene", "ignored"),
+    [("ur5", "ur5", "box", 6), ("fetch", "fetch", "box", 7),
+     ("baxter", "baxter", "bookshelf_tall_both_arms_easy", 5),
+     ("panda-mbm", "panda", "box", 2)],
+)  # fmt: skip
+def test_each_mbm_robot_runs_its_own_subset_with_held_joints(robot, folder, scene, ignored):
+    # the robot's shipped subset by default; each request's group planned, its other joints
+    # held; RRT-Connect on the robot's own meshes (self collision included), its path verified
+    config = MbmConfig(robot=robot, planners=("rrt_connect",), time_budget=2.0, limit=1,
+                       scenes=(scene,))  # fmt: skip
+    assert config.folder == ROBOTS_DIR / "mbm" / folder
+    spec = discover(config)[0]
+    out = run_problem(spec, config)
+    assert out["valid"], out["invalid_reason"]
+    assert len(out["start_state_ignored"]) == ignored
+    (row,) = out["rows"]
+    assert row["planner"] == "rrt_connect" and row["status"] in ("reached", "failed", "timeout")
+    assert row["verified"] == (row["status"] == "reached" and not row["verify_problems"])
+
+
+def test_a_goal_outside_the_urdf_limits_is_an_invalid_problem_not_an_error():
+    # Fetch's URDF bounds wrist_roll_joint by +-3.14159; this goal asks -3.1415926 (MoveIt
+    # would clamp it): reported as invalid with the joint and the limits, not hidden
+    config = MbmConfig(robot="fetch", planners=("rrt_connect",), scenes=("bookshelf_small",),
+                       limit=1)  # fmt: skip
+    out = run_problem(discover(config)[0], config)
+    assert out["valid"] is False and out["rows"] == []
+    assert (
+        "wrist_roll_joint" in out["invalid_reason"]
+        and "outside its limits" in (out["invalid_reason"])
+    )
+
+
+def test_a_robot_without_shipped_problems_needs_a_folder(tmp_path, capsys):
+    with pytest.raises(InvalidInputError, match="has no shipped MotionBenchMaker problems"):
+        MbmConfig(robot="rr")
+    code = main(["bench", "mbm", "--robot", "xarm7", "--quiet"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "\n" not in err and "'ur5'" in err
