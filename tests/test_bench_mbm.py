@@ -363,3 +363,21 @@ def test_a_robot_without_shipped_problems_needs_a_folder(tmp_path, capsys):
     code = main(["bench", "mbm", "--robot", "xarm7", "--quiet"])
     err = capsys.readouterr().err.strip()
     assert code == 2 and "\n" not in err and "'ur5'" in err
+
+
+def test_a_failed_start_up_probe_does_not_lose_the_rows(monkeypatch):
+    # the probe's first walk cannot start where the sphere-cover bound is negative (the UR5's
+    # start today): the report says so, and the rows are kept
+    import wosmanip.bench.startup as startup
+    from wosmanip.bench.mbm import format_report
+
+    def fails(*args):
+        raise RuntimeError("start-up probe failed: ['safe radius -0.239 <= 0']")
+
+    monkeypatch.setattr(startup, "startup_times", fails)
+    config = MbmConfig(robot="ur5", planners=("rrt_connect",), time_budget=1.0, limit=1,
+                       scenes=("box",))  # fmt: skip
+    doc = run_mbm_benchmark(config)
+    assert len(doc["problems"]) == 1 and doc["problems"][0]["rows"]
+    assert "safe radius" in doc["startup"]["error"]
+    assert "start-up: not measured" in format_report(doc)

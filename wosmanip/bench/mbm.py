@@ -390,8 +390,6 @@ def run_mbm_benchmark(
         cluster: address of a Dask scheduler to run the problems on (``pip install
             "wosmanip[cluster]"``); None runs them here (``config.workers`` processes).
     """
-    from .startup import startup_times
-
     t0 = time.perf_counter()
     specs = discover(config)
     notes: dict[str, str] = {}
@@ -429,7 +427,7 @@ def run_mbm_benchmark(
         "summary": summarize(results, config.planners),
         "notes": notes,
         "vamp": _vamp_info(config.robot) if "vamp" in config.planners else None,
-        "startup": startup_times(config.robot, specs[0].scene, specs[0].request),
+        "startup": _startup(config.robot, specs[0]),
         "wall_seconds": time.perf_counter() - t0,
         "cpu_count": os.cpu_count(),
     }
@@ -437,6 +435,17 @@ def run_mbm_benchmark(
 
     # Strict JSON: a NaN or inf (a failed plan's length, an empty mean) becomes null.
     return strict_json(json.loads(json.dumps(doc, default=_jsonable)))
+
+
+def _startup(robot: str, spec: ProblemSpec) -> dict[str, Any]:
+    """The start-up times on the first problem, or why the probe failed (a first walk that
+    cannot start there, say a start outside the sphere-cover domain): the rows still count."""
+    from .startup import startup_times
+
+    try:
+        return startup_times(robot, spec.scene, spec.request)
+    except RuntimeError as exc:
+        return {"robot": robot, "error": str(exc)}
 
 
 #: Seconds a Dask scheduler has to answer before ``--cluster`` gives up.
@@ -650,7 +659,9 @@ def format_report(doc: dict[str, Any]) -> str:
         lines.append(f"invalid problems (not counted): {len(invalid)}")
         lines += [f"  {p['scene']}#{p['problem']}: {p['invalid_reason']}" for p in invalid]
     st = doc.get("startup") or {}
-    if st:
+    if st.get("error"):
+        lines.append(f"start-up: not measured ({st['error']})")
+    elif st:
         lines.append(
             f"start-up: import wosmanip {st['import_s']:.2f} s; plan command to first walk "
             f"{st['first_walk_s']:.2f} s (warm cache)"
