@@ -83,8 +83,11 @@ def installed(tmp_path_factory) -> tuple[Path, dict[str, str], Path]:
     # every folder of this interpreter's path except those that hold a wosmanip (the checkout)
     deps = [p for p in sys.path if p and Path(p).is_dir() and not (Path(p) / "wosmanip").exists()]
     (site / "test_dependencies.pth").write_text("\n".join(deps) + "\n")
+    # without PYTHONPATH: a checkout on it (a worktree run) makes pip skip the install as
+    # "already satisfied"
+    plain = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     _run([sys.executable, "-m", "pip", "--python", str(python), "install", "--no-deps",
-          "--no-index", "-q", str(wheel)], tmp, dict(os.environ))  # fmt: skip
+          "--no-index", "-q", str(wheel)], tmp, plain)  # fmt: skip
     work = tmp / "work"
     work.mkdir()
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
