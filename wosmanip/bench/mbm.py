@@ -1,8 +1,12 @@
 """``wosmanip bench mbm``: WoS, RRT-Connect and VAMP on MotionBenchMaker problems, every path verified.
 
 Each problem is a MoveIt planning scene (``sceneNNNN.yaml``) and motion-plan request
-(``requestNNNN.yaml``) in a scene folder (default: the shared development subset shipped under
-``robots/mbm/panda``). For each problem, in this order:
+(``requestNNNN.yaml``) in a scene folder (default: the robot's development subset shipped under
+``robots/mbm/<robot>``: ``panda`` for ``panda`` and ``panda-mbm``, ``ur5``, ``fetch``,
+``baxter``). The robot plans the request's ``group_name`` (its SRDF group) and holds every other
+joint at the request's ``start_state`` (``load_robot(..., group=, start_state=)``); start-state
+joints the model fixes or lacks are recorded per problem (``start_state_ignored``). For each
+problem, in this order:
 
 1. **Validity**, decided by exact Coal on the robot's own meshes with the scene's allowed
    collisions (``wosmanip.planning.check_free``): start and goal in the closed joint limits and
@@ -15,7 +19,7 @@ Each problem is a MoveIt planning scene (``sceneNNNN.yaml``) and motion-plan req
    ``edge_resolution`` and OMPL's simplifier.
 4. **VAMP** (optional, ``--planners vamp``; ``make vamp`` builds it): VAMP's RRT-Connect and
    simplifier with its default settings, on VAMP's primitives made from the same MoveIt scene
-   (``wosmanip.baselines.vamp``) and VAMP's own spherized Panda. Its time is the wall time
+   (``wosmanip.baselines.vamp``) and VAMP's own spherized robot (``VAMP_ROBOTS``). Its time is the wall time
    around the planning and simplification calls (VAMP's own count is in the JSON). Where
    ``vamp`` cannot be imported the row is skipped with a one-line note.
 5. **Verification** of every returned path by ``wosmanip.verify`` (limits, dense exact check
@@ -88,8 +92,8 @@ class MbmConfig:
 
     Attributes:
         folder: a folder of scene folders (or one scene folder) holding sceneNNNN.yaml and
-            requestNNNN.yaml pairs.
-        robot: robot name.
+            requestNNNN.yaml pairs; None: the robot's shipped subset (``mbm_folder``).
+        robot: robot name (or a URDF path, with ``folder``).
         planners: "wos" (the default planner), "tree" (the same certified ball-tree guide and
             shortcutting without the WoS ascent: the design it is compared with), "ascent"
             (plain gradient ascent on the goal's potential with the former 7-DoF settings,
@@ -105,7 +109,7 @@ class MbmConfig:
         workers: processes (1: in this process).
     """
 
-    folder: Path = DEFAULT_FOLDER
+    folder: Path | None = None
     robot: str = "panda"
     planners: tuple[str, ...] = ("wos", "rrt_connect")
     #: Every planner the benchmark knows.
@@ -130,6 +134,28 @@ class MbmConfig:
             raise InvalidInputError(
                 f"workers must be >= 1, got {self.workers}", name="workers", value=self.workers
             )
+        if self.folder is None:
+            object.__setattr__(self, "folder", mbm_folder(self.robot))
+
+
+def mbm_folder(robot: str) -> Path:
+    """The shipped MotionBenchMaker development subset of a named robot.
+
+    Raises:
+        InvalidInputError: a robot with no shipped problems (give a folder).
+    """
+    from ..robot.model import available_robots, robot_spec
+
+    spec = robot_spec(robot)
+    if spec is None or spec.mbm is None:
+        with_mbm = [n for n in available_robots() if getattr(robot_spec(n), "mbm", None)]
+        raise InvalidInputError(
+            f"robot {robot!r} has no shipped MotionBenchMaker problems (robots with them: "
+            f"{with_mbm}); give the folder of its problems",
+            name="robot",
+            value=robot,
+        )
+    return ROBOTS_DIR / spec.mbm
 
 
 @dataclass(frozen=True)
@@ -193,10 +219,17 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
     from ..scene import load_motion_request, load_scene
 
     base = {"scene": spec.scene_name, "problem": spec.index, "file": str(spec.scene)}
-    robot = _loaded_robot(config.robot)
     scene = load_scene(spec.scene)
     request = load_motion_request(spec.request)
-    start, goals = request.to_vectors(robot.planning_joints, ignore=robot.locked)
+    try:
+        robot = _request_robot(config.robot, request.group_name, request.start)
+        start, goals = request.to_vectors(
+            robot.planning_joints, ignore=[*robot.locked, *robot.state_notes]
+        )
+    except InvalidInputError as exc:  # a request this robot cannot hold: reported, not hidden
+        return {**base, "valid": False, "invalid_reason": str(exc), "rows": []}
+    if robot.state_notes:
+        base["start_state_ignored"] = dict(robot.state_notes)
     robot = robot_in_scene(robot, scene)
     problem = RobotProblem(
         robot=robot, scene=scene, scene_path=spec.scene, start=start, goals=goals
@@ -227,20 +260,33 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
     return {**base, "valid": True, "invalid_reason": None, "time_budget": budget, "rows": rows}
 
 
+def _request_robot(robot: str, group: str | None, start: dict[str, float]):
+    """The robot of a request: its group (where the robot has an SRDF) planned, every other
+    joint held at the start state. Loaded once per worker thread for each (robot, group) and
+    held values: a user planning many problems loads the robot once, and what derives from
+    the robot alone (Lipschitz radii, hulls, sphere covers: ``Robot.derived``) is then
+    computed once, not in every problem's timed plan. The problems of a robot differ in
+    their planning joints' start values, which do not change the robot."""
+    from ..robot import load_robot
+    from ..robot.model import has_srdf
+
+    group = group if group and has_srdf(robot) else None
+    loaded = _ROBOTS.__dict__.setdefault("robots", {}).setdefault((robot, group), [])
+
+    def held(r) -> dict[str, float]:
+        return {j: v for j, v in start.items() if j not in r.planning_joints}
+
+    for values, r in loaded:
+        if values == held(r):
+            return r
+    r = load_robot(robot, group=group, start_state=start)
+    loaded.append((held(r), r))
+    del loaded[:-4]  # a few held-value sets per robot and group
+    return r
+
+
 #: The robots a worker has loaded, per thread (a ``Robot`` is not thread-safe).
 _ROBOTS = threading.local()
-
-
-def _loaded_robot(name: str):
-    """``load_robot(name)``, once per worker thread: a user planning many problems loads the
-    robot once, and what derives from the robot alone (Lipschitz radii, hulls, sphere covers,
-    ``Robot.derived``) is then computed once, not in every problem's timed plan."""
-    from ..robot import load_robot
-
-    robots = _ROBOTS.__dict__.setdefault("robots", {})
-    if name not in robots:
-        robots[name] = load_robot(name)
-    return robots[name]
 
 
 def _run_wos(problem, budget: float, seed: int, *, variant: str = "wos") -> dict[str, Any]:
@@ -356,13 +402,11 @@ def run_mbm_benchmark(
         cluster: address of a Dask scheduler to run the problems on (``pip install
             "wosmanip[cluster]"``); None runs them here (``config.workers`` processes).
     """
-    from .startup import startup_times
-
     t0 = time.perf_counter()
     specs = discover(config)
     notes: dict[str, str] = {}
     if "vamp" in config.planners:
-        from ..baselines.vamp import VAMP_MODEL_NOTE, vamp_missing
+        from ..baselines.vamp import vamp_missing, vamp_model_note
 
         missing = vamp_missing()
         if missing is not None:
@@ -372,7 +416,7 @@ def run_mbm_benchmark(
             notes["vamp"] = f"vamp row skipped: {missing}"
             config = dataclasses.replace(config, planners=rest)
         else:
-            notes["vamp"] = VAMP_MODEL_NOTE
+            notes["vamp"] = vamp_model_note(config.robot)
     total = len(specs)
     results: list[dict[str, Any]] = []
     if cluster is not None:
@@ -394,8 +438,8 @@ def run_mbm_benchmark(
         "problems": results,
         "summary": summarize(results, config.planners),
         "notes": notes,
-        "vamp": _vamp_info() if "vamp" in config.planners else None,
-        "startup": startup_times(config.robot, specs[0].scene, specs[0].request),
+        "vamp": _vamp_info(config.robot) if "vamp" in config.planners else None,
+        "startup": _startup(config.robot, specs[0]),
         "wall_seconds": time.perf_counter() - t0,
         "cpu_count": os.cpu_count(),
     }
@@ -403,6 +447,17 @@ def run_mbm_benchmark(
 
     # Strict JSON: a NaN or inf (a failed plan's length, an empty mean) becomes null.
     return strict_json(json.loads(json.dumps(doc, default=_jsonable)))
+
+
+def _startup(robot: str, spec: ProblemSpec) -> dict[str, Any]:
+    """The start-up times on the first problem, or why the probe failed (a first walk that
+    cannot start there, say a start outside the sphere-cover domain): the rows still count."""
+    from .startup import startup_times
+
+    try:
+        return startup_times(robot, spec.scene, spec.request)
+    except RuntimeError as exc:
+        return {"robot": robot, "error": str(exc)}
 
 
 #: Seconds a Dask scheduler has to answer before ``--cluster`` gives up.
@@ -433,11 +488,11 @@ def check_cluster_address(address: str) -> str:
     return str(address)
 
 
-def _vamp_info() -> dict[str, Any]:
+def _vamp_info(robot: str) -> dict[str, Any]:
     """VAMP's version, robot model and settings, for the JSON."""
     from importlib.metadata import PackageNotFoundError, version
 
-    from ..baselines.vamp import VAMP_MODEL_NOTE
+    from ..baselines.vamp import vamp_model_note
 
     try:
         ver = version("vamp-planner")
@@ -449,7 +504,7 @@ def _vamp_info() -> dict[str, Any]:
         "Halton sampler skipped by each problem's seed",
         "time": "seconds = wall time around vamp's rrtc and simplify calls; vamp_seconds = "
         "VAMP's own nanoseconds of both",
-        "model": VAMP_MODEL_NOTE,
+        "model": vamp_model_note(robot),
     }
 
 
@@ -616,7 +671,9 @@ def format_report(doc: dict[str, Any]) -> str:
         lines.append(f"invalid problems (not counted): {len(invalid)}")
         lines += [f"  {p['scene']}#{p['problem']}: {p['invalid_reason']}" for p in invalid]
     st = doc.get("startup") or {}
-    if st:
+    if st.get("error"):
+        lines.append(f"start-up: not measured ({st['error']})")
+    elif st:
         lines.append(
             f"start-up: import wosmanip {st['import_s']:.2f} s; plan command to first walk "
             f"{st['first_walk_s']:.2f} s (warm cache)"
