@@ -320,8 +320,9 @@ class _MeshCoverer(Coverer):
     LEVELS = (0.002, 0.003, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03, 0.05)
 
     def __init__(self, tris: NDArray[np.float64], subdivision: float, grid: int = 16) -> None:
-        from scipy.sparse import csr_matrix
         from scipy.spatial import cKDTree
+
+        from ._cover_kernels import need_matrix
 
         tris = np.asarray(tris, dtype=float).reshape(-1, 3, 3)
         if len(tris) == 0:
@@ -330,7 +331,6 @@ class _MeshCoverer(Coverer):
         sub = _subdivide(tris, subdivision)
         self.sub = sub
         self.centroids = sub.mean(axis=1)
-        self.spread = np.linalg.norm(sub - self.centroids[:, None], axis=2).max(axis=1)
         self.tree = cKDTree(self.centroids)
         verts = tris.reshape(-1, 3)
         extent = float(np.max(verts.max(axis=0) - verts.min(axis=0)))
@@ -341,27 +341,17 @@ class _MeshCoverer(Coverer):
         else:  # open or degenerate mesh: any grid point, no depth credit
             cand, cdepth = pts.reshape(-1, 3), np.zeros(pts[..., 0].size)
         self.cand, self.cdepth = cand, cdepth
-        e_max = max(self.LEVELS)
-        rows, cols, vals = [], [], []
-        smax = float(self.spread.max())
-        for i, (c, d) in enumerate(zip(cand, cdepth, strict=True)):
-            idx = np.asarray(self.tree.query_ball_point(c, d + e_max + smax), dtype=np.intp)
-            if not len(idx):
-                continue
-            need = np.sqrt(np.max(np.sum((sub[idx] - c) ** 2, axis=2), axis=1)) - d
-            keep = need <= e_max
-            rows.append(np.full(int(keep.sum()), i))
-            cols.append(idx[keep])
-            vals.append(need[keep])
-        shape = (len(cand), len(sub))
-        if rows:
-            self.need = csr_matrix((np.concatenate(vals).astype(np.float32),
-                                    (np.concatenate(rows), np.concatenate(cols))),
-                                   shape=shape)  # fmt: skip
-        else:
-            self.need = csr_matrix(shape, dtype=np.float32)
+        # need[c, t] = sqrt(max_v |v - c|^2) - depth(c) over sub-triangle t's vertices, where
+        # <= max(LEVELS): a CSR matrix (compiled, ``_cover_kernels``).
+        self.need = need_matrix(np.ascontiguousarray(sub), np.ascontiguousarray(cand, dtype=float),
+                                np.ascontiguousarray(cdepth, dtype=float),
+                                float(max(self.LEVELS)))  # fmt: skip
         self._orders: dict[float, list[int]] = {}
         self._balls: dict[int, tuple] = {}
+        # Per level: (columns folded, their candidates, least far - depth, owner, its far).
+        self._prefix: dict[float, tuple] = {}
+        self._columns: dict[int, NDArray[np.float64]] = {}
+        self._need_columns = None
 
     def depth(self, points: NDArray[np.float64], k: int = 12) -> NDArray[np.float64]:
         """Distance from points to the surface (exact over the k sub-triangles of nearest
@@ -377,21 +367,13 @@ class _MeshCoverer(Coverer):
     def _order(self, e: float) -> list[int]:
         if e in self._orders:
             return self._orders[e]
-        mask = self.need.copy()
-        mask.data = (mask.data <= e).astype(np.float32)
-        mask.eliminate_zeros()
-        rows, cols = mask.tocsr(), mask.tocsc()
-        uncovered = np.ones(len(self.sub), dtype=bool)
-        gains = np.asarray(rows.sum(axis=1)).ravel()
-        chosen: list[int] = []
-        while len(gains) and gains.max() > 0 and len(chosen) < _MAX_BALLS:
-            best = np.flatnonzero(gains == gains.max())
-            i = int(best[np.argmax(self.cdepth[best])])
-            row = rows.indices[rows.indptr[i] : rows.indptr[i + 1]]
-            new = row[uncovered[row]]
-            uncovered[new] = False
-            chosen.append(i)
-            gains -= np.asarray(cols[:, new].sum(axis=1)).ravel().astype(gains.dtype)
+        from ._cover_kernels import greedy_order, need_columns
+
+        if self._need_columns is None:
+            self._need_columns = need_columns(*self.need, len(self.sub))
+        order = greedy_order(*self.need, *self._need_columns, np.float32(e),
+                             np.ascontiguousarray(self.cdepth, dtype=float), _MAX_BALLS)  # fmt: skip
+        chosen = [int(i) for i in order]
         if not chosen and len(self.cand):
             chosen = [int(np.argmax(self.cdepth))]
         self._orders[e] = chosen
@@ -405,12 +387,54 @@ class _MeshCoverer(Coverer):
             d2 = np.maximum(d2, np.einsum("ijk,ijk->ij", diff, diff))
         return np.sqrt(d2)
 
+    #: Most bytes of far columns kept per mesh (candidates recur across the levels' orders).
+    _COLUMN_BYTES = 64 << 20
+
+    def _far_column(self, i: int) -> NDArray[np.float64]:
+        """``_far`` of candidate i alone (n_sub,), memoised within ``_COLUMN_BYTES``."""
+        col = self._columns.get(i)
+        if col is None:
+            col = self._far(self.cand[i : i + 1])[:, 0]
+            if (len(self._columns) + 1) * col.nbytes <= self._COLUMN_BYTES:
+                self._columns[i] = col
+        return col
+
     def _assign(self, centres, depths):
         far = self._far(centres)
         owner = np.argmin(far - depths[None], axis=1)
         radii = np.zeros(len(centres))
         np.maximum.at(radii, owner, far[np.arange(len(self.sub)), owner])
         used = np.zeros(len(centres), dtype=bool)
+        used[owner] = True
+        return owner, radii, used
+
+    def _assign_prefix(self, e: float, seq: list[int]):
+        """``_assign`` of the candidates ``seq`` (a prefix of level e's order), the same numbers
+        bit for bit, folding in only the columns added since the last call of the level.
+
+        The owner of a sub-triangle is the first column of least far - depth, as ``argmin``
+        takes it: a later column takes it over only when strictly smaller. Each column is
+        ``_far`` of its one centre, which equals that column of ``_far`` of them all (the same
+        elementwise operations on the same numbers).
+        """
+        state = self._prefix.get(e)
+        if state is None or state[0] > len(seq) or state[1] != seq[: state[0]]:
+            state = (0, [], None, None, None)
+        m, _, best, owner, far_own = state
+        for j in range(m, len(seq)):
+            col = self._far_column(seq[j])
+            val = col - self.cdepth[seq[j]]
+            if best is None:
+                best, owner, far_own = val, np.zeros(len(col), dtype=np.intp), col
+                continue
+            take = val < best
+            best = np.where(take, val, best)
+            owner = np.where(take, j, owner)
+            far_own = np.where(take, col, far_own)
+        self._prefix[e] = (len(seq), list(seq), best, owner, far_own)
+        radii = np.zeros(len(seq))
+        np.maximum.at(radii, owner, far_own)
+        used = np.zeros(len(seq), dtype=bool)
         used[owner] = True
         return owner, radii, used
 
@@ -423,7 +447,7 @@ class _MeshCoverer(Coverer):
             if not seq:
                 continue
             cen, dep = self.cand[seq], self.cdepth[seq]
-            _, radii, used = self._assign(cen, dep)
+            _, radii, used = self._assign_prefix(e, seq)
             excess = radii - dep
             score = (float(excess[used].max()), float(excess[used].mean()))
             if best is None or score < best[0]:
