@@ -215,3 +215,42 @@ def test_the_shipped_covers_load_without_a_build(cache, monkeypatch):
     for name in ("panda", "xarm7"):
         sphere_domain.SphereCoverDomain(load_robot(name), scene)
     assert not (cache / "covers").exists()
+
+
+def test_a_vertex_that_no_triangle_uses_does_not_fail_the_spot_check(cache, monkeypatch, caplog):
+    """Coal measures a mesh as its triangles, and the cover covers them; a vertex that no
+    triangle uses is not part of the geometry (assimp leaves 597 in MBM's Panda link6.obj, up
+    to 8 cm off). The spot check once tested every vertex: that cover failed it and was rebuilt
+    at every load, with a warning. It loads now, and a point off the triangles still fails."""
+    import logging
+    from types import SimpleNamespace
+
+    import coal
+    import pinocchio as pin
+
+    from wosmanip.robot import spheres
+
+    mesh = coal.BVHModelOBBRSS()
+    mesh.beginModel(4, 5)
+    mesh.addVertices(np.array([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.1], [1, 1, 1.0]]))
+    mesh.addTriangles(np.array([[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]]))
+    mesh.endModel()
+    model = pin.GeometryModel()
+    model.addGeometryObject(pin.GeometryObject("tet", 0, pin.SE3.Identity(), mesh))
+    robot = SimpleNamespace(collision_model=model)
+    first = spheres.robot_sphere_cover(robot, max_spheres=4)
+    assert list((cache / "covers").glob("*.npz"))
+    objs = model.geometryObjects
+    as_dicts = [{"centres": c.centres, "radii": c.radii, "excess": c.excess} for c in first]
+    assert spheres.cover_problem(objs, [0], as_dicts) is None
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the cached cover was rebuilt")
+
+    monkeypatch.setattr(spheres, "_allocate", refuse)
+    with caplog.at_level(logging.WARNING, logger="wosmanip.robot.cover_cache"):
+        again = spheres.robot_sphere_cover(robot, max_spheres=4)
+    assert not caplog.records
+    np.testing.assert_array_equal(again[0].radii, first[0].radii)
+    shrunk = [{**as_dicts[0], "radii": 0.5 * as_dicts[0]["radii"]}]
+    assert "outside every ball" in spheres.cover_problem(objs, [0], shrunk)

@@ -67,26 +67,31 @@ def cache_dir() -> Path:
     return Path(base).expanduser() / "wosmanip"
 
 
-def _geometry_bytes(gobj) -> bytes:
+def _geometry_bytes(gobj, triangles: np.ndarray | None = None) -> bytes:
     g = gobj.geometry
     parts = [type(g).__name__.encode(), gobj.name.encode(), str(int(gobj.parentJoint)).encode()]
     parts.append(np.round(np.asarray(gobj.placement.homogeneous, dtype=float), 12).tobytes())
     if isinstance(g, coal.BVHModelBase):
+        from .spheres import mesh_triangle_indices
+
+        tris = mesh_triangle_indices(g) if triangles is None else triangles
         parts.append(np.asarray(g.vertices(), dtype=float).tobytes())
-        tris = [g.tri_indices(i) for i in range(g.num_tris)]
-        parts.append(np.array([[t[0], t[1], t[2]] for t in tris], dtype=np.int64).tobytes())
+        parts.append(np.asarray(tris, dtype=np.int64).tobytes())
     else:
         parts.append(g.saveToString().encode())
     return b"\0".join(parts)
 
 
-def cover_key(robot, geometries: Sequence[int], params: dict[str, float]) -> str:
+def cover_key(robot, geometries: Sequence[int], params: dict[str, float],
+              triangles: dict[int, np.ndarray] | None = None) -> str:  # fmt: skip
     """Hex SHA-256 of the covered geometries, the parameters, ``COVER_FORMAT`` and
-    ``FILE_FORMAT``."""
+    ``FILE_FORMAT`` (``triangles``: geometry index -> the triangle indices of the meshes, when
+    the caller has them: ``wosmanip.robot.spheres.mesh_triangle_indices``)."""
     h = hashlib.sha256(f"{COVER_FORMAT}|{FILE_FORMAT}".encode())
     objs = robot.collision_model.geometryObjects
     for i in geometries:
-        h.update(str(int(i)).encode() + b"|" + _geometry_bytes(objs[int(i)]))
+        tris = None if triangles is None else triangles.get(int(i))
+        h.update(str(int(i)).encode() + b"|" + _geometry_bytes(objs[int(i)], tris))
     for name in sorted(params):
         h.update(f"|{name}={params[name]!r}".encode())
     return h.hexdigest()
@@ -174,6 +179,7 @@ def cached_covers(
     *,
     use_cache: bool = True,
     check: Callable[[list[dict[str, np.ndarray]]], str | None] | None = None,
+    triangles: dict[int, np.ndarray] | None = None,
 ) -> list[dict[str, np.ndarray]]:
     """The covers of ``geometries`` from the cache, or ``build()`` them and store them.
 
@@ -186,10 +192,12 @@ def cached_covers(
         use_cache: False always builds (and stores nothing).
         check: spot check of loaded covers (None: they pass; else why not); a file that fails
             it is rebuilt (module docstring).
+        triangles: geometry index -> triangle indices of the meshes, if the caller has them
+            (for the key; read from the geometry otherwise).
     """
     if not use_cache:
         return build()
-    key = cover_key(robot, geometries, params)
+    key = cover_key(robot, geometries, params, triangles)
     name = key + ".npz"
     for folder in (_shipped_dir(), cache_dir() / "covers"):
         path = None if folder is None else folder / name

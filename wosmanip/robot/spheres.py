@@ -65,7 +65,8 @@ from .._validate import positive, positive_int
 from ..errors import InvalidInputError
 
 __all__ = ["COVERS", "Coverer", "SphereCover", "cover_geometry", "cover_problem", "coverer",
-           "geometry_cover", "mesh_triangles", "robot_sphere_cover", "surface_points"]  # fmt: skip
+           "geometry_cover", "mesh_triangle_indices", "mesh_triangles", "robot_sphere_cover",
+           "surface_points"]  # fmt: skip
 
 _PAD_REL = 1e-12
 _PAD_ABS = 1e-12
@@ -482,13 +483,22 @@ class _MeshCoverer(Coverer):
         return np.array(out_c), np.array(out_r), np.array(out_e)
 
 
+def mesh_triangle_indices(geometry) -> NDArray[np.intp]:
+    """(t, 3) vertex indices of a Coal BVH mesh's triangles.
+
+    Coal hands them out one triangle at a time (0.1 s for a 40,000-triangle mesh), and each
+    access to ``GeometryObject.geometry`` is a new Python object, so callers that need them
+    twice (a cached cover's key and its spot check) pass them along (``robot_sphere_cover``).
+    """
+    return np.array([[t[0], t[1], t[2]] for t in (geometry.tri_indices(i)
+                                                  for i in range(geometry.num_tris))],
+                    dtype=np.intp).reshape(-1, 3)  # fmt: skip
+
+
 def mesh_triangles(geometry) -> NDArray[np.float64]:
     """Triangles of a Coal BVH mesh as an array (t, 3, 3) in the geometry frame [m]."""
     verts = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
-    idx = np.array([[t[0], t[1], t[2]] for t in (geometry.tri_indices(i)
-                                                  for i in range(geometry.num_tris))],
-                   dtype=np.intp).reshape(-1, 3)  # fmt: skip
-    return verts[idx]
+    return verts[mesh_triangle_indices(geometry)]
 
 
 def _local_aabb(geometry) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -648,8 +658,11 @@ def robot_sphere_cover(robot, *, max_spheres: int = 64, tolerance: float = 0.0,
         return out
 
     params = {"max_spheres": cap, "tolerance": tol, "subdivision": sub}
-    built = cached_covers(robot, idx, params, build, use_cache=cache,
-                          check=lambda covers: cover_problem(objs, idx, covers))  # fmt: skip
+    # The key and the spot check both read every mesh's triangles: read them once.
+    tris = {i: mesh_triangle_indices(objs[i].geometry) for i in idx
+            if cache and isinstance(objs[i].geometry, coal.BVHModelBase)}  # fmt: skip
+    built = cached_covers(robot, idx, params, build, use_cache=cache, triangles=tris,
+                          check=lambda covers: cover_problem(objs, idx, covers, tris))  # fmt: skip
     return tuple(SphereCover(geometry_index=i, name=objs[i].name,
                              joint_id=int(objs[i].parentJoint), centres=b["centres"],
                              radii=b["radii"], excess=b["excess"])
@@ -664,19 +677,28 @@ _CHECK_SEED = 20260
 _CHECK_SLACK = 1e-9
 
 
-def surface_points(geometry, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
+def surface_points(geometry, n: int, rng: np.random.Generator,
+                   triangles: NDArray[np.intp] | None = None) -> NDArray[np.float64]:  # fmt: skip
     """Points on the surface of a Coal geometry, in its own frame [m]: ``n`` random ones, plus
-    every vertex of a mesh and the corners of a box or of the local AABB (any other shape)."""
+    every vertex of a mesh's triangles and the corners of a box or of the local AABB (any other
+    shape).
+
+    A mesh vertex that no triangle uses is not on the surface: Coal measures a mesh as its
+    triangles, and so does its cover (MBM's Panda link6.obj, read by assimp, has 597 such
+    vertices, up to 8 cm from the triangles). ``triangles``: the mesh's
+    ``mesh_triangle_indices``, when the caller has them.
+    """
     u = rng.random((n, 3))
     if isinstance(geometry, coal.BVHModelBase):
-        tris = mesh_triangles(geometry)
+        idx = mesh_triangle_indices(geometry) if triangles is None else triangles
+        verts = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
+        tris = verts[idx]
         t = tris[rng.integers(len(tris), size=n)]
         a, b = u[:, :1], u[:, 1:2]
         flip = (a + b) > 1.0
         a, b = np.where(flip, 1.0 - a, a), np.where(flip, 1.0 - b, b)
         inside = t[:, 0] + a * (t[:, 1] - t[:, 0]) + b * (t[:, 2] - t[:, 0])
-        verts = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
-        return np.vstack([verts, inside])
+        return np.vstack([verts[np.unique(idx)], inside])
     direction = rng.normal(size=(n, 3))
     direction /= np.linalg.norm(direction, axis=1, keepdims=True)
     if isinstance(geometry, coal.Sphere):
@@ -706,13 +728,15 @@ def surface_points(geometry, n: int, rng: np.random.Generator) -> NDArray[np.flo
 
 
 def cover_problem(objs, geometries: Sequence[int],
-                  covers: Sequence[dict[str, NDArray[np.float64]]]) -> str | None:  # fmt: skip
+                  covers: Sequence[dict[str, NDArray[np.float64]]],
+                  triangles: dict[int, NDArray[np.intp]] | None = None) -> str | None:  # fmt: skip
     """Spot check of covers read from a cache: None when each cover has finite centres (k, 3)
     and radii (k,) > 0 and holds ``surface_points`` of its geometry (placed on its parent
     joint; seeded), else what is wrong, in one line.
 
     A cover holds its whole geometry (or surface), so a point outside every ball is proof that
     the cached cover is not the cover of this geometry (a scaled, shifted or foreign file).
+    ``triangles``: geometry index -> ``mesh_triangle_indices`` of the meshes, when known.
     """
     if len(covers) != len(geometries):
         return f"{len(covers)} covers for {len(geometries)} geometries"
@@ -725,7 +749,8 @@ def cover_problem(objs, geometries: Sequence[int],
             return f"{gobj.name}: centres {c.shape} and radii {r.shape} are not a cover"
         if not (np.all(np.isfinite(c)) and np.all(np.isfinite(r)) and np.all(r > 0)):
             return f"{gobj.name}: a centre or radius is not finite, or a radius is <= 0"
-        local = surface_points(gobj.geometry, _CHECK_POINTS, rng)
+        local = surface_points(gobj.geometry, _CHECK_POINTS, rng,
+                               None if triangles is None else triangles.get(int(i)))  # fmt: skip
         rot = np.asarray(gobj.placement.rotation)
         pts = local @ rot.T + np.asarray(gobj.placement.translation)
         gap = np.min(np.linalg.norm(pts[:, None, :] - c[None], axis=2) - r[None], axis=1)

@@ -1,0 +1,202 @@
+"""The sphere cover of any robot, built automatically from its collision meshes: the Panda's
+statistical tests (``tests/robot/test_spheres.py``, ``tests/domains/test_sphere_cover_domain.py``)
+on MotionBenchMaker's UR5 + Robotiq, Fetch, Panda and Baxter (``tests/robot/mbm_robots.py``), and
+the first build and the cached load within the issue's budgets (60 s and 1 s on the 2-core
+machine).
+
+Every check has a fixed seed. The only tolerance is Coal's GJK tolerance on meshes (1e-6 m): a
+cover ball that misses part of its geometry shows as a fast distance above Coal's, by the size
+of the miss (millimetres for a missing sub-triangle), far above it.
+"""
+
+from __future__ import annotations
+
+import time
+
+import coal
+import numpy as np
+import pytest
+
+from tests.domains.test_sphere_cover_domain import _ball_points, _exact, _near_contact
+from tests.robot.mbm_robots import mbm_robot, mbm_scene
+from tests.robot.test_spheres import _check_cover, _surface_probes
+from wosmanip.domains.spheres import SphereCoverDomain
+from wosmanip.robot.kinematics import pack_kinematics
+from wosmanip.robot.spheres import mesh_triangles, robot_sphere_cover
+
+ROBOTS = ["ur5", "fetch", "panda-mbm", "baxter"]
+
+#: The issue's budgets on the 2-core machine [s].
+FIRST_BUILD_S = 60.0
+CACHED_LOAD_S = 1.0
+
+N_RANDOM = 2000
+N_NEAR = 500
+N_BALLS = 300
+
+_BUILT: dict[str, dict] = {}
+
+
+@pytest.fixture(scope="module")
+def cover_cache(tmp_path_factory):
+    """An empty user cache for the module: every cover here is built from scratch once."""
+    with pytest.MonkeyPatch.context() as mp:
+        path = tmp_path_factory.mktemp("cover-cache")
+        mp.setenv("WOSMANIP_CACHE_DIR", str(path))
+        yield path
+
+
+def _split(robot):
+    objs = robot.collision_model.geometryObjects
+    kin = pack_kinematics(robot.model, robot.joint_ids, robot.q_neutral)
+    body = [kin.attach(int(g.parentJoint), g.placement)[0] for g in objs]
+    return ([i for i in range(len(objs)) if body[i] >= 0],
+            [i for i in range(len(objs)) if body[i] < 0])  # fmt: skip
+
+
+def _covers(robot):
+    """The covers SphereCoverDomain builds by default: 128 balls on the moving geometry, a
+    quarter of that on the world-fixed geometry."""
+    moving, fixed = _split(robot)
+    out = robot_sphere_cover(robot, max_spheres=128, geometries=moving)
+    if fixed:
+        out += robot_sphere_cover(robot, max_spheres=max(len(fixed), 32), geometries=fixed)
+    return out
+
+
+def built(name):
+    """Robot, first-build and cached-load times and covers (built once per module)."""
+    if name not in _BUILT:
+        robot, fresh = mbm_robot(name), mbm_robot(name)  # loading meshes is not the cover's
+        t0 = time.perf_counter()
+        first = _covers(robot)
+        t1 = time.perf_counter()
+        again = _covers(fresh)  # another process would see this: a new robot, the disk cache
+        t2 = time.perf_counter()
+        _BUILT[name] = {"robot": robot, "first": first, "again": again,
+                        "build_s": t1 - t0, "load_s": t2 - t1}  # fmt: skip
+    return _BUILT[name]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ROBOTS)
+def test_first_build_and_cached_load_are_within_budget(cover_cache, name):
+    """A new robot's cover is built in under a minute, stored, and read back in under a second,
+    the same bits."""
+    b = built(name)
+    print(f"\n{name}: {sum(len(c) for c in b['first'])} balls on {len(b['first'])} geometries, "
+          f"first build {b['build_s']:.1f} s, cached load {b['load_s']:.3f} s")  # fmt: skip
+    assert list((cover_cache / "covers").glob("*.npz"))
+    for x, y in zip(b["first"], b["again"], strict=True):
+        for f in ("centres", "radii", "excess"):
+            assert getattr(x, f).tobytes() == getattr(y, f).tobytes()
+    assert b["load_s"] <= CACHED_LOAD_S
+    if name != "baxter":  # Baxter is the issue's stretch goal
+        assert b["build_s"] <= FIRST_BUILD_S
+
+
+def _primitive_probes(geometry, rng, n):
+    geometry.computeLocalAABB()
+    lo, hi = np.asarray(geometry.aabb_local.min_), np.asarray(geometry.aabb_local.max_)
+    return rng.uniform(lo - 0.03, hi + 0.03, size=(n, 3))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ROBOTS)
+def test_every_cover_is_never_farther_than_its_geometry(cover_cache, name):
+    """Each geometry's balls hold it: at points on and near it the cover's distance never
+    exceeds Coal's (meshes: their surface; primitives: the solid)."""
+    b = built(name)
+    objs = b["robot"].collision_model.geometryObjects
+    rng = np.random.default_rng(8)
+    for cov in b["first"]:
+        gobj = objs[cov.geometry_index]
+        rot, trans = np.asarray(gobj.placement.rotation), np.asarray(gobj.placement.translation)
+        centres = (cov.centres - trans) @ rot  # into the geometry frame Coal measures in
+        if isinstance(gobj.geometry, coal.BVHModelBase):
+            points = _surface_probes(mesh_triangles(gobj.geometry), rng, 1200)
+        else:
+            points = _primitive_probes(gobj.geometry, rng, 1200)
+        _check_cover(gobj.geometry, centres, cov.radii, points)
+
+
+@pytest.fixture(scope="module")
+def domains(cover_cache):
+    memo = {}
+
+    def get(name):
+        if name not in memo:
+            b = built(name)
+            memo[name] = SphereCoverDomain(b["robot"], mbm_scene(name))
+        return memo[name]
+
+    return get
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ROBOTS)
+def test_fast_task_distance_never_exceeds_coal(domains, name):
+    """The certificate's premise on every robot: the cover's task distance is never above exact
+    Coal (self pairs included), at random and near-contact configurations."""
+    dom = domains(name)
+    robot = dom.robot
+    rng = np.random.default_rng(21)
+    q = np.vstack([rng.uniform(robot.lower, robot.upper, size=(N_RANDOM, robot.dim)),
+                   _near_contact(dom, rng, N_NEAR)])  # fmt: skip
+    assert len(q) >= N_RANDOM + N_NEAR // 2
+    exact_moving, exact = _exact(dom, q)
+    fast_moving = dom.task_distance(q, constant=False)
+    fast = dom.task_distance(q)
+    tol = 1e-6  # Coal's GJK tolerance on mesh pairs
+    for f, e, what in ((fast_moving, exact_moving, "moving parts"), (fast, exact, "all")):
+        free = e > 0
+        bad = free & (f > e + tol)
+        assert not bad.any(), f"{what}: fast > exact at {np.flatnonzero(bad)[:5]}: " \
+                              f"{f[bad][:5]} vs {e[bad][:5]}"  # fmt: skip
+        assert np.all(f[~free] <= tol), f"{what}: Coal finds contact, the fast distance does not"
+    free = exact_moving > 0
+    near = free & (exact_moving < 0.05)
+    print(f"\n{name}: {dom.n_spheres} balls, {len(q)} configurations ({free.sum()} free, "
+          f"{near.sum()} within 5 cm); median gap "
+          f"{1e3 * np.median(exact_moving[free] - fast_moving[free]):.1f} mm")  # fmt: skip
+    assert near.sum() > 50  # near contact was really probed
+
+
+_UR5_LOOSE = pytest.mark.xfail(
+    strict=True,
+    reason="UR5 + Robotiq: the default cover (128 balls on 17 moving geometries, 20-30 mm "
+    "excess) overlaps itself across enabled self pairs (wrist_2/fts, base/upper_arm, "
+    "forearm/wrist_2) at every sampled configuration: no positive clearance to check",
+)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [pytest.param(n, marks=_UR5_LOOSE) if n == "ur5" else n
+                                  for n in ROBOTS])  # fmt: skip
+def test_configurations_in_the_certified_ball_are_collision_free(domains, name):
+    """Every configuration within clearance(q) of q, in the joint box, is free by exact Coal;
+    balls a hundred times as large reach collisions (near contact the clearance is 30 to 100
+    times below the nearest collision on MBM's Panda: its cover reaches ~17 mm out)."""
+    dom = domains(name)
+    robot = dom.robot
+    rng = np.random.default_rng(13)
+    pool = np.vstack([rng.uniform(robot.lower, robot.upper, size=(4 * N_BALLS, robot.dim)),
+                      _near_contact(dom, rng, 2 * N_BALLS, width=0.02)])  # fmt: skip
+    clear = dom.clearance(pool)
+    pool, clear = pool[clear > 0], clear[clear > 0]
+    assert len(pool) >= N_BALLS, f"only {len(pool)} configurations with a positive clearance"
+    order = np.argsort(clear)
+    n = N_BALLS
+    pick = np.concatenate([order[: n // 2], rng.choice(order[n // 2 :], n - n // 2,
+                                                       replace=False)])  # fmt: skip
+    centres, radii = pool[pick], clear[pick]
+    assert np.all(_exact(dom, centres)[1] > 0)
+    points = np.vstack([_ball_points(rng, c, r, 2, 2) for c, r in zip(centres, radii, strict=True)])
+    points = points[np.all((points >= robot.lower) & (points <= robot.upper), axis=1)]
+    _, exact = _exact(dom, points)
+    assert np.all(exact > 0), f"{np.sum(exact <= 0)} configurations in certified balls collide"
+    near = np.argsort(radii)[: n // 3]
+    wide = np.vstack([_ball_points(rng, centres[i], 100 * radii[i], 0, 3) for i in near])
+    assert np.any(_exact(dom, wide)[1] <= 0)
+    print(f"\n{name}: {len(centres)} free configurations, clearance median "
+          f"{np.median(radii):.3f} (min {radii.min():.4f}), {len(points)} points checked")  # fmt: skip
