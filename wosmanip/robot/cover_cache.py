@@ -1,7 +1,7 @@
 """On-disk cache of sphere covers, keyed by what the cover depends on.
 
-Building a Panda cover takes tens of seconds (mesh subdivision and a set cover per link), and
-every process used to redo it. A cover depends only on the covered collision geometries (shape,
+Building a cover takes seconds (mesh subdivision and a set cover per link: a Panda 7 s, a UR5
+with a Robotiq gripper 19 s on the 2-core machine), and every process used to redo it. A cover depends only on the covered collision geometries (shape,
 mesh vertices and triangles, placement on the parent joint, parent joint), on the cover
 parameters and on the cover code: the key is a SHA-256 of exactly those, so any change to the
 URDF, a mesh file or the parameters misses the cache instead of returning a stale cover.

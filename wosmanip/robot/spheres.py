@@ -49,6 +49,13 @@ B(c, δ(c)) lies in the solid, so no point of B(c, r) is farther than r - δ(c) 
 bound on how far the ball reaches beyond the geometry: R - ρ on a capsule, R - min(half cell,
 distance to the faces) on a box or cylinder, and for meshes δ is estimated from the nearest
 sub-triangles (an estimate, used only to choose and report balls).
+
+The mesh cover's loops are compiled (``wosmanip.robot._cover_kernels``: the need matrix of every
+candidate and sub-triangle, the greedy set cover of each level), and ``balls(n)`` folds in only
+the ball added since n - 1 instead of assigning every sub-triangle among all n balls again. Both
+compute the numbers the plain numpy code computed, bit for bit (``tests/robot/
+test_cover_kernels.py``), so a cover and its cache key are what they were: a UR5 with a Robotiq
+gripper (meshes of 40,000 triangles) is covered in 19 s instead of 181 s on the 2-core machine.
 """
 
 from __future__ import annotations
