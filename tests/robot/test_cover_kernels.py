@@ -77,9 +77,17 @@ def _reference_balls(cov: _MeshCoverer, orders: dict, n: int):
     return best[1:]
 
 
+def _box_mesh(half):
+    """The 12 triangles of a box: symmetric, so equal distances (ties) are common."""
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * half
+    faces = [(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1), (2, 3, 7),
+             (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3)]  # fmt: skip
+    return corners[np.array(faces)]
+
+
 def _meshes():
     """A few meshes of different kinds: Panda's hand (subdivided), a Robotiq knuckle (many small
-    triangles), Fetch's gripper finger (12 triangles)."""
+    triangles), Fetch's gripper finger (12 triangles), a box."""
     panda = load_robot("panda").collision_model.geometryObjects
     out = [
         ("panda/" + g.name, mesh_triangles(g.geometry))
@@ -94,6 +102,7 @@ def _meshes():
             continue
         g = next(o for o in objs if o.name == geom)
         out.append((f"{name}/{geom}", mesh_triangles(g.geometry)))
+    out.append(("box", _box_mesh(np.array([0.04, 0.03, 0.02]))))
     return out
 
 
@@ -134,3 +143,35 @@ def test_incremental_balls_equal_the_dense_assignment_bit_for_bit(meshes):
         for n in (7, 3, 5):
             for g, w in zip(again.balls(n), _reference_balls(cov, orders, n), strict=True):
                 assert g.tobytes() == w.tobytes(), (name, n)
+
+
+def test_ties_go_to_the_first_ball_as_argmin_gives_them():
+    """A sub-triangle equally far (less depth) from two balls belongs to the first, as the dense
+    argmin has it: two centres mirrored about the box's middle plane, at equal depth, tie on
+    every sub-triangle symmetric about that plane."""
+    cov = _MeshCoverer(_box_mesh(np.array([0.04, 0.03, 0.02])), 0.01)
+    c = np.array([0.01, 0.002, 0.001])
+    cov.cand = np.array([c, c * [-1, 1, 1], [0.0, 0.0, 0.0]])
+    cov.cdepth = np.array([0.01, 0.01, 0.02])
+    cov._prefix, cov._columns = {}, {}
+    far = cov._far(cov.cand[:2])
+    assert np.sum(far[:, 0] == far[:, 1]) >= 4  # the ties this test is about
+    for seq in ([0, 1], [1, 0], [0, 1, 2], [2, 1, 0]):
+        want = cov._assign(cov.cand[seq], cov.cdepth[seq])
+        got = cov._assign_prefix(0.01, seq)
+        for g, w in zip(got, want, strict=True):
+            np.testing.assert_array_equal(g, w)
+
+
+def test_levels_are_compared_in_float32_as_numpy_compared_them():
+    """numpy compared the float32 need matrix with each level (a Python float) in float32, so a
+    need stored as float32(0.002) > 0.002 is held at level 0.002; the kernel must agree."""
+    cov = _MeshCoverer(_box_mesh(np.array([0.04, 0.03, 0.02])), 0.01)
+    indptr, indices, data = cov.need
+    data = data.copy()
+    data[::3] = np.float32(0.002)  # just above 0.002 in float64
+    assert float(np.float32(0.002)) > 0.002
+    cov.need, cov._need_columns, cov._orders = (indptr, indices, data), None, {}
+    ref = csr_matrix((data, indices, indptr), shape=(len(cov.cand), len(cov.sub)))
+    assert cov._order(0.002) == _reference_order(ref, 0.002, cov.cdepth, len(cov.sub))
+    assert len(cov._order(0.002)) > 1
