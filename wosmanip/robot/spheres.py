@@ -49,6 +49,13 @@ B(c, δ(c)) lies in the solid, so no point of B(c, r) is farther than r - δ(c) 
 bound on how far the ball reaches beyond the geometry: R - ρ on a capsule, R - min(half cell,
 distance to the faces) on a box or cylinder, and for meshes δ is estimated from the nearest
 sub-triangles (an estimate, used only to choose and report balls).
+
+The mesh cover's loops are compiled (``wosmanip.robot._cover_kernels``: the need matrix of every
+candidate and sub-triangle, the greedy set cover of each level), and ``balls(n)`` folds in only
+the ball added since n - 1 instead of assigning every sub-triangle among all n balls again. Both
+compute the numbers the plain numpy code computed, bit for bit (``tests/robot/
+test_cover_kernels.py``), so a cover and its cache key are what they were: a UR5 with a Robotiq
+gripper (meshes of 40,000 triangles) is covered in 19 s instead of 181 s on the 2-core machine.
 """
 
 from __future__ import annotations
@@ -65,7 +72,8 @@ from .._validate import positive, positive_int
 from ..errors import InvalidInputError
 
 __all__ = ["COVERS", "Coverer", "SphereCover", "cover_geometry", "cover_problem", "coverer",
-           "geometry_cover", "mesh_triangles", "robot_sphere_cover", "surface_points"]  # fmt: skip
+           "geometry_cover", "mesh_triangle_indices", "mesh_triangles", "robot_sphere_cover",
+           "surface_points"]  # fmt: skip
 
 _PAD_REL = 1e-12
 _PAD_ABS = 1e-12
@@ -320,8 +328,9 @@ class _MeshCoverer(Coverer):
     LEVELS = (0.002, 0.003, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03, 0.05)
 
     def __init__(self, tris: NDArray[np.float64], subdivision: float, grid: int = 16) -> None:
-        from scipy.sparse import csr_matrix
         from scipy.spatial import cKDTree
+
+        from ._cover_kernels import need_matrix
 
         tris = np.asarray(tris, dtype=float).reshape(-1, 3, 3)
         if len(tris) == 0:
@@ -330,7 +339,6 @@ class _MeshCoverer(Coverer):
         sub = _subdivide(tris, subdivision)
         self.sub = sub
         self.centroids = sub.mean(axis=1)
-        self.spread = np.linalg.norm(sub - self.centroids[:, None], axis=2).max(axis=1)
         self.tree = cKDTree(self.centroids)
         verts = tris.reshape(-1, 3)
         extent = float(np.max(verts.max(axis=0) - verts.min(axis=0)))
@@ -341,27 +349,17 @@ class _MeshCoverer(Coverer):
         else:  # open or degenerate mesh: any grid point, no depth credit
             cand, cdepth = pts.reshape(-1, 3), np.zeros(pts[..., 0].size)
         self.cand, self.cdepth = cand, cdepth
-        e_max = max(self.LEVELS)
-        rows, cols, vals = [], [], []
-        smax = float(self.spread.max())
-        for i, (c, d) in enumerate(zip(cand, cdepth, strict=True)):
-            idx = np.asarray(self.tree.query_ball_point(c, d + e_max + smax), dtype=np.intp)
-            if not len(idx):
-                continue
-            need = np.sqrt(np.max(np.sum((sub[idx] - c) ** 2, axis=2), axis=1)) - d
-            keep = need <= e_max
-            rows.append(np.full(int(keep.sum()), i))
-            cols.append(idx[keep])
-            vals.append(need[keep])
-        shape = (len(cand), len(sub))
-        if rows:
-            self.need = csr_matrix((np.concatenate(vals).astype(np.float32),
-                                    (np.concatenate(rows), np.concatenate(cols))),
-                                   shape=shape)  # fmt: skip
-        else:
-            self.need = csr_matrix(shape, dtype=np.float32)
+        # need[c, t] = sqrt(max_v |v - c|^2) - depth(c) over sub-triangle t's vertices, where
+        # <= max(LEVELS): a CSR matrix (compiled, ``_cover_kernels``).
+        self.need = need_matrix(np.ascontiguousarray(sub), np.ascontiguousarray(cand, dtype=float),
+                                np.ascontiguousarray(cdepth, dtype=float),
+                                float(max(self.LEVELS)))  # fmt: skip
         self._orders: dict[float, list[int]] = {}
         self._balls: dict[int, tuple] = {}
+        # Per level: (columns folded, their candidates, least far - depth, owner, its far).
+        self._prefix: dict[float, tuple] = {}
+        self._columns: dict[int, NDArray[np.float64]] = {}
+        self._need_columns = None
 
     def depth(self, points: NDArray[np.float64], k: int = 12) -> NDArray[np.float64]:
         """Distance from points to the surface (exact over the k sub-triangles of nearest
@@ -377,21 +375,13 @@ class _MeshCoverer(Coverer):
     def _order(self, e: float) -> list[int]:
         if e in self._orders:
             return self._orders[e]
-        mask = self.need.copy()
-        mask.data = (mask.data <= e).astype(np.float32)
-        mask.eliminate_zeros()
-        rows, cols = mask.tocsr(), mask.tocsc()
-        uncovered = np.ones(len(self.sub), dtype=bool)
-        gains = np.asarray(rows.sum(axis=1)).ravel()
-        chosen: list[int] = []
-        while len(gains) and gains.max() > 0 and len(chosen) < _MAX_BALLS:
-            best = np.flatnonzero(gains == gains.max())
-            i = int(best[np.argmax(self.cdepth[best])])
-            row = rows.indices[rows.indptr[i] : rows.indptr[i + 1]]
-            new = row[uncovered[row]]
-            uncovered[new] = False
-            chosen.append(i)
-            gains -= np.asarray(cols[:, new].sum(axis=1)).ravel().astype(gains.dtype)
+        from ._cover_kernels import greedy_order, need_columns
+
+        if self._need_columns is None:
+            self._need_columns = need_columns(*self.need, len(self.sub))
+        order = greedy_order(*self.need, *self._need_columns, np.float32(e),
+                             np.ascontiguousarray(self.cdepth, dtype=float), _MAX_BALLS)  # fmt: skip
+        chosen = [int(i) for i in order]
         if not chosen and len(self.cand):
             chosen = [int(np.argmax(self.cdepth))]
         self._orders[e] = chosen
@@ -405,12 +395,54 @@ class _MeshCoverer(Coverer):
             d2 = np.maximum(d2, np.einsum("ijk,ijk->ij", diff, diff))
         return np.sqrt(d2)
 
+    #: Most bytes of far columns kept per mesh (candidates recur across the levels' orders).
+    _COLUMN_BYTES = 64 << 20
+
+    def _far_column(self, i: int) -> NDArray[np.float64]:
+        """``_far`` of candidate i alone (n_sub,), memoised within ``_COLUMN_BYTES``."""
+        col = self._columns.get(i)
+        if col is None:
+            col = self._far(self.cand[i : i + 1])[:, 0]
+            if (len(self._columns) + 1) * col.nbytes <= self._COLUMN_BYTES:
+                self._columns[i] = col
+        return col
+
     def _assign(self, centres, depths):
         far = self._far(centres)
         owner = np.argmin(far - depths[None], axis=1)
         radii = np.zeros(len(centres))
         np.maximum.at(radii, owner, far[np.arange(len(self.sub)), owner])
         used = np.zeros(len(centres), dtype=bool)
+        used[owner] = True
+        return owner, radii, used
+
+    def _assign_prefix(self, e: float, seq: list[int]):
+        """``_assign`` of the candidates ``seq`` (a prefix of level e's order), the same numbers
+        bit for bit, folding in only the columns added since the last call of the level.
+
+        The owner of a sub-triangle is the first column of least far - depth, as ``argmin``
+        takes it: a later column takes it over only when strictly smaller. Each column is
+        ``_far`` of its one centre, which equals that column of ``_far`` of them all (the same
+        elementwise operations on the same numbers).
+        """
+        state = self._prefix.get(e)
+        if state is None or state[0] > len(seq) or state[1] != seq[: state[0]]:
+            state = (0, [], None, None, None)
+        m, _, best, owner, far_own = state
+        for j in range(m, len(seq)):
+            col = self._far_column(seq[j])
+            val = col - self.cdepth[seq[j]]
+            if best is None:
+                best, owner, far_own = val, np.zeros(len(col), dtype=np.intp), col
+                continue
+            take = val < best
+            best = np.where(take, val, best)
+            owner = np.where(take, j, owner)
+            far_own = np.where(take, col, far_own)
+        self._prefix[e] = (len(seq), list(seq), best, owner, far_own)
+        radii = np.zeros(len(seq))
+        np.maximum.at(radii, owner, far_own)
+        used = np.zeros(len(seq), dtype=bool)
         used[owner] = True
         return owner, radii, used
 
@@ -423,7 +455,7 @@ class _MeshCoverer(Coverer):
             if not seq:
                 continue
             cen, dep = self.cand[seq], self.cdepth[seq]
-            _, radii, used = self._assign(cen, dep)
+            _, radii, used = self._assign_prefix(e, seq)
             excess = radii - dep
             score = (float(excess[used].max()), float(excess[used].mean()))
             if best is None or score < best[0]:
@@ -458,13 +490,22 @@ class _MeshCoverer(Coverer):
         return np.array(out_c), np.array(out_r), np.array(out_e)
 
 
+def mesh_triangle_indices(geometry) -> NDArray[np.intp]:
+    """(t, 3) vertex indices of a Coal BVH mesh's triangles.
+
+    Coal hands them out one triangle at a time (0.1 s for a 40,000-triangle mesh), and each
+    access to ``GeometryObject.geometry`` is a new Python object, so callers that need them
+    twice (a cached cover's key and its spot check) pass them along (``robot_sphere_cover``).
+    """
+    return np.array([[t[0], t[1], t[2]] for t in (geometry.tri_indices(i)
+                                                  for i in range(geometry.num_tris))],
+                    dtype=np.intp).reshape(-1, 3)  # fmt: skip
+
+
 def mesh_triangles(geometry) -> NDArray[np.float64]:
     """Triangles of a Coal BVH mesh as an array (t, 3, 3) in the geometry frame [m]."""
     verts = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
-    idx = np.array([[t[0], t[1], t[2]] for t in (geometry.tri_indices(i)
-                                                  for i in range(geometry.num_tris))],
-                   dtype=np.intp).reshape(-1, 3)  # fmt: skip
-    return verts[idx]
+    return verts[mesh_triangle_indices(geometry)]
 
 
 def _local_aabb(geometry) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -624,8 +665,11 @@ def robot_sphere_cover(robot, *, max_spheres: int = 64, tolerance: float = 0.0,
         return out
 
     params = {"max_spheres": cap, "tolerance": tol, "subdivision": sub}
-    built = cached_covers(robot, idx, params, build, use_cache=cache,
-                          check=lambda covers: cover_problem(objs, idx, covers))  # fmt: skip
+    # The key and the spot check both read every mesh's triangles: read them once.
+    tris = {i: mesh_triangle_indices(objs[i].geometry) for i in idx
+            if cache and isinstance(objs[i].geometry, coal.BVHModelBase)}  # fmt: skip
+    built = cached_covers(robot, idx, params, build, use_cache=cache, triangles=tris,
+                          check=lambda covers: cover_problem(objs, idx, covers, tris))  # fmt: skip
     return tuple(SphereCover(geometry_index=i, name=objs[i].name,
                              joint_id=int(objs[i].parentJoint), centres=b["centres"],
                              radii=b["radii"], excess=b["excess"])
@@ -640,19 +684,28 @@ _CHECK_SEED = 20260
 _CHECK_SLACK = 1e-9
 
 
-def surface_points(geometry, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
+def surface_points(geometry, n: int, rng: np.random.Generator,
+                   triangles: NDArray[np.intp] | None = None) -> NDArray[np.float64]:  # fmt: skip
     """Points on the surface of a Coal geometry, in its own frame [m]: ``n`` random ones, plus
-    every vertex of a mesh and the corners of a box or of the local AABB (any other shape)."""
+    every vertex of a mesh's triangles and the corners of a box or of the local AABB (any other
+    shape).
+
+    A mesh vertex that no triangle uses is not on the surface: Coal measures a mesh as its
+    triangles, and so does its cover (MBM's Panda link6.obj, read by assimp, has 597 such
+    vertices, up to 8 cm from the triangles). ``triangles``: the mesh's
+    ``mesh_triangle_indices``, when the caller has them.
+    """
     u = rng.random((n, 3))
     if isinstance(geometry, coal.BVHModelBase):
-        tris = mesh_triangles(geometry)
+        idx = mesh_triangle_indices(geometry) if triangles is None else triangles
+        verts = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
+        tris = verts[idx]
         t = tris[rng.integers(len(tris), size=n)]
         a, b = u[:, :1], u[:, 1:2]
         flip = (a + b) > 1.0
         a, b = np.where(flip, 1.0 - a, a), np.where(flip, 1.0 - b, b)
         inside = t[:, 0] + a * (t[:, 1] - t[:, 0]) + b * (t[:, 2] - t[:, 0])
-        verts = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
-        return np.vstack([verts, inside])
+        return np.vstack([verts[np.unique(idx)], inside])
     direction = rng.normal(size=(n, 3))
     direction /= np.linalg.norm(direction, axis=1, keepdims=True)
     if isinstance(geometry, coal.Sphere):
@@ -682,13 +735,15 @@ def surface_points(geometry, n: int, rng: np.random.Generator) -> NDArray[np.flo
 
 
 def cover_problem(objs, geometries: Sequence[int],
-                  covers: Sequence[dict[str, NDArray[np.float64]]]) -> str | None:  # fmt: skip
+                  covers: Sequence[dict[str, NDArray[np.float64]]],
+                  triangles: dict[int, NDArray[np.intp]] | None = None) -> str | None:  # fmt: skip
     """Spot check of covers read from a cache: None when each cover has finite centres (k, 3)
     and radii (k,) > 0 and holds ``surface_points`` of its geometry (placed on its parent
     joint; seeded), else what is wrong, in one line.
 
     A cover holds its whole geometry (or surface), so a point outside every ball is proof that
     the cached cover is not the cover of this geometry (a scaled, shifted or foreign file).
+    ``triangles``: geometry index -> ``mesh_triangle_indices`` of the meshes, when known.
     """
     if len(covers) != len(geometries):
         return f"{len(covers)} covers for {len(geometries)} geometries"
@@ -701,7 +756,8 @@ def cover_problem(objs, geometries: Sequence[int],
             return f"{gobj.name}: centres {c.shape} and radii {r.shape} are not a cover"
         if not (np.all(np.isfinite(c)) and np.all(np.isfinite(r)) and np.all(r > 0)):
             return f"{gobj.name}: a centre or radius is not finite, or a radius is <= 0"
-        local = surface_points(gobj.geometry, _CHECK_POINTS, rng)
+        local = surface_points(gobj.geometry, _CHECK_POINTS, rng,
+                               None if triangles is None else triangles.get(int(i)))  # fmt: skip
         rot = np.asarray(gobj.placement.rotation)
         pts = local @ rot.T + np.asarray(gobj.placement.translation)
         gap = np.min(np.linalg.norm(pts[:, None, :] - c[None], axis=2) - r[None], axis=1)
