@@ -650,11 +650,12 @@ def _with_pose_info(
 
 
 def _retreat_guide(robot: Robot):
-    """q -> the joint direction that backs the end effector out along its approach axis (its
-    frame's -z, orientation kept), or None without an end-effector frame.
+    """q -> the joint direction that backs the end effector out along its approach axis
+    (``Robot.approach_axis`` of its frame, z for most grippers, reversed; orientation kept), or
+    None without an end-effector frame.
 
-    Grasps approach along the gripper's z axis, so backing out along it is how a hand leaves
-    a shelf; the escape chains follow it without closing any near pair.
+    Grasps approach along that axis, so backing out along it is how a hand leaves a shelf; the
+    escape chains follow it without closing any near pair.
     """
     if robot.ee_frame is None or not robot.model.existFrame(robot.ee_frame):
         return None
@@ -662,7 +663,8 @@ def _retreat_guide(robot: Robot):
 
     fid = robot.frame_id(robot.ee_frame)
     data = robot.model.createData()
-    twist = np.array([0.0, 0.0, -1.0, 0.0, 0.0, 0.0])
+    axis = np.asarray(robot.approach_axis, dtype=float)
+    twist = np.concatenate([-axis / np.linalg.norm(axis), np.zeros(3)])
 
     def retreat(q: np.ndarray) -> np.ndarray:
         pin.computeJointJacobians(robot.model, data, robot.configuration(q))

@@ -124,6 +124,9 @@ class RobotSpec:
         srdf: SRDF path relative to ``root``, or None.
         locked: joints held fixed during planning, name -> value ([rad] or [m]).
         ee_frame: name of the end-effector frame.
+        approach_axis: the unit axis, in the end-effector frame, along which the gripper
+            approaches a grasp (z for most grippers; x for Fetch's gripper_link): the guided
+            planner backs out along its opposite.
         scene: the scene planned in when none is given, relative to ``ROBOTS_DIR``, or None
             (a scene is then required).
         group: the SRDF planning group the robot plans by default (informational: with no
@@ -141,6 +144,7 @@ class RobotSpec:
     srdf: str | None = None
     locked: Mapping[str, float] = field(default_factory=dict)
     ee_frame: str | None = None
+    approach_axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
     scene: str | None = None
     group: str | None = None
     group_aliases: Mapping[str, str] = field(default_factory=dict)
@@ -206,6 +210,7 @@ _REGISTRY: dict[str, RobotSpec] = {
         "repo",
         srdf="fetch/fetch.srdf",
         ee_frame="gripper_link",
+        approach_axis=(1.0, 0.0, 0.0),  # gripper_link's x points out between the fingers
         group="arm_with_torso",
         mbm="mbm/fetch",
         notes="Fetch, arm and prismatic torso (MotionBenchMaker's)",
@@ -260,6 +265,7 @@ class Robot:
         q_neutral: (nq,) full configuration; locked joints keep their values from it.
         locked: the locked joints, name -> value.
         ee_frame: name of the end-effector frame, or None.
+        approach_axis: unit axis of the end-effector frame the gripper approaches along.
         self_collision_source: where the self-collision pairs come from: "srdf" (an SRDF file:
             the registry's or one passed in), "generated" (generated for a URDF without one,
             ``wosmanip.robot.self_collision``) or "none" (``srdf=False``: no self pairs).
@@ -287,6 +293,7 @@ class Robot:
     self_collision_source: str = "none"
     group: str | None = None
     package_dirs: tuple[Path, ...] = ()
+    approach_axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
     state_notes: Mapping[str, str] = field(default_factory=dict)
     _data: Any = field(init=False, repr=False)
     _geom_data: Any = field(init=False, repr=False)
@@ -833,6 +840,9 @@ def load_robot(
         q_neutral=q0,
         locked=dict(lock),
         ee_frame=ee,
+        approach_axis=tuple(float(v) for v in spec.approach_axis)
+        if spec is not None
+        else (0.0, 0.0, 1.0),
         self_collision_source=source,
         group=group,
         package_dirs=tuple(given),
