@@ -200,3 +200,40 @@ def test_configurations_in_the_certified_ball_are_collision_free(domains, name):
     assert np.any(_exact(dom, wide)[1] <= 0)
     print(f"\n{name}: {len(centres)} free configurations, clearance median "
           f"{np.median(radii):.3f} (min {radii.min():.4f}), {len(points)} points checked")  # fmt: skip
+
+
+@pytest.mark.slow
+def test_a_finer_candidate_grid_and_more_balls_give_the_ur5_positive_clearances(cover_cache):
+    """The UR5's default cover reads contact everywhere (see the xfail above): its long links get
+    candidate centres 34 mm apart (1/16 of 0.55 m) and 128 balls are shared by 17 meshes, while
+    its enabled self pairs stay 14 to 28 mm apart. Candidates at most 1 cm apart and 1024 balls
+    bound most free configurations above zero, and stay conservative."""
+    robot = mbm_robot("ur5")
+    scene = mbm_scene("ur5")
+    t0 = time.perf_counter()
+    fine = SphereCoverDomain(robot, scene, cover_spacing=0.01, max_spheres=1024)
+    build_s = time.perf_counter() - t0
+    coarse = SphereCoverDomain(robot, scene)
+    rng = np.random.default_rng(0)
+    q = rng.uniform(robot.lower, robot.upper, size=(400, robot.dim))
+    _, exact = _exact(fine, q)
+    free = exact > 0
+    share = {}
+    for what, dom in (("default", coarse), ("fine", fine)):
+        f = dom.task_distance(q)
+        assert not np.any(free & (f > exact + 1e-6)), what
+        share[what] = float(np.mean(f[free] > 0))
+    print(f"\nur5: {fine.n_spheres} balls, built in {build_s:.1f} s; share of {free.sum()} free "
+          f"configurations with a positive bound: default {share['default']:.2f}, "
+          f"fine {share['fine']:.2f}")  # fmt: skip
+    assert share["default"] == 0.0
+    assert share["fine"] > 0.3  # 0.51 with this seed
+    objs = robot.collision_model.geometryObjects
+    for cov in fine.covers:  # every fine cover holds its geometry, as the default ones do
+        gobj = objs[cov.geometry_index]
+        rot, trans = np.asarray(gobj.placement.rotation), np.asarray(gobj.placement.translation)
+        if isinstance(gobj.geometry, coal.BVHModelBase):
+            points = _surface_probes(mesh_triangles(gobj.geometry), rng, 400)
+        else:
+            points = _primitive_probes(gobj.geometry, rng, 400)
+        _check_cover(gobj.geometry, (cov.centres - trans) @ rot, cov.radii, points)

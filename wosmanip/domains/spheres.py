@@ -672,7 +672,8 @@ class SphereCoverDomain:
 
     def __init__(self, robot: Robot, scene: Scene, *, self_collision: bool = True,
                  margin: float = 0.0, max_spheres: int = 128, tolerance: float = 0.0,
-                 covers: Sequence[SphereCover] | None = None, group_size: int = 32) -> None:  # fmt: skip
+                 covers: Sequence[SphereCover] | None = None, group_size: int = 32,
+                 cover_spacing: float | None = None) -> None:  # fmt: skip
         """Build the domain.
 
         Args:
@@ -688,6 +689,8 @@ class SphereCoverDomain:
                 geometries needed; they must belong to this robot.
             group_size: most balls per group (the unit the kernel skips with one bound): balls
                 of one body sharing their self partners are split along principal axes.
+            cover_spacing: largest spacing of the mesh covers' candidate centres [m]
+                (``robot_sphere_cover``'s ``spacing``); None: the default covers.
         """
         self.robot = robot
         self.scene = scene
@@ -718,18 +721,19 @@ class SphereCoverDomain:
         needed = sorted(set(moving) | {i for p in live for i in p})
         if covers is None:
             key = (positive_int(max_spheres, "max_spheres"),
-                   positive(tolerance, "tolerance", allow_zero=True), tuple(needed))  # fmt: skip
+                   positive(tolerance, "tolerance", allow_zero=True), tuple(needed),
+                   cover_spacing)  # fmt: skip
             cached = robot.derived("sphere_covers", dict)
             if key not in cached:
                 # The budget is for the moving geometry; world-fixed geometry in self pairs (the
                 # base) gets a quarter of it on top.
                 fixed = [i for i in needed if body[i] < 0]
                 cached[key] = robot_sphere_cover(robot, max_spheres=key[0], tolerance=key[1],
-                                                 geometries=moving)  # fmt: skip
+                                                 geometries=moving, spacing=cover_spacing)  # fmt: skip
                 if fixed:
                     cached[key] += robot_sphere_cover(robot, tolerance=key[1],
                                                       max_spheres=max(len(fixed), key[0] // 4),
-                                                      geometries=fixed)  # fmt: skip
+                                                      geometries=fixed, spacing=cover_spacing)  # fmt: skip
             covers = cached[key]
         by_geom = {c.geometry_index: c for c in covers}
         missing = [objs[i].name for i in needed if i not in by_geom]

@@ -314,8 +314,9 @@ def _inside_grid(tris: NDArray[np.float64], spacing: float):
 class _MeshCoverer(Coverer):
     """Balls centred deep inside a closed mesh covering its surface (module docstring).
 
-    Candidate centres are the points of a grid (``grid`` cells along the longest side) inside the
-    mesh, with their depth δ (distance to the surface). At a level e a candidate c *holds* a
+    Candidate centres are the points of a grid (``grid`` cells along the longest side, or cells of
+    at most ``spacing`` [m] when given) inside the mesh, with their depth δ (distance to the
+    surface). At a level e a candidate c *holds* a
     sub-triangle when its three vertices lie within δ(c) + e; for each level of ``LEVELS`` a
     greedy set cover orders the candidates (most newly held sub-triangles first, deeper on ties).
     ``balls(n)`` tries the first n candidates of every level's order, gives each sub-triangle to
@@ -327,7 +328,8 @@ class _MeshCoverer(Coverer):
     #: Levels e of the greedy orders [m].
     LEVELS = (0.002, 0.003, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03, 0.05)
 
-    def __init__(self, tris: NDArray[np.float64], subdivision: float, grid: int = 16) -> None:
+    def __init__(self, tris: NDArray[np.float64], subdivision: float, grid: int = 16,
+                 spacing: float | None = None) -> None:  # fmt: skip
         from scipy.spatial import cKDTree
 
         from ._cover_kernels import need_matrix
@@ -342,7 +344,8 @@ class _MeshCoverer(Coverer):
         self.tree = cKDTree(self.centroids)
         verts = tris.reshape(-1, 3)
         extent = float(np.max(verts.max(axis=0) - verts.min(axis=0)))
-        pts, inside = _inside_grid(tris, max(extent / grid, 1e-4))
+        step = extent / grid if spacing is None else min(extent / grid, spacing)
+        pts, inside = _inside_grid(tris, max(step, 1e-4))
         if inside.any():
             cand = pts[inside]
             cdepth = self.depth(cand)
@@ -519,8 +522,8 @@ def _cover_box(g: coal.Box, subdivision: float) -> Coverer:
     return _BoxCoverer(-half, half)
 
 
-def _cover_mesh(g, subdivision: float) -> Coverer:
-    return _MeshCoverer(mesh_triangles(g), subdivision)
+def _cover_mesh(g, subdivision: float, spacing: float | None = None) -> Coverer:
+    return _MeshCoverer(mesh_triangles(g), subdivision, spacing=spacing)
 
 
 def _cover_aabb(g, subdivision: float) -> Coverer:
@@ -542,11 +545,15 @@ COVERS: dict[type, Callable[[object, float], Coverer]] = {
 }
 
 
-def coverer(geometry, subdivision: float = 0.01) -> Coverer:
-    """The ``Coverer`` of a Coal geometry (``COVERS``, by class then base classes)."""
+def coverer(geometry, subdivision: float = 0.01, spacing: float | None = None) -> Coverer:
+    """The ``Coverer`` of a Coal geometry (``COVERS``, by class then base classes); ``spacing``
+    caps the candidate grid of a mesh (``_MeshCoverer``), None: its default."""
     for cls in type(geometry).__mro__:
         if cls in COVERS:
-            cov = COVERS[cls](geometry, subdivision)
+            if spacing is not None and COVERS[cls] is _cover_mesh:
+                cov = _cover_mesh(geometry, subdivision, spacing)
+            else:
+                cov = COVERS[cls](geometry, subdivision)
             break
     else:
         cov = _cover_aabb(geometry, subdivision)
@@ -627,6 +634,7 @@ def geometry_cover(gobj: pin.GeometryObject, index: int = -1, *, max_spheres: in
 
 def robot_sphere_cover(robot, *, max_spheres: int = 64, tolerance: float = 0.0,
                        geometries: Sequence[int] | None = None, subdivision: float = 0.01,
+                       spacing: float | None = None,
                        cache: bool = True) -> tuple[SphereCover, ...]:  # fmt: skip
     """Covers of a robot's collision geometries, refined together (module docstring).
 
@@ -637,6 +645,9 @@ def robot_sphere_cover(robot, *, max_spheres: int = 64, tolerance: float = 0.0,
         tolerance: stop refining once every excess is at most this [m].
         geometries: indices of the geometry objects to cover (default: all).
         subdivision: mesh sub-triangle edge [m].
+        spacing: largest spacing of a mesh's candidate centres [m]; None: 1/16 of the mesh's
+            longest side, the covers shipped for the named robots. A long link (the UR5's arm,
+            0.55 m: 34 mm) then gets closer candidates, hence tighter balls (``test_mbm_covers``).
         cache: read and write the on-disk cover cache (``wosmanip.robot.cover_cache``), keyed
             by the geometries and these parameters.
 
@@ -648,6 +659,7 @@ def robot_sphere_cover(robot, *, max_spheres: int = 64, tolerance: float = 0.0,
     cap = positive_int(max_spheres, "max_spheres")
     tol = positive(tolerance, "tolerance", allow_zero=True)
     sub = positive(subdivision, "subdivision")
+    step = None if spacing is None else positive(spacing, "spacing")
     objs = robot.collision_model.geometryObjects
     idx = list(range(len(objs))) if geometries is None else [int(i) for i in geometries]
     for i in idx:
@@ -656,7 +668,7 @@ def robot_sphere_cover(robot, *, max_spheres: int = 64, tolerance: float = 0.0,
                                     name="geometries", value=i)  # fmt: skip
 
     def build() -> list[dict[str, NDArray[np.float64]]]:
-        covs = [coverer(objs[i].geometry, sub) for i in idx]
+        covs = [coverer(objs[i].geometry, sub, step) for i in idx]
         counts = _allocate(covs, tol, cap)
         out = []
         for i, cov, n in zip(idx, covs, counts, strict=True):
@@ -665,6 +677,8 @@ def robot_sphere_cover(robot, *, max_spheres: int = 64, tolerance: float = 0.0,
         return out
 
     params = {"max_spheres": cap, "tolerance": tol, "subdivision": sub}
+    if step is not None:  # absent by default: the keys of the default covers are unchanged
+        params["spacing"] = step
     # The key and the spot check both read every mesh's triangles: read them once.
     tris = {i: mesh_triangle_indices(objs[i].geometry) for i in idx
             if cache and isinstance(objs[i].geometry, coal.BVHModelBase)}  # fmt: skip
