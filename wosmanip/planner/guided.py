@@ -55,6 +55,9 @@ __all__ = ["plan_guided"]
 
 log = logging.getLogger(__name__)
 
+#: Seed offset between tree restarts (any odd number far from the walk offsets).
+_RESTART_SEED = 7919
+
 #: Guide-following sections: the guide runs through near contact, or an ascent fell back.
 _NEAR, _FALLBACK, _WOS, _JOIN = "near_contact", "fallback", "wos", "join"
 
@@ -168,26 +171,40 @@ def plan_guided(
     # A domain without a compiled distance (the exact Lipschitz one on a 7-joint arm) grows the
     # same trees through its Python clearance, one query per call.
     compiled = getattr(domain, "compiled", None)
-    tree = grow_trees(
-        compiled if compiled is not None else _point_distance(domain),
-        q0,
-        q1,
-        lo,
-        hi,
-        start_radius=r0,
-        goal_radius=r1,
-        settings=planner.tree,
-        exact=None if exact is None else exact.clearance,
-        time_budget=max(budget_left(), 0.0),
-        seed=walk.seed,
-        start_chains=chains[0],
-        goal_chains=chains[1],
-    )
-    n_exact += tree.exact_queries
-    timings = {"escape_s": t_escape, "tree_s": tree.seconds}
+    # Restarts (``PlannerSettings.tree_restart``): a search that has not connected within its
+    # share of the budget starts again from the same roots and chains with another seed and
+    # twice the share. Ball trees in cages have a heavy tail over seeds (one MBM cage problem
+    # took 9 s with one seed and more than 60 s with another); restarting cuts the tail.
+    attempt, share, tree_s, fast_q, exact_q = 0, planner.tree_restart, 0.0, 0, 0
+    while True:
+        left = max(budget_left(), 0.0)
+        restart = share > 0 and share < left
+        tree = grow_trees(
+            compiled if compiled is not None else _point_distance(domain),
+            q0,
+            q1,
+            lo,
+            hi,
+            start_radius=r0,
+            goal_radius=r1,
+            settings=planner.tree,
+            exact=None if exact is None else exact.clearance,
+            time_budget=share if restart else left,
+            seed=walk.seed + _RESTART_SEED * attempt,
+            start_chains=chains[0],
+            goal_chains=chains[1],
+        )
+        tree_s, fast_q, exact_q = tree_s + tree.seconds, fast_q + tree.fast_queries, (
+            exact_q + tree.exact_queries)  # fmt: skip
+        if tree.success or not restart or tree.status != "timeout":
+            break
+        attempt, share = attempt + 1, 2.0 * share
+    n_exact += exact_q
+    timings = {"escape_s": t_escape, "tree_s": tree_s}
     stats: dict[str, Any] = {
         "tree_nodes": list(tree.nodes),
-        "tree_fast_queries": tree.fast_queries,
+        "tree_fast_queries": fast_q,
+        "tree_restarts": attempt,
         "escape_chains": [len(c) for c in chains],
     }
     if not tree.success:
@@ -202,8 +219,9 @@ def plan_guided(
         if tree.status == "timeout":
             reason = (
                 f"time budget spent before the certified guide connected start and goal "
-                f"({tree.iterations} tree iterations, {tree.nodes[0]} + {tree.nodes[1]} nodes; "
-                f"{t_escape:.1f} s in escape chains, {tree.seconds:.1f} s in the tree)"
+                f"({tree.iterations} tree iterations, {tree.nodes[0]} + {tree.nodes[1]} nodes"
+                f"{f' in the last of {attempt + 1} searches' if attempt else ''}; "
+                f"{t_escape:.1f} s in escape chains, {tree_s:.1f} s in the tree)"
             )
         return _result(status, reason, np.array([q0]), np.array([r0]), q0, goals, -1, t0,
                        timings, 0, radius, n_exact, walk, planner, box, goal, metadata, stats,

@@ -64,6 +64,13 @@ class PlannerSettings:
             1.10 s instead of 1.49 s, with a median length of 5.03 rad instead of 4.65 (the
             chain toward the other end, skipped once the retreat opened, gives the shorter way
             out, and shortcuts cannot straighten the near-contact piece).
+        tree_restart: the guide's tree search gets this share of the budget first [s]; one
+            that has not connected by then starts again (same roots and escape chains, another
+            seed) with twice the share, until the budget is spent ("guided"). 0: one search
+            with the whole budget. Searches that connect within the first share are those of a
+            single search, bit for bit. On the five slowest shared MBM problems (three cages,
+            two under-table picks) 5 s solved all five in 2.6 to 46 s; one search left a cage
+            unconnected after 60 s, and 2 s shares made an under-table pick take 27 s.
         exact_below: compiled radius under which the exact distance is asked in the ascent's
             certified chains (its steps and rejoins; the shortcuts use the compiled distance
             alone), [rad] ("guided").
@@ -105,6 +112,7 @@ class PlannerSettings:
     escape_steps: int = 400
     escape_step_radii: float = 1.9
     escape_first_open: bool = False
+    tree_restart: float = 5.0
     exact_below: float = 5e-3
     max_exact: int = 2_000
     wos_min_radius: float = 6e-3
@@ -137,6 +145,7 @@ class PlannerSettings:
             positive(getattr(self, name), name, allow_zero=name == "exact_below")
         positive_int(self.escape_steps, "escape_steps", minimum=0)
         positive(self.escape_step_radii, "escape_step_radii", allow_zero=True)
+        positive(self.tree_restart, "tree_restart", allow_zero=True)
         positive_int(self.max_exact, "max_exact", minimum=0)
         positive_int(self.ascent_steps, "ascent_steps")
         positive_int(self.simplify_attempts, "simplify_attempts", minimum=0)

@@ -416,7 +416,8 @@ class ExactDistance:
         last = self._last
         if last is not None and np.array_equal(last.q, q):
             if speed and last.speed is None:
-                last.speed = self._speeds(last.q, last.placements)
+                self.robot.geometry_data(q)  # the joint frames, for the speeds
+                last.speed = self._speeds(last.placements)
             return last
         gdata = self.robot.geometry_data(q)
         n = len(self._geoms)
@@ -429,7 +430,7 @@ class ExactDistance:
         )
         state = _QueryState(q.copy(), homogeneous, [None] * n, self._gaps(centres))
         if speed:
-            state.speed = self._speeds(q, homogeneous)
+            state.speed = self._speeds(homogeneous)
         self._last = state
         return state
 
@@ -453,24 +454,30 @@ class ExactDistance:
         rel[radii <= 0] = 0.0  # a joint that does not move g adds nothing
         self._geom_r = radii
         self._geom_growth = np.linalg.norm(rel, axis=1)
+        # Where ρ_gj is measured: a revolute joint that moves g (elsewhere r_gj: 1 or 0).
+        self._revolute_moves = self._revolute[None, :] & (radii > 0)
 
-    def _speeds(self, q: NDArray[np.float64], placements: NDArray[np.float64]):
+    def _speeds(self, placements: NDArray[np.float64]):
         """K_g(q) (n_geoms,) [m/rad]: ‖ρ_g(q)‖ with ρ_gj(q) = min(r_gj, distance from joint j's
         axis to g's bounding-sphere centre + its radius) for a revolute joint moving g, r_gj
-        (1) for a prismatic one, 0 otherwise (module docstring)."""
-        data = self.robot.forward(q)
-        ids = self.robot.joint_ids
-        rot = np.array([data.oMi[j].rotation for j in ids]).reshape(-1, 3, 3)
-        origin = np.array([data.oMi[j].translation for j in ids]).reshape(-1, 3)
-        axis = np.einsum("jab,jb->ja", rot, self._axis_local)
+        (1) for a prismatic one, 0 otherwise (module docstring). The joint frames are read from
+        the robot's data, which ``geometry_data(q)`` has just filled."""
+        oMi = self.robot._data.oMi
+        frames = np.array([oMi[j].homogeneous for j in self.robot.joint_ids]).reshape(-1, 4, 4)
+        origin = frames[:, :3, 3]
+        axis = np.einsum("jab,jb->ja", frames[:, :3, :3], self._axis_local)
         centres = (
             np.einsum("gij,gj->gi", placements[:, :3, :3], self._g_centre) + placements[:, :3, 3]
         )
-        arm = np.cross(centres[:, None, :] - origin[None, :, :], axis[None, :, :])
-        rho = np.linalg.norm(arm, axis=2) + self._g_radius[:, None]
-        rho = np.where(self._revolute[None, :], np.minimum(rho, self._geom_r), self._geom_r)
-        rho[self._geom_r <= 0] = 0.0
-        return np.linalg.norm(rho, axis=1)
+        d = centres[:, None, :] - origin[None, :, :]  # (n_geoms, n, 3)
+        ax, ay, az = axis[:, 0], axis[:, 1], axis[:, 2]
+        dx, dy, dz = d[..., 0], d[..., 1], d[..., 2]
+        # |d x a| per geometry and joint, written out (np.cross costs more than the product)
+        arm = np.sqrt((dy * az - dz * ay) ** 2 + (dz * ax - dx * az) ** 2
+                      + (dx * ay - dy * ax) ** 2)  # fmt: skip
+        rho = np.minimum(arm + self._g_radius[:, None], self._geom_r)
+        rho = np.where(self._revolute_moves, rho, self._geom_r)  # prismatic or not moving: r
+        return np.sqrt(np.einsum("gj,gj->g", rho, rho))
 
     def _local_clearance(self, state: _QueryState, d: NDArray[np.float64]) -> NDArray[np.float64]:
         """``_pair_local`` of every pair for distances d (n_pairs,): a lower bound wherever d is
