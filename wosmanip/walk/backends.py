@@ -111,7 +111,10 @@ def _watched(job: Callable[[], NDArray[np.float64]], stop, deadline: float | Non
             except concurrent.futures.TimeoutError:
                 if deadline is not None and time.monotonic() >= deadline:
                     stop[0] = 1
-    except KeyboardInterrupt:
+    except BaseException:
+        # Ctrl-C, or anything else that ends the wait (a signal handler's SystemExit, say):
+        # the walks must not outlive their caller, or the one walk thread stays busy with
+        # them and the next estimate waits behind them forever.
         stop[0] = 1
         concurrent.futures.wait([future])
         raise
