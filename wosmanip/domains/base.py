@@ -182,7 +182,9 @@ def entry_point(dispatcher: Any) -> Callable[..., Any]:
 
 def batched(compiled: CompiledDistance) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
     """Vectorized clearance from a compiled point distance; points (m, n) -> (m,)."""
-    serial, parallel = entry_point(_batched_serial), entry_point(_batched_parallel)
+    # Only the serial loop skips the dispatcher: a parallel function's dispatcher also sets up
+    # the calling thread's share of numba's thread pool, and large batches do not feel it.
+    serial, parallel = entry_point(_batched_serial), _batched_parallel
 
     def clearance(points: NDArray[np.float64]) -> NDArray[np.float64]:
         pts = np.ascontiguousarray(np.atleast_2d(points), dtype=float)
