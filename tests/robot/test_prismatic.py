@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from tests.domains.test_sphere_cover_domain import _ball_jacobians
 from tests.robot.mbm_robots import mbm_robot
 from wosmanip.domains.spheres import SphereCoverDomain
 from wosmanip.robot import ExactDistance, load_robot
@@ -271,24 +272,8 @@ def _domain(request, name, cache={}):  # noqa: B006 - module-level memo of built
     return cache[name]
 
 
-def _ball_centres_and_jacobians(dom, q):
-    """World centres (k, 3) and linear Jacobians (k, 3, n) of every ball group (Pinocchio)."""
-    robot = dom.robot
-    model, data = robot.model, robot.model.createData()
-    pin.computeJointJacobians(model, data, robot.configuration(q))
-    centres, jacs = [], []
-    for g in dom.groups:
-        if g.body < 0:
-            centres.append(g.centres)
-            jacs.append(np.zeros((len(g.radii), 3, robot.dim)))
-            continue
-        jid = dom.kinematics.joint_ids[g.body]
-        jac = pin.getJointJacobian(model, data, jid, pin.LOCAL_WORLD_ALIGNED)[:, robot.v_index]
-        om = data.oMi[jid]
-        arm = g.centres @ np.asarray(om.rotation).T
-        jacs.append(jac[None, :3] - np.cross(arm[:, :, None], jac[None, 3:], axis=1))
-        centres.append(arm + np.asarray(om.translation))
-    return centres, jacs
+# The same Pinocchio reference as the sphere-cover domain's tests.
+_ball_centres_and_jacobians = _ball_jacobians
 
 
 _DOMAIN_CASES = ["synthetic", pytest.param("fetch", marks=pytest.mark.slow)]
