@@ -193,3 +193,32 @@ def test_a_timed_out_plan_of_zero_segments_prints_certified_false(tmp_path, caps
     assert code == 1
     assert "over 0 segments (certified: False, the path has no segment (0 segments)" in printed
     assert json.loads((out / "path.json").read_text())["certified"] is False
+
+
+@pytest.mark.slow
+def test_radii_from_the_guide_cover_verify_and_fail_without_it():
+    """The guided planner certifies on its finer guide cover (``guide_spheres``): verify
+    rebuilds that cover from the stored settings, and the same path read as planned on the
+    walks' cover alone fails (some stored radii are above what that cover and Coal give)."""
+    import copy
+    import dataclasses
+
+    from wosmanip.planning import RobotProblem, default_settings, plan_robot, settings_from
+    from wosmanip.robot import load_robot
+    from wosmanip.scene import load_motion_request, load_scene
+
+    robot = load_robot("panda")
+    folder = ROBOTS_DIR / "mbm" / "panda" / "bookshelf_tall"
+    request = load_motion_request(folder / "request0009.yaml")
+    start, goals = request.to_vectors(robot.planning_joints, ignore=robot.locked)
+    problem = RobotProblem(robot=robot, scene=load_scene(folder / "scene0009.yaml"),
+                           scene_path=folder / "scene0009.yaml", start=start, goals=goals)  # fmt: skip
+    walk, planner = settings_from(default_settings(robot), seed=9, time_budget=60.0)
+    result = plan_robot(problem, walk=walk, planner=planner, goal_model="ball", goal_radius=0.1)
+    assert result.settings["planner"]["guide_spheres"] == 256
+    assert verify_path(result).ok
+    coarse = copy.deepcopy(result.settings)
+    coarse["planner"]["guide_spheres"] = 0
+    report = verify_path(dataclasses.replace(result, settings=coarse))
+    assert not report.ok
+    assert "stored safe radii exceed the recomputed ones" in report.problems[0]

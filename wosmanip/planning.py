@@ -548,6 +548,7 @@ def plan_robot(
         from .planner.guided import plan_guided
 
         guides = [g for g in (_retreat_guide(robot),) if g is not None]
+        guide_domain = _guide_domain(domain, planner)
 
         # The guided planner ends exactly at a goal configuration, inside any tolerance box.
         def plan_one(goals: np.ndarray, settings: PlannerSettings) -> PlanResult:
@@ -563,6 +564,7 @@ def plan_robot(
                 metadata=meta,
                 deadline=deadline,
                 importance=True if walk is None else walk.importance,
+                guide_domain=guide_domain,
             )
 
         if pose_info is None:
@@ -647,6 +649,16 @@ def _with_pose_info(
     return dataclasses.replace(
         result, timings=timings, metadata={**result.metadata, "pose_goal": info}
     )
+
+
+def _guide_domain(domain: Domain, planner: PlannerSettings) -> Domain | None:
+    """The finer sphere cover that measures the guided planner's certificate
+    (``PlannerSettings.guide_spheres``), or None: the walks' domain measures everything (not a
+    sphere cover, or ``guide_spheres`` 0)."""
+    finer = getattr(domain, "with_spheres", None)
+    if finer is None or planner.guide_spheres == 0:
+        return None
+    return finer(planner.guide_spheres)
 
 
 def _retreat_guide(robot: Robot):

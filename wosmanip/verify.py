@@ -254,7 +254,21 @@ def recomputed_radii(result: PlanResult, robot, scene) -> tuple[NDArray[np.float
     except InvalidInputError:
         return exact, "the exact clearance"
     fresh = np.asarray(Distance.of(domain).clearance(w), dtype=float).reshape(len(w))
-    return np.maximum(fresh, exact), f"the {name!r} distance and the exact clearance"
+    # The guided planner measures its certificate on a finer sphere cover
+    # (``PlannerSettings.guide_spheres``): rebuild that one too. Both are proven lower bounds,
+    # so the larger of the two is one.
+    settings = result.settings if isinstance(result.settings, dict) else {}
+    planner = settings.get("planner") if isinstance(settings.get("planner"), dict) else {}
+    spheres = planner.get("guide_spheres")
+    finer = getattr(domain, "with_spheres", None)
+    what = f"the {name!r} distance"
+    if finer is not None and isinstance(spheres, int) and spheres > 0:
+        guide = finer(spheres)
+        if guide is not domain:
+            fine = np.asarray(Distance.of(guide).clearance(w), dtype=float).reshape(len(w))
+            fresh = np.maximum(fresh, fine)
+            what += f" (on its {spheres}-ball cover too)"
+    return np.maximum(fresh, exact), f"{what} and the exact clearance"
 
 
 def _radius_problem(result: PlanResult, robot, scene) -> str | None:

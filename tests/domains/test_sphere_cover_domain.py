@@ -88,7 +88,9 @@ def robots():
 
 @pytest.fixture(scope="module")
 def domains(robots, scene):
-    return {name: SphereCoverDomain(robot, scene) for name, robot in robots.items()}
+    out = {name: SphereCoverDomain(robot, scene) for name, robot in robots.items()}
+    out["panda-256"] = out["panda"].with_spheres(256)  # the guided planner's guide cover
+    return out
 
 
 def _exact(domain, q):
@@ -109,7 +111,7 @@ def _near_contact(domain, rng, n, pool=40_000, width=0.01):
 
 # ------------------------------------------------------------------------------ conservativeness
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["panda", "xarm7"])
+@pytest.mark.parametrize("name", ["panda", "xarm7", "panda-256"])
 def test_fast_task_distance_never_exceeds_coal(domains, name):
     """The whole certificate rests on it: a fast distance above Coal's could certify a collision."""
     dom = domains[name]
@@ -537,3 +539,22 @@ def test_the_memo_gives_the_fresh_distance(domains, scene):
             lied += int(np.any(np.asarray(bad) != fresh))
         assert lied > len(starts) // 2
         np.testing.assert_array_equal(compiled.data, shared)
+
+
+def test_the_guide_cover_is_the_same_domain_on_more_balls_and_reads_closer_to_coal(domains):
+    """``with_spheres``: one finer copy per count (the same robot, scene, self pairs and
+    margin), the domain itself for its own count; near contact the finer cover's distance is
+    closer to Coal's (the point of ``PlannerSettings.guide_spheres``)."""
+    coarse, fine = domains["panda"], domains["panda-256"]
+    assert coarse.with_spheres(128) is coarse and coarse.with_spheres(256) is fine
+    assert fine.n_spheres > 1.8 * coarse.n_spheres
+    assert fine.geometry_pairs == coarse.geometry_pairs and fine.scene is coarse.scene
+    assert fine.margin == coarse.margin and fine.constant_distance == coarse.constant_distance
+    rng = np.random.default_rng(5)
+    q = _near_contact(coarse, rng, 300)
+    exact = coarse.exact_task_distance(q, constant=False)
+    free = exact > 0
+    gap_coarse = exact[free] - coarse.task_distance(q[free], constant=False)
+    gap_fine = exact[free] - fine.task_distance(q[free], constant=False)
+    assert free.sum() > 100
+    assert np.median(gap_fine) < 0.8 * np.median(gap_coarse)

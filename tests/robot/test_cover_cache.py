@@ -217,7 +217,27 @@ def test_the_shipped_covers_load_without_a_build(cache, monkeypatch):
     monkeypatch.setattr(spheres, "_allocate", refuse)
     scene = load_scene(ROBOTS_DIR / "scenes" / "table.yaml")
     for name in ("panda", "xarm7"):
-        sphere_domain.SphereCoverDomain(load_robot(name), scene)
+        # the walks' cover and the guided planner's guide cover (PlannerSettings.guide_spheres)
+        sphere_domain.SphereCoverDomain(load_robot(name), scene).with_spheres(256)
+    assert not (cache / "covers").exists()
+
+
+def test_the_mbm_robots_covers_are_shipped_for_their_requests(cache, monkeypatch):
+    """UR5, Fetch, MBM's Panda and Baxter as their MBM requests load them (the group planned,
+    the other joints held): both covers come from the package, not a 10-30 s build."""
+    from wosmanip.bench.mbm import mbm_folder
+    from wosmanip.robot import spheres
+    from wosmanip.scene import load_motion_request
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a shipped cover was rebuilt")
+
+    monkeypatch.setattr(spheres, "_allocate", refuse)
+    scene = load_scene(ROBOTS_DIR / "scenes" / "table.yaml")
+    for name in ("panda-mbm", "ur5", "fetch", "baxter"):
+        request = load_motion_request(sorted(mbm_folder(name).glob("*/request0001.yaml"))[0])
+        robot = load_robot(name, group=request.group_name, start_state=request.start)
+        sphere_domain.SphereCoverDomain(robot, scene).with_spheres(256)
     assert not (cache / "covers").exists()
 
 

@@ -696,6 +696,11 @@ class SphereCoverDomain:
         self.scene = scene
         self.margin = positive(margin, "margin", allow_zero=True)
         self.self_collision = bool(self_collision)
+        # What ``with_spheres`` builds a finer copy from (covers given explicitly: None).
+        self._options = None if covers is not None else {
+            "max_spheres": max_spheres, "tolerance": tolerance, "group_size": group_size,
+            "cover_spacing": cover_spacing}  # fmt: skip
+        self._finer: dict[int, SphereCoverDomain] = {}
         kin = pack_kinematics(robot.model, robot.joint_ids, robot.q_neutral)
         self.kinematics: PackedKinematics = kin
         objs = robot.collision_model.geometryObjects
@@ -804,6 +809,20 @@ class SphereCoverDomain:
         moving_data = self._data["task"].copy()
         moving_data[10] = np.inf
         self._task_moving = CompiledDistance(_sphere_cover_distance, moving_data)
+
+    def with_spheres(self, max_spheres: int) -> SphereCoverDomain:
+        """The same domain (robot, scene, self pairs, margin) on a cover of ``max_spheres``
+        balls; this one when that is its own count or its covers were given explicitly. Built
+        once per domain and count (a prepared planner's domain builds it for its first plan)."""
+        n = positive_int(max_spheres, "max_spheres")
+        if self._options is None or n == self._options["max_spheres"]:
+            return self
+        if n not in self._finer:
+            self._finer[n] = SphereCoverDomain(self.robot, self.scene,
+                                               self_collision=self.self_collision,
+                                               margin=self.margin,
+                                               **{**self._options, "max_spheres": n})  # fmt: skip
+        return self._finer[n]
 
     # ------------------------------------------------------------------------------- packing
     def pair_lipschitz(self, pair: int) -> NDArray[np.float64]:

@@ -75,6 +75,7 @@ def plan_guided(
     metadata: dict[str, Any] | None = None,
     deadline: float | None = None,
     importance: bool = True,
+    guide_domain=None,
 ) -> PlanResult:
     """Plan from ``start`` to a goal hidden behind obstacles (module docstring).
 
@@ -101,6 +102,10 @@ def plan_guided(
         importance: the ascent's walks draw their sphere points toward the sub-goal
             (importance sampling, the default, whatever ``walk.importance`` says: plain walks
             rarely reach a sub-goal in 7-D); False runs them as ``walk`` says.
+        guide_domain: the free space as the certificate measures it: the escape chains'
+            compiled radii, the trees, the ascent's step chains and the shortcuts (a finer
+            sphere cover, say: ``PlannerSettings.guide_spheres``); the walks see ``domain``.
+            None: ``domain`` for everything.
 
     The time budget holds inside each gradient estimate (its walks stop between batches; the
     ascent then follows the certified guide), and Ctrl-C during the ascent or the shortcutting
@@ -110,7 +115,9 @@ def plan_guided(
     planner = PlannerSettings() if planner is None else planner
     t0 = time.perf_counter()
     metadata = dict(metadata or {})
-    metadata["lower_bound"] = bool(metadata.get("lower_bound", True)) and is_lower_bound(domain)
+    cert = domain if guide_domain is None else guide_domain
+    metadata["lower_bound"] = (bool(metadata.get("lower_bound", True)) and is_lower_bound(domain)
+                               and is_lower_bound(cert))  # fmt: skip
     q0 = as_point(start, "start", box.dim)
     goals = np.asarray(goal.centers, dtype=float)
     if goals.shape[0] != 1:
@@ -125,7 +132,7 @@ def plan_guided(
             "the guided planner needs finite joint limits on every axis", name="box", value=box
         )
     radius = RadiusFunction(
-        domain.clearance,
+        cert.clearance,
         None if exact is None else exact.clearance,
         exact_below=planner.exact_below,
         max_exact=planner.max_exact,
@@ -134,8 +141,8 @@ def plan_guided(
     # the exact one at every bisection point (about two thirds of the shortcutting time on 12
     # shared MBM problems), and the pieces there are the escape chains' nearly straight runs.
     # The compiled distance bisects each chain in one call (the same chains).
-    shortcut_radius = RadiusFunction(domain.clearance, compiled=getattr(domain, "compiled", None))
-    r0, r1 = _root_radius(domain, exact, q0), _root_radius(domain, exact, q1)
+    shortcut_radius = RadiusFunction(cert.clearance, compiled=getattr(cert, "compiled", None))
+    r0, r1 = _root_radius(cert, exact, q0), _root_radius(cert, exact, q1)
     n_exact = 2 if exact is not None else 0
     lo, hi = np.asarray(box.lower, float), np.asarray(box.upper, float)
 
@@ -153,7 +160,7 @@ def plan_guided(
             if r >= planner.open_radius:
                 continue
             for guide in (None, *escape_guides, lambda x, o=other: o - x):
-                ch = escape_chain(exact, domain.clearance, q, lo, hi, radius0=r, guide=guide,
+                ch = escape_chain(exact, cert.clearance, q, lo, hi, radius0=r, guide=guide,
                                   open_radius=planner.open_radius,
                                   max_steps=planner.escape_steps,
                                   step_radii=planner.escape_step_radii,
@@ -170,7 +177,7 @@ def plan_guided(
     # 2. The guide.
     # A domain without a compiled distance (the exact Lipschitz one on a 7-joint arm) grows the
     # same trees through its Python clearance, one query per call.
-    compiled = getattr(domain, "compiled", None)
+    compiled = getattr(cert, "compiled", None)
     # Restarts (``PlannerSettings.tree_restart``): a search that has not connected within its
     # share of the budget starts again from the same roots and chains with another seed and
     # twice the share. Ball trees in cages have a heavy tail over seeds (one MBM cage problem
@@ -180,7 +187,7 @@ def plan_guided(
         left = max(budget_left(), 0.0)
         restart = share > 0 and share < left
         tree = grow_trees(
-            compiled if compiled is not None else _point_distance(domain),
+            compiled if compiled is not None else _point_distance(cert),
             q0,
             q1,
             lo,

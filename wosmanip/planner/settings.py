@@ -71,6 +71,14 @@ class PlannerSettings:
             single search, bit for bit. On the five slowest shared MBM problems (three cages,
             two under-table picks) 5 s solved all five in 2.6 to 46 s; one search left a cage
             unconnected after 60 s, and 2 s shares made an under-table pick take 27 s.
+        guide_spheres: balls of the sphere cover that measures the certified guide: the
+            escape chains' compiled radii, the trees, the certification of the ascent's steps and
+            the shortcuts ("guided", sphere-cover domains; 0: the walks' own cover). The walks
+            keep their coarser cover: their balls only need to be inside the free space, and a
+            query there costs about 40% less near contact. A finer cover reads more of the
+            narrow gaps: on three shared MBM cages the 128-ball cover read negative at the
+            grasps and along the arm over the cage's front bar (7 mm of exact clearance), and
+            the trees took 5 s, 27 s and more than 60 s; with 256 balls 1.2, 12 and 1.6 s.
         exact_below: compiled radius under which the exact distance is asked in the ascent's
             certified chains (its steps and rejoins; the shortcuts use the compiled distance
             alone), [rad] ("guided").
@@ -113,6 +121,7 @@ class PlannerSettings:
     escape_step_radii: float = 1.9
     escape_first_open: bool = False
     tree_restart: float = 5.0
+    guide_spheres: int = 256
     exact_below: float = 5e-3
     max_exact: int = 2_000
     wos_min_radius: float = 6e-3
@@ -147,6 +156,7 @@ class PlannerSettings:
         positive(self.escape_step_radii, "escape_step_radii", allow_zero=True)
         positive(self.tree_restart, "tree_restart", allow_zero=True)
         positive_int(self.max_exact, "max_exact", minimum=0)
+        positive_int(self.guide_spheres, "guide_spheres", minimum=0)
         positive_int(self.ascent_steps, "ascent_steps")
         positive_int(self.simplify_attempts, "simplify_attempts", minimum=0)
         if not 0.0 <= self.wos_share <= 1.0:
