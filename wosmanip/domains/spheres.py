@@ -801,14 +801,13 @@ class SphereCoverDomain:
                           lambda g=g: _enclosing(g.centres, g.radii))
             for g in groups
         )  # fmt: skip
-        self._data = {mode: self.pack(mode) for mode in ("clearance", "task", "global")}
+        self._pair_k: dict[int, NDArray[np.float64]] = {}
+        # The planners read the clearance only; the task-distance and global-K packs are made
+        # when first asked for (``_packed``): packing is most of a domain's build.
+        self._data = {"clearance": self.pack("clearance")}
         self.compiled = CompiledDistance(_sphere_cover_distance, self._data["clearance"],
                                          memo=int(self._data["clearance"][14]))  # fmt: skip
-        self._task = CompiledDistance(_sphere_cover_distance, self._data["task"])
-        self._global = CompiledDistance(_sphere_cover_distance, self._data["global"])
-        moving_data = self._data["task"].copy()
-        moving_data[10] = np.inf
-        self._task_moving = CompiledDistance(_sphere_cover_distance, moving_data)
+        self._other: dict[str, CompiledDistance] = {}
 
     def with_spheres(self, max_spheres: int) -> SphereCoverDomain:
         """The same domain (robot, scene, self pairs, margin) on a cover of ``max_spheres``
@@ -825,8 +824,22 @@ class SphereCoverDomain:
         return self._finer[n]
 
     # ------------------------------------------------------------------------------- packing
+    def _packed(self, mode: str) -> CompiledDistance:
+        """The compiled distance of a pack other than the clearance: "task", "task_moving"
+        (the task distance of the moving parts alone) or "global"."""
+        if mode not in self._other:
+            if mode == "task_moving":
+                data = self.pack("task")
+                data[10] = np.inf
+            else:
+                data = self.pack(mode)
+            self._other[mode] = CompiledDistance(_sphere_cover_distance, data)
+        return self._other[mode]
+
     def pair_lipschitz(self, pair: int) -> NDArray[np.float64]:
         """K_st (n_a, n_b) of self pair ``pair`` [m/rad] (module docstring)."""
+        if pair in self._pair_k:
+            return self._pair_k[pair]
         ga, gb = (self.groups[i] for i in self.pairs[pair])
         anc_a = set(self.kinematics.ancestors(ga.body))
         anc_b = set(self.kinematics.ancestors(gb.body))
@@ -834,7 +847,8 @@ class SphereCoverDomain:
         only_b = np.array(sorted(anc_b - anc_a), dtype=np.intp)
         ka = np.sum(ga.rho[:, only_a] ** 2, axis=1) if len(only_a) else np.zeros(len(ga.radii))
         kb = np.sum(gb.rho[:, only_b] ** 2, axis=1) if len(only_b) else np.zeros(len(gb.radii))
-        return np.sqrt(ka[:, None] + kb[None, :])
+        self._pair_k[pair] = np.sqrt(ka[:, None] + kb[None, :])
+        return self._pair_k[pair]
 
     def pack(self, mode: str = "clearance") -> NDArray[np.float64]:
         """The packed data of the compiled function (layout: module docstring).
@@ -941,12 +955,12 @@ class SphereCoverDomain:
             (m,) distances [m], never above ``exact_task_distance`` (same ``constant``) while
             that is positive.
         """
-        return batched(self._task if constant else self._task_moving)(
+        return batched(self._packed("task" if constant else "task_moving"))(
             _configurations(self.robot, points, "points"))  # fmt: skip
 
     def global_lipschitz_clearance(self, points: ArrayLike) -> NDArray[np.float64]:
         """min over balls and pairs of d / K with the robot's global K; (m, n) -> (m,) [rad]."""
-        return batched(self._global)(_configurations(self.robot, points, "points"))
+        return batched(self._packed("global"))(_configurations(self.robot, points, "points"))
 
     def exact_task_distance(self, points: ArrayLike, *,
                             constant: bool = True) -> NDArray[np.float64]:  # fmt: skip
