@@ -55,6 +55,7 @@ point, the common case for convex obstacles).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -260,6 +261,9 @@ class ExactDistance:
             k_pairs.append(k)
         self._pairs = np.array([(a, b) for a, b, _ in pairs], dtype=np.intp).reshape(-1, 2)
         self._is_self = np.array([s for _, _, s in pairs], dtype=bool)
+        # The same table as Python ints and bools: the per-pair bookkeeping of a query reads it
+        # for every pair it measures, and numpy's scalar indexing costs more than the lookup.
+        self._pair_rows = [(int(a), int(b), bool(s)) for a, b, s in pairs]
         self._obstacle_pair = np.flatnonzero(~self._is_self)
         self._self_pair = np.flatnonzero(self._is_self)
         self.pair_lipschitz = np.array(k_pairs, dtype=float)
@@ -490,11 +494,14 @@ class ExactDistance:
         return out
 
     def _pair_local(self, state: _QueryState, p: int, d: float) -> float:
-        if self._is_self[p] or not d > 0:
+        """``_local_radius`` of one pair, in scalar arithmetic (the same operations, so the
+        same bits: a one-element array call cost 28 µs, most of a pair's bookkeeping)."""
+        g, _, is_self = self._pair_rows[p]
+        if is_self or not d > 0:
             return -np.inf
-        g = int(self._pairs[p, 0])
-        return float(_local_radius(np.array([d]), state.speed[g:g + 1],
-                                   self._geom_growth[g:g + 1])[0])  # fmt: skip
+        k0, growth = float(state.speed[g]), float(self._geom_growth[g])
+        denominator = k0 + math.sqrt(k0 * k0 + 2.0 * growth * d)
+        return 2.0 * d / denominator if denominator > 0 else np.inf
 
     def _weighted_clearance(self, state: _QueryState, p: int) -> float:
         """Pair p's clearance with the configuration-free K_p alone (for comparison)."""
@@ -527,10 +534,10 @@ class ExactDistance:
         key = (p, hull)
         if key in state.distances and (not points or key in state.points):
             return state.distances[key]
-        a, b = (int(i) for i in self._pairs[p])
+        a, b, is_self = self._pair_rows[p]
         tf_a = state.transform(a)
         geom_a = self._geoms[a]
-        if self._is_self[p]:
+        if is_self:
             geom_b, tf_b = self._geoms[b], state.transform(b)
             hull_b = self._hulls[b]
         else:
