@@ -39,10 +39,14 @@ _BUILT: dict[str, dict] = {}
 
 @pytest.fixture(scope="module")
 def cover_cache(tmp_path_factory):
-    """An empty user cache for the module: every cover here is built from scratch once."""
+    """An empty user cache for the module, and the package's shipped covers out of sight:
+    every cover here is built from scratch once, as for a robot of the user's own."""
+    from wosmanip.robot import cover_cache as cache
+
     with pytest.MonkeyPatch.context() as mp:
         path = tmp_path_factory.mktemp("cover-cache")
         mp.setenv("WOSMANIP_CACHE_DIR", str(path))
+        mp.setattr(cache, "_shipped_dir", lambda: None)
         yield path
 
 
