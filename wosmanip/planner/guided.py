@@ -8,7 +8,9 @@ the problem where the walks can do their job:
    certified escape chains (``wosmanip.planner.escape``) out to where the balls are wider.
 2. **Guide.** Two certified ball trees (``wosmanip.planner.ball_tree``) connect start and goal;
    their path is a chain of safe balls, then shortcut where a straight chain certifies it
-   (``wosmanip.planner.certify``).
+   (``wosmanip.planner.certify``). The certificate may be measured on a finer domain than the
+   walks' (``guide_domain``: a sphere cover with more balls reads more of a narrow gap, while a
+   walk's ball only needs to be free).
 3. **Guided ascent.** From the start, the WoS potential of a sub-goal ball on the guide, at most
    ``lookahead`` ahead, is climbed by certified gradient steps, as in ``plan``; entering the ball
    of a guide node moves the sub-goal on. Each sub-goal is in sight of the walks, so importance
