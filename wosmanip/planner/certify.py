@@ -185,11 +185,13 @@ def shortcut(
     rng = np.random.default_rng(seed)
     w, r = np.array(waypoints, dtype=float), np.array(radii, dtype=float)
     t0 = time.perf_counter()
+    cum = None  # arc length at each waypoint, recomputed when a shortcut changes the path
     for _ in range(attempts):
         if len(w) < 3 or time.perf_counter() - t0 > time_budget:
             break
         # Pairs spread along the length, not along the index (chains are dense in places).
-        cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(w, axis=0), axis=1))])
+        if cum is None:
+            cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(w, axis=0), axis=1))])
         s = np.sort(rng.uniform(0.0, cum[-1], size=2))
         i = int(np.searchsorted(cum, s[0], side="right") - 1)
         j = int(np.searchsorted(cum, s[1], side="left"))
@@ -207,4 +209,5 @@ def shortcut(
             continue
         w = np.vstack([w[:i], pts, w[j + 1 :]])
         r = np.concatenate([r[:i], rad, r[j + 1 :]])
+        cum = None
     return w, r
