@@ -78,7 +78,8 @@ class PlannerSettings:
             query there costs about 40% less near contact. A finer cover reads more of the
             narrow gaps: on three shared MBM cages the 128-ball cover read negative at the
             grasps and along the arm over the cage's front bar (7 mm of exact clearance), and
-            the trees took 5 s, 27 s and more than 60 s; with 256 balls 1.2, 12 and 1.6 s.
+            cages 3, 8 and 9 took 7.6 s, 32 s and more than 60 s; with the 256-ball guide cover
+            2.1, 14.6 and 2.1 s (``demos/mbm_before_after.py``, side by side).
         exact_below: compiled radius under which the exact distance is asked in the ascent's
             certified chains (its steps and rejoins; the shortcuts use the compiled distance
             alone), [rad] ("guided").
