@@ -52,6 +52,25 @@ def test_the_speed_bound_holds_along_segments_from_q():
     assert worst <= 1e-9, f"a point moved faster than K_g(q) + M_g t by {worst:.3g} m/rad"
 
 
+def test_a_pairs_scalar_local_radius_is_the_vectorized_one_bit_for_bit():
+    """``_pair_local`` (one pair, scalar arithmetic, in the query loop) and
+    ``_local_clearance`` (every pair at once, for the pruning keys) are one formula: any drift
+    between them would make the pruning skip a pair that decides the clearance."""
+    robot = load_robot("panda")
+    scene = load_scene(ROBOTS_DIR / "scenes" / "table.yaml")
+    exact = ExactDistance(robot, scene)
+    rng = np.random.default_rng(12)
+    checked = 0
+    for _ in range(20):
+        state = exact._state(rng.uniform(robot.lower, robot.upper), speed=True)
+        d = np.concatenate([rng.uniform(-0.01, 0.3, size=exact.n_pairs - 1), [0.0]])
+        vectorized = exact._local_clearance(state, d)
+        scalar = np.array([exact._pair_local(state, p, float(d[p])) for p in range(exact.n_pairs)])
+        assert np.array_equal(scalar, vectorized)
+        checked += int(np.sum(np.isfinite(scalar) & (scalar > 0)))
+    assert checked > 100
+
+
 @pytest.mark.parametrize(
     "scene_name, index", [("bookshelf_thin", 1), ("box", 1), ("cage", 3), ("table_under_pick", 1)]
 )
