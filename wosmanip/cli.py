@@ -376,6 +376,43 @@ def _run_bench_startup(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _bench_covers_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--robot",
+        nargs="+",
+        default=["panda", "ur5", "fetch", "panda-mbm", "baxter"],
+        help="robot names or URDF paths (default panda ur5 fetch panda-mbm baxter)",
+    )
+    p.add_argument(
+        "--spheres",
+        nargs="+",
+        type=int,
+        default=[128, 256],
+        help="max_spheres of the covers (default 128 256: the walks' and the guide's)",
+    )
+    p.add_argument("--json", metavar="PATH", type=Path, default=None, help="write JSON to PATH")
+
+
+def _run_bench_covers(args: argparse.Namespace) -> int:
+    from .bench.covers import cover_times, format_cover_report
+
+    bad = [n for n in args.spheres if n < 1]
+    if bad:
+        raise UsageError(f"--spheres must be integers >= 1, got {bad[0]}")
+    if args.json is not None:
+        _check_writable(args.json)
+    from .robot import load_robot
+
+    for name in args.robot:
+        load_robot(name)  # a bad name or path: load_robot's one line, before any probe runs
+    doc = cover_times(list(args.robot), list(args.spheres))
+    print(format_cover_report(doc))
+    if args.json is not None:
+        _write_json(args.json, doc)
+        print(f"wrote {args.json}")
+    return EXIT_OK
+
+
 def _json_default(obj):
     import numpy as np
 
@@ -1614,6 +1651,15 @@ COMMANDS: dict[str, Command | Group] = {
                 help="time 'import wosmanip' and a plan command up to its first walk",
                 add_arguments=_bench_startup_arguments,
                 run=_run_bench_startup,
+            ),
+            "covers": Command(
+                help="time a robot's sphere-cover first build, cached load and shipped load",
+                description="In fresh interpreters with empty user caches, time "
+                "SphereCoverDomain's cover for each robot and ball count: built from the meshes "
+                "(the shipped covers hidden), read back from the user cache, and read from the "
+                "package's shipped covers; against issue 22's budgets (60 s, 1 s).",
+                add_arguments=_bench_covers_arguments,
+                run=_run_bench_covers,
             ),
             "plan": Command(
                 help="WoS against RRT-Connect on seeded Panda and xArm7 table-top problems",

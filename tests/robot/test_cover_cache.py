@@ -184,9 +184,7 @@ def test_a_shrunk_cover_file_with_valid_digests_is_caught_by_the_spot_check(cach
         np.testing.assert_array_equal(a.radii, b.radii)
 
 
-def test_the_spot_checks_accept_what_was_built_and_cost_milliseconds():
-    import time
-
+def test_the_spot_checks_accept_what_was_built_and_catch_small_tampering():
     from wosmanip.robot.spheres import cover_problem
 
     robot = load_robot("panda")
@@ -195,11 +193,9 @@ def test_the_spot_checks_accept_what_was_built_and_cost_milliseconds():
     covers = [{"centres": c.centres, "radii": c.radii, "excess": c.excess} for c in dom.covers]
     idx = [c.geometry_index for c in dom.covers]
     objs = robot.collision_model.geometryObjects
-    t0 = time.perf_counter()
     assert sphere_domain.axis_bounds_problem(dom.kinematics, bodies, [g.rho for g in dom.groups]) \
         is None  # fmt: skip
     assert cover_problem(objs, idx, covers) is None
-    assert time.perf_counter() - t0 < 0.25  # ~20 ms; loose for a loaded machine
     # Small tampering is caught too: bounds x 0.99, radii x 0.9.
     assert sphere_domain.axis_bounds_problem(dom.kinematics, bodies,
                                              [0.99 * g.rho for g in dom.groups])  # fmt: skip

@@ -1,8 +1,8 @@
 """The sphere cover of any robot, built automatically from its collision meshes: the Panda's
 statistical tests (``tests/robot/test_spheres.py``, ``tests/domains/test_sphere_cover_domain.py``)
 on MotionBenchMaker's UR5 + Robotiq, Fetch, Panda and Baxter (``tests/robot/mbm_robots.py``), and
-the first build and the cached load within the issue's budgets (60 s and 1 s on the 2-core
-machine).
+a first build that is stored and read back bit for bit. Its times against the issue's budgets
+(60 s and 1 s on the 2-core machine) are measured by ``wosmanip bench covers``, not here.
 
 Every check has a fixed seed. The only tolerance is Coal's GJK tolerance on meshes (1e-6 m): a
 cover ball that misses part of its geometry shows as a fast distance above Coal's, by the size
@@ -25,10 +25,6 @@ from wosmanip.robot.kinematics import pack_kinematics
 from wosmanip.robot.spheres import mesh_triangles, robot_sphere_cover
 
 ROBOTS = ["ur5", "fetch", "panda-mbm", "baxter"]
-
-#: The issue's budgets on the 2-core machine [s].
-FIRST_BUILD_S = 60.0
-CACHED_LOAD_S = 1.0
 
 N_RANDOM = 2000
 N_NEAR = 500
@@ -84,9 +80,9 @@ def built(name):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ROBOTS)
-def test_first_build_and_cached_load_are_within_budget(cover_cache, name):
-    """A new robot's cover is built in under a minute, stored, and read back in under a second,
-    the same bits."""
+def test_the_first_build_is_stored_and_read_back_bit_for_bit(cover_cache, name):
+    """A new robot's cover is built, stored in the user cache, and read back by a new robot
+    object with the same bits (its times: ``wosmanip bench covers``)."""
     b = built(name)
     print(f"\n{name}: {sum(len(c) for c in b['first'])} balls on {len(b['first'])} geometries, "
           f"first build {b['build_s']:.1f} s, cached load {b['load_s']:.3f} s")  # fmt: skip
@@ -94,9 +90,6 @@ def test_first_build_and_cached_load_are_within_budget(cover_cache, name):
     for x, y in zip(b["first"], b["again"], strict=True):
         for f in ("centres", "radii", "excess"):
             assert getattr(x, f).tobytes() == getattr(y, f).tobytes()
-    assert b["load_s"] <= CACHED_LOAD_S
-    if name != "baxter":  # Baxter is the issue's stretch goal
-        assert b["build_s"] <= FIRST_BUILD_S
 
 
 def _primitive_probes(geometry, rng, n):
