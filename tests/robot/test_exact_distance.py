@@ -108,8 +108,6 @@ def test_clearance_never_exceeds_the_plain_coal_clearance(panda, xarm7, scene, n
     """The certificate: min over pairs of each pair's radius from Coal's mesh distance (d_p/K_p,
     or for an obstacle pair the larger local radius, module docstring) bounds it: skipping
     pairs and measuring hulls never raise it."""
-    from wosmanip.robot.distance import _local_radius
-
     robot = {"panda": panda, "xarm7": xarm7}[name]
     exact = ExactDistance(robot, scene)
     q = _samples(robot, 40, 3)
@@ -120,12 +118,12 @@ def test_clearance_never_exceeds_the_plain_coal_clearance(panda, xarm7, scene, n
     k = exact.pair_lipschitz
     with np.errstate(divide="ignore"):
         per_pair = np.where(k > 0, d / k, np.where(d > 0, np.inf, -np.inf))
-    n_obstacle_pairs = n_geoms * len(scene.obstacles)
-    g = np.repeat(np.arange(n_geoms), len(scene.obstacles))
+    assert [tuple(p) for p in exact._pairs[: n_geoms * len(scene.obstacles)]] == [
+        (g, o) for g in range(n_geoms) for o in range(len(scene.obstacles))]  # fmt: skip
     for i, row in enumerate(q):
-        speed = exact._state(row, speed=True).speed
-        local = _local_radius(d[i, :n_obstacle_pairs], speed[g], exact._geom_growth[g])
-        per_pair[i, :n_obstacle_pairs] = np.maximum(per_pair[i, :n_obstacle_pairs], local)
+        # the local radius of every obstacle pair at Coal's mesh distance (-inf: self pairs)
+        local = exact._local_clearance(exact._state(row, speed=True), d[i])
+        per_pair[i] = np.maximum(per_pair[i], local)
     plain = per_pair.min(axis=1)
     mine = exact.clearances(q)
     assert np.all(mine <= plain + GJK_TOLERANCE / k[k > 0].min())
@@ -231,3 +229,36 @@ def test_hull_witnesses_bound_the_mesh_witnesses(xarm7, scene):
         # the closest pair by mesh distance is within the hull band
         assert hull[0].distance <= mesh[0].distance + GJK_TOLERANCE
     assert used > 0  # some witnesses did come from hulls
+
+
+@pytest.mark.parametrize("name", ["panda", "xarm7"])
+def test_compiled_pair_bounds_and_speeds_are_the_numpy_formulas(panda, xarm7, scene, name):
+    """The compiled per-configuration bookkeeping (``_exact_kernels``) against the formulas in
+    numpy: each pair's bounding-sphere gap and each geometry's speed bound K_g(q) to rounding
+    (1e-15 m, 2 ulp: numpy's einsum sums in its own order). A wrong index or sign in the loops
+    is off by millimetres or more."""
+    from wosmanip.scene.sdf import obstacle_signed_distance
+
+    robot = {"panda": panda, "xarm7": xarm7}[name]
+    exact = ExactDistance(robot, scene)
+    a, b = exact._pairs[:, 0], exact._pairs[:, 1]
+    obs, slf = exact._obstacle_pair, exact._self_pair
+    for q in _samples(robot, 30, 7):
+        state = exact._state(q, speed=True)
+        pl = state.placements
+        centres = np.einsum("gij,gj->gi", pl[:, :3, :3], exact._g_centre) + pl[:, :3, 3]
+        gap = np.empty(exact.n_pairs)
+        sd = obstacle_signed_distance(exact._obstacle_rows, centres)
+        gap[obs] = sd[a[obs], b[obs]] - exact._g_radius[a[obs]]
+        gap[slf] = (np.linalg.norm(centres[a[slf]] - centres[b[slf]], axis=1)
+                    - exact._g_radius[a[slf]] - exact._g_radius[b[slf]])  # fmt: skip
+        assert np.max(np.abs(state.gap - gap)) <= 1e-15
+        oMi = robot._data.oMi
+        frames = np.array([oMi[j].homogeneous for j in robot.joint_ids])
+        axis = np.einsum("jab,jb->ja", frames[:, :3, :3], exact._axis_local)
+        d = centres[:, None, :] - frames[None, :, :3, 3]
+        arm = np.linalg.norm(np.cross(d, axis[None, :, :]), axis=2)
+        rho = np.minimum(arm + exact._g_radius[:, None], exact._geom_r)
+        rho = np.where(exact._revolute_moves, rho, exact._geom_r)
+        speed = np.sqrt(np.einsum("gj,gj->g", rho, rho))
+        assert np.all(np.abs(state.speed - speed) <= 2 * np.spacing(speed))

@@ -65,7 +65,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
 from ..scene.scene import Scene
-from ..scene.sdf import obstacle_rows, obstacle_signed_distance
+from ..scene.sdf import obstacle_rows
+from ._exact_kernels import geometry_centres, geometry_speeds, local_clearances, pair_gaps
 from .model import Robot
 
 __all__ = [
@@ -368,10 +369,10 @@ class ExactDistance:
             if gap[p] > best + within:
                 break
             p = int(p)
-            d = self._pair_distance(state, p, hull=True, points=True) if hull else None
+            d = self._pair_distance(state, p, hull=True) if hull else None
             use_hull = d is not None and d > 0
             if not use_hull:
-                d = self._pair_distance(state, p, points=True)
+                d = self._pair_distance(state, p)
             if d <= best + within:
                 p1, p2 = state.points[(p, use_hull)]
                 found.append((d, p, p1.copy(), p2.copy()))
@@ -429,9 +430,7 @@ class ExactDistance:
         # is a view into the robot's cached data, which the next call overwrites), made into
         # Coal transforms when a pair first needs them (the same rotation and translation).
         homogeneous = np.array([gdata.oMg[i].homogeneous for i in range(n)]).reshape(n, 4, 4)
-        centres = (
-            np.einsum("gij,gj->gi", homogeneous[:, :3, :3], self._g_centre) + homogeneous[:, :3, 3]
-        )
+        centres = geometry_centres(homogeneous, self._g_centre)
         state = _QueryState(q.copy(), homogeneous, [None] * n, self._gaps(centres))
         if speed:
             state.speed = self._speeds(homogeneous)
@@ -445,7 +444,7 @@ class ExactDistance:
         from .lipschitz import joint_axes
 
         axes = joint_axes(robot)
-        ids = robot.joint_ids
+        ids = self._joint_ids = robot.joint_ids  # a property that looks the ids up each time
         self._revolute = np.array([axes[j][0] == "revolute" for j in ids], dtype=bool)
         self._axis_local = np.array([axes[j][1] for j in ids], dtype=float).reshape(-1, 3)
         subtree = [set(robot.model.subtrees[j]) for j in ids]
@@ -464,38 +463,24 @@ class ExactDistance:
     def _speeds(self, placements: NDArray[np.float64]):
         """K_g(q) (n_geoms,) [m/rad]: ‖ρ_g(q)‖ with ρ_gj(q) = min(r_gj, distance from joint j's
         axis to g's bounding-sphere centre + its radius) for a revolute joint moving g, r_gj
-        (1) for a prismatic one, 0 otherwise (module docstring). The joint frames are read from
-        the robot's data, which ``geometry_data(q)`` has just filled."""
+        (1) for a prismatic one, 0 otherwise (module docstring; compiled,
+        ``_exact_kernels.geometry_speeds``). The joint frames are read from the robot's data,
+        which ``geometry_data(q)`` has just filled."""
         oMi = self.robot._data.oMi
-        frames = np.array([oMi[j].homogeneous for j in self.robot.joint_ids]).reshape(-1, 4, 4)
-        origin = frames[:, :3, 3]
-        axis = np.einsum("jab,jb->ja", frames[:, :3, :3], self._axis_local)
-        centres = (
-            np.einsum("gij,gj->gi", placements[:, :3, :3], self._g_centre) + placements[:, :3, 3]
-        )
-        d = centres[:, None, :] - origin[None, :, :]  # (n_geoms, n, 3)
-        ax, ay, az = axis[:, 0], axis[:, 1], axis[:, 2]
-        dx, dy, dz = d[..., 0], d[..., 1], d[..., 2]
-        # |d x a| per geometry and joint, written out (np.cross costs more than the product)
-        arm = np.sqrt((dy * az - dz * ay) ** 2 + (dz * ax - dx * az) ** 2
-                      + (dx * ay - dy * ax) ** 2)  # fmt: skip
-        rho = np.minimum(arm + self._g_radius[:, None], self._geom_r)
-        rho = np.where(self._revolute_moves, rho, self._geom_r)  # prismatic or not moving: r
-        return np.sqrt(np.einsum("gj,gj->g", rho, rho))
+        frames = np.array([oMi[j].homogeneous for j in self._joint_ids]).reshape(-1, 4, 4)
+        centres = geometry_centres(placements, self._g_centre)
+        return geometry_speeds(centres, frames, self._axis_local, self._g_radius, self._geom_r,
+                               self._revolute_moves)  # fmt: skip
 
     def _local_clearance(self, state: _QueryState, d: NDArray[np.float64]) -> NDArray[np.float64]:
         """``_pair_local`` of every pair for distances d (n_pairs,): a lower bound wherever d is
         (-inf for self pairs and d <= 0, which the global bound decides)."""
-        out = np.full(len(d), -np.inf)
-        p = self._obstacle_pair
-        if len(p):
-            g = self._pairs[p, 0]
-            out[p] = _local_radius(d[p], state.speed[g], self._geom_growth[g])
-        return out
+        return local_clearances(d, state.speed, self._geom_growth, self._pairs,
+                                self._obstacle_pair)  # fmt: skip
 
     def _pair_local(self, state: _QueryState, p: int, d: float) -> float:
-        """``_local_radius`` of one pair, in scalar arithmetic (the same operations, so the
-        same bits: a one-element array call cost 28 µs, most of a pair's bookkeeping)."""
+        """``_exact_kernels.local_radius`` of one pair, in Python scalar arithmetic (the same
+        operations, so the same bits; a call into compiled code costs more than these few)."""
         g, _, is_self = self._pair_rows[p]
         if is_self or not d > 0:
             return -np.inf
@@ -510,29 +495,17 @@ class ExactDistance:
     def _gaps(self, centres: NDArray[np.float64]) -> NDArray[np.float64]:
         """Per pair, a lower bound on its distance [m]: the exact signed distance from the
         geometry's bounding-sphere centre (``centres``, (n_geoms, 3) in the world) to the
-        obstacle minus the sphere's radius, or the gap between two bounding spheres."""
-        gap = np.empty(len(self._pairs))
-        a, b = self._pairs[:, 0], self._pairs[:, 1]
-        p = self._obstacle_pair
-        if len(p):
-            sd = obstacle_signed_distance(self._obstacle_rows, centres)  # (n_geoms, n_obstacles)
-            gap[p] = sd[a[p], b[p]] - self._g_radius[a[p]]
-        p = self._self_pair
-        gap[p] = (
-            np.linalg.norm(centres[a[p]] - centres[b[p]], axis=1)
-            - self._g_radius[a[p]]
-            - self._g_radius[b[p]]
-        )
-        return gap
+        obstacle minus the sphere's radius, or the gap between two bounding spheres (compiled,
+        ``_exact_kernels.pair_gaps``)."""
+        return pair_gaps(centres, self._g_radius, self._obstacle_rows, self._pairs,
+                         self._obstacle_pair, self._self_pair)  # fmt: skip
 
-    def _pair_distance(
-        self, state: _QueryState, p: int, *, hull: bool = False, points: bool = False
-    ) -> float | None:
+    def _pair_distance(self, state: _QueryState, p: int, *, hull: bool = False) -> float | None:
         """Coal's distance of pair p [m] at the state's configuration; with ``hull``, of the
         convex hulls of its meshes (a lower bound when positive), or None when neither member
-        is a mesh. With ``points`` the closest points go to ``state.points[(p, hull)]``."""
+        is a mesh. The closest points go to ``state.points[(p, hull)]``."""
         key = (p, hull)
-        if key in state.distances and (not points or key in state.points):
+        if key in state.distances:
             return state.distances[key]
         a, b, is_self = self._pair_rows[p]
         tf_a = state.transform(a)
@@ -553,8 +526,9 @@ class ExactDistance:
         res.clear()
         d = float(coal.distance(geom_a, tf_a, geom_b, tf_b, self._request, res))
         state.distances[key] = d
-        if points:
-            state.points[key] = (np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2()))
+        # Kept whether asked or not: ``witnesses`` after ``clearance`` at one configuration (an
+        # escape step) then measures no pair twice; the copy costs ~2 µs against a Coal call.
+        state.points[key] = (np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2()))
         return d
 
     def _configuration(self, q: ArrayLike) -> NDArray[np.float64]:
@@ -602,17 +576,6 @@ def _pairs(values: Sequence[tuple[int, int]], n: int) -> tuple[tuple[int, int], 
             value=values,
         )
     return out
-
-
-def _local_radius(d, k0, growth) -> NDArray[np.float64]:
-    """The largest R with k0·R + growth·R²/2 <= d (module docstring), per entry; -inf where
-    d <= 0, and +inf where the geometry does not move (k0 = growth = 0)."""
-    d = np.asarray(d, dtype=float)
-    root = np.sqrt(k0 * k0 + 2.0 * growth * np.maximum(d, 0.0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r = 2.0 * d / (k0 + root)  # the root of the quadratic, without cancellation
-    r = np.where((k0 + root) > 0, r, np.inf)
-    return np.where(d > 0, r, -np.inf)
 
 
 def _weighted(d: float, weight: float) -> float:

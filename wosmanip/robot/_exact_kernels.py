@@ -1,0 +1,156 @@
+"""Compiled per-configuration bookkeeping of ``ExactDistance``: pair bounds and speed bounds.
+
+A query of ``ExactDistance`` at one configuration first bounds every pair's distance from below
+(bounding spheres; ``_gaps``) and, for ``clearance``, every geometry's speed at q (``_speeds``).
+In numpy they cost about 80 and 115 µs a configuration (small arrays, a dozen calls each), more
+than the Coal distances of a typical escape step; here they are one loop each. They can differ
+from numpy's in the last bits (numpy's ``einsum`` sums in its own order): a gap only orders
+the pairs, and a speed bound moves a clearance by an ulp or two.
+
+The escape chains' pair gradients (``wosmanip.planner.escape``) are here too: the same
+kinematics, one loop over the witnessed pairs instead of a dozen numpy calls.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from ..scene.sdf import _sd_many
+
+__all__ = [
+    "geometry_centres",
+    "geometry_speeds",
+    "local_clearances",
+    "local_radius",
+    "pair_gaps",
+    "pair_gradients",
+]
+
+
+@numba.njit(cache=True)
+def geometry_centres(placements, local):  # pragma: no cover - compiled
+    """World centres (g, 3) of points ``local`` (g, 3), each in its geometry's frame, under
+    homogeneous ``placements`` (g, 4, 4)."""
+    n = placements.shape[0]
+    out = np.empty((n, 3))
+    for g in range(n):
+        for i in range(3):
+            s = placements[g, i, 0] * local[g, 0]
+            s += placements[g, i, 1] * local[g, 1]
+            s += placements[g, i, 2] * local[g, 2]
+            out[g, i] = s + placements[g, i, 3]
+    return out
+
+
+@numba.njit(cache=True)
+def pair_gaps(centres, radius, obstacle_rows, pairs, obstacle_pair, self_pair):  # pragma: no cover
+    """Per pair, a lower bound on its distance [m] (``ExactDistance._gaps``): for an obstacle
+    pair (g, o), the signed distance from g's bounding-sphere centre to o minus its radius; for
+    a self pair, the gap between the two bounding spheres."""
+    gap = np.empty(pairs.shape[0])
+    if obstacle_pair.shape[0]:
+        sd = _sd_many(obstacle_rows, centres)
+        for k in range(obstacle_pair.shape[0]):
+            p = obstacle_pair[k]
+            a, b = pairs[p, 0], pairs[p, 1]
+            gap[p] = sd[a, b] - radius[a]
+    for k in range(self_pair.shape[0]):
+        p = self_pair[k]
+        a, b = pairs[p, 0], pairs[p, 1]
+        dx = centres[a, 0] - centres[b, 0]
+        dy = centres[a, 1] - centres[b, 1]
+        dz = centres[a, 2] - centres[b, 2]
+        gap[p] = math.sqrt(dx * dx + dy * dy + dz * dz) - radius[a] - radius[b]
+    return gap
+
+
+@numba.njit(cache=True)
+def geometry_speeds(
+    centres, frames, axis_local, radius, geom_r, revolute_moves
+):  # pragma: no cover
+    """K_g(q) (g,) [m/rad] (``ExactDistance._speeds``): ‖ρ_g(q)‖ with ρ_gj = min(r_gj, distance
+    from joint j's axis to g's bounding-sphere centre + its radius) where revolute joint j moves
+    g, else r_gj. ``frames`` (n, 4, 4) are the planning joints' world placements."""
+    n_g, n = geom_r.shape
+    axis = np.empty((n, 3))
+    for j in range(n):
+        for i in range(3):
+            s = frames[j, i, 0] * axis_local[j, 0]
+            s += frames[j, i, 1] * axis_local[j, 1]
+            s += frames[j, i, 2] * axis_local[j, 2]
+            axis[j, i] = s
+    out = np.empty(n_g)
+    for g in range(n_g):
+        total = 0.0
+        for j in range(n):
+            if revolute_moves[g, j]:
+                dx = centres[g, 0] - frames[j, 0, 3]
+                dy = centres[g, 1] - frames[j, 1, 3]
+                dz = centres[g, 2] - frames[j, 2, 3]
+                ax, ay, az = axis[j, 0], axis[j, 1], axis[j, 2]
+                arm = math.sqrt((dy * az - dz * ay) ** 2 + (dz * ax - dx * az) ** 2
+                                + (dx * ay - dy * ax) ** 2)  # fmt: skip
+                rho = min(arm + radius[g], geom_r[g, j])
+            else:
+                rho = geom_r[g, j]
+            total += rho * rho
+        out[g] = math.sqrt(total)
+    return out
+
+
+@numba.njit(cache=True)
+def local_radius(d, k0, growth):  # pragma: no cover - compiled
+    """The largest R with k0·R + growth·R²/2 <= d (``ExactDistance``'s local bound), or -inf
+    where d <= 0 and +inf where the geometry does not move (k0 = growth = 0)."""
+    if not d > 0:
+        return -np.inf
+    denominator = k0 + math.sqrt(k0 * k0 + 2.0 * growth * d)
+    return 2.0 * d / denominator if denominator > 0 else np.inf
+
+
+@numba.njit(cache=True)
+def local_clearances(d, speed, growth, pairs, obstacle_pair):  # pragma: no cover - compiled
+    """``local_radius`` of every obstacle pair (g, o) at distances d (n_pairs,), with g's speed
+    bound and growth; -inf for the self pairs (the global bound decides them)."""
+    out = np.full(d.shape[0], -np.inf)
+    for k in range(obstacle_pair.shape[0]):
+        p = obstacle_pair[k]
+        g = pairs[p, 0]
+        out[p] = local_radius(d[p], speed[g], growth[g])
+    return out
+
+
+@numba.njit(cache=True)
+def pair_gradients(jac, p1, p2, joint1, joint2, masks):  # pragma: no cover - compiled
+    """∂d/∂q (m, n) of m pairs with closest points p1, p2 (m, 3) in the world [m], carried by
+    Pinocchio joints joint1, joint2 (m,) (0: the world, which does not move): n·(J_p1 - J_p2)
+    with n the unit vector p2 -> p1 and J_p = J_lin - [p]x J_ang, ``jac`` (6, n) the world-frame
+    Jacobian (velocity at the origin, then ω) over the planning joints and ``masks`` (njoints,
+    n) which planning joints move each joint (1.0) or not (0.0). Zero for a zero-length pair."""
+    m, n = p1.shape[0], jac.shape[1]
+    out = np.zeros((m, n))
+    for k in range(m):
+        dx, dy, dz = p1[k, 0] - p2[k, 0], p1[k, 1] - p2[k, 1], p1[k, 2] - p2[k, 2]
+        norm = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if norm <= 1e-12:
+            continue
+        nx, ny, nz = dx / norm, dy / norm, dz / norm
+        for side in range(2):
+            joint = joint1[k] if side == 0 else joint2[k]
+            if joint == 0:
+                continue
+            px, py, pz = (p1[k, 0], p1[k, 1], p1[k, 2]) if side == 0 else (p2[k, 0], p2[k, 1],
+                                                                           p2[k, 2])  # fmt: skip
+            # n·(J_lin - [p]x ω) = n·J_lin - (n x p)·ω, per planning column
+            cx, cy, cz = ny * pz - nz * py, nz * px - nx * pz, nx * py - ny * px
+            sign = 1.0 if side == 0 else -1.0
+            for c in range(n):
+                if masks[joint, c] == 0.0:
+                    continue
+                lin = nx * jac[0, c] + ny * jac[1, c] + nz * jac[2, c]
+                ang = cx * jac[3, c] + cy * jac[4, c] + cz * jac[5, c]
+                out[k, c] += sign * (lin - ang)
+    return out
