@@ -170,3 +170,52 @@ def test_two_ball_escape_steps_are_certified_and_need_fewer_queries():
     assert np.all(two.radii <= fresh + 1e-12)
     assert all(robot.within_limits(x) for x in two.nodes)
     assert two.exact_queries < one.exact_queries
+
+
+def test_escape_pair_gradients_match_finite_differences_of_the_witness_points():
+    """The escape's ∂d/∂q of each witnessed pair (obstacle and self pairs) is n·(∂p/∂q - ∂p'/∂q)
+    with p, p' the closest points carried rigidly by their links: it equals that expression
+    with ∂p/∂q from central differences of the points' world positions (h = 1e-6 rad) near a
+    shelf grasp and at random configurations. Points move smoothly, so the difference is exact to O(h²) and
+    rounding (1e-8 here); a sign, frame or column error is off by O(0.1)."""
+    import pinocchio as pin
+
+    from wosmanip.planner.escape import _pair_gradients
+    from wosmanip.robot import ExactDistance
+
+    panda = load_robot("panda")
+    problem = _problem(panda, MBM / "bookshelf_small/scene0001.yaml")
+    robot = problem.robot
+    exact = ExactDistance(robot, problem.scene)
+    objs = robot.collision_model.geometryObjects
+
+    def carried(q, g, local):
+        """World position at q of the point with coordinates ``local`` in geometry g's frame."""
+        if int(objs[g].parentJoint) == 0:
+            return local  # world-fixed geometry: placements in the world are the identity here
+        return robot.geometry_data(q).oMg[g].act(local)
+
+    rng = np.random.default_rng(3)
+    data = robot.model.createData()
+    checked = {"self": 0, "obstacle": 0}
+    h = 1e-6
+    near = problem.goals[0] + rng.normal(0.0, 0.05, size=(4, robot.dim))
+    for q in np.vstack([near, rng.uniform(robot.lower, robot.upper, size=(4, robot.dim))]):
+        witnesses = exact.witnesses(q, 0.3)  # a wide band: self pairs too
+        pin.computeJointJacobians(robot.model, data, robot.configuration(q))
+        grads = _pair_gradients(robot, data, witnesses)
+        gdata = robot.geometry_data(q)
+        for w, g in zip(witnesses, grads, strict=True):
+            n = (w.point_first - w.point_second) / np.linalg.norm(w.point_first - w.point_second)
+            local1 = gdata.oMg[w.first].actInv(w.point_first)
+            fd = np.zeros(robot.dim)
+            for i, e in enumerate(np.eye(robot.dim)):
+                dp = carried(q + h * e, w.first, local1) - carried(q - h * e, w.first, local1)
+                if w.self_pair:
+                    local2 = gdata.oMg[w.second].actInv(w.point_second)
+                    dp = dp - (carried(q + h * e, w.second, local2)
+                               - carried(q - h * e, w.second, local2))  # fmt: skip
+                fd[i] = n @ dp / (2 * h)
+            assert np.allclose(g, fd, atol=1e-6), (w, g, fd)
+            checked["self" if w.self_pair else "obstacle"] += 1
+    assert checked["obstacle"] >= 5 and checked["self"] >= 1, checked

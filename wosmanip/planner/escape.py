@@ -42,6 +42,8 @@ __all__ = ["EscapeChain", "escape_chain", "escape_direction"]
 
 #: Pinocchio data the escape directions compute Jacobians in, per robot (overwritten each time).
 _JACOBIAN_DATA: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: Per robot, the geometries' parent joints and the joints' planning-column masks.
+_SUPPORT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 @dataclass(frozen=True)
@@ -61,44 +63,42 @@ class EscapeChain:
     reason: str
 
 
-def _pair_gradient(robot, data, witness: Witness, joint_jacobians: dict) -> NDArray[np.float64]:
-    """∂d/∂q (n,) of one witnessed pair at the configuration of ``data``.
+def _support_masks(robot) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
+    """Per collision geometry, its parent joint; per Pinocchio joint j, which planning joints
+    move it (1.0) or not (0.0), shape (njoints, n): the columns ``getJointJacobian`` keeps."""
+    cached = _SUPPORT.get(robot)
+    if cached is None:
+        model = robot.model
+        parents = np.array([int(g.parentJoint) for g in robot.collision_model.geometryObjects],
+                           dtype=np.intp)  # fmt: skip
+        owner = {}
+        for k in range(1, model.njoints):
+            for v in range(model.idx_vs[k], model.idx_vs[k] + model.nvs[k]):
+                owner[v] = k
+        cols = [owner[int(v)] for v in robot.v_index]
+        masks = np.zeros((model.njoints, robot.dim))
+        for j in range(1, model.njoints):
+            support = set(model.supports[j])
+            masks[j] = [1.0 if k in support else 0.0 for k in cols]
+        cached = _SUPPORT[robot] = (parents, masks)
+    return cached
 
-    ``joint_jacobians`` caches each joint's Jacobian at this configuration: the near pairs of
-    one step mostly share the hand's joints.
-    """
-    import pinocchio as pin
 
-    geoms = robot.collision_model.geometryObjects
-    diff = witness.point_first - witness.point_second
-    norm = float(np.linalg.norm(diff))
-    if norm <= 1e-12:
-        return np.zeros(robot.dim)
-    normal = diff / norm
+def _pair_gradients(robot, data, witnesses: list[Witness]) -> NDArray[np.float64]:
+    """∂d/∂q (m, n) of the witnessed pairs at the configuration of ``data`` (whose
+    ``computeJointJacobians`` has run), all at once (module docstring): with Pinocchio's
+    world-frame Jacobians, a point p moving with joint j has J_p = J_lin - [p]x J_ang over the
+    planning joints that move j, so n·J_p = n·J_lin - (n x p)·J_ang; a zero-length pair gets a
+    zero gradient (compiled, ``wosmanip.robot._exact_kernels.pair_gradients``)."""
+    from ..robot._exact_kernels import pair_gradients
 
-    def point_jacobian(gi: int, point: NDArray[np.float64]) -> NDArray[np.float64]:
-        jid = int(geoms[gi].parentJoint)
-        if jid == 0:
-            return np.zeros((3, robot.dim))
-        jac = joint_jacobians.get(jid)
-        if jac is None:
-            jac = joint_jacobians[jid] = pin.getJointJacobian(
-                robot.model, data, jid, pin.LOCAL_WORLD_ALIGNED
-            )
-        r = point - np.asarray(data.oMi[jid].translation)
-        w = jac[3:]
-        # r x w column by column, written out: np.cross's axis handling costs more than the
-        # product (the same operations, so the same bits)
-        cross = np.array(
-            [r[1] * w[2] - r[2] * w[1], r[2] * w[0] - r[0] * w[2], r[0] * w[1] - r[1] * w[0]]
-        )
-        lin = jac[:3] - cross
-        return lin[:, robot.v_index]
-
-    jac = point_jacobian(witness.first, witness.point_first)
-    if witness.self_pair:
-        jac = jac - point_jacobian(witness.second, witness.point_second)
-    return normal @ jac
+    parents, masks = _support_masks(robot)
+    jac = np.ascontiguousarray(np.asarray(data.J)[:, robot.v_index])
+    p1 = np.array([w.point_first for w in witnesses], dtype=float).reshape(-1, 3)
+    p2 = np.array([w.point_second for w in witnesses], dtype=float).reshape(-1, 3)
+    joint1 = parents[[w.first for w in witnesses]]
+    joint2 = np.array([parents[w.second] if w.self_pair else 0 for w in witnesses], dtype=np.intp)
+    return pair_gradients(jac, p1, p2, joint1, joint2, masks)
 
 
 def escape_direction(
@@ -133,8 +133,7 @@ def escape_direction(
     if data is None:  # one scratch per robot: a new Data costs more than the Jacobians
         data = _JACOBIAN_DATA[robot] = robot.model.createData()
     pin.computeJointJacobians(robot.model, data, robot.configuration(q))
-    joint_jacobians: dict = {}
-    grads = np.array([_pair_gradient(robot, data, w, joint_jacobians) for w in witnesses])
+    grads = _pair_gradients(robot, data, witnesses)
     norms = np.linalg.norm(grads, axis=1)
     keep = norms > 1e-12
     if not np.any(keep):
