@@ -359,6 +359,10 @@ class Robot:
                 name="q",
                 value=q,
             )
+        if arr.ndim == 1:  # the per-configuration path (escape steps, exact queries): a copy
+            full = self.q_neutral.copy()  # costs 1 µs, broadcast_to and copy 15
+            full[self._q_index] = arr
+            return full
         full = np.broadcast_to(self.q_neutral, (*arr.shape[:-1], self.model.nq)).copy()
         full[..., self._q_index] = arr
         return full
