@@ -35,6 +35,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import nnls
 
+from ._escape_kernels import pair_gradients
+
 if TYPE_CHECKING:  # the planner never imports Pinocchio or Coal itself; its caller passes them
     from ..robot.distance import ExactDistance, Witness
 
@@ -89,9 +91,7 @@ def _pair_gradients(robot, data, witnesses: list[Witness]) -> NDArray[np.float64
     ``computeJointJacobians`` has run), all at once (module docstring): with Pinocchio's
     world-frame Jacobians, a point p moving with joint j has J_p = J_lin - [p]x J_ang over the
     planning joints that move j, so n·J_p = n·J_lin - (n x p)·J_ang; a zero-length pair gets a
-    zero gradient (compiled, ``wosmanip.robot._exact_kernels.pair_gradients``)."""
-    from ..robot._exact_kernels import pair_gradients
-
+    zero gradient (compiled, ``_escape_kernels.pair_gradients``)."""
     parents, masks = _support_masks(robot)
     jac = np.ascontiguousarray(np.asarray(data.J)[:, robot.v_index])
     p1 = np.array([w.point_first for w in witnesses], dtype=float).reshape(-1, 3)
