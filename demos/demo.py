@@ -68,10 +68,8 @@ def _panda_problem(quick: bool):
     folder = ROBOTS_DIR / "mbm" / "panda" / "bookshelf_small"
     scene_path = folder / "scene0001.yaml"
     request = load_motion_request(folder / "request0001.yaml")
-    start, goals = request.to_vectors(robot.planning_joints, ignore=robot.locked)
-    problem = RobotProblem(
-        robot=robot, scene=load_scene(scene_path), scene_path=scene_path, start=start, goals=goals
-    )
+    problem = RobotProblem.from_request(request, robot, load_scene(scene_path),
+                                        scene_path=scene_path)  # fmt: skip
     d = default_settings(robot)  # what `wosmanip plan --robot panda` uses with no tuning flag
     walk = WalkSettings(
         n_walks=d["n_walks"], eps=d["eps"], screening=d["screening"], seed=0, importance=True

@@ -1094,19 +1094,14 @@ def _plan_locked(args: argparse.Namespace, robot, request=None) -> int:
     goal_pose = None
     if args.goal_frame is not None and args.goal_pose is None:
         raise UsageError("--goal-frame names the frame of --goal-pose; give --goal-pose too")
-    tolerances = None
     if args.request is not None:
         if args.start is not None or args.goal is not None or args.goal_pose is not None:
             raise UsageError(
                 "give either --request or --start with --goal or --goal-pose, not both"
             )
         _warn_model_name(packaged_path(args.request), robot, "request")
-        start, goals = request.to_vectors(
-            robot.planning_joints, ignore=[*robot.locked, *robot.state_notes]
-        )
-        goal_pose = request.pose_goal
-        if len(goals):  # joint goals: their tolerance box is the goal region
-            tolerances = request.goal_tolerances(robot.planning_joints, locked=robot.locked)
+        problem = RobotProblem.from_request(request, robot, scene, scene_path=scene_path)
+        goal_pose = problem.goal_pose
         request_time = request.allowed_planning_time or None
     else:
         if args.goal is not None and args.goal_pose is not None:
@@ -1127,14 +1122,8 @@ def _plan_locked(args: argparse.Namespace, robot, request=None) -> int:
             )
         else:
             goals = configuration_vector(args.goal, "goal")[None, :]
-    problem = RobotProblem(
-        robot=robot,
-        scene=scene,
-        scene_path=scene_path,
-        start=start,
-        goals=goals,
-        goal_tolerances=tolerances,
-    )
+        problem = RobotProblem(robot=robot, scene=scene, scene_path=scene_path, start=start,
+                               goals=goals, goal_pose=goal_pose)  # fmt: skip
     goal_set = None
     if goal_pose is not None:
         from .goal_set import GoalSetSettings
@@ -1193,7 +1182,6 @@ def _plan_locked(args: argparse.Namespace, robot, request=None) -> int:
         walk=walk,
         planner=planner,
         metadata={"command": " ".join(sys.argv)},
-        goal_pose=goal_pose,
         goal_set=goal_set,
     )
     if _signals["terminated"] and result.status == "interrupted":

@@ -29,6 +29,7 @@ if TYPE_CHECKING:
     from .pose import PoseGoal
     from .robot.distance import ExactDistance
     from .robot.model import Robot
+    from .scene.request import MotionRequest
     from .scene.scene import Scene
 
 __all__ = [
@@ -262,6 +263,10 @@ class RobotProblem:
         goal_tolerances: per goal and joint, (below, above) >= 0, shape (k, n, 2), [rad]: the
             goal region is the box goal - below <= q <= goal + above (a MoveIt request's joint
             tolerances); None for exact goals.
+        goal_pose: a pose goal in place of goal configurations (``plan_robot`` turns it into a
+            goal set); None for joint goals.
+
+    ``RobotProblem.from_request`` builds one from a MoveIt motion request.
     """
 
     robot: Robot
@@ -270,6 +275,32 @@ class RobotProblem:
     start: np.ndarray
     goals: np.ndarray | None = None
     goal_tolerances: np.ndarray | None = None
+    goal_pose: PoseGoal | None = None
+
+    @classmethod
+    def from_request(
+        cls, request: MotionRequest, robot: Robot, scene: Scene, *, scene_path: Path | None = None
+    ) -> RobotProblem:
+        """The problem a MoveIt motion request poses to ``robot`` in ``scene``.
+
+        The start state over the planning joints (the joints the robot holds, ``locked``, or
+        does not take from a start state, ``state_notes``, are dropped), and either the joint
+        goals with their tolerance box (a missing tolerance is 0) or the pose goal. Load the
+        robot for the request first (its ``group_name`` planned, the rest held at the start
+        state: ``load_robot(name, group=..., start_state=request.start)``).
+
+        Raises:
+            InvalidInputError: a request joint that is neither planned nor held, or a planning
+                joint missing from the start or a goal (``MotionRequest.to_vectors``).
+        """
+        start, goals = request.to_vectors(
+            robot.planning_joints, ignore=[*robot.locked, *robot.state_notes]
+        )
+        tolerances = None
+        if len(goals):  # joint goals: their tolerance box is the goal region
+            tolerances = request.goal_tolerances(robot.planning_joints, locked=robot.locked)
+        return cls(robot=robot, scene=scene, scene_path=scene_path, start=start, goals=goals,
+                   goal_tolerances=tolerances, goal_pose=request.pose_goal)  # fmt: skip
 
     def __post_init__(self) -> None:
         n = self.robot.dim
@@ -442,7 +473,8 @@ def plan_robot(
         domain: a prebuilt domain (skips building one; ``distance`` is then only recorded).
         metadata: extra context to store.
         goal_pose: a pose goal in place of the problem's goal configurations (which must then
-            be empty): its collision-free IK solutions become the goal set
+            be empty; None: the problem's ``goal_pose``, if any): its collision-free IK
+            solutions become the goal set
             (``wosmanip.goal_set``); the guided strategy plans to them one at a time, in
             order, and stops at the first reached.
         goal_set: how the pose goal becomes a goal set (IK seeds, order, attempts).
@@ -474,6 +506,13 @@ def plan_robot(
     started = time.monotonic()
     deadline = started + planner.time_budget if np.isfinite(planner.time_budget) else None
     robot = robot_in_scene(problem.robot, problem.scene)
+    if goal_pose is not None and problem.goal_pose is not None:
+        raise InvalidInputError(
+            "the problem has a pose goal already: leave out plan_robot's goal_pose",
+            name="goal_pose",
+            value=goal_pose,
+        )
+    goal_pose = problem.goal_pose if goal_pose is None else goal_pose
     if goal_pose is not None and len(problem.goals):
         raise InvalidInputError(
             f"give goal configurations or a pose goal, not both ({len(problem.goals)} goal "
@@ -500,7 +539,8 @@ def plan_robot(
             spent = str(exc)
     if goal_pose is not None and spent is None:
         # the pose's own tolerances made the goal set: no joint tolerance box
-        problem = dataclasses.replace(problem, goals=found.goals, goal_tolerances=None)
+        problem = dataclasses.replace(problem, goals=found.goals, goal_tolerances=None,
+                                      goal_pose=None)  # fmt: skip
         goal_pose = goal_pose.with_frame(found.ik.frame)
         pose_info = {
             "goal": goal_pose.to_dict(),

@@ -222,18 +222,13 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
     scene = load_scene(spec.scene)
     request = load_motion_request(spec.request)
     try:
-        robot = _request_robot(config.robot, request.group_name, request.start)
-        start, goals = request.to_vectors(
-            robot.planning_joints, ignore=[*robot.locked, *robot.state_notes]
-        )
+        robot = robot_in_scene(_request_robot(config.robot, request.group_name, request.start),
+                               scene)  # fmt: skip
+        problem = RobotProblem.from_request(request, robot, scene, scene_path=spec.scene)
     except InvalidInputError as exc:  # a request this robot cannot hold: reported, not hidden
         return {**base, "valid": False, "invalid_reason": str(exc), "rows": []}
     if robot.state_notes:
         base["start_state_ignored"] = dict(robot.state_notes)
-    robot = robot_in_scene(robot, scene)
-    problem = RobotProblem(
-        robot=robot, scene=scene, scene_path=spec.scene, start=start, goals=goals
-    )
     try:
         exact = check_free(problem)
     except InvalidInputError as exc:

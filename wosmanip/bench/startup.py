@@ -40,13 +40,13 @@ request = load_motion_request(sys.argv[4])
 group = request.group_name if request.group_name and has_srdf(sys.argv[2]) else None
 robot = load_robot(sys.argv[2], group=group, start_state=request.start)
 scene = load_scene(sys.argv[3])
-start, goals = request.to_vectors(robot.planning_joints,
-                                  ignore=[*robot.locked, *robot.state_notes])
 robot = robot_in_scene(robot, scene)
-check_free(RobotProblem(robot=robot, scene=scene, scene_path=None, start=start, goals=goals))
+problem = RobotProblem.from_request(request, robot, scene)
+check_free(problem)
 domain = make_domain(robot, scene, "spheres")
 walk = WalkSettings(n_walks=32, eps=2e-3, screening=10.0, importance=True)
-estimate(domain, start, GoalBall(goals[0], 0.1), walk, box=robot.joint_box(reflecting=True))
+estimate(domain, problem.start, GoalBall(problem.goals[0], 0.1), walk,
+         box=robot.joint_box(reflecting=True))
 print(time.time() - launched)
 """
 
