@@ -344,17 +344,26 @@ def test_each_mbm_robot_runs_its_own_subset_with_held_joints(robot, folder, scen
     assert row["verified"] == (row["status"] == "reached" and not row["verify_problems"])
 
 
-def test_a_goal_outside_the_urdf_limits_is_an_invalid_problem_not_an_error():
-    # Fetch's URDF bounds wrist_roll_joint by +-3.14159; this goal asks -3.1415926 (MoveIt
-    # would clamp it): reported as invalid with the joint and the limits, not hidden
+def test_a_goal_just_past_the_urdf_limits_is_moved_onto_them_and_the_row_says_so():
+    # Fetch's URDF bounds wrist_roll_joint by +-3.14159; this goal asks -3.1415926 (2.6e-6
+    # past): within LIMIT_TOLERANCE it is moved onto the limit, the problem is valid, and the
+    # row records the move
     config = MbmConfig(robot="fetch", planners=("rrt_connect",), scenes=("bookshelf_small",),
-                       limit=1)  # fmt: skip
+                       limit=1, time_budget=1.0)  # fmt: skip
     out = run_problem(discover(config)[0], config)
+    assert out["valid"], out.get("invalid_reason")
+    (note,) = out["request_adjusted"]
+    assert "goal[0] joint 'wrist_roll_joint'" in note and "moved onto it" in note
+
+
+def test_a_goal_outside_the_urdf_limits_is_an_invalid_problem_not_an_error():
+    # table_under_pick 3 asks panda_joint4 = -0.0428, 0.027 rad above its limit -0.0698 (far past
+    # LIMIT_TOLERANCE): reported as invalid with the joint and the limits, not hidden
+    config = MbmConfig(planners=("rrt_connect",), scenes=("table_under_pick",), limit=3)
+    spec = next(s for s in discover(config) if s.index == 3)
+    out = run_problem(spec, config)
     assert out["valid"] is False and out["rows"] == []
-    assert (
-        "wrist_roll_joint" in out["invalid_reason"]
-        and "outside its limits" in (out["invalid_reason"])
-    )
+    assert "panda_joint4" in out["invalid_reason"] and "outside its limits" in out["invalid_reason"]
 
 
 def test_a_robot_without_shipped_problems_needs_a_folder(tmp_path, capsys):

@@ -37,6 +37,7 @@ __all__ = [
     "DEFAULT_DISTANCES",
     "DISTANCES",
     "GOAL_MODELS",
+    "LIMIT_TOLERANCE",
     "PAPER_DEFAULTS",
     "DistanceBackend",
     "RobotProblem",
@@ -249,6 +250,13 @@ def make_domain(robot: Robot, scene: Scene, distance: str) -> Domain:
         ) from exc
 
 
+#: How far past a joint limit a request's joint value may lie and be moved onto it [rad, or m for
+#: a prismatic joint]. URDF limits are often written to 5 decimals (the MBM Fetch's roll joints:
+#: ±3.14159 for ±π), and requests made from the exact value fall just outside: 19 of the 70
+#: Fetch problems of the shared subset, by at most 2.7e-6 rad.
+LIMIT_TOLERANCE = 1e-5
+
+
 @dataclass(frozen=True)
 class RobotProblem:
     """A planning problem for a robot: where it is, where it goes, and among what.
@@ -265,6 +273,9 @@ class RobotProblem:
             tolerances); None for exact goals.
         goal_pose: a pose goal in place of goal configurations (``plan_robot`` turns it into a
             goal set); None for joint goals.
+        adjusted: what ``from_request`` changed in the request's values, one line each (a value
+            within ``LIMIT_TOLERANCE`` past a limit, moved onto it); recorded in the plan's
+            metadata (``request_adjusted``).
 
     ``RobotProblem.from_request`` builds one from a MoveIt motion request.
     """
@@ -276,6 +287,7 @@ class RobotProblem:
     goals: np.ndarray | None = None
     goal_tolerances: np.ndarray | None = None
     goal_pose: PoseGoal | None = None
+    adjusted: tuple[str, ...] = ()
 
     @classmethod
     def from_request(
@@ -285,9 +297,11 @@ class RobotProblem:
 
         The start state over the planning joints (the joints the robot holds, ``locked``, or
         does not take from a start state, ``state_notes``, are dropped), and either the joint
-        goals with their tolerance box (a missing tolerance is 0) or the pose goal. Load the
-        robot for the request first (its ``group_name`` planned, the rest held at the start
-        state: ``load_robot(name, group=..., start_state=request.start)``).
+        goals with their tolerance box (a missing tolerance is 0) or the pose goal. A value at
+        most ``LIMIT_TOLERANCE`` past its joint limit is moved onto the limit (``adjusted``
+        says so); one farther out stays, for ``check_free`` to refuse. Load the robot for the
+        request first (its ``group_name`` planned, the rest held at the start state:
+        ``load_robot(name, group=..., start_state=request.start)``).
 
         Raises:
             InvalidInputError: a request joint that is neither planned nor held, or a planning
@@ -299,8 +313,13 @@ class RobotProblem:
         tolerances = None
         if len(goals):  # joint goals: their tolerance box is the goal region
             tolerances = request.goal_tolerances(robot.planning_joints, locked=robot.locked)
+        adjusted: list[str] = []
+        start = _onto_limits(robot, start, "start", adjusted)
+        goals = np.array([_onto_limits(robot, g, f"goal[{k}]", adjusted)
+                          for k, g in enumerate(goals)]).reshape(goals.shape)  # fmt: skip
         return cls(robot=robot, scene=scene, scene_path=scene_path, start=start, goals=goals,
-                   goal_tolerances=tolerances, goal_pose=request.pose_goal)  # fmt: skip
+                   goal_tolerances=tolerances, goal_pose=request.pose_goal,
+                   adjusted=tuple(adjusted))  # fmt: skip
 
     def __post_init__(self) -> None:
         n = self.robot.dim
@@ -444,6 +463,19 @@ def check_goal_radius(
         )
 
 
+def _onto_limits(robot: Robot, q: np.ndarray, name: str, notes: list[str]) -> np.ndarray:
+    """q with each value at most ``LIMIT_TOLERANCE`` past its joint limit moved onto it, a line
+    per move in ``notes``; farther values are left for ``check_free`` to refuse."""
+    out = np.array(q, dtype=float)
+    for j, (v, lo, hi) in enumerate(zip(out, robot.lower, robot.upper, strict=True)):
+        past = lo - v if v < lo else v - hi if v > hi else 0.0
+        if 0.0 < past <= LIMIT_TOLERANCE:
+            out[j] = lo if v < lo else hi
+            notes.append(f"{name} joint {robot.planning_joints[j]!r} = {float(v)!r} is "
+                         f"{past:.2g} past its limit {float(out[j])!r}: moved onto it")  # fmt: skip
+    return out
+
+
 def plan_robot(
     problem: RobotProblem,
     *,
@@ -579,6 +611,8 @@ def plan_robot(
     }
     if region is not None:
         meta["goal_region"] = region
+    if problem.adjusted:
+        meta["request_adjusted"] = list(problem.adjusted)
     meta.update(metadata or {})
     if spent is not None:
         return _budget_spent(problem, robot, walk, planner, meta, goal_model, goal_radius,

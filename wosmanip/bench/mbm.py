@@ -229,6 +229,8 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
         return {**base, "valid": False, "invalid_reason": str(exc), "rows": []}
     if robot.state_notes:
         base["start_state_ignored"] = dict(robot.state_notes)
+    if problem.adjusted:
+        base["request_adjusted"] = list(problem.adjusted)
     try:
         exact = check_free(problem)
     except InvalidInputError as exc:
