@@ -27,9 +27,9 @@ __all__ = [
 
 
 @numba.njit(cache=True)
-def geometry_centres(placements, local):  # pragma: no cover - compiled
-    """World centres (g, 3) of points ``local`` (g, 3), each in its geometry's frame, under
-    homogeneous ``placements`` (g, 4, 4)."""
+def _apply(placements, local, translate):  # pragma: no cover - compiled
+    """Row g of ``local`` (g, 3) under homogeneous ``placements[g]`` (g, 4, 4): rotated, and
+    translated when ``translate`` (a point; else a direction)."""
     n = placements.shape[0]
     out = np.empty((n, 3))
     for g in range(n):
@@ -37,8 +37,15 @@ def geometry_centres(placements, local):  # pragma: no cover - compiled
             s = placements[g, i, 0] * local[g, 0]
             s += placements[g, i, 1] * local[g, 1]
             s += placements[g, i, 2] * local[g, 2]
-            out[g, i] = s + placements[g, i, 3]
+            out[g, i] = s + placements[g, i, 3] if translate else s
     return out
+
+
+@numba.njit(cache=True)
+def geometry_centres(placements, local):  # pragma: no cover - compiled
+    """World centres (g, 3) of points ``local`` (g, 3), each in its geometry's frame, under
+    homogeneous ``placements`` (g, 4, 4)."""
+    return _apply(placements, local, True)
 
 
 @numba.njit(cache=True)
@@ -71,13 +78,7 @@ def geometry_speeds(
     from joint j's axis to g's bounding-sphere centre + its radius) where revolute joint j moves
     g, else r_gj. ``frames`` (n, 4, 4) are the planning joints' world placements."""
     n_g, n = geom_r.shape
-    axis = np.empty((n, 3))
-    for j in range(n):
-        for i in range(3):
-            s = frames[j, i, 0] * axis_local[j, 0]
-            s += frames[j, i, 1] * axis_local[j, 1]
-            s += frames[j, i, 2] * axis_local[j, 2]
-            axis[j, i] = s
+    axis = _apply(frames, axis_local, False)
     out = np.empty(n_g)
     for g in range(n_g):
         total = 0.0
