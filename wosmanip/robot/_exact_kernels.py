@@ -2,10 +2,10 @@
 
 A query of ``ExactDistance`` at one configuration first bounds every pair's distance from below
 (bounding spheres; ``_gaps``) and, for ``clearance``, every geometry's speed at q (``_speeds``).
-In numpy they cost about 80 and 115 µs a configuration (small arrays, a dozen calls each), more
-than the Coal distances of a typical escape step; here they are one loop each. They can differ
-from numpy's in the last bits (numpy's ``einsum`` sums in its own order): a gap only orders
-the pairs, and a speed bound moves a clearance by an ulp or two.
+In numpy they took about 80 and 115 µs a configuration under cProfile (small arrays, a dozen
+calls each), more than the Coal distances of a typical escape step; here they are one loop
+each. They can differ from numpy's in the last bits (numpy's ``einsum`` sums in its own
+order): a gap only orders the pairs, and a speed bound moves a clearance by an ulp or two.
 """
 
 from __future__ import annotations

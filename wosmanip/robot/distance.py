@@ -133,6 +133,8 @@ class _QueryState:
         placements: (n_geoms, 4, 4) world placement of each robot geometry (homogeneous).
         transforms: the same as Coal transforms, made on first use (None until then).
         gap: (n_pairs,) lower bound of each pair's distance [m].
+        centres: (n_geoms, 3) world centres of the geometries' bounding spheres [m] (for the
+            gaps and the speed bounds).
         speed: (n_geoms,) K_g(q), the speed bound of each geometry at q [m/rad] (module
             docstring), or None when not needed.
         distances: measured pairs, (pair, hull) -> distance [m] (None: no hull to measure).
@@ -143,6 +145,7 @@ class _QueryState:
     placements: NDArray[np.float64]
     transforms: list
     gap: NDArray[np.float64]
+    centres: NDArray[np.float64]
     speed: NDArray[np.float64] | None = None
     distances: dict = field(default_factory=dict)
     points: dict = field(default_factory=dict)
@@ -422,7 +425,7 @@ class ExactDistance:
         if last is not None and np.array_equal(last.q, q):
             if speed and last.speed is None:
                 self.robot.geometry_data(q)  # the joint frames, for the speeds
-                last.speed = self._speeds(last.placements)
+                last.speed = self._speeds(last.centres)
             return last
         gdata = self.robot.geometry_data(q)
         n = len(self._geoms)
@@ -431,9 +434,9 @@ class ExactDistance:
         # Coal transforms when a pair first needs them (the same rotation and translation).
         homogeneous = np.array([gdata.oMg[i].homogeneous for i in range(n)]).reshape(n, 4, 4)
         centres = geometry_centres(homogeneous, self._g_centre)
-        state = _QueryState(q.copy(), homogeneous, [None] * n, self._gaps(centres))
+        state = _QueryState(q.copy(), homogeneous, [None] * n, self._gaps(centres), centres)
         if speed:
-            state.speed = self._speeds(homogeneous)
+            state.speed = self._speeds(centres)
         self._last = state
         return state
 
@@ -460,15 +463,15 @@ class ExactDistance:
         # Where ρ_gj is measured: a revolute joint that moves g (elsewhere r_gj: 1 or 0).
         self._revolute_moves = self._revolute[None, :] & (radii > 0)
 
-    def _speeds(self, placements: NDArray[np.float64]):
+    def _speeds(self, centres: NDArray[np.float64]):
         """K_g(q) (n_geoms,) [m/rad]: ‖ρ_g(q)‖ with ρ_gj(q) = min(r_gj, distance from joint j's
         axis to g's bounding-sphere centre + its radius) for a revolute joint moving g, r_gj
         (1) for a prismatic one, 0 otherwise (module docstring; compiled,
         ``_exact_kernels.geometry_speeds``). The joint frames are read from the robot's data,
-        which ``geometry_data(q)`` has just filled."""
+        which ``geometry_data(q)`` has just filled; ``centres`` (n_geoms, 3) are the bounding
+        spheres' world centres at q (``_QueryState.centres``)."""
         oMi = self.robot._data.oMi
         frames = np.array([oMi[j].homogeneous for j in self._joint_ids]).reshape(-1, 4, 4)
-        centres = geometry_centres(placements, self._g_centre)
         return geometry_speeds(centres, frames, self._axis_local, self._g_radius, self._geom_r,
                                self._revolute_moves)  # fmt: skip
 
