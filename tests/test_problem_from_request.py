@@ -95,3 +95,11 @@ def test_the_plan_records_what_the_request_adjusted():
     result = plan_robot(problem, goal_model="ball",
                         planner=PlannerSettings(strategy="guided", time_budget=0.5))  # fmt: skip
     assert result.metadata["request_adjusted"] == list(problem.adjusted)
+
+
+def test_a_goal_pose_that_is_not_a_pose_goal_is_one_clear_error(panda):
+    with pytest.raises(
+        InvalidInputError, match=r"goal_pose must be a wosmanip\.PoseGoal, got list"
+    ):
+        RobotProblem(robot=panda, scene=load_scene(SCENES / "table.yaml"), scene_path=None,
+                     start=np.zeros(7), goal_pose=[0.5, 0.0, 0.4])  # fmt: skip

@@ -21,12 +21,12 @@ from .domains.base import is_lower_bound
 from .errors import InvalidInputError, TimeBudgetExceeded
 from .pde import GoalBall, GoalModel, PointSource
 from .planner import PlannerSettings, PlanResult, plan
+from .pose import PoseGoal
 from .walk import WalkSettings
 
 if TYPE_CHECKING:
     from .domains.base import Domain
     from .goal_set import GoalSetSettings
-    from .pose import PoseGoal
     from .robot.distance import ExactDistance
     from .robot.model import Robot
     from .scene.request import MotionRequest
@@ -339,6 +339,12 @@ class RobotProblem:
                 f"(joints {list(self.robot.planning_joints)})",
                 name="goal",
                 value=self.goals,
+            )
+        if self.goal_pose is not None and not isinstance(self.goal_pose, PoseGoal):
+            raise InvalidInputError(
+                f"goal_pose must be a wosmanip.PoseGoal, got {type(self.goal_pose).__name__}",
+                name="goal_pose",
+                value=self.goal_pose,
             )
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "goals", goals)
