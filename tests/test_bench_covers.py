@@ -13,12 +13,13 @@ from wosmanip.cli import main
 
 def test_the_probes_build_once_then_read_back_the_same_cover(tmp_path):
     """The first probe builds (shipped covers hidden) and stores a cover file, the second reads
-    it back: the same ball count and no new file; the shipped probe needs no build either."""
+    it back: the same ball count, and no file new or rewritten."""
     cache = tmp_path / "cache"
     first = bench._probe("rr", 16, "hide", str(cache))
-    files = sorted((cache / "covers").glob("*.npz"))
+    stamps = {f: f.stat().st_mtime_ns for f in (cache / "covers").glob("*.npz")}
     again = bench._probe("rr", 16, "hide", str(cache))
-    assert files and sorted((cache / "covers").glob("*.npz")) == files
+    # the same files, none rewritten: the second probe read them back
+    assert stamps and {f: f.stat().st_mtime_ns for f in (cache / "covers").glob("*.npz")} == stamps
     assert first["balls"] == again["balls"] > 0
     for row in (first, again):
         assert set(row) == {"import_s", "robot_s", "cover_s", "balls"}
