@@ -21,6 +21,7 @@ from tests.domains.test_sphere_cover_domain import _ball_points, _exact, _near_c
 from tests.robot.mbm_robots import mbm_robot, mbm_scene
 from tests.robot.test_spheres import _check_cover, _surface_probes
 from wosmanip.domains.spheres import SphereCoverDomain
+from wosmanip.robot import spheres
 from wosmanip.robot.kinematics import pack_kinematics
 from wosmanip.robot.spheres import mesh_triangles, robot_sphere_cover
 
@@ -64,6 +65,10 @@ def _covers(robot):
     return out
 
 
+def _refuse_rebuild(*args, **kwargs):
+    raise AssertionError("the cached cover was rebuilt")
+
+
 def built(name):
     """Robot, first-build and cached-load times and covers (built once per module)."""
     if name not in _BUILT:
@@ -71,7 +76,9 @@ def built(name):
         t0 = time.perf_counter()
         first = _covers(robot)
         t1 = time.perf_counter()
-        again = _covers(fresh)  # another process would see this: a new robot, the disk cache
+        with pytest.MonkeyPatch.context() as mp:  # read back from the disk cache, not rebuilt
+            mp.setattr(spheres, "_allocate", _refuse_rebuild)
+            again = _covers(fresh)  # another process would see this: a new robot, the disk cache
         t2 = time.perf_counter()
         _BUILT[name] = {"robot": robot, "first": first, "again": again,
                         "build_s": t1 - t0, "load_s": t2 - t1}  # fmt: skip
