@@ -12,18 +12,45 @@ import wosmanip
 
 PACKAGE = Path(wosmanip.__file__).resolve().parent
 
-# A module of a layer on the left never imports one of the packages on the right.
+# A module of a layer on the left never imports one of the packages on the right ("*": none at
+# all but the errors and the argument checks). Every top-level module and package has a row, so a
+# new one must be placed (``test_every_module_has_a_row``).
+_ABOVE_PLANNING = {"planning", "goal_set", "prepared", "verify", "cli", "replay", "bench"}
 FORBIDDEN = {
     "errors": {"*"},
     "_validate": {"*"},
     "kernels": {"*"},
     "box": {"*"},
-    "pde": {"walk", "domains", "robot", "scene", "planner", "planning", "cli", "replay", "bench"},
-    "walk": {"robot", "scene", "planner", "planning", "cli", "replay", "bench", "verify"},
-    "robot": {"domains", "walk", "planner", "planning", "cli", "replay", "bench", "verify"},
-    "scene": {"domains", "walk", "robot", "planner", "planning", "cli", "replay", "bench"},
-    "domains": {"planner", "planning", "cli", "replay", "bench", "verify"},
-    "planner": {"planning", "cli", "replay", "bench", "robot", "scene"},
+    "plot": {"*"},
+    "trajectory": {"*"},
+    "baselines": {"*"},
+    "pose": {"*"},
+    "pde": {
+        "walk",
+        "domains",
+        "robot",
+        "scene",
+        "planner",
+        "plan_metadata",
+        "pose",
+        *_ABOVE_PLANNING,
+    },
+    "walk": {"robot", "scene", "planner", "plan_metadata", *_ABOVE_PLANNING},
+    "scene": {"domains", "walk", "robot", "planner", "plan_metadata", *_ABOVE_PLANNING},
+    "robot": {"domains", "walk", "planner", "plan_metadata", *_ABOVE_PLANNING},
+    "domains": {"planner", "plan_metadata", *_ABOVE_PLANNING},
+    "planner": {"robot", "scene", "plan_metadata", *_ABOVE_PLANNING},
+    "plan_metadata": {"domains", "walk", "planner", *_ABOVE_PLANNING},
+    # The goal-set loop wraps a strategy: planning calls it, never the other way.
+    "goal_set": {"domains", "walk", "scene", "plan_metadata", *(_ABOVE_PLANNING - {"goal_set"})},
+    "planning": {"cli", "replay", "bench", "verify", "prepared"},
+    "prepared": {"cli", "replay", "bench", "verify"},
+    "verify": {"cli", "replay", "bench", "prepared"},
+    "replay": {"cli", "bench", "planning", "goal_set", "prepared", "verify"},
+    "bench": {"cli"},
+    "cli": set(),
+    "__main__": set(),
+    "": set(),  # the package root loads the public names by importlib, on first access
 }
 ALLOWED_FOR_ALL = {"errors", "_validate"}
 
@@ -73,7 +100,7 @@ MODULES = sorted(PACKAGE.rglob("*.py"))
 def test_no_module_imports_a_layer_above_it(path):
     """robot and scene feed the domains, the engine never sees a robot, the planner never a
     scene: a back-arrow would drag heavy libraries (or a cycle) into a lower layer."""
-    layer = _module_name(path).split(".")[1] if _module_name(path) != "wosmanip" else ""
+    layer = _layer(path)
     banned = FORBIDDEN.get(layer)
     if not banned:
         return
@@ -84,9 +111,22 @@ def test_no_module_imports_a_layer_above_it(path):
         assert "*" not in banned and target not in banned, f"{path.name} imports {mod}"
 
 
-def test_module_level_imports_have_no_cycle():
-    """No two modules need each other at import time (such a cycle breaks on import order)."""
-    graph = {_module_name(p): _imports(p, top_level_only=True) for p in MODULES}
+def _layer(path: Path) -> str:
+    name = _module_name(path)
+    return name.split(".")[1] if name != "wosmanip" else ""
+
+
+def test_every_module_has_a_row():
+    """A module or package outside ``FORBIDDEN`` would escape the layer check."""
+    missing = sorted({_layer(p) for p in MODULES} - FORBIDDEN.keys())
+    assert not missing, f"no layer row for {missing}"
+
+
+@pytest.mark.parametrize("late", [False, True], ids=["module-level", "late-included"])
+def test_imports_have_no_cycle(late):
+    """No two modules need each other, at import time or through a function-local import (a
+    late import only hides a cycle: it breaks on import order, or ties the two for good)."""
+    graph = {_module_name(p): _imports(p, top_level_only=not late) for p in MODULES}
     state: dict[str, int] = {}
 
     def visit(node: str, stack: list[str]) -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -59,3 +61,50 @@ def positive_int(value: int, name: str, minimum: int = 1) -> int:
             f"{name} must be an integer >= {minimum}, got {value!r}", name=name, value=value
         )
     return int(value)
+
+
+def finite_numbers(value: Any, n: int, name: str) -> tuple[float, ...]:
+    """``value`` as n finite floats (a list of numbers from a file or an argument).
+
+    Raises:
+        InvalidInputError: not n numbers, or one of them not finite; the message names
+            ``name``.
+    """
+    try:
+        arr = np.array(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        arr = np.full(0, np.nan)
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+        raise InvalidInputError(
+            f"{name} must be a list of {n} finite numbers, got {value!r}", name=name, value=value
+        )
+    return tuple(float(v) for v in arr)
+
+
+#: A quaternion whose norm is within this of 1 is normalized; any other one is an error (it is
+#: more likely a typo, or Euler angles, than a rounded unit quaternion).
+QUATERNION_TOLERANCE = 1e-2
+
+
+def unit_quaternion(value: Any, what: str) -> tuple[float, float, float, float]:
+    """A quaternion [x, y, z, w] checked to be near-unit and normalized.
+
+    Args:
+        value: four finite numbers [x, y, z, w].
+        what: names the value in error messages (file, entry, field).
+
+    Raises:
+        InvalidInputError: not four finite numbers, or a norm farther than
+            ``QUATERNION_TOLERANCE`` from 1 (a zero quaternion included).
+    """
+    q = finite_numbers(value, 4, what)
+    norm = float(np.linalg.norm(q))
+    if not abs(norm - 1.0) <= QUATERNION_TOLERANCE:
+        raise InvalidInputError(
+            f"{what} must be a unit quaternion [x, y, z, w] (a nonzero "
+            f"quaternion whose norm is within {QUATERNION_TOLERANCE} of 1; it "
+            f"is then normalized), got {list(q)} of norm {norm:.6g}",
+            name="orientation",
+            value=value,
+        )
+    return (q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm)

@@ -147,7 +147,7 @@ def pose_goal_set(
             gives the best residual); or every solution in collision (the message gives the
             closest pair and the best residual).
     """
-    from .planning import COLLISION_TOLERANCE
+    from .robot.distance import COLLISION_TOLERANCE
     from .robot.ik import solve_ik
 
     settings = GoalSetSettings() if settings is None else settings

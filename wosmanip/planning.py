@@ -19,14 +19,15 @@ from numpy.typing import ArrayLike
 
 from .domains.base import is_lower_bound
 from .errors import InvalidInputError, TimeBudgetExceeded
+from .goal_set import GoalSetSettings, plan_goal_set, pose_goal_set
 from .pde import GoalBall, GoalModel, PointSource
 from .planner import PlannerSettings, PlanResult, plan
 from .pose import PoseGoal
+from .robot.distance import COLLISION_TOLERANCE
 from .walk import WalkSettings
 
 if TYPE_CHECKING:
     from .domains.base import Domain
-    from .goal_set import GoalSetSettings
     from .robot.distance import ExactDistance
     from .robot.model import Robot
     from .scene.request import MotionRequest
@@ -34,6 +35,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "ARM_DEFAULTS",
+    "COLLISION_TOLERANCE",
     "DEFAULT_DISTANCES",
     "DISTANCES",
     "GOAL_MODELS",
@@ -568,8 +570,6 @@ def plan_robot(
     pose_info: dict[str, Any] | None = None
     spent: str | None = None  # why the budget ran out before planning, if it did
     if goal_pose is not None:
-        from .goal_set import GoalSetSettings, pose_goal_set
-
         goal_set = GoalSetSettings() if goal_set is None else goal_set
         try:
             found = pose_goal_set(robot, exact, problem.start, goal_pose, goal_set, deadline)
@@ -649,8 +649,6 @@ def plan_robot(
 
         if pose_info is None:
             return plan_one(problem.goals, planner)
-        from .goal_set import plan_goal_set
-
         result, attempts = plan_goal_set(
             plan_one, problem.goals, planner, pose_info["max_attempts"], deadline
         )
@@ -765,10 +763,6 @@ def _retreat_guide(robot: Robot):
         return np.linalg.lstsq(jac, twist, rcond=None)[0]
 
     return retreat
-
-
-#: Task-space clearance below which a configuration counts as in collision, [m].
-COLLISION_TOLERANCE = 1e-6
 
 
 def check_free(problem: RobotProblem, *, exact: ExactDistance | None = None) -> ExactDistance:

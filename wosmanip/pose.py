@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ._validate import unit_quaternion
 from .errors import InvalidInputError
 
 __all__ = [
@@ -47,7 +48,7 @@ class PoseGoal:
     Attributes:
         position: (3,) target position of the frame origin in the robot's root frame [m].
         quaternion: (4,) target orientation (x, y, z, w); a near-unit quaternion (norm within
-            ``wosmanip.scene.scene.QUATERNION_TOLERANCE`` of 1) is normalized, anything else
+            ``wosmanip._validate.QUATERNION_TOLERANCE`` of 1) is normalized, anything else
             (a zero quaternion included) is refused.
         frame: the robot frame that must reach the pose (MoveIt's ``link_name``); None: the
             robot's end-effector frame (Panda ``panda_hand_tcp``).
@@ -68,8 +69,6 @@ class PoseGoal:
     orientation_error: str = "rotation_vector"
 
     def __post_init__(self) -> None:
-        from .scene.scene import unit_quaternion
-
         position = _finite_vector(self.position, 3, "goal pose position [x, y, z]")
         quaternion = np.array(unit_quaternion(self.quaternion, "goal pose quaternion"))
         tol = float(_positive(self.position_tolerance, "position tolerance [m]"))

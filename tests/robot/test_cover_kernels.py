@@ -16,7 +16,8 @@ from scipy.sparse import csr_matrix
 
 from tests.robot.mbm_robots import mbm_robot
 from wosmanip.robot import load_robot
-from wosmanip.robot.spheres import _MAX_BALLS, _MeshCoverer, mesh_triangles
+from wosmanip.robot.meshes import mesh_triangles
+from wosmanip.robot.spheres import _MAX_BALLS, _MeshCoverer
 
 
 def _reference_need(cov: _MeshCoverer) -> csr_matrix:

@@ -23,7 +23,8 @@ from tests.robot.test_spheres import _check_cover, _surface_probes
 from wosmanip.domains.spheres import SphereCoverDomain
 from wosmanip.robot import spheres
 from wosmanip.robot.kinematics import pack_kinematics
-from wosmanip.robot.spheres import mesh_triangles, robot_sphere_cover
+from wosmanip.robot.meshes import mesh_triangles
+from wosmanip.robot.spheres import robot_sphere_cover
 
 ROBOTS = ["ur5", "fetch", "panda-mbm", "baxter"]
 

@@ -10,7 +10,8 @@ import pytest
 from wosmanip.errors import InvalidInputError
 from wosmanip.robot import load_robot
 from wosmanip.robot.kinematics import axis_distance_bounds, forward_kinematics, pack_kinematics
-from wosmanip.robot.spheres import cover_geometry, mesh_triangles, robot_sphere_cover
+from wosmanip.robot.meshes import mesh_triangles
+from wosmanip.robot.spheres import cover_geometry, robot_sphere_cover
 
 
 @pytest.fixture(scope="module")

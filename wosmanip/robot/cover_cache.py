@@ -39,6 +39,8 @@ from pathlib import Path
 import coal
 import numpy as np
 
+from .meshes import mesh_triangle_indices
+
 __all__ = ["COVER_FORMAT", "FILE_FORMAT", "cache_dir", "cached_arrays", "cached_covers",
            "contents_digest", "cover_key"]  # fmt: skip
 
@@ -72,8 +74,6 @@ def _geometry_bytes(gobj, triangles: np.ndarray | None = None) -> bytes:
     parts = [type(g).__name__.encode(), gobj.name.encode(), str(int(gobj.parentJoint)).encode()]
     parts.append(np.round(np.asarray(gobj.placement.homogeneous, dtype=float), 12).tobytes())
     if isinstance(g, coal.BVHModelBase):
-        from .spheres import mesh_triangle_indices
-
         tris = mesh_triangle_indices(g) if triangles is None else triangles
         parts.append(np.asarray(g.vertices(), dtype=float).tobytes())
         parts.append(np.asarray(tris, dtype=np.int64).tobytes())
@@ -86,7 +86,7 @@ def cover_key(robot, geometries: Sequence[int], params: dict[str, float],
               triangles: dict[int, np.ndarray] | None = None) -> str:  # fmt: skip
     """Hex SHA-256 of the covered geometries, the parameters, ``COVER_FORMAT`` and
     ``FILE_FORMAT`` (``triangles``: geometry index -> the triangle indices of the meshes, when
-    the caller has them: ``wosmanip.robot.spheres.mesh_triangle_indices``)."""
+    the caller has them: ``wosmanip.robot.meshes.mesh_triangle_indices``)."""
     h = hashlib.sha256(f"{COVER_FORMAT}|{FILE_FORMAT}".encode())
     objs = robot.collision_model.geometryObjects
     for i in geometries:

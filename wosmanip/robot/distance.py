@@ -70,6 +70,7 @@ from ._exact_kernels import geometry_centres, geometry_speeds, local_clearances,
 from .model import Robot
 
 __all__ = [
+    "COLLISION_TOLERANCE",
     "Closest",
     "ExactDistance",
     "Witness",
@@ -78,6 +79,10 @@ __all__ = [
     "task_distance",
     "task_distances",
 ]
+
+#: Task-space clearance below which a configuration counts as in collision, [m]: Coal's GJK
+#: tolerance on mesh pairs, below which its distances cannot tell contact from clearance.
+COLLISION_TOLERANCE = 1e-6
 
 #: Convex hulls of the robot's meshes are kept per robot (``Robot.derived("mesh_hulls")``:
 #: {geometry index: hull or None}): qhull on the xArm7's meshes takes ~80 ms, most of a build.

@@ -70,9 +70,11 @@ from numpy.typing import NDArray
 
 from .._validate import positive, positive_int
 from ..errors import InvalidInputError
+from .cover_cache import cached_covers
+from .meshes import mesh_triangle_indices, mesh_triangles
 
 __all__ = ["COVERS", "Coverer", "SphereCover", "cover_geometry", "cover_problem", "coverer",
-           "geometry_cover", "mesh_triangle_indices", "mesh_triangles", "robot_sphere_cover",
+           "geometry_cover", "robot_sphere_cover",
            "surface_points"]  # fmt: skip
 
 _PAD_REL = 1e-12
@@ -493,24 +495,6 @@ class _MeshCoverer(Coverer):
         return np.array(out_c), np.array(out_r), np.array(out_e)
 
 
-def mesh_triangle_indices(geometry) -> NDArray[np.intp]:
-    """(t, 3) vertex indices of a Coal BVH mesh's triangles.
-
-    Coal hands them out one triangle at a time (0.1 s for a 40,000-triangle mesh), and each
-    access to ``GeometryObject.geometry`` is a new Python object, so callers that need them
-    twice (a cached cover's key and its spot check) pass them along (``robot_sphere_cover``).
-    """
-    return np.array([[t[0], t[1], t[2]] for t in (geometry.tri_indices(i)
-                                                  for i in range(geometry.num_tris))],
-                    dtype=np.intp).reshape(-1, 3)  # fmt: skip
-
-
-def mesh_triangles(geometry) -> NDArray[np.float64]:
-    """Triangles of a Coal BVH mesh as an array (t, 3, 3) in the geometry frame [m]."""
-    verts = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
-    return verts[mesh_triangle_indices(geometry)]
-
-
 def _local_aabb(geometry) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     geometry.computeLocalAABB()
     return (np.asarray(geometry.aabb_local.min_, dtype=float),
@@ -654,8 +638,6 @@ def robot_sphere_cover(robot, *, max_spheres: int = 64, tolerance: float = 0.0,
     Returns:
         One ``SphereCover`` per covered geometry, in the order of ``geometries``.
     """
-    from .cover_cache import cached_covers
-
     cap = positive_int(max_spheres, "max_spheres")
     tol = positive(tolerance, "tolerance", allow_zero=True)
     sub = positive(subdivision, "subdivision")

@@ -4,9 +4,10 @@
 ``load_motion_request`` reads a MoveIt motion-plan request (start state and joint goals).
 """
 
+from .loading import load_scene
 from .moveit import DEFAULT_WORLD_FRAMES, PRIMITIVE_TYPES, load_moveit_scene
 from .request import MotionRequest, load_motion_request
-from .scene import OBSTACLE_TYPES, Obstacle, ObstacleType, Scene, load_scene
+from .scene import OBSTACLE_TYPES, Obstacle, ObstacleType, Scene
 
 __all__ = [
     "DEFAULT_WORLD_FRAMES",

@@ -24,7 +24,7 @@ Two layouts are read, as written by ``rostopic echo`` / ``ros2 topic echo`` or b
 CYLINDER [height, radius], CONE [height, radius] (axis along local z, centred on the bounding box,
 apex at +z). Quaternions are [x, y, z, w]; positions and orientations may also be lists
 [x, y, z] / [x, y, z, w]. A quaternion of zeros is the identity (as in MoveIt); a non-unit one is
-normalized if its norm is within ``QUATERNION_TOLERANCE`` of 1, else an error.
+normalized if its norm is within ``wosmanip._validate.QUATERNION_TOLERANCE`` of 1, else an error.
 
 Each primitive becomes one ``Obstacle`` named ``"<id>/<k>"`` (k = 0, 1, ... within the object),
 and each mesh one named ``"<id>/mesh<k>"``: ``meshes`` hold ``shape_msgs/Mesh`` entries
@@ -58,8 +58,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._validate import unit_quaternion
 from ..errors import InvalidInputError
-from .scene import Obstacle, Scene, is_moveit_scene, read_yaml, unit_quaternion
+from .scene import Obstacle, Scene, is_moveit_scene, read_yaml
 
 __all__ = ["DEFAULT_WORLD_FRAMES", "PRIMITIVE_TYPES", "load_moveit_scene", "moveit_scene_from_dict"]
 

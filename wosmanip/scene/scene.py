@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import functools
 import itertools
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -51,18 +51,17 @@ import numpy as np
 import yaml
 from numpy.typing import NDArray
 
+from .._validate import finite_numbers, unit_quaternion
 from ..errors import InvalidInputError
 
 __all__ = [
     "OBSTACLE_TYPES",
-    "QUATERNION_TOLERANCE",
     "Obstacle",
     "ObstacleType",
     "Scene",
     "is_moveit_scene",
-    "load_scene",
     "read_yaml",
-    "unit_quaternion",
+    "scene_from_dict",
 ]
 
 _POSE_FIELDS = ("name", "type", "position", "orientation")
@@ -80,34 +79,6 @@ _SIZE_ATTRIBUTES = (
     "mesh_vertices",
     "mesh_triangles",
 )
-
-#: A quaternion whose norm is within this of 1 is normalized; any other one is an error (it is
-#: more likely a typo, or Euler angles, than a rounded unit quaternion).
-QUATERNION_TOLERANCE = 1e-2
-
-
-def unit_quaternion(value: Any, what: str) -> tuple[float, float, float, float]:
-    """A quaternion [x, y, z, w] checked to be near-unit and normalized.
-
-    Args:
-        value: four finite numbers [x, y, z, w].
-        what: names the value in error messages (file, entry, field).
-
-    Raises:
-        InvalidInputError: not four finite numbers, or a norm farther than
-            ``QUATERNION_TOLERANCE`` from 1 (a zero quaternion included).
-    """
-    q = _vector(value, 4, what)
-    norm = float(np.linalg.norm(q))
-    if not abs(norm - 1.0) <= QUATERNION_TOLERANCE:
-        raise InvalidInputError(
-            f"{what} must be a unit quaternion [x, y, z, w] (a nonzero "
-            f"quaternion whose norm is within {QUATERNION_TOLERANCE} of 1; it "
-            f"is then normalized), got {list(q)} of norm {norm:.6g}",
-            name="orientation",
-            value=value,
-        )
-    return (q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm)
 
 
 @dataclass(frozen=True)
@@ -158,7 +129,9 @@ class Obstacle:
                 name="type",
                 value=self.type,
             )
-        object.__setattr__(self, "position", _vector(self.position, 3, f"{self.name}.position"))
+        object.__setattr__(
+            self, "position", finite_numbers(self.position, 3, f"{self.name}.position")
+        )
         try:
             q = unit_quaternion(self.orientation, f"{self.name}.orientation")
         except InvalidInputError as exc:
@@ -748,18 +721,6 @@ class Scene:
         )
 
 
-def _vector(value: Any, n: int, name: str) -> tuple[float, ...]:
-    try:
-        arr = np.array(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        arr = np.full(0, np.nan)
-    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
-        raise InvalidInputError(
-            f"{name} must be a list of {n} finite numbers, got {value!r}", name=name, value=value
-        )
-    return tuple(float(v) for v in arr)
-
-
 def _parse_obstacle(entry: Any, index: int, source: str, base: Path | None = None) -> Obstacle:
     where = f"{source}: obstacles[{index}]"
     if not isinstance(entry, Mapping):
@@ -831,7 +792,7 @@ def _parse_obstacle(entry: Any, index: int, source: str, base: Path | None = Non
     for key, n in (("position", 3), ("orientation", 4)):
         if key in entry:
             try:
-                pose[key] = _vector(entry[key], n, key)
+                pose[key] = finite_numbers(entry[key], n, key)
             except InvalidInputError as exc:
                 raise InvalidInputError(
                     f"{where}: field {key!r}: {exc}", name=key, value=entry[key]
@@ -886,42 +847,7 @@ def is_moveit_scene(doc: Any) -> bool:
     )
 
 
-def load_scene(
-    path: str | Path,
-    *,
-    world_frames: Iterable[str] | None = None,
-    frames: Mapping[str, Any] | None = None,
-) -> Scene:
-    """Read a scene file: the wosmanip YAML format (see the module docstring) or a MoveIt
-    planning scene.
-
-    The format is detected from the top-level fields: ``obstacles`` for the wosmanip format,
-    ``world`` (a ``moveit_msgs/PlanningScene``) or ``collision_objects`` for MoveIt, read by
-    ``wosmanip.scene.moveit.load_moveit_scene``.
-
-    Args:
-        path: the YAML file.
-        world_frames: MoveIt files only: the frame names taken as the world frame (None: the
-            default ``wosmanip.scene.moveit.DEFAULT_WORLD_FRAMES``).
-        frames: MoveIt files only: other frames, name -> 4x4 world <- frame transform.
-
-    Returns:
-        The scene; its name is the file's ``name`` field, else the file stem.
-
-    Raises:
-        InvalidInputError: the file cannot be read, is not valid YAML, or an entry is malformed;
-            the message names the file, the entry and the field.
-    """
-    path = Path(path)
-    doc = read_yaml(path, "scene")
-    if is_moveit_scene(doc):
-        from .moveit import moveit_scene_from_dict  # local: moveit imports this module
-
-        return moveit_scene_from_dict(doc, path, world_frames=world_frames, frames=frames)
-    return _scene_from_doc(doc, path)
-
-
-def _scene_from_doc(doc: Any, path: Path) -> Scene:
+def scene_from_dict(doc: Any, path: Path) -> Scene:
     if not isinstance(doc, Mapping):
         raise InvalidInputError(
             f"{path}: a scene file must be a mapping with an 'obstacles' "
