@@ -28,7 +28,7 @@ import numpy as np
 from wosmanip.errors import WosmanipWarning
 from wosmanip.planner import PlannerSettings
 from wosmanip.planner.result import strict_json
-from wosmanip.planning import RobotProblem, default_settings, plan_robot
+from wosmanip.planning import RobotProblem, plan_robot, settings_for
 from wosmanip.plot import joint_space_png
 from wosmanip.replay import write_replay
 from wosmanip.robot import load_robot
@@ -70,22 +70,10 @@ def _panda_problem(quick: bool):
     request = load_motion_request(folder / "request0001.yaml")
     problem = RobotProblem.from_request(request, robot, load_scene(scene_path),
                                         scene_path=scene_path)  # fmt: skip
-    d = default_settings(robot)  # what `wosmanip plan --robot panda` uses with no tuning flag
-    walk = WalkSettings(
-        n_walks=d["n_walks"], eps=d["eps"], screening=d["screening"], seed=0, importance=True
-    )
-    kwargs = dict(
-        goal_model=d["goal_model"],
-        goal_radius=d["goal_radius"],
-        walk=walk,
-        planner=PlannerSettings(
-            strategy=d["strategy"],
-            step_max=d["step_max"],
-            step_fraction=d["step_fraction"],
-            time_budget=d["time_budget"],
-            progress=True,
-        ),
-    )
+    # What `wosmanip plan --robot panda` uses with no tuning flag, with its progress bar.
+    s = settings_for(robot, {"progress": True}, seed=0)
+    kwargs = dict(goal_model=s.goal_model, goal_radius=s.goal_radius, walk=s.walk,
+                  planner=s.planner)  # fmt: skip
     return problem, kwargs
 
 

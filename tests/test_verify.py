@@ -203,7 +203,7 @@ def test_radii_from_the_guide_cover_verify_and_fail_without_it():
     import copy
     import dataclasses
 
-    from wosmanip.planning import RobotProblem, default_settings, plan_robot, settings_from
+    from wosmanip.planning import RobotProblem, plan_robot, settings_for
     from wosmanip.robot import load_robot
     from wosmanip.scene import load_motion_request, load_scene
 
@@ -213,8 +213,8 @@ def test_radii_from_the_guide_cover_verify_and_fail_without_it():
     start, goals = request.to_vectors(robot.planning_joints, ignore=robot.locked)
     problem = RobotProblem(robot=robot, scene=load_scene(folder / "scene0009.yaml"),
                            scene_path=folder / "scene0009.yaml", start=start, goals=goals)  # fmt: skip
-    walk, planner = settings_from(default_settings(robot), seed=9, time_budget=60.0)
-    result = plan_robot(problem, walk=walk, planner=planner, goal_model="ball", goal_radius=0.1)
+    s = settings_for(robot, {"time_budget": 60.0}, seed=9)
+    result = plan_robot(problem, walk=s.walk, planner=s.planner, goal_model="ball", goal_radius=0.1)
     assert result.settings["planner"]["guide_spheres"] == 256
     assert verify_path(result).ok
     coarse = copy.deepcopy(result.settings)

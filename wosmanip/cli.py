@@ -28,7 +28,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import InvalidInputError, WosmanipError
-from .walk import WalkSettings
 
 __all__ = ["COMMANDS", "Command", "Group", "main"]
 
@@ -1077,8 +1076,13 @@ def _plan_command(args: argparse.Namespace) -> int:
 
 def _plan_locked(args: argparse.Namespace, robot, request=None) -> int:
     """``plan`` once its ``--out`` folder is locked."""
-    from .planner import PlannerSettings
-    from .planning import RobotProblem, configuration_vector, default_settings, plan_robot
+    from .planning import (
+        RobotProblem,
+        configuration_vector,
+        default_settings,
+        plan_robot,
+        settings_for,
+    )
     from .robot.model import default_scene, packaged_path
     from .scene import load_scene
 
@@ -1132,11 +1136,6 @@ def _plan_locked(args: argparse.Namespace, robot, request=None) -> int:
         goal_set = GoalSetSettings(
             ik=IKSettings(n_seeds=args.ik_seeds, seed=args.seed), order=args.goal_order
         )
-    d = default_settings(robot)
-
-    def pick(value, key):
-        return d[key] if value is None else value
-
     threads = args.threads
     if threads is not None and threads > _cores():
         print(
@@ -1145,42 +1144,43 @@ def _plan_locked(args: argparse.Namespace, robot, request=None) -> int:
             file=sys.stderr,
         )
         threads = _cores()
-    goal_model = pick(args.goal_model, "goal_model")
+    goal_model = args.goal_model or default_settings(robot)["goal_model"]
     if args.goal_radius is not None and goal_model == "source":
         raise UsageError(
             f"--goal-radius {args.goal_radius:g} is the radius of a goal ball; the point source "
             "(--goal-model source) has none: add --goal-model ball, or drop --goal-radius"
         )
-    importance = args.importance if args.importance is not None else goal_model == "ball"
-    walk = WalkSettings(
-        n_walks=pick(args.walks, "n_walks"),
-        eps=pick(args.eps, "eps"),
-        screening=pick(args.screening, "screening"),
-        seed=args.seed,
-        importance=importance,
-        n_threads=threads,
-    )
-    time_budget = args.time_budget or request_time or d["time_budget"]
     overrides = _planner_overrides(args.overrides)
     if args.simplify is not None:
         overrides["simplify"] = args.simplify
-    planner = PlannerSettings(
-        strategy=pick(args.strategy, "strategy"),
-        step_max=pick(args.step_max, "step_max"),
-        step_fraction=pick(args.step_fraction, "step_fraction"),
-        max_steps=args.max_steps,
-        time_budget=time_budget,
-        progress=not args.quiet,
-        **overrides,
+    settings = settings_for(
+        robot,
+        {
+            "n_walks": args.walks,
+            "eps": args.eps,
+            "screening": args.screening,
+            "importance": args.importance,
+            "n_threads": threads,
+            "goal_model": args.goal_model,
+            "goal_radius": args.goal_radius,
+            "strategy": args.strategy,
+            "step_max": args.step_max,
+            "step_fraction": args.step_fraction,
+            "max_steps": args.max_steps,
+            "time_budget": args.time_budget or request_time,
+            "progress": not args.quiet,
+            **overrides,
+        },
+        seed=args.seed,
     )
     result = plan_robot(
         problem,
         distance=args.distance,
-        goal_model=goal_model,
-        goal_radius=pick(args.goal_radius, "goal_radius"),
+        goal_model=settings.goal_model,
+        goal_radius=settings.goal_radius,
         reflecting=args.reflecting,
-        walk=walk,
-        planner=planner,
+        walk=settings.walk,
+        planner=settings.planner,
         metadata={"command": " ".join(sys.argv)},
         goal_set=goal_set,
     )

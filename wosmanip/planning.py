@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -42,6 +42,7 @@ __all__ = [
     "LIMIT_TOLERANCE",
     "PAPER_DEFAULTS",
     "DistanceBackend",
+    "PlanSettings",
     "RobotProblem",
     "default_distance",
     "default_settings",
@@ -49,7 +50,7 @@ __all__ = [
     "make_domain",
     "plan_robot",
     "robot_in_scene",
-    "settings_from",
+    "settings_for",
 ]
 
 
@@ -178,27 +179,102 @@ def default_settings(robot: Robot) -> dict[str, Any]:
     return dict(PAPER_DEFAULTS if robot.dim == 2 else ARM_DEFAULTS)
 
 
-def settings_from(
-    defaults: dict[str, Any], *, seed: int, time_budget: float, **planner: Any
-) -> tuple[WalkSettings, PlannerSettings]:
-    """The walk and planner settings of a defaults table (``default_settings``'s, or
-    ``ARM_DEFAULTS``-shaped), as ``wosmanip bench mbm`` and ``wosmanip.Planner`` plan with them:
-    importance sampling exactly for the goal-ball model.
+#: ``settings_for`` keys that set the walks (``WalkSettings`` fields), next to the goal model's
+#: and every ``PlannerSettings`` field (``tree.<field>`` for the ball tree's).
+WALK_KEYS = ("n_walks", "eps", "screening", "importance", "n_threads")
+GOAL_KEYS = ("goal_model", "goal_radius")
+
+
+@dataclass(frozen=True)
+class PlanSettings:
+    """How one plan runs, apart from its problem: what ``settings_for`` returns.
+
+    Attributes:
+        walk: the walks (``importance`` sampling exactly for the goal-ball model, unless set).
+        planner: the planner (strategy, steps, time budget [s], tree, ...).
+        goal_model: one of ``GOAL_MODELS``.
+        goal_radius: radius of the goal balls [rad] (the "ball" model).
+    """
+
+    walk: WalkSettings
+    planner: PlannerSettings
+    goal_model: str
+    goal_radius: float
+
+
+def settings_for(
+    robot: Robot,
+    overrides: Mapping[str, Any] | None = None,
+    *,
+    seed: int = 0,
+    defaults: Mapping[str, Any] | None = None,
+) -> PlanSettings:
+    """The settings a plan for ``robot`` runs with: its defaults (``default_settings``, those of
+    ``wosmanip plan``) with ``overrides`` on top. The CLI, ``Planner``, every bench and the
+    demos take their settings here, so a default changes in one place.
 
     Args:
-        defaults: the table (n_walks, eps, screening, goal_model, strategy, step_max,
-            step_fraction).
-        seed: seed of the walks (and the guided planner's tree).
-        time_budget: wall-clock budget of one plan [s].
-        planner: further ``PlannerSettings`` fields.
+        robot: the robot (its planning joints choose the defaults table).
+        overrides: key -> value, a value of None keeping the default: ``WALK_KEYS``,
+            ``GOAL_KEYS``, any ``PlannerSettings`` field, and ``tree.<field>`` for the ball
+            tree's ``TreeSettings`` (or ``tree`` itself).
+        seed: seed of the walks.
+        defaults: a defaults table in place of the robot's (``ARM_DEFAULTS``-shaped: n_walks,
+            eps, screening, goal_model, goal_radius, strategy, step_max, step_fraction and
+            optionally time_budget).
+
+    Raises:
+        InvalidInputError: an unknown key (the message lists the known ones), a goal model not
+            in ``GOAL_MODELS``, or a goal radius given with the point source, which has none.
     """
-    walk = WalkSettings(n_walks=defaults["n_walks"], eps=defaults["eps"],
-                        screening=defaults["screening"], seed=seed,
-                        importance=defaults["goal_model"] == "ball")  # fmt: skip
-    settings = PlannerSettings(strategy=defaults["strategy"], step_max=defaults["step_max"],
-                               step_fraction=defaults["step_fraction"],
-                               time_budget=time_budget, **planner)  # fmt: skip
-    return walk, settings
+    from .planner.ball_tree import TreeSettings
+
+    d = dict(default_settings(robot) if defaults is None else defaults)
+    given = {k: v for k, v in (overrides or {}).items() if v is not None}
+    planner_fields = {f.name for f in dataclasses.fields(PlannerSettings)}
+    tree_fields = {f.name for f in dataclasses.fields(TreeSettings)}
+    tree = {k[5:]: given.pop(k) for k in list(given) if k.startswith("tree.")}
+    unknown = sorted(set(given) - set(WALK_KEYS) - set(GOAL_KEYS) - planner_fields)
+    unknown += sorted(f"tree.{k}" for k in set(tree) - tree_fields)
+    if unknown:
+        known = [*WALK_KEYS, *GOAL_KEYS, *sorted(planner_fields - {"tree"}),
+                 *sorted(f"tree.{k}" for k in tree_fields)]  # fmt: skip
+        raise InvalidInputError(
+            f"unknown setting(s) {unknown}; expected keys among {known}",
+            name="overrides",
+            value=unknown,
+        )
+    goal_model = given.pop("goal_model", d["goal_model"])
+    if goal_model not in GOAL_MODELS:
+        raise InvalidInputError(
+            f"goal_model must be one of {list(GOAL_MODELS)}, got {goal_model!r}",
+            name="goal_model",
+            value=goal_model,
+        )
+    if "goal_radius" in given and goal_model == "source":
+        raise InvalidInputError(
+            f"goal_radius {given['goal_radius']!r} is the radius of a goal ball; the point "
+            "source has none",
+            name="goal_radius",
+            value=given["goal_radius"],
+        )
+    goal_radius = given.pop("goal_radius", d["goal_radius"])
+    walk = WalkSettings(
+        n_walks=given.pop("n_walks", d["n_walks"]),
+        eps=given.pop("eps", d["eps"]),
+        screening=given.pop("screening", d["screening"]),
+        seed=seed,
+        importance=given.pop("importance", goal_model == "ball"),
+        n_threads=given.pop("n_threads", None),
+    )
+    if tree:
+        base = given.pop("tree", TreeSettings())
+        given["tree"] = dataclasses.replace(base, **tree)
+    for key in ("strategy", "step_max", "step_fraction", "time_budget"):
+        if key in d:
+            given.setdefault(key, d[key])
+    return PlanSettings(walk=walk, planner=PlannerSettings(**given), goal_model=goal_model,
+                        goal_radius=goal_radius)  # fmt: skip
 
 
 def default_distance(robot: Robot, scene: Scene) -> str:

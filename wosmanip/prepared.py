@@ -28,12 +28,11 @@ from .planner import PlannerSettings, PlanResult
 from .planning import (
     RobotProblem,
     default_distance,
-    default_settings,
     distance_backend,
     make_domain,
     plan_robot,
     robot_in_scene,
-    settings_from,
+    settings_for,
 )
 from .robot.distance import ExactDistance
 from .robot.model import Robot
@@ -89,12 +88,11 @@ class Planner:
         self.scene_path = None if scene_path is None else Path(scene_path)
         self.distance = default_distance(self.robot, scene) if distance is None else distance
         distance_backend(self.distance)
-        d = default_settings(self.robot)
-        self.goal_model: str = d["goal_model"]
-        self.goal_radius: float = d["goal_radius"]
-        walk_d, planner_d = settings_from(d, seed=seed, time_budget=time_budget)
-        self.walk = walk_d if walk is None else walk
-        self.planner = planner_d if planner is None else planner
+        defaults = settings_for(self.robot, {"time_budget": time_budget}, seed=seed)
+        self.goal_model: str = defaults.goal_model
+        self.goal_radius: float = defaults.goal_radius
+        self.walk = defaults.walk if walk is None else walk
+        self.planner = defaults.planner if planner is None else planner
         self.exact = ExactDistance(self.robot, scene)
         self.domain = make_domain(self.robot, scene, self.distance)
 

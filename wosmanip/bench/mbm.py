@@ -287,16 +287,16 @@ _ROBOTS = threading.local()
 
 
 def _run_wos(problem, budget: float, seed: int, *, variant: str = "wos") -> dict[str, Any]:
-    from ..planning import default_settings, plan_robot, settings_from
+    from ..planning import plan_robot, settings_for
 
-    d = dict(ASCENT_SETTINGS) if variant == "ascent" else default_settings(problem.robot)
-    walk, planner = settings_from(d, seed=seed, time_budget=budget, ascent=variant != "tree")
+    s = settings_for(problem.robot, {"time_budget": budget, "ascent": variant != "tree"},
+                     seed=seed, defaults=ASCENT_SETTINGS if variant == "ascent" else None)  # fmt: skip
     t0 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", WosmanipWarning)
         try:
-            result = plan_robot(problem, goal_model=d["goal_model"],
-                                goal_radius=d["goal_radius"], walk=walk, planner=planner)  # fmt: skip
+            result = plan_robot(problem, goal_model=s.goal_model, goal_radius=s.goal_radius,
+                                walk=s.walk, planner=s.planner)  # fmt: skip
         except InvalidInputError as exc:
             # The plain ascent counts the limit faces in its radius: a start or goal on a limit
             # is refused there (the guided planner takes them).

@@ -69,16 +69,9 @@ class WosConfig:
     step_max: float | None = None
     step_fraction: float | None = None
 
-    def resolved(self, robot) -> dict[str, Any]:
-        """The settings for ``robot``: these fields where given, its defaults elsewhere."""
-        from ..planning import default_settings
-
-        d = default_settings(robot)
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if value is not None:
-                d[f.name] = value
-        return d
+    def overrides(self) -> dict[str, Any]:
+        """These fields as ``wosmanip.planning.settings_for`` overrides (None: the default)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -181,15 +174,11 @@ def _exact_validity(robot, scene) -> Callable[[NDArray[np.float64]], bool]:
 
 
 def _run_wos(problem: PlanProblem, robot, scene, domain, config: PlanBenchConfig) -> dict:
-    from ..planner import PlannerSettings
-    from ..planning import RobotProblem, plan_robot
-    from ..walk import WalkSettings
+    from ..planning import RobotProblem, plan_robot, settings_for
 
-    d = config.wos.resolved(robot)
-    walk = WalkSettings(n_walks=d["n_walks"], eps=d["eps"], screening=d["screening"],
-                        seed=config.seed, importance=True)  # fmt: skip
-    planner = PlannerSettings(strategy=d["strategy"], step_max=d["step_max"],
-                              step_fraction=d["step_fraction"], time_budget=config.time_budget)  # fmt: skip
+    # The goal-ball model with importance sampling, whatever the robot's defaults say.
+    s = settings_for(robot, {**config.wos.overrides(), "goal_model": "ball", "importance": True,
+                             "time_budget": config.time_budget}, seed=config.seed)  # fmt: skip
     rp = RobotProblem(
         robot=robot,
         scene=scene,
@@ -200,8 +189,9 @@ def _run_wos(problem: PlanProblem, robot, scene, domain, config: PlanBenchConfig
     t0 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", WosmanipWarning)
-        result = plan_robot(rp, distance="spheres", goal_model="ball", goal_radius=d["goal_radius"],
-                            walk=walk, planner=planner, domain=domain)  # fmt: skip
+        result = plan_robot(rp, distance="spheres", goal_model=s.goal_model,
+                            goal_radius=s.goal_radius, walk=s.walk, planner=s.planner,
+                            domain=domain)  # fmt: skip
     seconds = time.perf_counter() - t0
     return {
         "status": str(result.status),
