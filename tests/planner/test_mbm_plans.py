@@ -147,7 +147,8 @@ def test_two_ball_escape_steps_are_certified_and_need_fewer_queries():
     above them), some edges leave their start ball (the long steps are taken), the chain opens,
     and it costs fewer exact queries than the chain of one-ball steps."""
     from wosmanip.planner.escape import escape_chain
-    from wosmanip.planning import _retreat_guide, make_domain
+    from wosmanip.planning import make_domain
+    from wosmanip.planning.strategies import _retreat_guide
 
     panda = load_robot("panda")
     problem = _problem(panda, MBM / "bookshelf_small/scene0001.yaml")

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wosmanip.planning import _retreat_guide
+from wosmanip.planning.strategies import _retreat_guide
 from wosmanip.robot import load_robot
 from wosmanip.robot.model import ROBOTS_DIR
 from wosmanip.scene import load_motion_request

@@ -276,7 +276,7 @@ def test_the_named_panda_plans_the_same_joints_through_the_request_group():
 def test_a_robot_planned_by_group_is_rebuilt_from_its_metadata(toy, tmp_path):
     # what plan_robot records (group, held joints, package folders) rebuilds the same robot
     from wosmanip.plan_metadata import metadata_robot
-    from wosmanip.planning import _group_metadata
+    from wosmanip.planning.run import _group_metadata
 
     urdf, srdf = toy
     robot = load_robot(urdf, srdf=srdf, group="arm", package_dirs=[tmp_path],
