@@ -424,8 +424,7 @@ def _json_default(obj):
 
 # --------------------------------------------------------------------------- plan
 def _plan_arguments(p: argparse.ArgumentParser) -> None:
-    from .planner.settings import STRATEGIES
-    from .planning import ARM_DEFAULTS, DISTANCES, GOAL_MODELS, PAPER_DEFAULTS
+    from .planning import ARM_DEFAULTS, DISTANCES, GOAL_MODELS, PAPER_DEFAULTS, STRATEGIES
 
     def both(key: str, unit: str = "") -> str:
         return (
@@ -538,7 +537,7 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--strategy",
-        choices=STRATEGIES,
+        choices=list(STRATEGIES),
         default=None,
         help="ascent: gradient ascent on the goal's potential (the paper's; default for the RR "
         "arm); guided: WoS ascent through sub-goals on a certified ball-tree guide, for goals "

@@ -151,10 +151,20 @@ def plan(
         The result; ``status`` says whether the goal was reached, and ``reason`` why not.
 
     Raises:
-        InvalidInputError: a start or goal in collision, outside the limits, or of the wrong size.
+        InvalidInputError: a start or goal in collision, outside the limits, or of the wrong
+            size; or settings of another strategy (``planner.strategy`` not "ascent").
     """
     walk = WalkSettings() if walk is None else walk
     planner = PlannerSettings() if planner is None else planner
+    if planner.strategy != "ascent":
+        # It used to run the plain ascent whatever the settings said.
+        raise InvalidInputError(
+            f"planner.strategy is {planner.strategy!r}, but plan() is the plain ascent: call "
+            "plan_guided for the guided strategy (or wosmanip.planning.plan_robot, which "
+            "runs the one the settings name)",
+            name="strategy",
+            value=planner.strategy,
+        )
     q, d, goals = check_endpoints(domain, start, goal, box)
     n = q.shape[0]
     if not goal.boundary_goals and box is not None:

@@ -9,7 +9,7 @@ scene. One concept per module:
 - ``problem``: ``RobotProblem`` (from arguments or a MoveIt request) and ``check_free``;
 - ``backends``: the distance backends (``DISTANCES``) and the domain each builds;
 - ``settings``: the defaults tables and ``settings_for``;
-- ``strategies``: the goal model and what the guided strategy plans with;
+- ``strategies``: the strategies (``STRATEGIES``) and the goal model they climb;
 - ``run``: ``plan_robot``.
 """
 
@@ -40,7 +40,7 @@ from .settings import (
     default_settings,
     settings_for,
 )
-from .strategies import check_goal_radius
+from .strategies import STRATEGIES, PlanContext, Strategy, check_goal_radius, strategy_of
 
 __all__ = [
     "ARM_DEFAULTS",
@@ -51,10 +51,13 @@ __all__ = [
     "GOAL_MODELS",
     "LIMIT_TOLERANCE",
     "PAPER_DEFAULTS",
+    "STRATEGIES",
     "WALK_KEYS",
     "DistanceBackend",
+    "PlanContext",
     "PlanSettings",
     "RobotProblem",
+    "Strategy",
     "check_free",
     "check_goal_radius",
     "configuration_vector",
@@ -65,4 +68,5 @@ __all__ = [
     "plan_robot",
     "robot_in_scene",
     "settings_for",
+    "strategy_of",
 ]

@@ -13,12 +13,13 @@ import numpy as np
 from ..domains.base import is_lower_bound
 from ..errors import InvalidInputError, TimeBudgetExceeded
 from ..goal_set import GoalSetSettings, plan_goal_set, pose_goal_set
-from ..planner import PlannerSettings, PlanResult, plan
+from ..planner import PlannerSettings, PlanResult
 from ..pose import PoseGoal
 from ..walk import WalkSettings
 from .backends import DISTANCES, default_distance, distance_backend, make_domain
 from .problem import RobotProblem, check_free, robot_in_scene
-from .strategies import _goal_model, _guide_domain, _retreat_guide
+from .settings import GOAL_MODELS
+from .strategies import STRATEGIES, PlanContext, _goal_model, strategy_of
 
 if TYPE_CHECKING:
     from ..domains.base import Domain
@@ -129,10 +130,18 @@ def plan_robot(
         }
     distance = default_distance(robot, problem.scene) if distance is None else distance
     distance_backend(distance)
-    if planner.strategy == "guided" and goal_model != "ball":
+    strategy = strategy_of(planner.strategy)
+    if goal_model not in GOAL_MODELS:
         raise InvalidInputError(
-            f"the guided strategy climbs goal balls; goal model {goal_model!r} needs the "
-            "ascent strategy",
+            f"unknown goal model {goal_model!r}; choose one of {list(GOAL_MODELS)}",
+            name="goal_model",
+            value=goal_model,
+        )
+    if goal_model not in strategy.goal_models:
+        raise InvalidInputError(
+            f"the {planner.strategy} strategy climbs goal models {list(strategy.goal_models)}; "
+            f"goal model {goal_model!r} needs one of "
+            f"{[k for k, v in STRATEGIES.items() if goal_model in v.goal_models]}",
             name="goal_model",
             value=goal_model,
         )
@@ -166,50 +175,20 @@ def plan_robot(
         return _budget_spent(problem, robot, walk, planner, meta, goal_model, goal_radius,
                              f"time budget {planner.time_budget:g} s spent: {spent}",
                              time.monotonic() - started)  # fmt: skip
-    if planner.strategy == "guided":
-        from ..planner.guided import plan_guided
-
-        guides = [g for g in (_retreat_guide(robot),) if g is not None]
-        guide_domain = _guide_domain(domain, planner)
-
-        # The guided planner ends exactly at a goal configuration, inside any tolerance box.
-        def plan_one(goals: np.ndarray, settings: PlannerSettings) -> PlanResult:
-            return plan_guided(
-                domain,
-                problem.start,
-                _goal_model(goals, goal_model, goal_radius, problem.start, robot, "guided"),
-                box=robot.joint_box(),
-                walk=walk,
-                planner=settings,
-                exact=exact,
-                escape_guides=guides,
-                metadata=meta,
-                deadline=deadline,
-                importance=True if walk is None else walk.importance,
-                guide_domain=guide_domain,
-            )
-
-        if pose_info is None:
-            return plan_one(problem.goals, planner)
+    context = PlanContext(problem=problem, robot=robot, domain=domain, exact=exact, walk=walk,
+                          goal_model=goal_model, goal_radius=goal_radius, goal=goal,
+                          reflecting=reflecting, metadata=meta, deadline=deadline,
+                          region=region)  # fmt: skip
+    plan_one = strategy.prepare(context, planner)
+    if pose_info is None:
+        return plan_one(problem.goals, planner)
+    if strategy.one_goal_at_a_time:
         result, attempts = plan_goal_set(
             plan_one, problem.goals, planner, pose_info["max_attempts"], deadline
         )
         pose_info["attempts"] = attempts
     else:
-        result = plan(
-            domain,
-            problem.start,
-            goal,
-            walk=walk,
-            planner=planner,
-            box=robot.joint_box(reflecting=reflecting),
-            metadata=meta,
-            # the ascent stops on entering the ball inscribed in the tolerance box
-            goal_tolerance=0.0 if region is None else min(r["inscribed_radius"] for r in region),
-            deadline=deadline,
-        )
-        if pose_info is None:
-            return result
+        result = plan_one(problem.goals, planner)
         pose_info["attempts"] = [
             {"goal": "all", "status": result.status.value, "seconds": result.timings["total_s"]}
         ]
