@@ -22,7 +22,7 @@ RR = ["plan", "--robot", "rr", "--start", "0.785", "0.8", "--goal", "2.042", "0.
 MBM = ROOT / "robots" / "mbm" / "panda" / "box"
 
 
-def _one_line(capsys) -> str:
+def one_line(capsys) -> str:
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "Traceback" not in err, err
     return err
@@ -120,7 +120,7 @@ def test_a_second_plan_into_a_locked_out_fails_at_once(tmp_path, capsys):
         assert main([*RR, "--max-steps", "2", "--out", str(out)]) == 2
     finally:
         os.close(fd)
-    err = _one_line(capsys)
+    err = one_line(capsys)
     assert "is in use: another wosmanip plan (pid 4242)" in err
     assert (out / "path.json").read_bytes() == old
     assert main([*RR, "--max-steps", "2", "--out", str(out)]) == 1  # free again
@@ -157,7 +157,7 @@ def test_time_with_tiny_velocity_limits_is_one_line_naming_the_flag(tmp_path, ca
 def test_timing_errors_name_the_flags(argv, message, tmp_path, capsys):
     """Not velocity_limits[0] or dt: the flags the user typed."""
     code = main([*RR, "--max-steps", "2", "--out", str(tmp_path), "--timing", *argv])
-    assert code == 2 and message in _one_line(capsys)
+    assert code == 2 and message in one_line(capsys)
 
 
 def test_ik_seed_errors_name_the_flag(tmp_path, capsys):
@@ -166,12 +166,12 @@ def test_ik_seed_errors_name_the_flag(tmp_path, capsys):
     code = main(["plan", "--robot", "rr", "--start", "0.785", "0.8", "--goal-pose",
                  *_rr_pose([2.042, 0.2]), "--ik-seeds", "-1", "--out", str(tmp_path)])  # fmt: skip
     assert code == 2
-    assert "--ik-seeds must be an integer >= 0, got -1" in _one_line(capsys)
+    assert "--ik-seeds must be an integer >= 0, got -1" in one_line(capsys)
 
 
 def test_a_malformed_cluster_address_is_one_line(capsys):
     assert main(["bench", "mbm", "--cluster", "not-an-address", "--quiet"]) == 2
-    err = _one_line(capsys)
+    err = one_line(capsys)
     assert "--cluster 'not-an-address' is not a Dask scheduler address" in err
 
 
@@ -187,7 +187,7 @@ def test_an_unreachable_cluster_fails_in_bounded_time_with_one_line(monkeypatch,
                  "--limit", "1", "--quiet"])  # fmt: skip
     assert time.monotonic() - t0 < 20
     assert code == 1
-    assert "--cluster tcp://127.0.0.1:9: no Dask scheduler answered within 2 s" in _one_line(capsys)
+    assert "--cluster tcp://127.0.0.1:9: no Dask scheduler answered within 2 s" in one_line(capsys)
 
 
 def test_verify_refuses_a_resolution_with_too_many_checks(tmp_path, capsys):
@@ -196,7 +196,7 @@ def test_verify_refuses_a_resolution_with_too_many_checks(tmp_path, capsys):
     t0 = time.monotonic()
     assert main(["verify", str(tmp_path), "--resolution", "1e-9"]) == 2
     assert time.monotonic() - t0 < 20
-    err = _one_line(capsys)
+    err = one_line(capsys)
     assert "--resolution 1e-09 rad asks" in err and "more than the limit of 1e+06" in err
 
 
@@ -244,12 +244,12 @@ def test_the_ascent_accepts_a_goal_on_a_joint_limit(tmp_path, capsys):
     assert json.loads((out / "path.json").read_text())["status"] == "max_steps"
     capsys.readouterr()
     assert main(on_limit) == 2
-    assert "lies on an absorbing joint limit (u = 0 there)" in _one_line(capsys)
+    assert "lies on an absorbing joint limit (u = 0 there)" in one_line(capsys)
 
 
 def test_no_importance_reaches_the_guided_planner(monkeypatch, tmp_path):
     """--no-importance is honoured by the guided planner, not overridden."""
-    from wosmanip.planner import guided
+    from wosmanip.planning import strategies
 
     seen = {}
 
@@ -257,7 +257,7 @@ def test_no_importance_reaches_the_guided_planner(monkeypatch, tmp_path):
         seen.update(kwargs)
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(guided, "plan_guided", capture)
+    monkeypatch.setattr(strategies, "plan_guided", capture)  # the guided entry's call
     argv = ["plan", "--robot", "panda", "--scene", str(MBM / "scene0001.yaml"), "--request",
             str(MBM / "request0001.yaml"), "--out", str(tmp_path), "--quiet"]  # fmt: skip
     assert main([*argv, "--no-importance"]) == 130
@@ -274,7 +274,7 @@ def test_another_robots_path_names_the_joints_the_robot_plans(tmp_path, capsys):
     (tmp_path / "other.json").write_text(json.dumps(doc))
     capsys.readouterr()
     assert main(["verify", str(tmp_path / "other.json")]) == 2
-    err = _one_line(capsys)
+    err = one_line(capsys)
     assert "robot 'panda' plans 7 (" in err and "plans 9" not in err
 
 
@@ -289,14 +289,14 @@ def test_a_pose_request_message_names_both_constraints():
 
 def test_a_scene_for_another_robot_warns(tmp_path, capsys):
     """A robot_model_name: panda scene planned for the xArm7: one warning line."""
-    from wosmanip.cli import _warn_model_name
+    from wosmanip.cli.outputs import warn_model_name
     from wosmanip.robot import load_robot
 
     scene = tmp_path / "s.yaml"
     scene.write_text("name: s\nrobot_model_name: panda\nworld: {collision_objects: []}\n")
-    _warn_model_name(scene, load_robot("xarm7"), "scene")
+    warn_model_name(scene, load_robot("xarm7"), "scene")
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0
     assert "was made for robot 'panda' (robot_model_name), not 'xarm7'" in err
-    _warn_model_name(scene, load_robot("panda"), "scene")
+    warn_model_name(scene, load_robot("panda"), "scene")
     assert capsys.readouterr().err == ""
