@@ -18,7 +18,7 @@ import numpy as np
 from wosmanip.bench.plan import SCENES, _scene_path, make_problems
 from wosmanip.domains import SphereCoverDomain
 from wosmanip.errors import WosmanipWarning
-from wosmanip.pde import GoalBall
+from wosmanip.goals import GoalBall
 from wosmanip.planner import PlannerSettings, plan
 from wosmanip.robot import load_robot
 from wosmanip.scene import load_scene

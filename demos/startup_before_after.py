@@ -35,7 +35,7 @@ import sys, time
 launched = float(sys.argv[1])
 from wosmanip.cli import main
 from wosmanip.planning import RobotProblem, check_free, make_domain
-from wosmanip.pde import GoalBall
+from wosmanip import GoalBall  # any tree's public name
 from wosmanip.robot import load_robot
 from wosmanip.scene import load_motion_request, load_scene
 from wosmanip.walk import WalkSettings, estimate

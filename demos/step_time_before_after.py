@@ -40,19 +40,19 @@ assert wosmanip.__file__.startswith(sys.argv[1]), wosmanip.__file__
 name, n_walks = sys.argv[2], int(sys.argv[3])
 if name == "planar":
     from wosmanip.domains.analytic import PlanarEnvironment
-    from wosmanip.pde import PointSource
+    from wosmanip import PointSource  # any tree's public name
     args = (PlanarEnvironment(k_r=0.3), np.array([-8.0, 0.0]), PointSource([8.0, 0.0]),
             WalkSettings(n_walks=n_walks, eps=0.01, screening=1.0, seed=0))
     box = None
 elif name == "box7":
     from wosmanip.domains.analytic import BallDomain
-    from wosmanip.domains.box import Box
-    from wosmanip.pde import GoalBall
+    from wosmanip import Box
+    from wosmanip import GoalBall  # any tree's public name
     args = (BallDomain(np.zeros(7), 2.5), np.full(7, -0.6), GoalBall(np.full(7, 0.6), 0.1),
             WalkSettings(n_walks=n_walks, eps=1e-3, screening=1.0, seed=0, importance=True))
     box = Box(np.full(7, -1.5), np.full(7, 1.5))
 else:
-    from wosmanip.pde import GoalBall
+    from wosmanip import GoalBall  # any tree's public name
     from wosmanip.planning import make_domain
     from wosmanip.robot import load_robot
     from wosmanip.scene import load_motion_request, load_scene

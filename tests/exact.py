@@ -1,4 +1,4 @@
-"""Exact solutions used as test oracles, written independently of ``wosmanip.kernels``.
+"""Exact solutions used as test oracles, written independently of ``wosmanip.green``.
 
 Convention (as in wosmanip): -Δu + c·u = f, μ = √c, ν = n/2 - 1. Every Bessel function is used in
 its exponentially scaled form (``ive``, ``kve``) so that the oracles stay finite for large μr.

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 import wosmanip
-from wosmanip import kernels
+from wosmanip import green
 
 #: Default number of standard errors allowed. With a few hundred compared numbers in the suite, a
 #: two-sided 4σ band gives an expected ~0.02 false failures for Gaussian errors; seeds are fixed.
@@ -68,7 +68,7 @@ def check_estimate(
 
 def gradient_ratio(r0: float, n: int, c: float) -> float:
     """W(R0)/C(R0): the factor by which a value bias in U becomes a gradient bias."""
-    return float(kernels.gradient_weight(r0, n, c) / kernels.poisson_kernel_mass(r0, n, c))
+    return float(green.gradient_weight(r0, n, c) / green.poisson_kernel_mass(r0, n, c))
 
 
 def make_result(start, goal, n: int, metadata: dict, radius=0.2):

@@ -19,13 +19,13 @@ _ABOVE_PLANNING = {"planning", "goal_set", "prepared", "verify", "cli", "replay"
 FORBIDDEN = {
     "errors": {"*"},
     "_validate": {"*"},
-    "kernels": {"*"},
+    "green": {"*"},
     "box": {"*"},
     "plot": {"*"},
     "trajectory": {"*"},
     "baselines": {"*"},
     "pose": {"*"},
-    "pde": {
+    "goals": {
         "walk",
         "domains",
         "robot",

@@ -20,7 +20,7 @@ from wosmanip import (
     WalkSettings,
     WosmanipWarning,
     estimate,
-    kernels,
+    green,
 )
 from wosmanip.bench import ReferenceEstimate, numpy_estimate
 
@@ -55,8 +55,8 @@ def _ball_exact(x: np.ndarray, radius: float, c: float) -> tuple[float, np.ndarr
     """u and ∇u for a unit source at the centre of the ball: u = G_B(|x|, R)."""
     n, r = x.shape[0], float(np.linalg.norm(x))
     h = 1e-6 * r
-    value = float(kernels.green_ball(r, radius, n, c))
-    slope = float(kernels.green_ball(r + h, radius, n, c) - kernels.green_ball(r - h, radius, n, c))
+    value = float(green.green_ball(r, radius, n, c))
+    slope = float(green.green_ball(r + h, radius, n, c) - green.green_ball(r - h, radius, n, c))
     return value, (slope / (2 * h)) * x / r
 
 

@@ -11,7 +11,7 @@ import pytest
 from wosmanip import planning
 from wosmanip.domains import BallDomain
 from wosmanip.errors import InvalidInputError
-from wosmanip.pde import GoalBall
+from wosmanip.goals import GoalBall
 from wosmanip.planner import PlannerSettings, plan
 from wosmanip.planner.settings import STRATEGIES as PLANNER_STRATEGIES
 from wosmanip.planning import STRATEGIES, RobotProblem, plan_robot, settings_for

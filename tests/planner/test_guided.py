@@ -11,7 +11,7 @@ import pytest
 from wosmanip.domains import Box, PlanarEnvironment, batched, distance_function
 from wosmanip.domains.base import CompiledDistance
 from wosmanip.errors import InvalidInputError
-from wosmanip.pde import GoalBall
+from wosmanip.goals import GoalBall
 from wosmanip.planner import PlanMethod, PlannerSettings, PlanStatus, TreeSettings, grow_trees
 from wosmanip.planner.certify import RadiusFunction, certified_chain, shortcut
 from wosmanip.planner.guided import plan_guided

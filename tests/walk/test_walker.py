@@ -12,9 +12,9 @@ from numpy.typing import NDArray
 
 import wosmanip
 from wosmanip import GoalBall, InvalidInputError, PointSource, WalkSettings
+from wosmanip.box import Box
 from wosmanip.domains.analytic import BallDomain
-from wosmanip.domains.box import Box
-from wosmanip.pde import GoalModel
+from wosmanip.goals import GoalModel
 from wosmanip.planner import planning_radius
 from wosmanip.walk import BACKENDS, Walker, estimate
 
@@ -127,8 +127,8 @@ ENGINE_FILES = ["walk/_engine.py", "walk/walker.py", "walk/estimate.py", "walk/b
 
 @pytest.mark.parametrize("path", ENGINE_FILES)
 def test_the_engine_and_planner_never_test_for_a_goal_models_class(path):
-    """Goal models are open: no isinstance test of PointSource or GoalBall outside pde.py, so a
-    new model touches pde.py and walk/_goals.py only."""
+    """Goal models are open: no isinstance test of PointSource or GoalBall outside goals.py, so a
+    new model touches goals.py and walk/_goals.py only."""
     tree = ast.parse((PACKAGE / path).read_text())
     named = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
     named |= {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)}

@@ -33,7 +33,7 @@ import scipy
 
 from ..domains.analytic import PlanarEnvironment
 from ..errors import InvalidInputError, WosmanipWarning
-from ..pde import PointSource
+from ..goals import PointSource
 from ..walk.engine import estimate
 from ..walk.settings import WalkSettings
 from .numpy_reference import numpy_estimate

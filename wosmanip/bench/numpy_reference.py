@@ -2,7 +2,7 @@
 
 This is the estimator of ``wosmanip.walk.engine`` written the way the paper wrote it: all walks
 advance in lockstep as numpy arrays, random numbers come from ``np.random.default_rng(seed)``, the
-kernels are the scipy ones from ``wosmanip.kernels`` and distances come from the batched
+kernels are the scipy ones from ``wosmanip.green`` and distances come from the batched
 ``domain.clearance``. It shares no code with the compiled engine (no random streams, no tables, no
 block sums), so agreement within the standard errors checks the engine's estimator itself.
 
@@ -28,10 +28,10 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .. import kernels
+from .. import green
 from .._validate import as_point, positive, positive_int
 from ..errors import InvalidInputError
-from ..pde import PointSource
+from ..goals import PointSource
 
 __all__ = ["ReferenceEstimate", "numpy_estimate"]
 
@@ -115,7 +115,7 @@ def numpy_estimate(
     if r0 > eps:
         # Step 0 is the same ball for every walk: no source term (added exactly below).
         first_dir = _uniform_directions(rng, n_walks, n)
-        weight = np.full(n_walks, float(kernels.poisson_kernel_mass(r0, n, c)))
+        weight = np.full(n_walks, float(green.poisson_kernel_mass(r0, n, c)))
         pos = x + r0 * first_dir
         walk = np.arange(n_walks)  # index of each active walk
         total_steps = n_walks
@@ -130,19 +130,19 @@ def numpy_estimate(
             hit = dist < radius
             if hit.any():
                 acc[walk[hit]] += (
-                    strength * weight[hit] * kernels.green_ball(dist[hit], radius[hit], n, c)
+                    strength * weight[hit] * green.green_ball(dist[hit], radius[hit], n, c)
                 )
-            weight = weight * kernels.poisson_kernel_mass(radius, n, c)
+            weight = weight * green.poisson_kernel_mass(radius, n, c)
             pos = pos + radius[:, None] * _uniform_directions(rng, walk.size, n)
             total_steps += walk.size
 
     value_0, grad_0 = 0.0, np.zeros(n)
     if np.linalg.norm(z - x) < r0:
-        value_0 = strength * float(kernels.green_ball(np.linalg.norm(z - x), r0, n, c))
-        grad_0 = strength * kernels.green_ball_gradient(z - x, r0, n, c)
+        value_0 = strength * float(green.green_ball(np.linalg.norm(z - x), r0, n, c))
+        grad_0 = strength * green.green_ball_gradient(z - x, r0, n, c)
 
     # Gradient samples W(R_0)·Û·v with Û = U / C(R_0).
-    scale = float(kernels.gradient_weight(r0, n, c) / kernels.poisson_kernel_mass(r0, n, c))
+    scale = float(green.gradient_weight(r0, n, c) / green.poisson_kernel_mass(r0, n, c))
     grad_samples = scale * acc[:, None] * first_dir
     return ReferenceEstimate(
         value=float(value_0 + acc.mean()),

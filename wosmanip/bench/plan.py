@@ -319,7 +319,7 @@ def walk_step_cost(robot_name: str, scene_name: str, seed: int = 0) -> dict[str,
     """
     from ..domains.lipschitz import LipschitzDomain
     from ..domains.spheres import SphereCoverDomain
-    from ..pde import GoalBall
+    from ..goals import GoalBall
     from ..robot import load_robot
     from ..scene import load_scene
     from ..walk import WalkSettings, estimate

@@ -31,7 +31,7 @@ import sys, time
 launched = float(sys.argv[1])
 from wosmanip.cli import main  # the CLI's own imports
 from wosmanip.planning import RobotProblem, check_free, make_domain, robot_in_scene
-from wosmanip.pde import GoalBall
+from wosmanip.goals import GoalBall
 from wosmanip.robot import load_robot
 from wosmanip.scene import load_motion_request, load_scene
 from wosmanip.walk import WalkSettings, estimate

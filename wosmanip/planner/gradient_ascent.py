@@ -22,7 +22,7 @@ from .._validate import as_point, positive
 from ..box import Box
 from ..domains.base import is_lower_bound
 from ..errors import InvalidInputError, TimeBudgetExceeded, WosmanipWarning
-from ..pde import GoalModel
+from ..goals import GoalModel
 from ..walk.estimate import Estimate
 from ..walk.settings import WalkSettings
 from ..walk.walker import Distance, DistanceLike, Walker

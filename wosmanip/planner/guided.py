@@ -44,7 +44,7 @@ from .._validate import as_point
 from ..box import Box
 from ..domains.base import is_lower_bound
 from ..errors import InvalidInputError, TimeBudgetExceeded, WosmanipWarning
-from ..pde import GoalBall
+from ..goals import GoalBall
 from ..walk.settings import WalkSettings
 from ..walk.walker import Walker
 from .ball_tree import grow_trees

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidInputError
-from ..pde import GoalBall, GoalModel, PointSource
+from ..goals import GoalBall, GoalModel, PointSource
 from ..planner import PlannerSettings, PlanResult, plan, plan_guided
 from .settings import GOAL_MODELS
 

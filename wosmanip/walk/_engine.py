@@ -16,7 +16,7 @@ counter-based random stream (splitmix64 seeded by ``seed`` and the walk's global
 sums are accumulated in walk order. So does ``_engine2d.run_compiled_2d``, ``run_compiled``
 written out for two joints: the same operations in the same order, on scalars.
 
-Walk model (see ``wosmanip.kernels`` for the sign convention): at x_k with safe radius R_k,
+Walk model (see ``wosmanip.green`` for the sign convention): at x_k with safe radius R_k,
 - the goal model's source, if any, contributes w_k times its term for the ball (step 0 excluded:
   that deterministic term is ``GoalModel.first_ball``);
 - without importance sampling the weight is multiplied by C(R_k) and the next point is uniform on

@@ -1,6 +1,6 @@
-"""Goal models in the hot loop: the compiled half of ``wosmanip.pde``.
+"""Goal models in the hot loop: the compiled half of ``wosmanip.goals``.
 
-Each goal model of ``wosmanip.pde`` names a kernel here (its ``kernel`` attribute) and packs its
+Each goal model of ``wosmanip.goals`` names a kernel here (its ``kernel`` attribute) and packs its
 own parameter block ``gp`` (float64, shape (N_GP,), layout below) and its centres ``goals``
 (k, n). The walk engine (``_engine._advance``) asks a goal model these things, through the
 functions below, which dispatch on the kernel id:
@@ -12,9 +12,9 @@ functions below, which dispatch on the kernel id:
 - ``log_h`` and ``sample_importance``: the importance-sampling density H and a draw from it
   (the engine multiplies the weight by H(x)/H(y) and the draw's own correction).
 
-A new goal model is a class in ``wosmanip.pde`` and a branch of each function here.
+A new goal model is a class in ``wosmanip.goals`` and a branch of each function here.
 
-Kernels (see ``wosmanip.kernels`` for the sign convention):
+Kernels (see ``wosmanip.green`` for the sign convention):
 
 - ``point_source``: f = strength·δ_z. A walk at x_k in a ball of radius R_k gains
   w_k · strength · G_B(|x_k - z|, R_k) when z lies in the ball (the first step's term is

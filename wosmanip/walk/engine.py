@@ -10,7 +10,7 @@ from __future__ import annotations
 from numpy.typing import ArrayLike
 
 from ..box import Box
-from ..pde import GoalModel
+from ..goals import GoalModel
 from .estimate import Estimate
 from .settings import WalkSettings
 from .walker import DistanceLike, Walker

@@ -18,9 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import kernels
+from .. import green
 from ..errors import WosmanipWarning
-from ..pde import GoalModel
+from ..goals import GoalModel
 from . import _engine as E
 from .settings import WalkSettings
 from .stats import WalkBatch, WalkStats
@@ -90,7 +90,7 @@ def finish(
 
     src_value, src_grad = goal.first_ball(x, r0, c, box)
 
-    ratio = float(kernels.gradient_weight(r0, n, c) / kernels.poisson_kernel_mass(r0, n, c))
+    ratio = float(green.gradient_weight(r0, n, c) / green.poisson_kernel_mass(r0, n, c))
     v = E.S_VEC
     mean_a = t[v : v + n] / count
     var_a = np.maximum(t[v + n : v + 2 * n] / count - mean_a**2, 0.0)

@@ -25,7 +25,7 @@ from .._validate import as_point
 from ..box import Box
 from ..domains.base import CompiledDistance, Domain
 from ..errors import InvalidInputError, TimeBudgetExceeded, WosmanipWarning
-from ..pde import GoalModel
+from ..goals import GoalModel
 from . import _engine as E
 from . import _goals
 from ._tables import log_mass_table, log_psi_table
@@ -239,7 +239,7 @@ class Walker:
             )
         if not isinstance(goal, GoalModel):
             raise InvalidInputError(
-                f"goal must be a PointSource or a GoalBall (a wosmanip.pde.GoalModel), got {goal!r}",
+                f"goal must be a PointSource or a GoalBall (a wosmanip.goals.GoalModel), got {goal!r}",
                 name="goal",
                 value=goal,
             )

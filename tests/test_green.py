@@ -1,4 +1,4 @@
-"""Closed-form ball kernels (wosmanip.kernels) and the walk loop's Bessel tables vs exact math.
+"""Closed-form ball kernels (wosmanip.green) and the walk loop's Bessel tables vs exact math.
 
 Every check here is deterministic: quadrature, finite differences of exact Green's functions, series
 and scipy's Bessel functions. Tolerances are set by the numerics of the check (quadrature ~1e-12,
@@ -14,7 +14,7 @@ import pytest
 from scipy import integrate, special
 
 from tests import exact
-from wosmanip import kernels
+from wosmanip import green
 from wosmanip.walk._tables import _DT, _N_NODES, log_mass, log_mass_table, log_psi, log_psi_table
 
 DIMS = [2, 3, 5, 7]
@@ -44,13 +44,13 @@ def test_green_ball_integral_equals_one_minus_poisson_mass_over_c(n, mu_r):
     area = exact.sphere_area(n)
 
     def integrand(r):
-        return area * r ** (n - 1) * float(kernels.green_ball(r, RADIUS, n, c))
+        return area * r ** (n - 1) * float(green.green_ball(r, RADIUS, n, c))
 
     got = _radial_quad(integrand, RADIUS, np.sqrt(c))
     if c == 0.0:
         want = RADIUS**2 / (2 * n)
     else:
-        want = (1.0 - float(kernels.poisson_kernel_mass(RADIUS, n, c))) / c
+        want = (1.0 - float(green.poisson_kernel_mass(RADIUS, n, c))) / c
     assert got == pytest.approx(want, rel=1e-8)
 
 
@@ -70,14 +70,14 @@ def test_gradient_moment_identity_ties_green_gradient_to_gradient_weight(n, mu_r
     def integrand(r):
         off = np.zeros(n)
         off[0] = r
-        s = kernels.green_ball_gradient(off, RADIUS, n, c)[0] / r  # ∇G = (y - x)·s(r)
+        s = green.green_ball_gradient(off, RADIUS, n, c)[0] / r  # ∇G = (y - x)·s(r)
         return area / n * r ** (n + 1) * s
 
     got = _radial_quad(integrand, RADIUS, np.sqrt(c))
     if c == 0.0:
         want = RADIUS**2 / (2 * (n + 2))
     else:
-        want = (1.0 - RADIUS * float(kernels.gradient_weight(RADIUS, n, c)) / n) / c
+        want = (1.0 - RADIUS * float(green.gradient_weight(RADIUS, n, c)) / n) / c
     assert got == pytest.approx(want, rel=1e-8)
 
 
@@ -89,8 +89,8 @@ def test_poisson_mass_and_gradient_weight_match_direct_bessel_formulas(n, mu_r):
     nu, z = n / 2 - 1, mu_r
     want_c = (z / 2) ** nu / (special.gamma(nu + 1) * special.iv(nu, z))
     want_w = (n / RADIUS) * (z / 2) ** (nu + 1) / (special.gamma(nu + 2) * special.iv(nu + 1, z))
-    assert float(kernels.poisson_kernel_mass(RADIUS, n, c)) == pytest.approx(want_c, rel=1e-11)
-    assert float(kernels.gradient_weight(RADIUS, n, c)) == pytest.approx(want_w, rel=1e-11)
+    assert float(green.poisson_kernel_mass(RADIUS, n, c)) == pytest.approx(want_c, rel=1e-11)
+    assert float(green.gradient_weight(RADIUS, n, c)) == pytest.approx(want_w, rel=1e-11)
 
 
 # --------------------------------------------------------------------------- Laplace limits
@@ -99,18 +99,18 @@ def test_poisson_mass_and_gradient_weight_match_direct_bessel_formulas(n, mu_r):
 def test_screened_kernels_tend_to_laplace_kernels_as_c_goes_to_zero(n, radius):
     """C → 1, W → n/R and G_B, ∇G_B → their Laplace forms as c → 0: no jump at the c = 0 switch."""
     tiny = 1e-10
-    assert float(kernels.poisson_kernel_mass(radius, n, 0.0)) == 1.0
-    assert float(kernels.gradient_weight(radius, n, 0.0)) == pytest.approx(n / radius, rel=1e-15)
-    assert float(kernels.poisson_kernel_mass(radius, n, tiny)) == pytest.approx(1.0, rel=1e-8)
-    assert float(kernels.gradient_weight(radius, n, tiny)) == pytest.approx(n / radius, rel=1e-8)
+    assert float(green.poisson_kernel_mass(radius, n, 0.0)) == 1.0
+    assert float(green.gradient_weight(radius, n, 0.0)) == pytest.approx(n / radius, rel=1e-15)
+    assert float(green.poisson_kernel_mass(radius, n, tiny)) == pytest.approx(1.0, rel=1e-8)
+    assert float(green.gradient_weight(radius, n, tiny)) == pytest.approx(n / radius, rel=1e-8)
     r = radius * np.array([0.01, 0.3, 0.9])
     np.testing.assert_allclose(
-        kernels.green_ball(r, radius, n, tiny), kernels.green_ball(r, radius, n, 0.0), rtol=1e-8
+        green.green_ball(r, radius, n, tiny), green.green_ball(r, radius, n, 0.0), rtol=1e-8
     )
     off = r[:, None] * exact.directions_fixed(n)[None, :]
     np.testing.assert_allclose(
-        kernels.green_ball_gradient(off, radius, n, tiny),
-        kernels.green_ball_gradient(off, radius, n, 0.0),
+        green.green_ball_gradient(off, radius, n, tiny),
+        green.green_ball_gradient(off, radius, n, 0.0),
         rtol=1e-8,
         atol=0.0,
     )
@@ -127,11 +127,11 @@ def test_kernels_stay_finite_without_warnings_for_large_mu_r(n, mu_r):
     off = r[:, None] * exact.directions_fixed(n)[None, :]
     with warnings.catch_warnings(), np.errstate(all="raise", under="ignore"):
         warnings.simplefilter("error")
-        mass = float(kernels.poisson_kernel_mass(radius, n, c))
-        weight = float(kernels.gradient_weight(radius, n, c))
-        g = kernels.green_ball(r, radius, n, c)
-        dg = kernels.green_ball_gradient(off, radius, n, c)
-        phi = kernels.free_space_green(r, n, c)
+        mass = float(green.poisson_kernel_mass(radius, n, c))
+        weight = float(green.gradient_weight(radius, n, c))
+        g = green.green_ball(r, radius, n, c)
+        dg = green.green_ball_gradient(off, radius, n, c)
+        phi = green.free_space_green(r, n, c)
     for name, val in (("C", mass), ("W", weight), ("G_B", g), ("grad G_B", dg), ("Phi", phi)):
         assert np.all(np.isfinite(val)), f"{name} not finite at mu*R = {mu_r}: {val}"
     # ln C(R) ≈ ν ln(z/2) - ln Γ(ν+1) - z + ½ ln(2πz): C is representable iff that is > -700.
@@ -156,7 +156,7 @@ def test_poisson_mass_decreases_with_radius(n, c):
     radii = np.geomspace(1e-4, 2000.0 / max(np.sqrt(c), 1.0), 400)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        mass = kernels.poisson_kernel_mass(radii, n, c)
+        mass = green.poisson_kernel_mass(radii, n, c)
     assert np.all(np.isfinite(mass)) and np.all(mass <= 1.0) and np.all(mass >= 0.0)
     if c == 0.0:
         assert np.all(mass == 1.0)
@@ -187,7 +187,7 @@ def test_green_gradient_matches_finite_difference_of_kelvin_green_function(n, fr
         return float(exact.kelvin_green(x, y, center, radius))
 
     fd = exact.fd_gradient(g_of_x, center, h=1e-5 * radius)
-    got = kernels.green_ball_gradient(y - center, radius)
+    got = green.green_ball_gradient(y - center, radius)
     np.testing.assert_allclose(got, fd, rtol=1e-7, atol=1e-9 * np.linalg.norm(fd))
     # and the analytic gradient of the oracle agrees with its own finite difference
     np.testing.assert_allclose(
@@ -208,7 +208,7 @@ def test_screened_green_gradient_tends_to_kelvin_value_as_c_goes_to_zero(n, frac
     fd = exact.fd_gradient(
         lambda x: float(exact.kelvin_green(x, y, center, radius)), center, h=1e-5 * radius
     )
-    got = kernels.green_ball_gradient(y - center, radius, n, 1e-10)
+    got = green.green_ball_gradient(y - center, radius, n, 1e-10)
     np.testing.assert_allclose(got, fd, rtol=1e-6, atol=1e-9 * np.linalg.norm(fd))
 
 
@@ -239,12 +239,10 @@ def test_screened_green_gradient_matches_finite_difference_of_3d_legendre_series
     fd = exact.fd_gradient(
         lambda x: exact.screened_ball_green_3d(x, y, radius, c, l_max=20), np.zeros(3), h=h
     )
-    got = kernels.green_ball_gradient(y, radius, 3, c)
+    got = green.green_ball_gradient(y, radius, 3, c)
     np.testing.assert_allclose(got, fd, rtol=2e-7, atol=1e-10 * np.linalg.norm(fd))
     g0 = exact.screened_ball_green_3d(np.zeros(3), y, radius, c)
-    assert float(kernels.green_ball(np.linalg.norm(y), radius, 3, c)) == pytest.approx(
-        g0, rel=1e-11
-    )
+    assert float(green.green_ball(np.linalg.norm(y), radius, 3, c)) == pytest.approx(g0, rel=1e-11)
 
 
 # --------------------------------------------------------------------------- G_B structure
@@ -255,8 +253,8 @@ def test_green_ball_is_free_space_green_minus_regular_part_and_vanishes_on_spher
     c = _screening(mu_r)
     mu, nu = np.sqrt(c), n / 2 - 1
     r = RADIUS * np.array([1e-3, 0.05, 0.3, 0.7, 0.99])
-    phi_r = kernels.free_space_green(r, n, c)
-    phi_big = float(kernels.free_space_green(RADIUS, n, c))
+    phi_r = green.free_space_green(r, n, c)
+    phi_big = float(green.free_space_green(RADIUS, n, c))
     if c == 0.0:
         ratio = np.ones_like(r)
     else:
@@ -267,15 +265,15 @@ def test_green_ball_is_free_space_green_minus_regular_part_and_vanishes_on_spher
             * np.exp(mu * (r - RADIUS))
         )
     want = phi_r - phi_big * ratio
-    got = kernels.green_ball(r, RADIUS, n, c)
+    got = green.green_ball(r, RADIUS, n, c)
     np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-13 * np.max(np.abs(phi_r)))
     # independent closed form from the test oracles
     np.testing.assert_allclose(got, exact.green_centered(r, RADIUS, n, c), rtol=1e-10)
-    assert float(kernels.green_ball(RADIUS, RADIUS, n, c)) == 0.0
-    assert float(kernels.green_ball(1.5 * RADIUS, RADIUS, n, c)) == 0.0
+    assert float(green.green_ball(RADIUS, RADIUS, n, c)) == 0.0
+    assert float(green.green_ball(1.5 * RADIUS, RADIUS, n, c)) == 0.0
     # continuity at the sphere: G_B(R(1-δ)) ≈ |G_B'(R)|·Rδ
     delta = 1e-7
-    near = float(kernels.green_ball(RADIUS * (1 - delta), RADIUS, n, c))
+    near = float(green.green_ball(RADIUS * (1 - delta), RADIUS, n, c))
     slope = abs(float(exact.green_centered_dr(RADIUS, RADIUS, n, c)))
     assert near == pytest.approx(slope * RADIUS * delta, rel=1e-5, abs=1e-15)
 
@@ -284,7 +282,7 @@ def test_green_ball_is_free_space_green_minus_regular_part_and_vanishes_on_spher
 def test_unit_sphere_area_matches_known_values(n):
     """ω_n: 2π, 4π, 8π²/3, 16π³/15 for n = 2, 3, 5, 7 (normalises every kernel)."""
     known = {2: 2 * np.pi, 3: 4 * np.pi, 5: 8 * np.pi**2 / 3, 7: 16 * np.pi**3 / 15}
-    assert kernels.unit_sphere_area(n) == pytest.approx(known[n], rel=1e-14)
+    assert green.unit_sphere_area(n) == pytest.approx(known[n], rel=1e-14)
 
 
 # --------------------------------------------------------------------------- walk-loop tables

@@ -1,6 +1,6 @@
 """Goal models of the navigation potential: what u is at the goal.
 
-Both pose -Δu + c·u = f with u = 0 on obstacles (see ``wosmanip.kernels`` for the sign convention):
+Both pose -Δu + c·u = f with u = 0 on obstacles (see ``wosmanip.green`` for the sign convention):
 
 - ``PointSource``: f = strength·δ_z, as in the paper. Its variance is infinite for n ≥ 4, because
   the source term G_B(x, z) ~ |x - z|^{2-n} is not square-integrable there.
@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import kernels
+from . import green
 from ._validate import as_point, positive
 from .errors import InvalidInputError
 
@@ -128,8 +128,8 @@ class PointSource(GoalModel):
         for img in _source_images(self.position, x, radius, box):
             offset = img - x
             r = float(np.linalg.norm(offset))
-            value += self.strength * float(kernels.green_ball(r, radius, n, screening))
-            grad = grad + self.strength * kernels.green_ball_gradient(offset, radius, n, screening)
+            value += self.strength * float(green.green_ball(r, radius, n, screening))
+            grad = grad + self.strength * green.green_ball_gradient(offset, radius, n, screening)
         return value, grad
 
     def check_importance(self, dim: int) -> None:
