@@ -133,6 +133,7 @@ _PLAN_FLAGS = {
     "screening": "--screening",
     "seed": "--seed",
     "n_threads": "--threads",
+    "backend": "--backend",
     "strategy": "--strategy",
     "step_max": "--step-max",
     "step_fraction": "--step-fraction",

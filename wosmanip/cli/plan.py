@@ -30,6 +30,7 @@ from .timing import print_timing, timing_arguments, timing_settings
 # --------------------------------------------------------------------------- plan
 def plan_arguments(p: argparse.ArgumentParser) -> None:
     from ..planning import ARM_DEFAULTS, DISTANCES, GOAL_MODELS, PAPER_DEFAULTS, STRATEGIES
+    from ..walk.backends import BACKENDS
 
     def both(key: str, unit: str = "") -> str:
         return (
@@ -226,6 +227,14 @@ def plan_arguments(p: argparse.ArgumentParser) -> None:
         type=int,
         default=None,
         help="walk threads (default: all cores; more than the cores are capped, with a warning)",
+    )
+    p.add_argument(
+        "--backend",
+        choices=sorted(BACKENDS),
+        default=None,
+        help="who runs the walks: compiled (one parallel numba loop; the default where the "
+        "distance is compiled) or lockstep (a batched Python distance call per step); both "
+        "give the same bits",
     )
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument(
@@ -476,6 +485,7 @@ def _plan_locked(args: argparse.Namespace, robot, request=None) -> int:
             "screening": args.screening,
             "importance": args.importance,
             "n_threads": threads,
+            "backend": args.backend,
             "goal_model": args.goal_model,
             "goal_radius": args.goal_radius,
             "strategy": args.strategy,

@@ -56,7 +56,7 @@ def default_settings(robot: Robot) -> dict[str, Any]:
 
 #: ``settings_for`` keys that set the walks (``WalkSettings`` fields), next to the goal model's
 #: and every ``PlannerSettings`` field (``tree.<field>`` for the ball tree's).
-WALK_KEYS = ("n_walks", "eps", "screening", "importance", "n_threads")
+WALK_KEYS = ("n_walks", "eps", "screening", "importance", "n_threads", "backend")
 GOAL_KEYS = ("goal_model", "goal_radius")
 
 
@@ -141,6 +141,7 @@ def settings_for(
         seed=seed,
         importance=given.pop("importance", goal_model == "ball"),
         n_threads=given.pop("n_threads", None),
+        backend=given.pop("backend", None),
     )
     if tree:
         base = given.pop("tree", TreeSettings())

@@ -34,6 +34,10 @@ class WalkSettings:
             [length]. Only unbounded domains need it.
         n_threads: worker threads for the compiled engine; None uses every core.
         batch_size: walks advanced in lockstep per call of a Python distance function.
+        backend: who runs the walks: a name of ``wosmanip.walk.backends.BACKENDS``
+            ("compiled": one parallel numba loop, where the domain has a compiled distance;
+            "lockstep": a batched Python distance call per step); None takes the first that
+            applies. Every backend gives the same bits.
     """
 
     n_walks: int = 10_000
@@ -46,6 +50,7 @@ class WalkSettings:
     max_radius: float = float("inf")
     n_threads: int | None = None
     batch_size: int = 16_384
+    backend: str | None = None
 
     def __post_init__(self) -> None:
         positive_int(self.n_walks, "n_walks")
@@ -67,3 +72,9 @@ class WalkSettings:
         if self.n_threads is not None:
             positive_int(self.n_threads, "n_threads")
         positive_int(self.batch_size, "batch_size")
+        if self.backend is not None and (not isinstance(self.backend, str) or not self.backend):
+            raise InvalidInputError(
+                f"backend must be a backend name or None, got {self.backend!r}",
+                name="backend",
+                value=self.backend,
+            )

@@ -213,8 +213,9 @@ class Walker:
         goal: the goal model (``PointSource``, ``GoalBall``, or another ``GoalModel``).
         settings: walk settings; defaults to ``WalkSettings()``.
         box: joint limits, absorbing or reflecting; None for none.
-        backend: a name of ``wosmanip.walk.backends.BACKENDS`` or a backend; None picks the
-            compiled one when the domain has a compiled distance, else lockstep.
+        backend: a name of ``wosmanip.walk.backends.BACKENDS`` or a backend; None takes
+            ``settings.backend``, and where that is None too, the compiled one when the domain
+            has a compiled distance, else lockstep.
 
     Raises:
         InvalidInputError: mismatched dimensions, a goal model the engine cannot run, or
@@ -271,7 +272,9 @@ class Walker:
                 )
         self.goal, self.settings, self.box, self.dim = goal, settings, box, n
         self.problem = PackedProblem.pack(n, goal, settings, box)
-        self.backend = select_backend(self.distance, backend)
+        self.backend = select_backend(
+            self.distance, settings.backend if backend is None else backend
+        )
 
     def __repr__(self) -> str:
         return (f"Walker(goal={type(self.goal).__name__}, dim={self.dim}, "
