@@ -282,6 +282,20 @@ def _kd_refresh(t, nodes, radii, sizes, kd_perm, kd_meta, kd_box, kd_rmax, kd_bu
         kd_built[t] = sizes[t]
 
 
+#: The packed ``TreeSettings`` the compiled search reads (``grow_trees`` packs them in this
+#: order): index constants, which numba folds into the code, so a name costs nothing.
+_S_STEP_FRACTION = 0
+_S_MIN_RADIUS = 1
+_S_GOAL_BIAS = 2
+_S_CONNECT_STEPS = 3
+_S_EXACT_BELOW = 4
+_S_EXACT_NEAR = 5
+_S_MAX_EXACT = 6
+_S_LOCAL_BIAS = 7
+_S_LOCAL_REACH = 8
+_N_SETTINGS = 9
+
+
 @numba.njit(cache=True)
 def _extend(dist_fn, dist_data, nodes, radii, parents, sizes, t, target, lo, hi, counters,
             settings, buf, pending, pending_meta, n_pending, kd_perm, kd_meta, kd_box,
@@ -306,17 +320,21 @@ def _extend(dist_fn, dist_data, nodes, radii, parents, sizes, t, target, lo, hi,
     dist = np.sqrt(d2)
     if dist <= 0.0:
         return -1
-    s = min(dist, settings[0] * radii[t, j])
+    s = min(dist, settings[_S_STEP_FRACTION] * radii[t, j])
     for k in range(n):
         buf[k] = min(max(c[k] + s * (target[k] - c[k]) / dist, lo[k]), hi[k])
     r = dist_fn(buf, dist_data)
     counters[0] += 1
-    if r < settings[4] and n_pending[0] < pending.shape[0] and counters[1] < settings[6]:
+    if (
+        r < settings[_S_EXACT_BELOW]
+        and n_pending[0] < pending.shape[0]
+        and counters[1] < settings[_S_MAX_EXACT]
+    ):
         d2 = 0.0
         for k in range(n):
             diff = buf[k] - nodes[t, 0, k]
             d2 += diff * diff
-        if d2 <= settings[5] * settings[5]:
+        if d2 <= settings[_S_EXACT_NEAR] * settings[_S_EXACT_NEAR]:
             i = n_pending[0]
             for k in range(n):
                 pending[i, k] = buf[k]
@@ -325,7 +343,7 @@ def _extend(dist_fn, dist_data, nodes, radii, parents, sizes, t, target, lo, hi,
             n_pending[0] = i + 1
             counters[1] += 1
             return -1
-    if not r >= settings[1]:
+    if not r >= settings[_S_MIN_RADIUS]:
         return -1
     for k in range(n):
         nodes[t, size, k] = buf[k]
@@ -392,10 +410,10 @@ def _search(dist_fn, dist_data, nodes, radii, parents, sizes, lo, hi, rng, count
             t = 1 - t
         o = 1 - t
         state, u = next_uniform(state)
-        if u < settings[2]:
+        if u < settings[_S_GOAL_BIAS]:
             for k in range(n):
                 target[k] = nodes[o, 0, k]
-        elif u < settings[2] + settings[7]:
+        elif u < settings[_S_GOAL_BIAS] + settings[_S_LOCAL_BIAS]:
             # Local: a point a few radii from a random node of the growing tree. In a pocket
             # (an arm under a table) almost every far target pulls into the walls; near ones
             # explore the pocket's free space.
@@ -403,7 +421,7 @@ def _search(dist_fn, dist_data, nodes, radii, parents, sizes, lo, hi, rng, count
             i = min(int(u * sizes[t]), sizes[t] - 1)
             state = uniform_direction(state, buf)
             state, u = next_uniform(state)
-            reach = settings[8] * radii[t, i] * u
+            reach = settings[_S_LOCAL_REACH] * radii[t, i] * u
             for k in range(n):
                 target[k] = min(max(nodes[t, i, k] + reach * buf[k], lo[k]), hi[k])
         else:
@@ -420,7 +438,7 @@ def _search(dist_fn, dist_data, nodes, radii, parents, sizes, lo, hi, rng, count
             # CONNECT: the other tree runs greedily toward the new node until their balls overlap.
             for k in range(n):
                 target[k] = nodes[t, a, k]
-            for _step in range(int(settings[3])):
+            for _step in range(int(settings[_S_CONNECT_STEPS])):
                 _kd_refresh(o, nodes, radii, sizes, kd_perm, kd_meta, kd_box, kd_rmax, kd_built)
                 b = _kd_nearest(nodes[o], radii[o], sizes[o], kd_built[o], kd_perm[o],
                                 kd_meta[o], kd_box[o], kd_rmax[o], target)  # fmt: skip
@@ -540,19 +558,16 @@ def _grow(distance, q0, q1, lo, hi, r0, r1, settings, exact, time_budget, seed, 
     link = np.array([-1, -1], dtype=np.int64)
     counters = np.zeros(3)
     rng = np.array([stream_seed(seed, 0)], dtype=np.uint64)
-    packed = np.array(
-        [
-            settings.step_fraction,
-            settings.min_radius,
-            settings.goal_bias,
-            settings.connect_steps,
-            settings.exact_below if exact is not None else -np.inf,
-            settings.exact_near,
-            settings.max_exact,
-            settings.local_bias,
-            settings.local_reach,
-        ]
-    )
+    packed = np.empty(_N_SETTINGS)
+    packed[_S_STEP_FRACTION] = settings.step_fraction
+    packed[_S_MIN_RADIUS] = settings.min_radius
+    packed[_S_GOAL_BIAS] = settings.goal_bias
+    packed[_S_CONNECT_STEPS] = settings.connect_steps
+    packed[_S_EXACT_BELOW] = settings.exact_below if exact is not None else -np.inf
+    packed[_S_EXACT_NEAR] = settings.exact_near
+    packed[_S_MAX_EXACT] = settings.max_exact
+    packed[_S_LOCAL_BIAS] = settings.local_bias
+    packed[_S_LOCAL_REACH] = settings.local_reach
 
     n_heap = 4 * cap // _LEAF + 8
     kd_perm = np.zeros((2, cap), dtype=np.int64)

@@ -28,6 +28,8 @@ Walk model (see ``wosmanip.green`` for the sign convention): at x_k with safe ra
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numba
 import numpy as np
 
@@ -234,9 +236,21 @@ def _start_log_h(x0, problem):
                    problem[P_TAB_PSI])  # fmt: skip
 
 
+#: The state of m lockstep walks (``new_batch``; the compiled loop keeps the same arrays per
+#: task): positions (m, n), log weights, ln H at the positions (importance sampling), the
+#: accumulated estimates, step counts, status codes, random stream states, and the first
+#: step's direction (m, n) with its weight (the gradient's terms). numba passes it as a tuple.
+WalkState = namedtuple(
+    "WalkState",
+    ["pos", "log_weight", "log_h", "acc", "steps", "status", "rng", "first_dir", "omega"],
+)
+#: Per-step scratch of ``_advance``: a sphere point, a unit direction, the near-axis flags.
+StepScratch = namedtuple("StepScratch", ["point", "direction", "near"])
+
+
 @numba.njit(cache=True)
 def _new_walks(m, n):
-    walks = (
+    walks = WalkState(
         np.empty((m, n)),
         np.empty(m),
         np.empty(m),
@@ -247,14 +261,14 @@ def _new_walks(m, n):
         np.zeros((m, n)),
         np.zeros(m),
     )
-    scratch = (np.empty(n), np.empty(n), np.empty(n, dtype=np.int64))
+    scratch = StepScratch(np.empty(n), np.empty(n), np.empty(n, dtype=np.int64))
     return walks, scratch
 
 
 @numba.njit(cache=True)
 def _init_walks(walks, x0, seed, walk_offset, log_h0):
-    pos, lw, hx, acc, steps, status, rng, _, _ = walks
-    _init_arrays(pos, lw, hx, acc, steps, status, rng, x0, seed, walk_offset, log_h0)
+    _init_arrays(walks.pos, walks.log_weight, walks.log_h, walks.acc, walks.steps, walks.status,
+                 walks.rng, x0, seed, walk_offset, log_h0)  # fmt: skip
 
 
 @numba.njit(cache=True)
@@ -409,24 +423,23 @@ def new_batch(x0, m, seed, walk_offset, problem):
 @numba.njit(cache=True)
 def advance_batch(active, radii, walks, problem):
     """One lockstep step for the walks ``active`` (indices), given their obstacle clearances."""
-    pos, lw, hx, acc, steps, status, rng, first_dir, omega = walks
-    ybuf, udir, near = _new_walks(0, pos.shape[1])[1]
+    w = walks
+    scratch = _new_walks(0, w.pos.shape[1])[1]
     fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi = problem
     for k in range(active.shape[0]):
         _advance(active[k], radii[k],
-                 pos, lw, hx, acc, steps, status, rng, first_dir, omega, ybuf, udir, near,
+                 w.pos, w.log_weight, w.log_h, w.acc, w.steps, w.status, w.rng, w.first_dir,
+                 w.omega, scratch.point, scratch.direction, scratch.near,
                  fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi)  # fmt: skip
 
 
 @numba.njit(cache=True)
 def accumulate_blocks(walks, block):
     """Per-block sums of finished lockstep walks, in walk order."""
-    _, _, _, acc, steps, status, _, first_dir, omega = walks
-    m, n = first_dir.shape
+    m, n = walks.first_dir.shape
     n_blocks = (m + block - 1) // block
     out = np.zeros((n_blocks, block_width(n)))
     for b in range(n_blocks):
-        accumulate_walks(
-            out[b], b * block, min(m, (b + 1) * block), acc, steps, status, first_dir, omega, n
-        )
+        accumulate_walks(out[b], b * block, min(m, (b + 1) * block), walks.acc, walks.steps,
+                         walks.status, walks.first_dir, walks.omega, n)  # fmt: skip
     return out

@@ -188,7 +188,7 @@ class LockstepBackend:
     def _batch(problem, distance, x0, m, seed, offset, deadline):
         """Walks [offset, offset + m) in lockstep; their block sums (None: deadline)."""
         walks = E.new_batch(x0, m, np.uint64(seed), offset, problem.args)
-        pos, status = walks[0], walks[5]
+        pos, status = walks.pos, walks.status
         # Each pass advances every active walk by one step or ends it; max_steps + 2 suffice.
         for _ in range(problem.max_steps + 2):
             active = np.flatnonzero(status == E.ACTIVE)
