@@ -44,7 +44,7 @@ from .._validate import as_point
 from ..box import Box
 from ..domains.base import is_lower_bound
 from ..errors import InvalidInputError, TimeBudgetExceeded, WosmanipWarning
-from ..goals import GoalBall
+from ..goals import GoalBall, GoalModel
 from ..walk.settings import WalkSettings
 from ..walk.walker import Walker
 from .ball_tree import grow_trees
@@ -67,7 +67,7 @@ _NEAR, _FALLBACK, _WOS, _JOIN = "near_contact", "fallback", "wos", "join"
 def plan_guided(
     domain,
     start: ArrayLike,
-    goal: GoalBall,
+    goal: GoalModel,
     *,
     box: Box,
     walk: WalkSettings | None = None,
@@ -86,8 +86,9 @@ def plan_guided(
             to collision [rad], and for speed ``compiled`` (e.g. the sphere cover); without it
             (``LipschitzDomain`` on a 7-joint arm) the tree calls ``clearance`` per node.
         start: start configuration, shape (n,), in the closed box [rad].
-        goal: the goal, a ``GoalBall`` with one centre (the goal configuration); its radius is
-            not used for reaching (the path ends exactly at the centre).
+        goal: the goal model, with one centre (the goal configuration): any ``GoalModel``
+            (a ``GoalBall``, say); the path ends exactly at the centre, so the model's shape
+            (a ball's radius) does not decide where it goes.
         box: the joint limits (finite); the path stays in the closed box.
         walk: walk settings of the ascent's gradient estimates (importance sampling is used).
         planner: planner settings (``strategy``, tree and ascent settings, time budget).
@@ -144,6 +145,8 @@ def plan_guided(
     # shared MBM problems), and the pieces there are the escape chains' nearly straight runs.
     # The compiled distance bisects each chain in one call (the same chains).
     shortcut_radius = RadiusFunction(cert.clearance, compiled=getattr(cert, "compiled", None))
+    run = _Run(q0=q0, goals=goals, t0=t0, radius=radius, walk=walk, planner=planner, box=box,
+               goal=goal, metadata=metadata)  # fmt: skip
     r0, r1 = _root_radius(cert, exact, q0), _root_radius(cert, exact, q1)
     n_exact = 2 if exact is not None else 0
     lo, hi = np.asarray(box.lower, float), np.asarray(box.upper, float)
@@ -232,9 +235,9 @@ def plan_guided(
                 f"{f' in the last of {attempt + 1} searches' if attempt else ''}; "
                 f"{t_escape:.1f} s in escape chains, {tree_s:.1f} s in the tree)"
             )
-        return _result(status, reason, np.array([q0]), np.array([r0]), q0, goals, -1, t0,
-                       timings, 0, radius, n_exact, walk, planner, box, goal, metadata, stats,
-                       PlanMethod.NONE)  # fmt: skip
+        return _result(run, status=status, reason=reason, path=np.array([q0]),
+                       radii=np.array([r0]), goal_index=-1, timings=timings, n_walks=0,
+                       n_exact=n_exact, stats=stats, method=PlanMethod.NONE)  # fmt: skip
 
     guide_w, guide_r = tree.path, tree.radii
     if planner.simplify and budget_left() > 0:
@@ -268,9 +271,10 @@ def plan_guided(
             f"interrupted (Ctrl-C) during the guided ascent, after {ascent.n_estimates} "
             "gradient estimates; no path to the goal was kept"
         )
-        return _result(PlanStatus.INTERRUPTED, reason, np.array([q0]), np.array([r0]), q0,
-                       goals, -1, t0, timings, ascent.n_walks, radius, n_exact, walk, planner,
-                       box, goal, metadata, stats, PlanMethod.NONE)  # fmt: skip
+        return _result(run, status=PlanStatus.INTERRUPTED, reason=reason, path=np.array([q0]),
+                       radii=np.array([r0]), goal_index=-1, timings=timings,
+                       n_walks=ascent.n_walks, n_exact=n_exact, stats=stats,
+                       method=PlanMethod.NONE)  # fmt: skip
     timings["ascent_s"] = time.perf_counter() - t
     timings["walks_s"] = ascent.walk_seconds
     stats["n_estimates"] = ascent.n_estimates
@@ -305,8 +309,9 @@ def plan_guided(
         f"goal reached along a certified guide of {len(guide_w)} balls "
         f"({method.value}; WoS made {stats['wos_fraction']:.0%} of the raw path)"
     )
-    return _result(PlanStatus.REACHED, reason, path, radii, q0, goals, 0, t0, timings, n_walks,
-                   radius, n_exact, walk, planner, box, goal, metadata, stats, method)  # fmt: skip
+    return _result(run, status=PlanStatus.REACHED, reason=reason, path=path, radii=radii,
+                   goal_index=0, timings=timings, n_walks=n_walks, n_exact=n_exact, stats=stats,
+                   method=method)  # fmt: skip
 
 
 def _root_radius(domain, exact, q: NDArray[np.float64]) -> float:
@@ -527,9 +532,43 @@ class _GuidedAscent:
         return self._follow(p, j, path, radii, kinds, _FALLBACK)
 
 
-def _result(status, reason, path, radii, q0, goals, goal_index, t0, timings, n_walks, radius,
-            n_exact, walk, planner, box, goal, metadata, stats, method) -> PlanResult:  # fmt: skip
-    total = time.perf_counter() - t0
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Run:
+    """What one guided plan runs with, for its result (``_result``).
+
+    Attributes:
+        q0: (n,) the start [rad].
+        goals: (1, n) the goal configuration [rad].
+        t0: ``time.perf_counter()`` at the start of the plan [s].
+        radius: the certificate's radius function (its query count goes into the result).
+        walk, planner, box, goal: the settings, joint limits and goal model planned with.
+        metadata: the context the result records.
+    """
+
+    q0: NDArray[np.float64]
+    goals: NDArray[np.float64]
+    t0: float
+    radius: RadiusFunction
+    walk: WalkSettings
+    planner: PlannerSettings
+    box: Box
+    goal: GoalModel
+    metadata: dict[str, Any]
+
+
+def _result(run: _Run, *, status, reason, path, radii, goal_index, timings, n_walks, n_exact,
+            stats, method) -> PlanResult:  # fmt: skip
+    """The plan's result: the path with its safe radii [rad], the outcome, the counts."""
+    q0, goals, radius, walk, planner, box = (
+        run.q0,
+        run.goals,
+        run.radius,
+        run.walk,
+        run.planner,
+        run.box,
+    )
+    goal, metadata = run.goal, run.metadata
+    total = time.perf_counter() - run.t0
     n = len(q0)
     timings = {"total_s": total, **timings}
     timings.setdefault("walks_s", 0.0)
@@ -556,7 +595,7 @@ def _result(status, reason, path, radii, q0, goals, goal_index, t0, timings, n_w
             "walk": dataclasses.asdict(walk),
             "planner": dataclasses.asdict(planner),
             "goal_model": type(goal).__name__,
-            "goal_radius": goal.radius,
+            "goal_radius": getattr(goal, "radius", None),
             "box": {
                 "lower": box.lower.tolist(),
                 "upper": box.upper.tolist(),
