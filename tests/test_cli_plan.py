@@ -92,8 +92,8 @@ FAR = ["--start", "0.785", "0.8", "--goal", "4.5", "2.9"]
         ([*RR[3:], "--set", "step_fraction=0.3"], "step_fraction has its own flag, use --step"),
         (
             [*RR[3:], "--goal-radius", "-1"],
-            "--goal-radius -1 is the radius of a goal ball; the "
-            "point source (--goal-model source) has none",
+            "--goal-radius -1 is the radius of a goal ball; goal model 'source' "
+            "(--goal-model source) has none: add --goal-model ball",
         ),
         (
             [*RR[3:], "--goal-model", "ball", "--goal-radius", "-1"],

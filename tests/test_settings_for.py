@@ -55,7 +55,7 @@ def test_overrides_reach_the_walks_the_planner_and_the_tree(panda):
         ({"n_walk": 8}, "unknown setting(s) ['n_walk']"),
         ({"tree.max_node": 8}, "unknown setting(s) ['tree.max_node']"),
         ({"goal_model": "cone"}, "goal_model must be one of ['source', 'ball'], got 'cone'"),
-        ({"goal_model": "source", "goal_radius": 0.2}, "the point source has none"),
+        ({"goal_model": "source", "goal_radius": 0.2}, "goal model 'source' has none"),
     ],
 )
 def test_a_bad_override_is_one_clear_error(panda, overrides, message):

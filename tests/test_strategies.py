@@ -23,8 +23,9 @@ SCENE = ROBOTS_DIR / "mbm" / "panda" / "box" / "scene0002.yaml"
 
 def test_the_registry_holds_exactly_the_strategies_the_settings_accept():
     assert tuple(STRATEGIES) == PLANNER_STRATEGIES
-    for name, entry in STRATEGIES.items():
-        assert set(entry.goal_models) <= set(planning.GOAL_MODELS), name
+    # The guided strategy takes the goal models that declare guiding, the ascent every one.
+    assert [m for m in planning.GOAL_MODELS if STRATEGIES["guided"].accepts(m)] == ["ball"]
+    assert all(STRATEGIES["ascent"].accepts(m) for m in planning.GOAL_MODELS)
     with pytest.raises(InvalidInputError, match="unknown strategy 'tree'"):
         planning.strategy_of("tree")
 
@@ -68,3 +69,36 @@ def test_plan_robot_runs_the_entry_the_settings_name(monkeypatch):
     assert context.metadata["strategy"] == "guided" and context.exact is not None
     with pytest.raises(InvalidInputError, match="goal model 'source' needs one of \\['ascent'\\]"):
         plan_robot(problem, goal_model="source", walk=s.walk, planner=s.planner)
+
+
+def test_a_new_goal_model_is_one_registry_entry(monkeypatch, tmp_path):
+    """The settings, the strategies and the CLI ask the entry, not the name: a model that
+    declares a radius, importance sampling and guiding is planned to by both strategies."""
+    from wosmanip.cli import main
+    from wosmanip.planning import GOAL_MODELS, GoalModelEntry
+
+    def wide_ball(goals, radius, start, robot, strategy):
+        return GoalBall(goals, 2.0 * radius)
+
+    monkeypatch.setitem(GOAL_MODELS, "wide_ball", GoalModelEntry(
+        description="a goal ball twice goal_radius", build=wide_ball, radius=True,
+        importance=True, guiding=True))  # fmt: skip
+    rr = load_robot("rr")
+    s = settings_for(rr, {"goal_model": "wide_ball", "goal_radius": 0.1, "n_walks": 4000,
+                          "strategy": "ascent", "max_steps": 60})  # fmt: skip
+    assert s.walk.importance  # the entry's default; the RR arm (n = 2) plans without it below
+    assert settings_for(load_robot("panda"), {"goal_model": "wide_ball"}).walk.importance
+    rr_scene = ROBOTS_DIR / "rr_scene.yaml"
+    problem = RobotProblem(robot=rr, scene=load_scene(rr_scene), scene_path=rr_scene,
+                           start=np.array([0.785, 0.8]), goals=np.array([[2.042, 0.2]]))  # fmt: skip
+    walk = dataclasses.replace(s.walk, importance=False)
+    result = plan_robot(problem, goal_model="wide_ball", goal_radius=0.1, walk=walk,
+                        planner=s.planner)  # fmt: skip
+    assert result.metadata["goal_model"] == "wide_ball" and str(result.status) == "reached"
+    assert result.settings["goal_radius"] == 0.2  # the entry's builder made the model
+    assert STRATEGIES["guided"].accepts("wide_ball")
+    out = tmp_path / "cli"
+    code = main(["plan", "--robot", "rr", "--start", "0.785", "0.8", "--goal", "2.042", "0.2",
+                 "--goal-model", "wide_ball", "--goal-radius", "0.1", "--walks", "4000",
+                 "--max-steps", "60", "--no-importance", "--quiet", "--out", str(out)])  # fmt: skip
+    assert code == 0

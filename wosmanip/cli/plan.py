@@ -163,7 +163,7 @@ def plan_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--goal-model",
-        choices=GOAL_MODELS,
+        choices=list(GOAL_MODELS),
         default=None,
         help="point source (the paper's; default for the RR arm) or goal ball (default for "
         "7-DoF arms)",
@@ -401,6 +401,7 @@ def _plan_command(args: argparse.Namespace) -> int:
 def _plan_locked(args: argparse.Namespace, robot, request=None) -> int:
     """``plan`` once its ``--out`` folder is locked."""
     from ..planning import (
+        GOAL_MODELS,
         RobotProblem,
         configuration_vector,
         default_settings,
@@ -469,10 +470,12 @@ def _plan_locked(args: argparse.Namespace, robot, request=None) -> int:
         )
         threads = cpu_cores()
     goal_model = args.goal_model or default_settings(robot)["goal_model"]
-    if args.goal_radius is not None and goal_model == "source":
+    if args.goal_radius is not None and not GOAL_MODELS[goal_model].radius:
+        with_radius = [k for k, v in GOAL_MODELS.items() if v.radius]
         raise UsageError(
-            f"--goal-radius {args.goal_radius:g} is the radius of a goal ball; the point source "
-            "(--goal-model source) has none: add --goal-model ball, or drop --goal-radius"
+            f"--goal-radius {args.goal_radius:g} is the radius of a goal ball; goal model "
+            f"{goal_model!r} (--goal-model {goal_model}) has none: add --goal-model "
+            f"{' or '.join(with_radius)}, or drop --goal-radius"
         )
     overrides = _planner_overrides(args.overrides)
     if args.simplify is not None:

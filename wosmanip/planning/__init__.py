@@ -9,7 +9,8 @@ scene. One concept per module:
 - ``problem``: ``RobotProblem`` (from arguments or a MoveIt request) and ``check_free``;
 - ``backends``: the distance backends (``DISTANCES``) and the domain each builds;
 - ``settings``: the defaults tables and ``settings_for``;
-- ``strategies``: the strategies (``STRATEGIES``) and the goal model they climb;
+- ``goal_models``: the goal models (``GOAL_MODELS``) and what each supports;
+- ``strategies``: the strategies (``STRATEGIES``);
 - ``run``: ``plan_robot``.
 """
 
@@ -22,6 +23,7 @@ from .backends import (
     distance_backend,
     make_domain,
 )
+from .goal_models import GOAL_MODELS, GoalModelEntry, check_goal_radius, goal_model_entry, make_goal
 from .problem import (
     LIMIT_TOLERANCE,
     RobotProblem,
@@ -33,14 +35,13 @@ from .run import plan_robot
 from .settings import (
     ARM_DEFAULTS,
     GOAL_KEYS,
-    GOAL_MODELS,
     PAPER_DEFAULTS,
     WALK_KEYS,
     PlanSettings,
     default_settings,
     settings_for,
 )
-from .strategies import STRATEGIES, PlanContext, Strategy, check_goal_radius, strategy_of
+from .strategies import STRATEGIES, PlanContext, Strategy, strategy_of
 
 __all__ = [
     "ARM_DEFAULTS",
@@ -54,6 +55,7 @@ __all__ = [
     "STRATEGIES",
     "WALK_KEYS",
     "DistanceBackend",
+    "GoalModelEntry",
     "PlanContext",
     "PlanSettings",
     "RobotProblem",
@@ -64,7 +66,9 @@ __all__ = [
     "default_distance",
     "default_settings",
     "distance_backend",
+    "goal_model_entry",
     "make_domain",
+    "make_goal",
     "plan_robot",
     "robot_in_scene",
     "settings_for",

@@ -17,9 +17,9 @@ from ..planner import PlannerSettings, PlanResult
 from ..pose import PoseGoal
 from ..walk import WalkSettings
 from .backends import DISTANCES, default_distance, distance_backend, make_domain
+from .goal_models import GOAL_MODELS, goal_model_entry, make_goal
 from .problem import RobotProblem, check_free, robot_in_scene
-from .settings import GOAL_MODELS
-from .strategies import STRATEGIES, PlanContext, _goal_model, strategy_of
+from .strategies import STRATEGIES, PlanContext, strategy_of
 
 if TYPE_CHECKING:
     from ..domains.base import Domain
@@ -131,23 +131,18 @@ def plan_robot(
     distance = default_distance(robot, problem.scene) if distance is None else distance
     distance_backend(distance)
     strategy = strategy_of(planner.strategy)
-    if goal_model not in GOAL_MODELS:
+    goal_model_entry(goal_model)  # an unknown name is refused before anything is built
+    if not strategy.accepts(goal_model):
         raise InvalidInputError(
-            f"unknown goal model {goal_model!r}; choose one of {list(GOAL_MODELS)}",
-            name="goal_model",
-            value=goal_model,
-        )
-    if goal_model not in strategy.goal_models:
-        raise InvalidInputError(
-            f"the {planner.strategy} strategy climbs goal models {list(strategy.goal_models)}; "
-            f"goal model {goal_model!r} needs one of "
-            f"{[k for k, v in STRATEGIES.items() if goal_model in v.goal_models]}",
+            f"the {planner.strategy} strategy plans to goal models that declare guiding "
+            f"({[k for k, v in GOAL_MODELS.items() if v.guiding]}); goal model {goal_model!r} "
+            f"needs one of {[k for k, v in STRATEGIES.items() if v.accepts(goal_model)]}",
             name="goal_model",
             value=goal_model,
         )
     goal = None
     if spent is None:
-        goal = _goal_model(
+        goal = make_goal(
             problem.goals, goal_model, goal_radius, problem.start, robot, planner.strategy
         )
     domain = make_domain(robot, problem.scene, distance) if domain is None else domain

@@ -11,12 +11,11 @@ from typing import TYPE_CHECKING, Any
 from ..errors import InvalidInputError
 from ..planner import PlannerSettings
 from ..walk import WalkSettings
+from .goal_models import GOAL_MODELS
 
 if TYPE_CHECKING:
     from ..robot.model import Robot
 
-
-GOAL_MODELS = ("source", "ball")
 
 #: Defaults of ``wosmanip plan`` for a robot with two planning joints: the paper's RR validation
 #: (Table I of arXiv:2406.01713): gradient ascent on the point-source potential.
@@ -120,16 +119,17 @@ def settings_for(
             value=unknown,
         )
     goal_model = given.pop("goal_model", d["goal_model"])
-    if goal_model not in GOAL_MODELS:
+    entry = GOAL_MODELS.get(goal_model)
+    if entry is None:
         raise InvalidInputError(
             f"goal_model must be one of {list(GOAL_MODELS)}, got {goal_model!r}",
             name="goal_model",
             value=goal_model,
         )
-    if "goal_radius" in given and goal_model == "source":
+    if "goal_radius" in given and not entry.radius:
         raise InvalidInputError(
-            f"goal_radius {given['goal_radius']!r} is the radius of a goal ball; the point "
-            "source has none",
+            f"goal_radius {given['goal_radius']!r} is the radius of a goal ball; goal model "
+            f"{goal_model!r} has none",
             name="goal_radius",
             value=given["goal_radius"],
         )
@@ -139,7 +139,7 @@ def settings_for(
         eps=given.pop("eps", d["eps"]),
         screening=given.pop("screening", d["screening"]),
         seed=seed,
-        importance=given.pop("importance", goal_model == "ball"),
+        importance=given.pop("importance", entry.importance),
         n_threads=given.pop("n_threads", None),
         backend=given.pop("backend", None),
     )

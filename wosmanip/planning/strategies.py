@@ -18,9 +18,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidInputError
-from ..goals import GoalBall, GoalModel, PointSource
+from ..goals import GoalModel
 from ..planner import PlannerSettings, PlanResult, plan, plan_guided
-from .settings import GOAL_MODELS
+from .goal_models import GOAL_MODELS, make_goal
 
 if TYPE_CHECKING:
     from ..domains.base import Domain
@@ -69,7 +69,7 @@ class PlanContext:
         """The goal model of ``goals``: the one built already when they are the problem's."""
         if goals is self.problem.goals:
             return self.goal
-        return _goal_model(goals, self.goal_model, self.goal_radius, self.problem.start,
+        return make_goal(goals, self.goal_model, self.goal_radius, self.problem.start,
                            self.robot, strategy)  # fmt: skip
 
 
@@ -79,7 +79,8 @@ class Strategy:
 
     Attributes:
         description: what it does.
-        goal_models: the goal models (``GOAL_MODELS``) it climbs.
+        guided: it plans along a certified guide, so it takes only the goal models that
+            declare ``guiding`` (``GoalModelEntry``); False takes every one.
         one_goal_at_a_time: a pose goal's goal set is planned one goal at a time, in order, up
             to the first reached (``wosmanip.goal_set.plan_goal_set``); False plans to all of
             them at once.
@@ -88,93 +89,13 @@ class Strategy:
     """
 
     description: str
-    goal_models: tuple[str, ...]
+    guided: bool
     one_goal_at_a_time: bool
     prepare: Callable[[PlanContext, PlannerSettings], PlanFunction]
 
-
-def _goal_model(
-    goals: np.ndarray,
-    model: str,
-    radius: float,
-    start: np.ndarray,
-    robot: Robot,
-    strategy: str = "ascent",
-) -> GoalModel:
-    """The goal model; ``strategy`` "ascent" also refuses a goal ball that holds the start or
-    outgrows the joint box (``check_goal_radius``). The guided planner ends exactly at the
-    ball's centre along a certified guide, so the radius does not decide where it goes."""
-    # Checked with either model: a bad radius is a typo even where the point source ignores it.
-    if not (np.isfinite(float(radius)) and float(radius) > 0):
-        raise InvalidInputError(
-            f"goal_radius must be a finite number > 0 [rad], got {radius!r}",
-            name="goal_radius",
-            value=radius,
-        )
-    if model == "source":
-        if goals.shape[0] != 1:
-            raise InvalidInputError(
-                "a point source takes one goal; use goal model 'ball' for a "
-                f"goal set ({goals.shape[0]} goals given)",
-                name="goal_model",
-                value=model,
-            )
-        return PointSource(goals[0])
-    if model == "ball":
-        if strategy == "ascent":
-            check_goal_radius(radius, start, goals, robot.lower, robot.upper)
-        return GoalBall(goals, radius)
-    raise InvalidInputError(
-        f"unknown goal model {model!r}; choose one of {list(GOAL_MODELS)}",
-        name="goal_model",
-        value=model,
-    )
-
-
-def check_goal_radius(
-    radius: float,
-    start: np.ndarray,
-    goals: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-) -> None:
-    """Refuse a goal ball that cannot be planned to honestly.
-
-    A ball that holds the start leaves nothing to plan (u is constant on it, so the walks carry
-    no direction), and one wider than the joint box along some axis no longer marks a goal.
-
-    Args:
-        radius: goal-ball radius [rad].
-        start: (n,) start [rad]; goals: (k, n) goal centres [rad].
-        lower, upper: (n,) joint limits [rad].
-
-    Raises:
-        InvalidInputError: naming the radius and the bound it breaks.
-    """
-    radius = float(radius)
-    if not (np.isfinite(radius) and radius > 0):
-        raise InvalidInputError(
-            f"goal_radius must be a finite number > 0 [rad], got {radius!r}",
-            name="goal_radius",
-            value=radius,
-        )
-    gap = float(np.min(np.linalg.norm(goals - start, axis=1)))
-    if radius >= gap:
-        raise InvalidInputError(
-            f"goal_radius {radius:g} rad holds the start ({gap:.4g} rad from the goal): the goal "
-            f"ball must not contain the start; use a radius below {gap:.4g}",
-            name="goal_radius",
-            value=radius,
-        )
-    widths = np.asarray(upper, float) - np.asarray(lower, float)
-    narrow = float(np.min(widths))
-    if 2.0 * radius > narrow:
-        raise InvalidInputError(
-            f"goal_radius {radius:g} rad is wider than the joint box (its narrowest joint range "
-            f"is {narrow:.4g} rad): use a radius of at most {narrow / 2:.4g}",
-            name="goal_radius",
-            value=radius,
-        )
+    def accepts(self, goal_model: str) -> bool:
+        """Whether it plans to the goal model named ``goal_model`` (one of ``GOAL_MODELS``)."""
+        return not self.guided or GOAL_MODELS[goal_model].guiding
 
 
 def _guide_domain(domain: Domain, planner: PlannerSettings) -> Domain | None:
@@ -265,14 +186,14 @@ STRATEGIES: dict[str, Strategy] = {
     "ascent": Strategy(
         description="gradient ascent on the WoS potential of the goal itself (the paper's "
         "planner, arXiv:2406.01713)",
-        goal_models=("source", "ball"),
+        guided=False,
         one_goal_at_a_time=False,
         prepare=_prepare_ascent,
     ),
     "guided": Strategy(
         description="WoS ascent through sub-goal balls along a certified ball-tree guide, "
         "for goals behind obstacles",
-        goal_models=("ball",),
+        guided=True,
         one_goal_at_a_time=True,
         prepare=_prepare_guided,
     ),
