@@ -7,9 +7,11 @@ import numpy as np
 import pytest
 
 from wosmanip.domains import spheres as sphere_domain
+from wosmanip.planning import make_domain
 from wosmanip.robot import ROBOTS_DIR, load_robot
 from wosmanip.robot.cover_cache import cached_arrays, cover_key
 from wosmanip.robot.kinematics import axis_distance_bounds
+from wosmanip.robot.model import cover_settings
 from wosmanip.scene import load_scene
 
 
@@ -220,7 +222,8 @@ def test_the_shipped_covers_load_without_a_build(cache, monkeypatch):
 
 def test_the_mbm_robots_covers_are_shipped_for_their_requests(cache, monkeypatch):
     """UR5, Fetch, MBM's Panda and Baxter as their MBM requests load them (the group planned,
-    the other joints held): both covers come from the package, not a 10-30 s build."""
+    the other joints held): the covers a plan uses (the robot's ``CoverSettings``: the walks'
+    and the guide's) come from the package, not a 10-30 s build."""
     from wosmanip.bench.mbm import mbm_folder
     from wosmanip.robot import spheres
     from wosmanip.scene import load_motion_request
@@ -233,7 +236,7 @@ def test_the_mbm_robots_covers_are_shipped_for_their_requests(cache, monkeypatch
     for name in ("panda-mbm", "ur5", "fetch", "baxter"):
         request = load_motion_request(sorted(mbm_folder(name).glob("*/request0001.yaml"))[0])
         robot = load_robot(name, group=request.group_name, start_state=request.start)
-        sphere_domain.SphereCoverDomain(robot, scene).with_spheres(256)
+        make_domain(robot, scene, "spheres").with_spheres(cover_settings(robot).guide_spheres)
     assert not (cache / "covers").exists()
 
 

@@ -21,9 +21,11 @@ from tests.domains.test_sphere_cover_domain import _ball_points, _exact, _near_c
 from tests.robot.mbm_robots import mbm_robot, mbm_scene
 from tests.robot.test_spheres import _check_cover, _surface_probes
 from wosmanip.domains.spheres import SphereCoverDomain
+from wosmanip.planning import make_domain
 from wosmanip.robot import spheres
 from wosmanip.robot.kinematics import pack_kinematics
 from wosmanip.robot.meshes import mesh_triangles
+from wosmanip.robot.model import CoverSettings, cover_settings
 from wosmanip.robot.spheres import robot_sphere_cover
 
 ROBOTS = ["ur5", "fetch", "panda-mbm", "baxter"]
@@ -132,7 +134,8 @@ def domains(cover_cache):
     def get(name):
         if name not in memo:
             b = built(name)
-            memo[name] = SphereCoverDomain(b["robot"], mbm_scene(name))
+            # The domain a plan uses: the robot's own cover settings (the UR5's are finer).
+            memo[name] = make_domain(b["robot"], mbm_scene(name), "spheres")
         return memo[name]
 
     return get
@@ -167,17 +170,8 @@ def test_fast_task_distance_never_exceeds_coal(domains, name):
     assert near.sum() > 50  # near contact was really probed
 
 
-_UR5_LOOSE = pytest.mark.xfail(
-    strict=True,
-    reason="UR5 + Robotiq: the default cover (128 balls on 17 moving geometries, 20-30 mm "
-    "excess) overlaps itself across enabled self pairs (wrist_2/fts, base/upper_arm, "
-    "forearm/wrist_2) at every sampled configuration: no positive clearance to check",
-)
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [pytest.param(n, marks=_UR5_LOOSE) if n == "ur5" else n
-                                  for n in ROBOTS])  # fmt: skip
+@pytest.mark.parametrize("name", ROBOTS)
 def test_configurations_in_the_certified_ball_are_collision_free(domains, name):
     """Every configuration within clearance(q) of q, in the joint box, is free by exact Coal;
     balls a hundred times as large reach collisions (near contact the clearance is 30 to 100
@@ -209,12 +203,14 @@ def test_configurations_in_the_certified_ball_are_collision_free(domains, name):
 
 @pytest.mark.slow
 def test_a_finer_candidate_grid_and_more_balls_give_the_ur5_positive_clearances(cover_cache):
-    """The UR5's default cover reads contact everywhere (see the xfail above): its long links get
-    candidate centres 34 mm apart (1/16 of 0.55 m) and 128 balls are shared by 17 meshes, while
-    its enabled self pairs stay 14 to 28 mm apart. Candidates at most 1 cm apart and 1024 balls
-    bound most free configurations above zero, and stay conservative."""
+    """Why the UR5's ``CoverSettings`` are finer than the default: the default cover reads
+    contact everywhere, its long links getting candidate centres 34 mm apart (1/16 of 0.55 m)
+    and 128 balls shared by 17 meshes, while its enabled self pairs stay 14 to 28 mm apart.
+    Candidates at most 1 cm apart and 1024 balls (the UR5's settings) bound most free
+    configurations above zero, and stay conservative."""
     robot = mbm_robot("ur5")
     scene = mbm_scene("ur5")
+    assert cover_settings(robot) == CoverSettings(spheres=1024, spacing=0.01, guide_spheres=1024)
     t0 = time.perf_counter()
     fine = SphereCoverDomain(robot, scene, cover_spacing=0.01, max_spheres=1024)
     build_s = time.perf_counter() - t0

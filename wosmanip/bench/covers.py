@@ -3,8 +3,9 @@
 A robot's sphere cover (``wosmanip.robot.spheres``) is built from its collision meshes once,
 stored in the user cache (``wosmanip.robot.cover_cache``) and read back by every later process.
 Each measurement runs in a fresh interpreter (``subprocess``) with its own empty user cache, and
-times ``SphereCoverDomain(robot, empty scene, max_spheres=n)`` only (robot loading and imports
-are reported apart):
+times ``SphereCoverDomain(robot, empty scene, max_spheres=n)`` at the robot's own candidate spacing
+(``wosmanip.robot.model.cover_settings``: 1 cm for the UR5) only (robot loading and imports are
+reported apart):
 
 - **first build**: the package's shipped covers hidden, as for a robot of the user's own;
 - **cached load**: the same again, reading what the first build stored;
@@ -34,13 +35,15 @@ import json, sys, time
 t = time.perf_counter()
 from wosmanip.domains.spheres import SphereCoverDomain
 from wosmanip.robot import cover_cache, load_robot
+from wosmanip.robot.model import cover_settings
 from wosmanip.scene import Scene
 if sys.argv[3] == "hide":
     cover_cache._shipped_dir = lambda: None
 imported = time.perf_counter()
 robot = load_robot(sys.argv[1])
 loaded = time.perf_counter()
-dom = SphereCoverDomain(robot, Scene(obstacles=()), max_spheres=int(sys.argv[2]))
+dom = SphereCoverDomain(robot, Scene(obstacles=()), max_spheres=int(sys.argv[2]),
+                        cover_spacing=cover_settings(robot).spacing)
 done = time.perf_counter()
 print(json.dumps({"import_s": imported - t, "robot_s": loaded - imported,
                   "cover_s": done - loaded, "balls": int(dom.n_spheres)}))

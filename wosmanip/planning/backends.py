@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from ..errors import InvalidInputError
+from ..robot.model import cover_settings
 
 if TYPE_CHECKING:
     from ..domains.base import Domain
@@ -39,7 +40,8 @@ def _lipschitz(robot: Robot, scene: Scene) -> Domain:
 def _spheres(robot: Robot, scene: Scene) -> Domain:
     from ..domains.spheres import SphereCoverDomain
 
-    return SphereCoverDomain(robot, scene)
+    cover = cover_settings(robot)  # a named robot's own balls and spacing, else the defaults
+    return SphereCoverDomain(robot, scene, max_spheres=cover.spheres, cover_spacing=cover.spacing)
 
 
 def _any_robot(robot: Robot, scene: Scene) -> bool:

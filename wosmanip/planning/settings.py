@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..errors import InvalidInputError
 from ..planner import PlannerSettings
+from ..robot.model import cover_settings
 from ..walk import WalkSettings
 from .goal_models import GOAL_MODELS
 
@@ -49,8 +50,11 @@ ARM_DEFAULTS: dict[str, Any] = {
 
 def default_settings(robot: Robot) -> dict[str, Any]:
     """The defaults that apply to ``robot``: ``PAPER_DEFAULTS`` for two planning joints (the
-    RR arm), ``ARM_DEFAULTS`` otherwise."""
-    return dict(PAPER_DEFAULTS if robot.dim == 2 else ARM_DEFAULTS)
+    RR arm), ``ARM_DEFAULTS`` otherwise, with the guide cover of the robot's
+    ``CoverSettings`` (``wosmanip.robot.model.cover_settings``)."""
+    if robot.dim == 2:
+        return dict(PAPER_DEFAULTS)
+    return {**ARM_DEFAULTS, "guide_spheres": cover_settings(robot).guide_spheres}
 
 
 #: ``settings_for`` keys that set the walks (``WalkSettings`` fields), next to the goal model's
@@ -146,7 +150,7 @@ def settings_for(
     if tree:
         base = given.pop("tree", TreeSettings())
         given["tree"] = dataclasses.replace(base, **tree)
-    for key in ("strategy", "step_max", "step_fraction", "time_budget"):
+    for key in ("strategy", "step_max", "step_fraction", "time_budget", "guide_spheres"):
         if key in d:
             given.setdefault(key, d[key])
     return PlanSettings(walk=walk, planner=PlannerSettings(**given), goal_model=goal_model,

@@ -33,9 +33,11 @@ from ..errors import InvalidInputError, WosmanipError
 
 __all__ = [
     "ROBOTS_DIR",
+    "CoverSettings",
     "Robot",
     "RobotSpec",
     "available_robots",
+    "cover_settings",
     "default_scene",
     "example_robot_data_dir",
     "has_srdf",
@@ -115,6 +117,23 @@ def example_robot_data_dir() -> Path:
 
 
 @dataclass(frozen=True)
+class CoverSettings:
+    """The sphere covers a robot plans with (``wosmanip.domains.SphereCoverDomain``).
+
+    Attributes:
+        spheres: balls of the walks' cover (its moving geometry; the base gets a quarter more).
+        spacing: largest spacing of a mesh cover's candidate centres [m]; None: 1/16 of each
+            mesh's extent (34 mm on a 0.55 m link).
+        guide_spheres: balls of the finer cover the guided planner's certificate reads
+            (``PlannerSettings.guide_spheres``), at the same spacing.
+    """
+
+    spheres: int = 128
+    spacing: float | None = None
+    guide_spheres: int = 256
+
+
+@dataclass(frozen=True)
 class RobotSpec:
     """A named robot of the registry.
 
@@ -137,6 +156,8 @@ class RobotSpec:
         mbm: the folder of MotionBenchMaker problems made for this robot, relative to
             ``ROBOTS_DIR`` (``wosmanip bench mbm --robot NAME``), or None.
         notes: one line on where the model comes from (``wosmanip robots``).
+        cover: the sphere covers it plans with (``CoverSettings``); a robot whose enabled
+            self pairs stay a few millimetres apart needs finer balls than the default.
     """
 
     urdf: str
@@ -150,6 +171,7 @@ class RobotSpec:
     group_aliases: Mapping[str, str] = field(default_factory=dict)
     mbm: str | None = None
     notes: str = ""
+    cover: CoverSettings = field(default_factory=CoverSettings)
 
     def base(self) -> Path:
         return ROBOTS_DIR if self.root == "repo" else example_robot_data_dir()
@@ -204,6 +226,12 @@ _REGISTRY: dict[str, RobotSpec] = {
         group="manipulator",
         mbm="mbm/ur5",
         notes="UR5 with a Robotiq 85 gripper and an FT300 sensor (MotionBenchMaker's)",
+        # Its enabled self pairs base/upper arm and forearm/wrist 2 stay 14-16 mm apart over
+        # most of the joint box: the default cover's balls (34 mm candidate spacing, 20-30 mm
+        # excess) overlap there at every configuration, so no walk or tree ball is positive.
+        # Candidates 1 cm apart read most free configurations positive: 881 balls (the spacing,
+        # not the count, bounds the cover), which serve the guide too.
+        cover=CoverSettings(spheres=1024, spacing=0.01, guide_spheres=1024),
     ),
     "fetch": RobotSpec(
         "fetch/fetch.urdf",
@@ -235,6 +263,13 @@ def available_robots() -> list[str]:
 def robot_spec(name: str) -> RobotSpec | None:
     """The registry entry of a named robot, or None."""
     return _REGISTRY.get(str(name).lower())
+
+
+def cover_settings(robot: Robot) -> CoverSettings:
+    """The sphere covers a robot plans with: its registry entry's for a named robot, else the
+    defaults (``CoverSettings()``)."""
+    spec = _REGISTRY.get(robot.name)
+    return CoverSettings() if spec is None else spec.cover
 
 
 def default_scene(robot: Robot) -> Path | None:
