@@ -212,3 +212,22 @@ def test_only_input_errors_exit_2(monkeypatch, capsys, error, code):
     err = capsys.readouterr().err
     assert "boom" in err
     assert ("Traceback" in err) is (error == "ValueError")
+
+
+def test_the_console_script_runs_main_and_freezes_the_heap_for_its_exit(monkeypatch):
+    """``wosmanip`` (the console script and ``python -m wosmanip``) is ``console_main``: main's
+    exit code, with the heap frozen so the exiting interpreter skips its last collections."""
+    import gc
+    from pathlib import Path
+
+    import wosmanip.cli as cli
+
+    pyproject = (Path(__file__).resolve().parents[1] / "pyproject.toml").read_text()
+    assert 'wosmanip = "wosmanip.cli:console_main"' in pyproject
+    monkeypatch.setattr(cli, "main", lambda argv=None: 7)
+    gc.unfreeze()
+    try:
+        assert cli.console_main() == 7
+        assert gc.get_freeze_count() > 0
+    finally:
+        gc.unfreeze()

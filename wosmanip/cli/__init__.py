@@ -18,6 +18,7 @@ Library code never prints; this module does.
 from __future__ import annotations
 
 import argparse
+import gc
 import sys
 import traceback
 from collections.abc import Sequence
@@ -56,7 +57,7 @@ from .results import replay_arguments, run_replay, run_verify, verify_arguments
 from .timing import run_time, time_arguments
 
 # --------------------------------------------------------------------------- the command table
-__all__ = ["COMMANDS", "Command", "Group", "main"]
+__all__ = ["COMMANDS", "Command", "Group", "console_main", "main"]
 
 COMMANDS: dict[str, Command | Group] = {
     "plan": Command(
@@ -180,6 +181,20 @@ def _add_commands(
             child = sub.add_parser(name, help=cmd.help, description=cmd.description or cmd.help)
             cmd.add_arguments(child)
             child.set_defaults(run=cmd.run)
+
+
+def console_main() -> int:
+    """The ``wosmanip`` console script (and ``python -m wosmanip``): ``main`` on ``sys.argv``,
+    for a process that exits next.
+
+    The heap is frozen before the exit: the interpreter's last collections would otherwise
+    walk every object the run made (0.15-0.25 s after a Panda plan on the 2-core machine, a
+    fifth of the command's start-up). Finalizers and atexit handlers still run, and every
+    output file is closed before ``main`` returns; in-process callers use ``main``.
+    """
+    code = main()
+    gc.freeze()
+    return code
 
 
 def main(argv: Sequence[str] | None = None) -> int:
