@@ -673,7 +673,8 @@ def format_report(doc: dict[str, Any]) -> str:
     elif st:
         lines.append(
             f"start-up: import wosmanip {st['import_s']:.2f} s; plan command to first walk "
-            f"{st['first_walk_s']:.2f} s (warm cache)"
+            f"{st['first_walk_s']:.2f} s; plan command minus planning "
+            f"{st.get('cli_overhead_s', float('nan')):.2f} s (warm cache)"
         )
     lines.append(
         f"wall time {doc['wall_seconds']:.0f} s on {doc['cpu_count']} cores; verified = the path "

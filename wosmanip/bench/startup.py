@@ -1,4 +1,6 @@
-"""Start-up times: ``import wosmanip``, and a plan command up to its first walk.
+"""Start-up times: ``import wosmanip``, a plan command up to its first walk, and the whole
+``wosmanip plan`` command minus its planning (issue 25's start-up: the CLI's wall time less the
+plan's own ``total_s``).
 
 Both run in fresh interpreters (``subprocess``), so nothing this process has imported or cached
 in memory helps them; the disk caches (numba's compiled code, the sphere covers) are warm after
@@ -10,6 +12,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -60,12 +63,37 @@ def _run(code: str, *args: str) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
+def _cli_overhead(robot: str, scene: str | Path, request: str | Path) -> float:
+    """Wall seconds of ``python -m wosmanip plan ... --quiet`` (the console script's code path)
+    less the plan's own ``timings["total_s"]`` from its path.json."""
+    with tempfile.TemporaryDirectory(prefix="wosmanip-bench-startup-") as out:
+        cmd = [sys.executable, "-m", "wosmanip", "plan", "--robot", robot, "--scene", str(scene),
+               "--request", str(request), "--out", out, "--quiet"]  # fmt: skip
+        t = time.perf_counter()
+        done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        wall = time.perf_counter() - t
+        path = Path(out) / "path.json"
+        if done.returncode not in (0, 1) or not path.is_file():
+            tail = (done.stderr.strip().splitlines() or ["(no output)"])[-1]
+            raise RuntimeError(f"start-up probe failed: the plan command: {tail}")
+        return wall - float(json.loads(path.read_text())["timings"]["total_s"])
+
+
 def startup_times(robot: str, scene: str | Path, request: str | Path) -> dict[str, Any]:
-    """Seconds to ``import wosmanip`` and from launch to the first walk of a plan, each the
-    best of two runs after a warm-up run (which fills the disk caches)."""
+    """Seconds to ``import wosmanip``, from launch to the first walk of a plan, and of the plan
+    command minus its planning (``cli_overhead_s``), each the best of two runs after a warm-up
+    run (which fills the disk caches)."""
     _run(_FIRST_WALK, str(time.time()), robot, str(scene), str(request))  # warm the caches
     imports = [_run(_IMPORT) for _ in range(2)]
     walks = [_run(_FIRST_WALK, str(time.time()), robot, str(scene), str(request)) for _ in range(2)]
+    overhead = [_cli_overhead(robot, scene, request) for _ in range(2)]
     return json.loads(
-        json.dumps({"import_s": min(imports), "first_walk_s": min(walks), "robot": robot})
+        json.dumps(
+            {
+                "import_s": min(imports),
+                "first_walk_s": min(walks),
+                "cli_overhead_s": min(overhead),
+                "robot": robot,
+            }
+        )
     )

@@ -252,6 +252,9 @@ def run_bench_startup(args: argparse.Namespace) -> int:
     doc = startup_times(args.robot, args.scene, args.request)
     print(f"import wosmanip              {doc['import_s']:.2f} s")
     print(f"plan command to first walk   {doc['first_walk_s']:.2f} s ({args.robot}, warm caches)")
+    print(
+        f"plan command minus planning  {doc['cli_overhead_s']:.2f} s (wall less the plan's total_s)"
+    )
     if args.json is not None:
         write_json(args.json, doc)
         print(f"wrote {args.json}")
