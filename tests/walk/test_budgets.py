@@ -111,13 +111,13 @@ def test_the_guided_ascent_budget_holds_inside_an_estimate():
     """The guided planner's gradient estimate with 10^9 walks and 0.5 s left: it stops within
     about a second and says "time budget", so the ascent falls back to its certified guide."""
     from wosmanip.planner.certify import RadiusFunction
-    from wosmanip.planner.guided import _GuidedAscent
+    from wosmanip.planner.subgoal_ascent import SubgoalAscent
 
     box = wm.Box(-np.ones(3), np.ones(3))
     guide = np.array([[0.6, 0.0, 0.0], [0.0, 0.0, 0.0], [-0.6, 0.0, 0.0]])
     radii = DOMAIN.clearance(guide)
     target = wm.GoalBall(guide[2], 0.3)
-    warm = _GuidedAscent(
+    warm = SubgoalAscent(
         DOMAIN,
         RadiusFunction(DOMAIN.clearance),
         guide,
@@ -131,7 +131,7 @@ def test_the_guided_ascent_budget_holds_inside_an_estimate():
         guide[0], warm._walker(target)
     )  # compiles and loads the engine: not part of the budget
     end = time.monotonic() + 0.5
-    ascent = _GuidedAscent(DOMAIN, RadiusFunction(DOMAIN.clearance), guide, radii, box, HUGE,
+    ascent = SubgoalAscent(DOMAIN, RadiusFunction(DOMAIN.clearance), guide, radii, box, HUGE,
                            PlannerSettings(), lambda: end - time.monotonic())  # fmt: skip
     t0 = time.monotonic()
     direction, why = ascent._direction(guide[0], ascent._walker(target))
@@ -147,7 +147,7 @@ def test_ctrl_c_in_the_guided_ascent_ends_with_status_interrupted(monkeypatch):
     def interrupted(self):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(guided._GuidedAscent, "run", interrupted)
+    monkeypatch.setattr(guided.SubgoalAscent, "run", interrupted)
     box = wm.Box(-np.ones(3), np.ones(3))
     result = guided.plan_guided(DOMAIN, FAR_START, wm.GoalBall(-FAR_START, 0.1), box=box,
                                 walk=wm.WalkSettings(n_walks=64, seed=0),
