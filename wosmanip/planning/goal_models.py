@@ -107,9 +107,15 @@ def make_goal(
     robot: Robot,
     strategy: str = "ascent",
 ) -> GoalModel:
-    """The goal model; ``strategy`` "ascent" also refuses a goal ball that holds the start or
-    outgrows the joint box (``check_goal_radius``). The guided planner ends exactly at the
-    ball's centre along a certified guide, so the radius does not decide where it goes."""
+    """The goal model named ``model`` at the goal configurations ``goals`` (k, n) [rad], built by
+    its entry of ``GOAL_MODELS``; for the "ascent" strategy the goal ball also must not hold the
+    start or outgrow the joint box (``check_goal_radius``). The guided planner ends exactly at a
+    goal configuration along a certified guide, so the radius does not decide where it goes.
+
+    Raises:
+        InvalidInputError: a radius that is not finite and > 0, an unknown model, or what the
+            model's builder refuses (a point source of several goals, say).
+    """
     # Checked with either model: a bad radius is a typo even where the point source ignores it.
     if not (np.isfinite(float(radius)) and float(radius) > 0):
         raise InvalidInputError(

@@ -103,7 +103,8 @@ def settings_for(
 
     Raises:
         InvalidInputError: an unknown key (the message lists the known ones), a goal model not
-            in ``GOAL_MODELS``, or a goal radius given with the point source, which has none.
+            in ``GOAL_MODELS``, or a goal radius given with a model that takes none (the point
+            source).
     """
     from ..planner.ball_tree import TreeSettings
 

@@ -1,7 +1,8 @@
-"""The planning strategies (``STRATEGIES``) and the goal model they climb.
+"""The planning strategies (``STRATEGIES``), and what the guided one plans with besides its domain.
 
-A strategy is one registry entry, like a distance backend (``DISTANCES``): what it is, the goal
-models it climbs, how it takes a pose goal's goal set, and ``prepare``, which turns what
+A strategy is one registry entry, like a distance backend (``DISTANCES``): what it is, which goal
+models it takes (``Strategy.accepts``, from what each model declares in ``GOAL_MODELS``), how it
+takes a pose goal's goal set, and ``prepare``, which turns what
 ``plan_robot`` has checked and built (a ``PlanContext``) into ``plan(goals, settings) ->
 PlanResult``. ``plan_robot`` only looks the strategy up: it never reads the strategy's name
 again, and the goal-set loop (``wosmanip.goal_set.plan_goal_set``) wraps any ``plan``.
@@ -70,7 +71,7 @@ class PlanContext:
         if goals is self.problem.goals:
             return self.goal
         return make_goal(goals, self.goal_model, self.goal_radius, self.problem.start,
-                           self.robot, strategy)  # fmt: skip
+                         self.robot, strategy)  # fmt: skip
 
 
 @dataclass(frozen=True, kw_only=True)
