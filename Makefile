@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-fast lint format figures bench vamp clean
+.PHONY: demo test test-fast lint format stamps figures bench vamp clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -28,6 +28,11 @@ lint: $(STAMP)
 format: $(STAMP)
 	$(BIN)/ruff format wosmanip tests demos
 	$(BIN)/ruff check --fix wosmanip tests demos
+
+# numba caches a compiled function by its own file: each compiled module stamps the compiled
+# sources it imports, so that editing one rebuilds its dependents (tests/compiled_stamps.py).
+stamps: $(STAMP)
+	$(BIN)/python -m tests.compiled_stamps
 
 figures: $(STAMP)
 	$(BIN)/wosmanip figures

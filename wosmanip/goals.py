@@ -9,9 +9,12 @@ Both pose -Δu + c·u = f with u = 0 on obstacles (see ``wosmanip.green`` for th
   variance stays bounded in every dimension, and it supports importance sampling.
 
 A goal model packs itself for the walk engine: it names its compiled kernel
-(``wosmanip.walk._goals``), gives its parameter block, its deterministic first-ball term and
-whether it can guide importance sampling. The engine asks nothing else of it, so a new goal model
-is a ``GoalModel`` subclass here and a kernel branch in ``wosmanip.walk._goals``.
+(``wosmanip.walk._goals``), gives its parameter block and kernel rows, its deterministic
+first-ball term and whether it can guide importance sampling. The engine asks nothing else of it.
+A goal set that is a union of rounded boxes (a ball is a rounded box of zero size, a box one of
+zero rounding, a slab one with infinite half-widths) runs on the compiled ``rounded_boxes``
+kernel, so such a model is a ``GoalModel`` subclass in its own file and nothing more (see
+``tests/fixtures/box_goals.py``); another kind of goal set or source also needs a kernel branch.
 """
 
 from __future__ import annotations
@@ -55,6 +58,11 @@ class GoalModel(ABC):
     @abstractmethod
     def parameters(self) -> NDArray[np.float64]:
         """The parameter block the kernel reads, float64 of shape (``_goals.N_GP``,)."""
+
+    def kernel_rows(self) -> NDArray[np.float64]:
+        """The goal rows the kernel reads: the centres (k, n) unless the kernel says otherwise
+        (``rounded_boxes`` reads (k, 2n): each box's centre, then its half-widths)."""
+        return self.centers
 
     def first_ball(
         self, x: NDArray[np.float64], radius: float, screening: float, box: Box | None

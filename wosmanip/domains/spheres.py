@@ -81,6 +81,7 @@ those that cannot change the result: the same minimum, the same bits as a fresh 
 (``test_the_memo_gives_the_fresh_distance``). Every other caller (batches, the tree) shares
 the data with -1 in the move slot, so it neither reads nor writes the memo.
 """
+# numba-stamp: domains/base.py=c1a99ae42754 robot/kinematics.py=041e10d9d248 scene/sdf.py=c389d60b97e4
 
 from __future__ import annotations
 

@@ -25,6 +25,7 @@ Walk model (see ``wosmanip.green`` for the sign convention): at x_k with safe ra
   and the weight is multiplied by H(x_k)/H(y) and the draw's own correction;
 - reflecting box axes fold the sampled point back into the box.
 """
+# numba-stamp: domains/base.py=c1a99ae42754 walk/_goals.py=9f4a8e93a0f5 walk/_random.py=5b81ce100f2a walk/_tables.py=e033d1e951ea
 
 from __future__ import annotations
 

@@ -12,7 +12,9 @@ functions below, which dispatch on the kernel id:
 - ``log_h`` and ``sample_importance``: the importance-sampling density H and a draw from it
   (the engine multiplies the weight by H(x)/H(y) and the draw's own correction).
 
-A new goal model is a class in ``wosmanip.goals`` and a branch of each function here.
+A goal model whose goal set is a union of rounded boxes needs no code here: it packs its rows for
+the ``rounded_boxes`` kernel (below). A model with another kind of goal set or source is a class
+in ``wosmanip.goals`` and a branch of each function here.
 
 Kernels (see ``wosmanip.green`` for the sign convention):
 
@@ -22,7 +24,12 @@ Kernels (see ``wosmanip.green`` for the sign convention):
 - ``balls``: u = value on a union of balls of one radius about the centres. With importance
   sampling the next point is drawn with density ∝ H(y), the sum of free-space Green's functions
   of the centres, and the weight is multiplied by H(x_k)/H(y) (the factors C cancel exactly).
+- ``rounded_boxes``: u = value on a union of rounded boxes, the points within ρ of an
+  axis-aligned box {|x_a - c_a| <= h_a}. Each row of ``goals`` is (c_0..c_{n-1}, h_0..h_{n-1}),
+  shape (k, 2n); an h_a may be +inf (a slab) and ρ may be 0 (a sharp box). Its signed distance
+  is exact: |max(|x - c| - h, 0)| + min(max_a(|x_a - c_a| - h_a), 0) - ρ. No importance sampling.
 """
+# numba-stamp: walk/_random.py=5b81ce100f2a walk/_tables.py=e033d1e951ea
 
 from __future__ import annotations
 
@@ -35,11 +42,12 @@ from ..errors import InvalidInputError
 from ._random import next_uniform, uniform_direction
 from ._tables import log_mass, log_psi
 
-POINT_SOURCE, BALLS = 0, 1
+POINT_SOURCE, BALLS, ROUNDED_BOXES = 0, 1, 2
 #: Kernel id of each goal model's ``kernel`` name.
-KERNELS = {"point_source": POINT_SOURCE, "balls": BALLS}
+KERNELS = {"point_source": POINT_SOURCE, "balls": BALLS, "rounded_boxes": ROUNDED_BOXES}
 
-# Parameter blocks ``gp``: point source [strength], balls [radius, value].
+# Parameter blocks ``gp``: point source [strength], balls [radius, value], rounded boxes
+# [rounding radius ρ, value].
 GP_STRENGTH = 0
 GP_RADIUS, GP_VALUE = 0, 1
 N_GP = 2
@@ -74,13 +82,31 @@ def goal_distance(gk, x, goals, gp, n):
                 diff = x[a] - goals[j, a]
                 d2 += diff * diff
             d_goal = min(d_goal, np.sqrt(d2) - gp[GP_RADIUS])
+    elif gk == ROUNDED_BOXES:
+        d_goal = _rounded_boxes_distance(x, goals, gp[GP_RADIUS], n)
     return d_goal
+
+
+@numba.njit(cache=True, inline="always")
+def _rounded_boxes_distance(x, rows, rounding, n):
+    """Signed distance from x to the union of rounded boxes ``rows`` (k, 2n) (module docstring)."""
+    best = np.inf
+    for j in range(rows.shape[0]):
+        out2 = 0.0
+        inner = -np.inf
+        for a in range(n):
+            excess = abs(x[a] - rows[j, a]) - rows[j, n + a]
+            if excess > 0.0:
+                out2 += excess * excess
+            inner = max(inner, excess)
+        best = min(best, np.sqrt(out2) + min(inner, 0.0) - rounding)
+    return best
 
 
 @numba.njit(cache=True, inline="always")
 def goal_value(gk, gp):
     """u on the goal set."""
-    if gk == BALLS:
+    if gk == BALLS or gk == ROUNDED_BOXES:
         return gp[GP_VALUE]
     return 0.0
 

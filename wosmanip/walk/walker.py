@@ -149,7 +149,7 @@ class PackedProblem:
         gp[: block.shape[0]] = block
         # Copies: the compiled signature takes writeable arrays; the cached tables are read-only.
         args = (fp, ip, lo, hi, np.ascontiguousarray(kind, dtype=np.int8),
-                np.array(goal.centers, dtype=float), gp, log_mass_table(nu).copy(),
+                np.array(goal.kernel_rows(), dtype=float), gp, log_mass_table(nu).copy(),
                 log_psi_table(nu).copy())  # fmt: skip
         return cls(args, cap, settings.max_steps, settings.batch_size, settings.n_threads)
 
