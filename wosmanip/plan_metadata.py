@@ -83,6 +83,17 @@ def metadata_robot(
                            **extra)  # fmt: skip
     else:
         robot = load_robot(key, visual=visual, locked=locked, srdf=srdf, **extra)
+    held = metadata.get("attached")
+    if held:
+        from .robot.attached import AttachedObject
+
+        if not isinstance(held, list):
+            raise InvalidInputError(
+                f"metadata['attached'] must be a list of attached objects, got {held!r}",
+                name="attached",
+                value=held,
+            )
+        robot = robot.attach([AttachedObject.from_dict(d) for d in held])
     recorded = metadata.get("planning_joints")
     if isinstance(recorded, list) and list(recorded) != list(robot.planning_joints):
         # Another robot's path (say, its "robot" field edited): the locked joints it records
@@ -155,4 +166,9 @@ def metadata_scene(
             name="scene",
             value=value,
         )
-    return load_scene(resolve_file(value, source_dir))
+    scene = load_scene(resolve_file(value, source_dir))
+    # A held object taken from the scene left it while held (``AttachedObject.from_scene``).
+    taken = {n for d in metadata.get("attached") or () if isinstance(d, Mapping)
+             for n in d.get("from_scene") or ()}  # fmt: skip
+    present = taken & {o.name for o in scene.obstacles}
+    return scene.without(present) if present else scene

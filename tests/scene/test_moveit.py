@@ -379,8 +379,8 @@ def test_collision_object_errors_name_the_file_object_and_field(tmp_path, obj, f
         ),
         (
             "robot_state: {attached_collision_objects: [{link_name: hand}]}\nworld: {}\n",
-            "attached_collision_objects",
-            ["not supported"],
+            "object",
+            ["attached_collision_objects[0]", "field 'object' must be a mapping"],
         ),
         ("world: {collision_objects: []}\nrobot_pose: 1\n", "robot_pose", ["unknown field"]),
         (

@@ -107,6 +107,9 @@ class MbmConfig:
         scenes: only these scene folders (None: all).
         limit: only the first ``limit`` problems of each scene (None: all).
         workers: processes (1: in this process).
+        retreat: plan each problem backwards with the object in the gripper (``retreat``):
+            from the grasp (the request's goal), holding the scene object nearest the gripper
+            (removed from the world), back to the request's start.
     """
 
     folder: Path | None = None
@@ -121,6 +124,7 @@ class MbmConfig:
     scenes: tuple[str, ...] | None = None
     limit: int | None = None
     workers: int = 1
+    retreat: bool = False
 
     def __post_init__(self) -> None:
         bad = [p for p in self.planners if p not in self.KNOWN]
@@ -232,6 +236,10 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
     if problem.adjusted:
         base["request_adjusted"] = list(problem.adjusted)
     try:
+        if config.retreat:
+            problem = retreat(problem)
+            robot, scene = problem.robot, problem.scene
+            base["held"] = problem.robot.attached[-1].name
         exact = check_free(problem)
     except InvalidInputError as exc:
         return {**base, "valid": False, "invalid_reason": str(exc), "rows": []}
@@ -255,6 +263,27 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
         row.update(_verify(robot, scene, waypoints, row, config.verify_resolution))
         rows.append({"planner": planner, **row})
     return {**base, "valid": True, "invalid_reason": None, "time_budget": budget, "rows": rows}
+
+
+def retreat(problem):
+    """The way back from a grasp with the object (``MbmConfig.retreat``): from the problem's
+    first goal, holding the scene object nearest the gripper there (``grasped_object``, taken
+    out of the world), to the problem's start.
+
+    Raises:
+        InvalidInputError: a problem without a joint goal.
+    """
+    from ..planning import RobotProblem
+    from ..robot.attached import grasped_object, take_from_scene
+
+    if not len(problem.goals):
+        raise InvalidInputError("a retreat starts at a joint goal; the problem has none",
+                                name="goals", value=None)  # fmt: skip
+    grasp = problem.goals[0]
+    name = grasped_object(problem.robot, problem.scene, grasp)
+    robot, scene = take_from_scene(problem.robot, problem.scene, name, grasp)
+    return RobotProblem(robot=robot, scene=scene, scene_path=problem.scene_path, start=grasp,
+                        goals=problem.start[None, :])  # fmt: skip
 
 
 def _request_robot(robot: str, group: str | None, start: dict[str, float]):
@@ -402,6 +431,18 @@ def run_mbm_benchmark(
     t0 = time.perf_counter()
     specs = discover(config)
     notes: dict[str, str] = {}
+    if config.retreat:
+        notes["retreat"] = ("each problem is planned back from its grasp (the request's goal) "
+                            "holding the scene object nearest the gripper, taken out of the "
+                            "world, to the request's start")  # fmt: skip
+    if config.retreat and "vamp" in config.planners:
+        # VAMP's scenes have no held objects: its path would ignore the object.
+        rest = tuple(p for p in config.planners if p != "vamp")
+        if not rest:
+            raise InvalidInputError("--retreat needs a planner besides vamp (VAMP's scenes "
+                                    "hold no attached object)", name="planners", value="vamp")  # fmt: skip
+        notes["vamp"] = "vamp row skipped: VAMP's scenes hold no attached object (--retreat)"
+        config = dataclasses.replace(config, planners=rest)
     if "vamp" in config.planners:
         from ..baselines.vamp import vamp_missing, vamp_model_note
 
@@ -663,6 +704,10 @@ def format_report(doc: dict[str, Any]) -> str:
                 f"calls; VAMP's own count has median {s['median_vamp_time_s'] * 1e3:.3f} ms"
             )
     lines += [f"note ({k}): {v}" for k, v in sorted((doc.get("notes") or {}).items())]
+    held = [p["held"] for p in doc["problems"] if p.get("held")]
+    if held:
+        counts = {h: held.count(h) for h in dict.fromkeys(held)}
+        lines.append("held objects: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
     invalid = [p for p in doc["problems"] if not p["valid"]]
     if invalid:
         lines.append(f"invalid problems (not counted): {len(invalid)}")

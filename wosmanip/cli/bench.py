@@ -193,6 +193,13 @@ def bench_mbm_arguments(p: argparse.ArgumentParser) -> None:
         help="run the problems on a Dask scheduler at ADDRESS (pip install 'wosmanip[cluster]')",
     )
     p.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
+    p.add_argument(
+        "--retreat",
+        action="store_true",
+        help="plan each problem back from its grasp with the object: start at the request's "
+        "goal holding the scene object nearest the gripper (taken out of the world), and plan "
+        "to the request's start",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
 
 
@@ -216,6 +223,7 @@ def run_bench_mbm(args: argparse.Namespace) -> int:
         limit=args.limit,
         workers=args.workers,
         seed=args.seed,
+        retreat=args.retreat,
     )
     bar = tqdm(total=1, file=sys.stderr, disable=args.quiet, unit="problem", leave=False)
 

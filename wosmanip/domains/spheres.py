@@ -96,6 +96,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validate import positive, positive_int
 from ..errors import InvalidInputError, WosmanipWarning
+from ..robot.attached import own_geometry_count
 from ..robot.cover_cache import cached_arrays
 from ..robot.distance import ExactDistance
 from ..robot.kinematics import (
@@ -734,8 +735,17 @@ class SphereCoverDomain:
                 # The budget is for the moving geometry; world-fixed geometry in self pairs (the
                 # base) gets a quarter of it on top.
                 fixed = [i for i in needed if body[i] < 0]
+                # Held objects are covered apart, with a quarter of the budget on top: the
+                # robot's own covers stay those it has without them (and their disk cache).
+                own = own_geometry_count(robot)
+                held = [i for i in moving if i >= own]
                 cached[key] = robot_sphere_cover(robot, max_spheres=key[0], tolerance=key[1],
-                                                 geometries=moving, spacing=cover_spacing)  # fmt: skip
+                                                 geometries=[i for i in moving if i < own],
+                                                 spacing=cover_spacing)  # fmt: skip
+                if held:
+                    cached[key] += robot_sphere_cover(robot, tolerance=key[1],
+                                                      max_spheres=max(len(held), key[0] // 4),
+                                                      geometries=held, spacing=cover_spacing)  # fmt: skip
                 if fixed:
                     cached[key] += robot_sphere_cover(robot, tolerance=key[1],
                                                       max_spheres=max(len(fixed), key[0] // 4),

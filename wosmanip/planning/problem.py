@@ -72,7 +72,9 @@ class RobotProblem:
         most ``LIMIT_TOLERANCE`` past its joint limit is moved onto the limit (``adjusted``
         says so); one farther out stays, for ``check_free`` to refuse. Load the robot for the
         request first (its ``group_name`` planned, the rest held at the start state:
-        ``load_robot(name, group=..., start_state=request.start)``).
+        ``load_robot(name, group=..., start_state=request.start)``). Objects that the start
+        state or the scene's robot state hold are attached to the problem's robot
+        (``wosmanip.robot.attached``), posed at the start.
 
         Raises:
             InvalidInputError: a request joint that is neither planned nor held, or a planning
@@ -86,6 +88,11 @@ class RobotProblem:
             tolerances = request.goal_tolerances(robot.planning_joints, locked=robot.locked)
         adjusted: list[str] = []
         start = _onto_limits(robot, start, "start", adjusted)
+        held = (*scene.attached, *request.attached)
+        if held:  # the scene's robot state and the start state hold them, posed at the start
+            from ..robot.attached import resolve_attached
+
+            robot = robot.attach(resolve_attached(robot, held, start))
         goals = np.array([_onto_limits(robot, g, f"goal[{k}]", adjusted)
                           for k, g in enumerate(goals)]).reshape(goals.shape)  # fmt: skip
         return cls(robot=robot, scene=scene, scene_path=scene_path, start=start, goals=goals,

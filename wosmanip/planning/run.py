@@ -161,6 +161,8 @@ def plan_robot(
         # The pairs checked (after the scene's allowed collisions), so verify checks the same.
         "self_collision": robot.self_collision(),
     }
+    if robot.attached:  # what it holds, so verify and the replay rebuild the same robot
+        meta["attached"] = [a.to_dict() for a in robot.attached]
     if region is not None:
         meta["goal_region"] = region
     if problem.adjusted:

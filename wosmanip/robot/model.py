@@ -311,6 +311,8 @@ class Robot:
         state_notes: joints of a start state that were neither planned nor held at its value,
             name -> why (fixed in the URDF, not in the URDF, several configuration variables,
             held at another value by the robot's definition or the caller).
+        attached: the objects it holds (``wosmanip.robot.attached``): their shapes are the
+            last geometry objects of ``collision_model`` (and ``visual_model``).
     """
 
     name: str
@@ -330,11 +332,13 @@ class Robot:
     package_dirs: tuple[Path, ...] = ()
     approach_axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
     state_notes: Mapping[str, str] = field(default_factory=dict)
+    attached: tuple[Any, ...] = ()
     _data: Any = field(init=False, repr=False)
     _geom_data: Any = field(init=False, repr=False)
     _q_index: NDArray[np.intp] = field(init=False, repr=False)
     _v_index: NDArray[np.intp] = field(init=False, repr=False)
     _derived: dict = field(init=False, repr=False)
+    _bare: Any = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         ids = [self.model.getJointId(n) for n in self.planning_joints]
@@ -347,6 +351,7 @@ class Robot:
         object.__setattr__(self, "_data", self.model.createData())
         object.__setattr__(self, "_geom_data", pin.GeometryData(self.collision_model))
         object.__setattr__(self, "_derived", {})
+        object.__setattr__(self, "_bare", None)  # the robot holding nothing, set by ``attach``
         for arr in (self.lower, self.upper, self.q_neutral):
             arr.flags.writeable = False
 
@@ -548,6 +553,37 @@ class Robot:
         # Same kinematics and geometry, fewer pairs: what ``derived`` holds still applies.
         object.__setattr__(copy, "_derived", self._derived)
         return copy
+
+    def attach(self, objects: Any) -> Robot:
+        """A copy holding ``objects`` (``AttachedObject``s) too; see ``wosmanip.robot.attached``."""
+        from .attached import attach
+
+        return attach(self, objects)
+
+    def detach(self, name: str) -> Robot:
+        """A copy without the attached object ``name``; see ``wosmanip.robot.attached``."""
+        from .attached import detach
+
+        return detach(self, name)
+
+    def without_attached(self) -> Robot:
+        """A copy holding nothing: the attached objects' geometry and pairs removed."""
+        if not self.attached:
+            return self
+        if self._bare is not None:
+            return self._bare
+        models = []
+        for model in (self.collision_model, self.visual_model):
+            if model is None:
+                models.append(None)
+                continue
+            bare = model.copy()
+            for obj in self.attached:
+                for k in range(len(obj.shapes)):
+                    bare.removeGeometryObject(f"{obj.name}/{k}")
+            models.append(bare)
+        return dataclasses.replace(self, collision_model=models[0], visual_model=models[1],
+                                   attached=())  # fmt: skip
 
     def derived(self, key: Any, build: Any) -> Any:
         """``build()``, computed once per robot: a value that depends on the kinematic model,

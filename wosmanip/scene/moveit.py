@@ -43,15 +43,17 @@ The ``allowed_collision_matrix`` (``entry_names``, ``entry_values``: a symmetric
 booleans, true = may touch) becomes ``Scene.allowed_collisions``; robot-link pairs are removed
 from the robot's self-collision check next to its SRDF's (``wosmanip.planning.robot_in_scene``).
 ``robot_state.multi_dof_joint_state`` may hold MoveIt's virtual joint at the identity; any other
-transform is an error (re-express the scene in the robot's base frame). Planes, octomaps,
-attached objects and operations other than ADD are errors rather than silently dropped
-obstacles; the rest of ``robot_state``, colours, padding and the object's ``type``/subframes
-are ignored.
+transform is an error (re-express the scene in the robot's base frame). Its
+``attached_collision_objects`` become ``Scene.attached`` (``AttachedEntry``: held objects, which
+a problem attaches to the robot, ``wosmanip.robot.attached``). Planes, octomaps and operations
+other than ADD are errors rather than silently dropped obstacles; the rest of ``robot_state``,
+colours, padding and the object's ``type``/subframes are ignored.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -185,9 +187,10 @@ def moveit_scene_from_dict(
     known = _frames(world_frames, frames)
     default_frame: NDArray[np.float64] | None = np.eye(4)
     allowed: frozenset[tuple[str, str]] = frozenset()
+    attached: tuple[AttachedEntry, ...] = ()
     if "world" in doc:
         _check_fields(doc, _PLANNING_SCENE_FIELDS, f"{src}: top level")
-        _check_robot_state(doc.get("robot_state"), src)
+        attached = _check_robot_state(doc.get("robot_state"), src)
         fixed = _fixed_frames(doc.get("fixed_frame_transforms"), src, known)
         known.update(fixed)
         if len(fixed) == 1:
@@ -239,6 +242,7 @@ def moveit_scene_from_dict(
             name=name,
             source=Path(source) if isinstance(source, Path) else None,
             allowed_collisions=allowed,
+            attached=attached,
         )
     except InvalidInputError as exc:
         raise InvalidInputError(
@@ -275,18 +279,14 @@ def _octomap_has_data(octomap: Any) -> bool:
     return isinstance(inner, Mapping) and not _is_empty(inner.get("data"))
 
 
-def _check_robot_state(state: Any, src: str) -> None:
+def _check_robot_state(state: Any, src: str) -> tuple[AttachedEntry, ...]:
+    """The robot state's attached objects, after checking its virtual joint."""
     if not isinstance(state, Mapping):
-        return
-    if not _is_empty(state.get("attached_collision_objects")):
-        raise InvalidInputError(
-            f"{src}: robot_state.attached_collision_objects is not empty; "
-            "objects attached to the robot move with it and are not "
-            "supported in a static scene",
-            name="attached_collision_objects",
-            value=None,
-        )
+        return ()
     check_virtual_joints(state.get("multi_dof_joint_state"), f"{src}: robot_state")
+    return attached_collision_objects(
+        state.get("attached_collision_objects"), f"{src}: robot_state"
+    )
 
 
 def check_virtual_joints(state: Any, where: str) -> None:
@@ -821,3 +821,95 @@ def _mesh_obstacle(mesh: Any, tf: NDArray[np.float64], name: str, where: str) ->
         )
     except InvalidInputError as exc:
         raise InvalidInputError(f"{where}: {exc}", name=exc.name, value=exc.value) from exc
+
+
+# ------------------------------------------------------------------------- attached objects
+_ATTACHED_FIELDS = ("link_name", "object", "touch_links", "detach_posture", "weight")
+
+
+@dataclass(frozen=True)
+class AttachedEntry:
+    """A ``moveit_msgs/AttachedCollisionObject`` as read, before it meets a robot
+    (``wosmanip.robot.attached.resolve_attached`` turns it into an ``AttachedObject``).
+
+    Attributes:
+        name: the object's id.
+        link: the link that holds it (``link_name``).
+        frame: the frame its poses are given in (``object.header.frame_id``; the link when
+            empty, as MoveIt takes it).
+        shapes: its shapes, posed in ``frame`` [m].
+        touch_links: links it may touch besides ``link``.
+    """
+
+    name: str
+    link: str
+    frame: str
+    shapes: tuple[Obstacle, ...]
+    touch_links: tuple[str, ...] = ()
+
+
+def attached_collision_objects(value: Any, where: str) -> tuple[AttachedEntry, ...]:
+    """The ``attached_collision_objects`` list of a ``RobotState``.
+
+    Raises:
+        InvalidInputError: a malformed entry (named), an empty ``link_name``, an object with
+            no shape, or a ``touch_links`` that is not a list of names.
+    """
+    if _is_empty(value):
+        return ()
+    if not isinstance(value, list):
+        raise InvalidInputError(
+            f"{where}: field 'attached_collision_objects' must be a list, got "
+            f"{type(value).__name__}",
+            name="attached_collision_objects",
+            value=value,
+        )
+    out = []
+    for i, entry in enumerate(value):
+        at = f"{where}.attached_collision_objects[{i}]"
+        if not isinstance(entry, Mapping):
+            raise InvalidInputError(
+                f"{at} must be a mapping (moveit_msgs/AttachedCollisionObject), got {entry!r}",
+                name="attached_collision_objects",
+                value=entry,
+            )
+        _check_fields(entry, _ATTACHED_FIELDS, at)
+        link = entry.get("link_name")
+        if not isinstance(link, str) or not link.strip("/"):
+            raise InvalidInputError(
+                f"{at}: field 'link_name' must name the link that holds the object, got {link!r}",
+                name="link_name",
+                value=link,
+            )
+        link = link.lstrip("/")
+        touch = entry.get("touch_links") or []
+        if not isinstance(touch, list) or not all(isinstance(t, str) and t for t in touch):
+            raise InvalidInputError(
+                f"{at}: field 'touch_links' must be a list of link names, got {touch!r}",
+                name="touch_links",
+                value=touch,
+            )
+        obj = entry.get("object")
+        if not isinstance(obj, Mapping):
+            raise InvalidInputError(
+                f"{at}: field 'object' must be a mapping (moveit_msgs/CollisionObject: id, "
+                f"primitives and their poses), got {obj!r}",
+                name="object",
+                value=obj,
+            )
+        header = obj.get("header")
+        frame = header.get("frame_id") if isinstance(header, Mapping) else None
+        frame = link if not isinstance(frame, str) or not frame.strip("/") else frame.lstrip("/")
+        shapes = _collision_object(obj, f"{at}.object", {frame: np.eye(4)}, np.eye(4))
+        out.append(AttachedEntry(name=str(obj["id"]), link=link, frame=frame,
+                                 shapes=tuple(shapes),
+                                 touch_links=tuple(t.lstrip("/") for t in touch)))  # fmt: skip
+    names = [a.name for a in out]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise InvalidInputError(
+            f"{where}: attached object ids must be unique, repeated: {dup}",
+            name="attached_collision_objects",
+            value=dup,
+        )
+    return tuple(out)

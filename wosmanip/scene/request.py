@@ -42,8 +42,9 @@ ball lies in the box), at the primitive pose's position; ``target_point_offset``
 The request may be wrapped as ``motion_plan_request: {...}`` or ``request: {...}`` (the MoveGroup
 action goal; its ``planning_options`` are ignored). Visibility constraints, a goal that mixes joint
 and pose constraints, a position constraint without an orientation constraint (or the reverse),
-several pose goals, path or trajectory constraints and attached objects are errors rather than
-silently dropped. A ``multi_dof_joint_state`` may hold MoveIt's virtual joint at the identity transform
+several pose goals, and path or trajectory constraints are errors rather than silently dropped.
+The start state's ``attached_collision_objects`` are read (``MotionRequest.attached``): the
+problem's robot holds them. A ``multi_dof_joint_state`` may hold MoveIt's virtual joint at the identity transform
 (MoveIt writes it in every exported start state); any other transform is an error that names it.
 Fields that do not change a geometric plan are read and ignored: ``planner_id``,
 ``workspace_parameters``, ``num_planning_attempts``, the velocity and acceleration scaling
@@ -64,7 +65,14 @@ from numpy.typing import NDArray
 
 from ..errors import InvalidInputError
 from ..pose import PoseGoal
-from .moveit import PRIMITIVE_TYPES, _check_fields, _is_empty, check_virtual_joints
+from .moveit import (
+    PRIMITIVE_TYPES,
+    AttachedEntry,
+    _check_fields,
+    _is_empty,
+    attached_collision_objects,
+    check_virtual_joints,
+)
 from .scene import read_yaml
 
 __all__ = ["MotionRequest", "load_motion_request", "motion_request_from_dict"]
@@ -145,6 +153,8 @@ class MotionRequest:
         planner_id: the requested planner, or None.
         allowed_planning_time: [s], or None.
         source: the file it was read from, if any.
+        attached: objects the start state holds (``start_state.attached_collision_objects``,
+            ``wosmanip.scene.moveit.AttachedEntry``); ``RobotProblem.from_request`` attaches them.
     """
 
     start: Mapping[str, float]
@@ -155,6 +165,7 @@ class MotionRequest:
     allowed_planning_time: float | None = None
     source: Path | None = None
     pose_goal: PoseGoal | None = None
+    attached: tuple[AttachedEntry, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", MappingProxyType(dict(self.start)))
@@ -309,6 +320,11 @@ def motion_request_from_dict(doc: Any, source: str | Path = "<motion request>") 
                 value=None,
             )
     start = _start_state(doc.get("start_state"), f"{src}: start_state")
+    state = doc.get("start_state")
+    attached = attached_collision_objects(
+        state.get("attached_collision_objects") if isinstance(state, Mapping) else None,
+        f"{src}: start_state",
+    )
     goals_doc = doc.get("goal_constraints")
     if not isinstance(goals_doc, list) or not goals_doc:
         raise InvalidInputError(
@@ -340,6 +356,7 @@ def motion_request_from_dict(doc: Any, source: str | Path = "<motion request>") 
         planner_id=_string(doc, "planner_id", src),
         allowed_planning_time=_time(doc, src),
         source=Path(source) if isinstance(source, Path) else None,
+        attached=attached,
     )
 
 
@@ -384,13 +401,6 @@ def _start_state(state: Any, where: str) -> dict[str, float]:
             value=state,
         )
     _check_fields(state, _STATE_FIELDS, where)
-    if not _is_empty(state.get("attached_collision_objects")):
-        raise InvalidInputError(
-            f"{where}: field 'attached_collision_objects' is not supported (objects attached "
-            "to the robot move with it)",
-            name="attached_collision_objects",
-            value=None,
-        )
     check_virtual_joints(state.get("multi_dof_joint_state"), where)
     js = state.get("joint_state")
     if js is None:

@@ -39,9 +39,10 @@ MoveIt planning-scene YAML files (see ``wosmanip.scene.moveit``), told apart by 
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -665,12 +666,16 @@ class Scene:
             object id) that may touch and are not checked: a MoveIt scene's
             ``allowed_collision_matrix``. Each pair is sorted; applied to a robot by
             ``wosmanip.planning.robot_in_scene``.
+        attached: objects the robot holds in the scene's robot state (a MoveIt scene's
+            ``robot_state.attached_collision_objects``, ``wosmanip.scene.moveit.AttachedEntry``);
+            a problem built from the scene attaches them (``RobotProblem``).
     """
 
     obstacles: tuple[Obstacle, ...]
     name: str = "scene"
     source: Path | None = None
     allowed_collisions: frozenset[tuple[str, str]] = frozenset()
+    attached: tuple[Any, ...] = ()
 
     def __post_init__(self) -> None:
         pairs = set()
@@ -692,6 +697,31 @@ class Scene:
 
     def __len__(self) -> int:
         return len(self.obstacles)
+
+    def object_names(self, name: str) -> tuple[str, ...]:
+        """The obstacles of object ``name``: the one so named, or its parts ``name/k`` (a
+        MoveIt object of several shapes)."""
+        return tuple(o.name for o in self.obstacles
+                     if o.name == name or o.name.startswith(name + "/"))  # fmt: skip
+
+    def without(self, names: Iterable[str]) -> Scene:
+        """The scene less the obstacles ``names`` (a picked object leaves the world).
+
+        Raises:
+            InvalidInputError: a name that is not an obstacle of the scene.
+        """
+        drop = set(names)
+        missing = sorted(drop - {o.name for o in self.obstacles})
+        if missing:
+            raise InvalidInputError(
+                f"scene {self.name!r} has no obstacles {missing}; it has "
+                f"{[o.name for o in self.obstacles]}",
+                name="obstacles",
+                value=missing,
+            )
+        return dataclasses.replace(
+            self, obstacles=tuple(o for o in self.obstacles if o.name not in drop)
+        )
 
     def collision_objects(self) -> list[coal.CollisionObject]:
         """One Coal collision object per obstacle, in order."""

@@ -1,0 +1,409 @@
+"""Objects attached to the robot: a held object moves with a link (MoveIt's
+``AttachedCollisionObject``).
+
+An attached object becomes part of the robot. Its shapes are added to the robot's collision (and
+visual) model as geometry objects on the link's parent joint, so everything that reads the
+robot's geometry sees it with no special case: the sphere cover and its Lipschitz bounds
+(``wosmanip.domains.spheres``), the exact Coal distances and their certified balls
+(``wosmanip.robot.distance``), ``verify`` and the replay. The certificate therefore covers the
+object.
+
+Self collision, MoveIt's way: the object is checked against every geometry of the robot except
+those on its own link and on its ``touch_links`` (the fingers that hold it). Two objects on the
+same link do not move relative to each other and are not paired.
+
+A plan records its attached objects in path.json (``metadata["attached"]``), and
+``wosmanip.plan_metadata.metadata_robot`` attaches them again, so ``verify`` checks the same
+robot that was planned.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike
+
+from ..errors import InvalidInputError
+from ..scene.scene import Obstacle, Scene
+
+if TYPE_CHECKING:
+    from .model import Robot
+
+__all__ = [
+    "ATTACHED_COLOR",
+    "AttachedObject",
+    "attach",
+    "detach",
+    "gripper_links",
+    "hand_link",
+    "take_from_scene",
+]
+
+#: RGBA of attached shapes in the replay (the robot's own links keep their colours).
+ATTACHED_COLOR = (0.95, 0.55, 0.1, 1.0)
+
+
+@dataclass(frozen=True)
+class AttachedObject:
+    """An object held by the robot.
+
+    Attributes:
+        name: the object's name (a MoveIt object id); its geometry objects are named
+            ``name/k``, one per shape.
+        link: the robot link it moves with.
+        shapes: its shapes (``Obstacle``s), posed in the link's frame [m].
+        touch_links: links it may touch (besides ``link``): no self pair with them is checked.
+        from_scene: the obstacle names it was taken from in the scene (removed from the scene
+            while it is held), recorded so ``verify`` rebuilds the same scene; () if none.
+    """
+
+    name: str
+    link: str
+    shapes: tuple[Obstacle, ...]
+    touch_links: tuple[str, ...] = ()
+    from_scene: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise InvalidInputError(
+                f"an attached object needs a nonempty name, got {self.name!r}",
+                name="name",
+                value=self.name,
+            )
+        shapes = tuple(self.shapes)
+        if not shapes:
+            raise InvalidInputError(
+                f"attached object {self.name!r} has no shapes", name="shapes", value=()
+            )
+        bad = [s for s in shapes if not isinstance(s, Obstacle)]
+        if bad:
+            raise InvalidInputError(
+                f"attached object {self.name!r}: shapes must be wosmanip Obstacles, got "
+                f"{type(bad[0]).__name__}",
+                name="shapes",
+                value=bad[0],
+            )
+        unbounded = [s.name for s in shapes if not s.bounded]
+        if unbounded:
+            raise InvalidInputError(
+                f"attached object {self.name!r}: shapes {unbounded} are unbounded (a half-space "
+                "cannot be held)",
+                name="shapes",
+                value=unbounded,
+            )
+        object.__setattr__(self, "shapes", shapes)
+        object.__setattr__(self, "touch_links", tuple(str(t) for t in self.touch_links))
+        object.__setattr__(self, "from_scene", tuple(str(t) for t in self.from_scene))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The object as path.json records it (``from_dict`` reads it back)."""
+        shapes = []
+        for s in self.shapes:
+            d = {k: v for k, v in dataclasses.asdict(s).items() if v is not None}
+            shapes.append(_plain(d))
+        return {"name": self.name, "link": self.link, "touch_links": list(self.touch_links),
+                "from_scene": list(self.from_scene), "shapes": shapes}  # fmt: skip
+
+    @classmethod
+    def from_dict(cls, doc: Any) -> AttachedObject:
+        """The object of a ``to_dict`` record.
+
+        Raises:
+            InvalidInputError: a record that is not one.
+        """
+        if not isinstance(doc, Mapping) or not isinstance(doc.get("shapes"), list):
+            raise InvalidInputError(
+                f"an attached-object record needs 'name', 'link' and 'shapes', got {doc!r}",
+                name="attached",
+                value=doc,
+            )
+        shapes = tuple(Obstacle(**_tuples(s)) for s in doc["shapes"])
+        return cls(name=doc.get("name"), link=doc.get("link"), shapes=shapes,
+                   touch_links=tuple(doc.get("touch_links") or ()),
+                   from_scene=tuple(doc.get("from_scene") or ()))  # fmt: skip
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, (tuple, list)):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def _tuples(value: Any) -> Any:
+    if isinstance(value, list):
+        return tuple(_tuples(v) for v in value)
+    if isinstance(value, dict):
+        return {k: _tuples(v) for k, v in value.items()}
+    return value
+
+
+def body_links(robot: Robot) -> tuple[str, ...]:
+    """Names of the robot's links (Pinocchio BODY frames), in model order."""
+    return tuple(f.name for f in robot.model.frames if f.type == pin.FrameType.BODY)
+
+
+def _check(robot: Robot, obj: AttachedObject) -> int:
+    """The link's frame id, after checking the object against the robot."""
+    links = body_links(robot)
+    if obj.link not in links:
+        raise InvalidInputError(
+            f"attached object {obj.name!r}: link {obj.link!r} is not a link of robot "
+            f"{robot.name!r}; its links are {list(links)}",
+            name="link",
+            value=obj.link,
+        )
+    unknown = [t for t in obj.touch_links if t not in links]
+    if unknown:
+        raise InvalidInputError(
+            f"attached object {obj.name!r}: touch_links {unknown} name no link of robot "
+            f"{robot.name!r}; its links are {list(links)}",
+            name="touch_links",
+            value=unknown,
+        )
+    held = {a.name for a in robot.attached}
+    if obj.name in held:
+        raise InvalidInputError(
+            f"robot {robot.name!r} already holds an object named {obj.name!r}",
+            name="name",
+            value=obj.name,
+        )
+    return robot.model.getFrameId(obj.link, pin.FrameType.BODY)
+
+
+def attach(robot: Robot, objects: AttachedObject | Sequence[AttachedObject]) -> Robot:
+    """The robot holding ``objects`` as well (module docstring); ``robot`` is unchanged.
+
+    Raises:
+        InvalidInputError: an object on a link the robot lacks, a touch link that names no
+            link, or a name the robot already holds.
+    """
+    objs = [objects] if isinstance(objects, AttachedObject) else list(objects)
+    if not objs:
+        return robot
+    collision = robot.collision_model.copy()
+    visual = None if robot.visual_model is None else robot.visual_model.copy()
+    held = robot
+    for obj in objs:
+        fid = _check(held, obj)
+        frame = robot.model.frames[fid]
+        links = [robot.model.frames[g.parentFrame].name for g in collision.geometryObjects]
+        skip = {obj.link, *obj.touch_links}
+        others = [b for b, name in enumerate(links) if name not in skip]
+        for k, shape in enumerate(obj.shapes):
+            placement = frame.placement * pin.SE3(shape.rotation, np.asarray(shape.position))
+            gname = f"{obj.name}/{k}"
+            for model in (collision, visual):
+                if model is None:
+                    continue
+                g = pin.GeometryObject(gname, int(frame.parentJoint), int(fid), placement,
+                                       shape.geometry())  # fmt: skip
+                g.meshColor = np.array(ATTACHED_COLOR)
+                g.overrideMaterial = True
+                index = model.addGeometryObject(g)
+                if model is collision:
+                    for b in others:
+                        collision.addCollisionPair(pin.CollisionPair(b, index))
+        held = dataclasses.replace(held, collision_model=collision, visual_model=visual,
+                                   attached=(*held.attached, obj))  # fmt: skip
+    # Detaching everything gives back this very robot, with what it derived (covers, bounds).
+    object.__setattr__(held, "_bare", robot.without_attached())
+    return held
+
+
+def detach(robot: Robot, name: str) -> Robot:
+    """The robot without the attached object ``name`` (the others stay attached).
+
+    Raises:
+        InvalidInputError: the robot holds no object of that name.
+    """
+    names = [a.name for a in robot.attached]
+    if name not in names:
+        raise InvalidInputError(
+            f"robot {robot.name!r} holds no object named {name!r}; it holds {names}",
+            name="name",
+            value=name,
+        )
+    bare = robot.without_attached()
+    return attach(bare, [a for a in robot.attached if a.name != name])
+
+
+def own_geometry_count(robot: Robot) -> int:
+    """How many of the robot's geometry objects are its own (the attached ones follow them)."""
+    return int(robot.collision_model.ngeoms) - sum(len(a.shapes) for a in robot.attached)
+
+
+def hand_link(robot: Robot) -> str:
+    """The link a grasped object rides on by default: the first link with collision geometry at
+    or above the end-effector frame (the Panda's ``panda_hand``).
+
+    Raises:
+        InvalidInputError: a robot without an end-effector frame, or none with geometry above it.
+    """
+    if robot.ee_frame is None:
+        raise InvalidInputError(
+            f"robot {robot.name!r} has no end-effector frame: name the link that holds the object",
+            name="link",
+            value=None,
+        )
+    carrying = set(robot.geometry_links())
+    fid = robot.frame_id(robot.ee_frame)
+    frames = robot.model.frames
+    while fid > 0:
+        f = frames[fid]
+        if f.type == pin.FrameType.BODY and f.name in carrying:
+            return f.name
+        fid = int(f.parentFrame)
+    raise InvalidInputError(
+        f"robot {robot.name!r}: no link with collision geometry holds its end-effector frame "
+        f"{robot.ee_frame!r}: name the link that holds the object",
+        name="link",
+        value=None,
+    )
+
+
+def gripper_links(robot: Robot, link: str) -> tuple[str, ...]:
+    """The links with collision geometry below ``link`` in the frame tree (the fingers of a
+    hand): the default ``touch_links`` of an object held by ``link``."""
+    frames = robot.model.frames
+    top = robot.model.getFrameId(link, pin.FrameType.BODY)
+    below = []
+    for name in dict.fromkeys(robot.geometry_links()):
+        fid = int(robot.model.getFrameId(name))
+        while fid > 0 and fid != top:
+            fid = int(frames[fid].parentFrame)
+        if fid == top and name != link:
+            below.append(name)
+    return tuple(below)
+
+
+def take_from_scene(robot: Robot, scene: Scene, name: str, q: ArrayLike, *,
+                    link: str | None = None,
+                    touch_links: Sequence[str] | None = None) -> tuple[Robot, Scene]:  # fmt: skip
+    """Grasp the scene's object ``name`` where it lies: the robot holding it at configuration q
+    (its pose relative to the link kept from q on), and the scene without it.
+
+    Args:
+        robot: the robot.
+        scene: the scene holding the object (an obstacle ``name`` or its parts ``name/k``).
+        name: the object.
+        q: (n,) the configuration at which it is grasped [rad].
+        link: the link that holds it; default ``hand_link(robot)``.
+        touch_links: links it may touch; default ``gripper_links(robot, link)``.
+
+    Raises:
+        InvalidInputError: an object the scene lacks (the scene's objects named), or what
+            ``attach`` refuses.
+    """
+    parts = scene.object_names(name)
+    if not parts:
+        ids = sorted(dict.fromkeys(o.name.split("/", 1)[0] for o in scene.obstacles))
+        raise InvalidInputError(
+            f"scene {scene.name!r} has no object {name!r}; its objects are {ids}",
+            name="object",
+            value=name,
+        )
+    link = hand_link(robot) if link is None else link
+    if link not in body_links(robot):
+        raise InvalidInputError(
+            f"link {link!r} is not a link of robot {robot.name!r}; its links are "
+            f"{list(body_links(robot))}",
+            name="link",
+            value=link,
+        )
+    touch = gripper_links(robot, link) if touch_links is None else tuple(touch_links)
+    fid = robot.model.getFrameId(link, pin.FrameType.BODY)
+    to_link = robot.forward(q).oMf[fid].inverse()
+    shapes = [_posed(o, to_link) for o in scene.obstacles if o.name in parts]
+    obj = AttachedObject(name=name, link=link, shapes=tuple(shapes), touch_links=touch,
+                         from_scene=parts)  # fmt: skip
+    return robot.attach(obj), scene.without(parts)
+
+
+def resolve_attached(robot: Robot, entries: Sequence[Any], q: ArrayLike) -> list[AttachedObject]:
+    """MoveIt's attached objects as read (``wosmanip.scene.moveit.AttachedEntry``), posed in
+    their links' frames at configuration q (n,) [rad]: a pose in the link's own frame is kept,
+    one in another robot frame or the world frame is carried over by forward kinematics at q.
+
+    Raises:
+        InvalidInputError: a pose frame that is neither a robot frame nor a world frame.
+    """
+    from ..scene.moveit import DEFAULT_WORLD_FRAMES
+
+    out = []
+    data = None
+    for e in entries:
+        shapes = tuple(e.shapes)
+        if e.frame != e.link:
+            if e.frame in DEFAULT_WORLD_FRAMES:
+                world_frame = pin.SE3.Identity()
+            elif robot.model.existFrame(e.frame):
+                data = robot.forward(q) if data is None else data
+                world_frame = data.oMf[robot.model.getFrameId(e.frame)]
+            else:
+                raise InvalidInputError(
+                    f"attached object {e.name!r}: its poses are in frame {e.frame!r}, which is "
+                    f"neither a frame of robot {robot.name!r} nor a world frame "
+                    f"{list(DEFAULT_WORLD_FRAMES)}",
+                    name="header.frame_id",
+                    value=e.frame,
+                )
+            if e.link not in body_links(robot):
+                raise InvalidInputError(
+                    f"attached object {e.name!r}: link {e.link!r} is not a link of robot "
+                    f"{robot.name!r}; its links are {list(body_links(robot))}",
+                    name="link",
+                    value=e.link,
+                )
+            data = robot.forward(q) if data is None else data
+            to_link = data.oMf[robot.model.getFrameId(e.link, pin.FrameType.BODY)].inverse()
+            shapes = tuple(_posed(s, to_link * world_frame) for s in shapes)
+        out.append(AttachedObject(name=e.name, link=e.link, shapes=shapes,
+                                  touch_links=tuple(e.touch_links)))  # fmt: skip
+    return out
+
+
+def _posed(shape: Obstacle, tf: pin.SE3) -> Obstacle:
+    """``shape`` moved by ``tf`` (its pose composed on the left)."""
+    local = tf * pin.SE3(shape.rotation, np.asarray(shape.position))
+    quat = pin.Quaternion(local.rotation).coeffs()  # x, y, z, w
+    return dataclasses.replace(shape, position=tuple(float(v) for v in local.translation),
+                               orientation=tuple(float(c) for c in quat))  # fmt: skip
+
+
+def grasped_object(robot: Robot, scene: Scene, q: ArrayLike, link: str | None = None) -> str:
+    """The scene object nearest the gripper at configuration q (n,) [rad]: the one with the
+    smallest exact Coal distance to the holding link and its ``gripper_links`` (an object
+    between the fingers has a negative one).
+
+    Raises:
+        InvalidInputError: an empty scene, or a link the robot lacks.
+    """
+    import coal
+
+    if not len(scene):
+        raise InvalidInputError(
+            f"scene {scene.name!r} has no object to grasp", name="object", value=None
+        )
+    link = hand_link(robot) if link is None else link
+    hand = {link, *gripper_links(robot, link)}
+    gdata = robot.geometry_data(q)
+    best, name = np.inf, ""
+    for i, g in enumerate(robot.collision_model.geometryObjects):
+        if robot.model.frames[g.parentFrame].name not in hand:
+            continue
+        tf = coal.Transform3s(gdata.oMg[i].rotation, gdata.oMg[i].translation)
+        for o in scene.obstacles:
+            d = coal.distance(g.geometry, tf, o.geometry(), o.transform(),
+                              coal.DistanceRequest(), coal.DistanceResult())  # fmt: skip
+            if d < best:
+                best, name = d, o.name.split("/", 1)[0]
+    return name
