@@ -268,6 +268,8 @@ def robot_parts(robot: Robot, geometry: str, min_link_radius: float) -> list[Par
         )
     parts: list[Part] = []
     used: set[str] = set()
+    # Held objects keep their own colour (``ATTACHED_COLOR``) in either geometry.
+    held = {f"{a.name}/{k}" for a in robot.attached for k in range(len(a.shapes))}
     for gobj in gmodel.geometryObjects:
         made = _part_geometry(gobj.geometry, min_link_radius)
         if made is None:
@@ -283,7 +285,7 @@ def robot_parts(robot: Robot, geometry: str, min_link_radius: float) -> list[Par
         while name in used:
             name += "_"
         used.add(name)
-        if geometry == "collision":
+        if geometry == "collision" and gobj.name not in held:
             color = (ROBOT_COLLISION_COLOR, 1.0)
         else:
             color = _rgba_to_hex(gobj.meshColor)

@@ -157,7 +157,7 @@ def _with_visual(robot: Robot) -> Robot:
             name="robot",
             value=robot.name,
         )
-    return loaded
+    return loaded.attach(robot.attached) if robot.attached else loaded
 
 
 def resolve_scene(
