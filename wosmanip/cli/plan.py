@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -243,6 +244,29 @@ def plan_arguments(p: argparse.ArgumentParser) -> None:
         default=Path("out/plan"),
         help="output folder for path.json (default out/plan)",
     )
+    p.add_argument(
+        "--attach",
+        metavar="OBJECT",
+        default=None,
+        help="plan holding the scene's object OBJECT, grasped where it lies at the start: it "
+        "leaves the world and moves with --attach-link (path.json records it; verify and the "
+        "replay check and draw it)",
+    )
+    p.add_argument(
+        "--attach-link",
+        metavar="LINK",
+        default=None,
+        help="the link that holds --attach's object (default: the first link with geometry at "
+        "or above the end-effector frame, the Panda's panda_hand)",
+    )
+    p.add_argument(
+        "--touch-links",
+        metavar="LINK",
+        nargs="+",
+        default=None,
+        help="links the held object may touch (default: the links below --attach-link, the "
+        "fingers)",
+    )
     p.add_argument("--html", action="store_true", help="also write replay.html next to path.json")
     p.add_argument(
         "--force",
@@ -261,7 +285,6 @@ def plan_arguments(p: argparse.ArgumentParser) -> None:
 
 def _planner_overrides(items: Sequence[str]) -> dict:
     """``--set KEY=VALUE`` items as PlannerSettings keyword arguments (``tree.KEY`` nested)."""
-    import dataclasses
 
     from ..planner.ball_tree import TreeSettings
     from ..planner.settings import PlannerSettings
@@ -451,8 +474,20 @@ def _plan_locked(args: argparse.Namespace, robot, request=None) -> int:
             )
         else:
             goals = configuration_vector(args.goal, "goal")[None, :]
+        if scene.attached:  # a MoveIt scene whose robot state holds objects
+            from ..robot.attached import resolve_attached
+
+            robot = robot.attach(resolve_attached(robot, scene.attached, start))
         problem = RobotProblem(robot=robot, scene=scene, scene_path=scene_path, start=start,
                                goals=goals, goal_pose=goal_pose)  # fmt: skip
+    if args.attach is not None:
+        from ..robot.attached import take_from_scene
+
+        held, rest = take_from_scene(problem.robot, problem.scene, args.attach, problem.start,
+                                     link=args.attach_link, touch_links=args.touch_links)  # fmt: skip
+        problem = dataclasses.replace(problem, robot=held, scene=rest)
+    elif args.attach_link is not None or args.touch_links is not None:
+        raise UsageError("--attach-link and --touch-links go with --attach OBJECT")
     goal_set = None
     if goal_pose is not None:
         from ..goal_set import GoalSetSettings
@@ -513,8 +548,6 @@ def _plan_locked(args: argparse.Namespace, robot, request=None) -> int:
         goal_set=goal_set,
     )
     if signals["terminated"] and result.status == "interrupted":
-        import dataclasses
-
         result = dataclasses.replace(result, reason=result.reason.replace("Ctrl-C", "SIGTERM"))
     if timing is not None and result.success:
         from ..trajectory.timing import time_result
@@ -545,6 +578,10 @@ def _plan_locked(args: argparse.Namespace, robot, request=None) -> int:
     print(f"cost       {result.n_walks} walks, {result.n_distance_queries} distance queries")
     if robot.group is not None or robot.state_notes:
         _print_held(robot)
+    for held in result.metadata.get("attached") or ():
+        touch = ", ".join(held["touch_links"]) or "no other link"
+        print(f"holding    {held['name']} on {held['link']} ({len(held['shapes'])} shape(s); "
+              f"may touch {touch})")  # fmt: skip
     pose = result.metadata.get("pose_goal")
     if pose is not None:
         _print_pose_goal(pose, result)
