@@ -167,8 +167,21 @@ def metadata_scene(
             value=value,
         )
     scene = load_scene(resolve_file(value, source_dir))
-    # A held object taken from the scene left it while held (``AttachedObject.from_scene``).
+    # A held object taken from the scene left it while held (``AttachedObject.from_scene``),
+    # and a placed one is back at its new pose (``scene_removed``, ``scene_added``: the
+    # retreat leg of ``wosmanip.planning.pick_place``).
     taken = {n for d in metadata.get("attached") or () if isinstance(d, Mapping)
              for n in d.get("from_scene") or ()}  # fmt: skip
+    taken |= set(metadata.get("scene_removed") or ())
     present = taken & {o.name for o in scene.obstacles}
-    return scene.without(present) if present else scene
+    scene = scene.without(present) if present else scene
+    added = metadata.get("scene_added") or ()
+    if added:
+        import dataclasses
+
+        from .robot.attached import shape_from_record
+
+        scene = dataclasses.replace(
+            scene, obstacles=(*scene.obstacles, *(shape_from_record(d) for d in added))
+        )
+    return scene

@@ -52,6 +52,7 @@ from .bench import (
     run_bench_startup,
 )
 from .info import figures_arguments, robots_arguments, run_figures, run_robots
+from .pick_place import pick_place_arguments, run_pick_place
 from .plan import plan_arguments, run_plan
 from .results import replay_arguments, run_replay, run_verify, verify_arguments
 from .timing import run_time, time_arguments
@@ -73,6 +74,18 @@ COMMANDS: dict[str, Command | Group] = {
         "was written).",
         add_arguments=plan_arguments,
         run=run_plan,
+    ),
+    "pick-place": Command(
+        help="plan a pick and place: approach, carry the object, retreat",
+        description="Plan start -> grasp with the object in the world, attach it where it lies "
+        "and plan grasp -> place holding it (the certificate covers the object), detach it at "
+        "its new pose and plan place -> retreat (the start by default). Writes OUT/approach, "
+        "OUT/carry and OUT/retreat (a path.json each, which 'wosmanip verify' checks), "
+        "OUT/pick_place.json, with --timing one trajectory of the whole sequence, with --html "
+        "one replay with the object riding in the gripper. Exit 0 when every leg reached its "
+        "goal, 1 when one failed (the legs after it are not planned), 2 on bad input.",
+        add_arguments=pick_place_arguments,
+        run=run_pick_place,
     ),
     "time": Command(
         help="time a path.json: a trajectory within the joint limits, as MoveIt YAML and CSV",

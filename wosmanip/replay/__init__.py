@@ -70,7 +70,7 @@ Modules, imports flowing one way (style, viewer → resolve, geometry → builde
 
 from __future__ import annotations
 
-from .html import replay_from_file, write_replay
+from .html import replay_from_file, write_pick_place_replay, write_replay
 from .resolve import GEOMETRY_KINDS
 
-__all__ = ["GEOMETRY_KINDS", "replay_from_file", "write_replay"]
+__all__ = ["GEOMETRY_KINDS", "replay_from_file", "write_pick_place_replay", "write_replay"]

@@ -13,6 +13,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -22,7 +23,9 @@ from numpy.typing import NDArray
 
 from ..errors import InvalidInputError
 from ..robot import Robot
+from ..robot.attached import ATTACHED_COLOR
 from ..scene import Scene
+from ..scene.scene import Obstacle
 from ..trajectory.core import Trajectory
 from .geometry import (
     BOX_SIGNS,
@@ -30,6 +33,7 @@ from .geometry import (
     Part,
     mesh,
     obstacle_geometry,
+    rgba_to_hex,
     robot_parts,
     safe_name,
     tube,
@@ -60,6 +64,23 @@ _DEFAULT_SPEED = 0.75  # [rad/s] joint-space speed of the default duration
 
 
 _ROOT = "wosmanip"  # meshcat path under /meshcat of everything drawn
+
+
+@dataclass(frozen=True)
+class Carried:
+    """An object that rides with a link for part of a replay (pick and place): before its span
+    it stays where the link puts it at the span's start, after it where the link leaves it.
+
+    Attributes:
+        shapes: its shapes, posed in the link's frame [m].
+        link: the link that carries it.
+        span: (start, end) of the ride on the replay's clock: seconds for a timed path, else
+            fractions of the path's joint-space length.
+    """
+
+    shapes: tuple[Obstacle, ...]
+    link: str
+    span: tuple[float, float]
 
 
 class _Recorder:
@@ -113,8 +134,11 @@ class ReplayBuilder:
         safe_ball_samples: int,
         max_triangles: int,
         trajectory: Trajectory | None = None,
+        carried: Carried | None = None,
     ) -> None:
         self.robot = robot
+        self.carried = carried
+        self._trajectory = trajectory
         self.scene = scene
         self.waypoints = waypoints
         self.safe_radii = safe_radii.reshape(-1)
@@ -302,7 +326,49 @@ class ReplayBuilder:
         # Drawn first among the translucent things, so that the ghosts stay visible over it.
         self.vis[f"{_ROOT}/safe_balls"].set_object(Ordered(mg.LineSegments(geom, mat), -1))
 
-    def _animate(self, parts: list[Part]) -> None:
+    def _carried_poses(self) -> list[NDArray[np.float64]]:
+        """World <- link transform of the carried object at each frame (held at the ride's
+        ends before and after it)."""
+        c = self.carried
+        count = len(self.frames)
+        clock = (np.arange(count) / self.fps if self.timed
+                 else np.linspace(0.0, 1.0, count))  # fmt: skip
+        # The configurations at the ride's ends exactly (not at the nearest frames).
+        if self.timed:
+            ends = self._trajectory.at(np.asarray(c.span, dtype=float))
+        else:
+            s = np.asarray(c.span, dtype=float) * self.cum[-1]
+            ends = np.stack([np.interp(s, self.cum, self.waypoints[:, j])
+                             for j in range(self.waypoints.shape[1])], axis=1)  # fmt: skip
+        fid = self.robot.model.getFrameId(c.link)
+        out = []
+        for i in range(count):
+            q = ends[0] if clock[i] < c.span[0] else ends[1] if clock[i] > c.span[1] else (
+                self.frames[i])  # fmt: skip
+            pin.forwardKinematics(self.robot.model, self.data, self.robot.configuration(q))
+            out.append(pin.updateFramePlacement(self.robot.model, self.data, fid).homogeneous)
+        return out
+
+    def _draw_carried(self) -> list[NDArray[np.float64]]:
+        """The carried object's shapes under one node moved by ``_carried_poses``."""
+        poses = self._carried_poses()
+        root = self.vis[f"{_ROOT}/carried"]
+        for obs in self.carried.shapes:
+            geom, half, offset = obstacle_geometry(obs, MARKER_RADIUS * self.reach)
+            mat = mg.MeshPhongMaterial(color=rgba_to_hex(ATTACHED_COLOR)[0], opacity=1.0)
+            node = root[safe_name(obs.name)]
+            node.set_object(geom, mat)
+            tf = np.eye(4)
+            tf[:3, :3] = obs.rotation
+            tf[:3, 3] = np.asarray(obs.position, dtype=float) + obs.rotation @ offset
+            node.set_transform(tf)
+            for pose in (poses[0], poses[-1]):
+                corners = tf[:3, 3] + (BOX_SIGNS * half) @ obs.rotation.T
+                self.points.append(corners @ pose[:3, :3].T + pose[:3, 3])
+        root.set_transform(poses[0])
+        return poses
+
+    def _animate(self, parts: list[Part], carried: list[NDArray[np.float64]] | None) -> None:
         joints = sorted({p.joint for p in parts} - {0})
         anim = mc_animation.Animation(default_framerate=self.fps)
         for i, q in enumerate(self.frames):
@@ -311,6 +377,8 @@ class ReplayBuilder:
                 for j in joints:
                     jname = safe_name(self.robot.model.names[j])
                     frame[f"{_ROOT}/robot/{jname}"].set_transform(data.oMi[j].homogeneous)
+                if carried is not None:
+                    frame[f"{_ROOT}/carried"].set_transform(carried[i])
         if joints:
             self.vis.set_animation(anim, play=True, repetitions=1)
 
@@ -383,8 +451,9 @@ class ReplayBuilder:
             lambda p: mg.MeshPhongMaterial(color=p.color[0], opacity=p.color[1]),
             budgets,
         )
+        carried = self._draw_carried() if self.carried is not None else None
         self._draw_grid()
-        self._animate(parts)
+        self._animate(parts, carried)
 
     def commands(self) -> list[bytes]:
         """The recorded meshcat commands, in order, each a msgpack blob."""

@@ -200,7 +200,7 @@ def _decimate(
     return best[0][used], remap[best[1]]
 
 
-def _rgba_to_hex(rgba: Any) -> tuple[int, float]:
+def rgba_to_hex(rgba: Any) -> tuple[int, float]:
     c = np.clip(np.asarray(rgba, dtype=float).reshape(-1), 0.0, 1.0)
     if c.size < 3:
         return 0xE6E6E6, 1.0
@@ -288,7 +288,7 @@ def robot_parts(robot: Robot, geometry: str, min_link_radius: float) -> list[Par
         if geometry == "collision" and gobj.name not in held:
             color = (ROBOT_COLLISION_COLOR, 1.0)
         else:
-            color = _rgba_to_hex(gobj.meshColor)
+            color = rgba_to_hex(gobj.meshColor)
         placement = gobj.placement.homogeneous.copy()
         parts.append(
             Part(

@@ -23,7 +23,7 @@ from ..errors import InvalidInputError, WosmanipError
 from ..planner.result import PlanResult, strict_json, write_atomic
 from ..robot import Robot
 from ..scene import Scene
-from .builder import ReplayBuilder
+from .builder import Carried, ReplayBuilder
 from .resolve import (
     check_options,
     check_output,
@@ -50,6 +50,7 @@ def write_replay(
     max_triangles: int = 60_000,
     title: str | None = None,
     verification: str | None = None,
+    carried: Carried | None = None,
 ) -> Path:
     """Write a standalone, offline HTML replay of a planned path.
 
@@ -74,6 +75,8 @@ def write_replay(
         title: page title; None: built from the robot, scene and status.
         verification: the verdict of ``wosmanip.verify.verify_path`` in one line
             (``VerifyReport.summary()``), shown in the legend; None: "not verified".
+        carried: an object that rides with a link for part of the path
+            (``wosmanip.replay.builder.Carried``: a pick-and-place sequence), or None.
 
     Returns:
         The path written.
@@ -104,6 +107,7 @@ def write_replay(
         safe_ball_samples=int(safe_ball_samples),
         max_triangles=int(max_triangles),
         trajectory=result.trajectory if duration is None else None,
+        carried=carried,
     )
     builder.build()
     info = _info_lines(result, rob, scn, metadata, geometry, builder.duration, builder.timed)
@@ -123,6 +127,58 @@ def write_replay(
             value=str(out),
         ) from exc
     return out
+
+
+def write_pick_place_replay(result: Any, html_path: str | Path, **options: Any) -> Path:
+    """One replay of a whole pick and place (``wosmanip.planning.pick_place``): the approach,
+    the carry with the object riding on its link, and the retreat with the object left at its
+    place; timed when the sequence is (``PickPlaceResult.trajectory``).
+
+    Args:
+        result: a ``PickPlaceResult`` whose three legs reached their goals.
+        html_path: the HTML file to write.
+        options: those of ``write_replay`` (``geometry``, ``fps``, ...), but not ``robot``,
+            ``scene`` or ``carried``, which the result gives.
+
+    Raises:
+        InvalidInputError: a result whose legs did not all reach their goals, or what
+            ``write_replay`` refuses.
+    """
+    import dataclasses
+
+    legs = [result.legs.get(leg) for leg in ("approach", "carry", "retreat")]
+    if any(r is None or not r.success for r in legs):
+        raise InvalidInputError(
+            f"only a pick and place whose three legs reached their goals is replayed as one "
+            f"({result.reason})",
+            name="result",
+            value=result.status,
+        )
+    seq = result.sequence()
+    grasp, place = result.junctions()
+
+    def joined(key: str) -> np.ndarray:
+        arrays = [np.asarray(getattr(r, key), dtype=float) for r in legs]
+        if key == "safe_radii":  # one per waypoint: each junction once
+            return np.concatenate([arrays[0], *[a[1:] for a in arrays[1:]]])
+        return np.concatenate(arrays)  # one per segment
+
+    whole = dataclasses.replace(
+        legs[0], waypoints=seq, goal=legs[-1].goal, trajectory=result.trajectory,
+        **{k: joined(k) for k in ("safe_radii", "gradients", "gradient_se", "direction_se")},
+    )  # fmt: skip
+    if result.trajectory is not None:
+        times = result.trajectory.waypoint_times
+        span = (float(times[grasp]), float(times[place]))
+    else:
+        cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(seq, axis=0), axis=1))])
+        span = (float(cum[grasp] / cum[-1]), float(cum[place] / cum[-1]))
+    held = result.held
+    options.setdefault("title", f"wosmanip pick and place: {held.name}")
+    return write_replay(whole, html_path, robot=result.problems["approach"].robot,
+                        scene=result.problems["carry"].scene,
+                        carried=Carried(shapes=held.shapes, link=held.link, span=span),
+                        **options)  # fmt: skip
 
 
 def replay_from_file(path_json: str | Path, html: str | Path, **options: Any) -> Path:

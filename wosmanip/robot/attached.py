@@ -102,12 +102,9 @@ class AttachedObject:
 
     def to_dict(self) -> dict[str, Any]:
         """The object as path.json records it (``from_dict`` reads it back)."""
-        shapes = []
-        for s in self.shapes:
-            d = {k: v for k, v in dataclasses.asdict(s).items() if v is not None}
-            shapes.append(_plain(d))
         return {"name": self.name, "link": self.link, "touch_links": list(self.touch_links),
-                "from_scene": list(self.from_scene), "shapes": shapes}  # fmt: skip
+                "from_scene": list(self.from_scene),
+                "shapes": [shape_record(s) for s in self.shapes]}  # fmt: skip
 
     @classmethod
     def from_dict(cls, doc: Any) -> AttachedObject:
@@ -122,10 +119,33 @@ class AttachedObject:
                 name="attached",
                 value=doc,
             )
-        shapes = tuple(Obstacle(**_tuples(s)) for s in doc["shapes"])
+        shapes = tuple(shape_from_record(s) for s in doc["shapes"])
         return cls(name=doc.get("name"), link=doc.get("link"), shapes=shapes,
                    touch_links=tuple(doc.get("touch_links") or ()),
                    from_scene=tuple(doc.get("from_scene") or ()))  # fmt: skip
+
+
+def shape_record(shape: Obstacle) -> dict[str, Any]:
+    """An obstacle as path.json records it: its fields, JSON-ready (``shape_from_record``)."""
+    return _plain({k: v for k, v in dataclasses.asdict(shape).items() if v is not None})
+
+
+def shape_from_record(record: Any) -> Obstacle:
+    """The obstacle of a ``shape_record``.
+
+    Raises:
+        InvalidInputError: a record that is not one.
+    """
+    if not isinstance(record, Mapping):
+        raise InvalidInputError(
+            f"a shape record must be a mapping of Obstacle fields, got {record!r}",
+            name="shapes",
+            value=record,
+        )
+    try:
+        return Obstacle(**_tuples(dict(record)))
+    except TypeError as exc:
+        raise InvalidInputError(f"not a shape record: {exc}", name="shapes", value=record) from exc
 
 
 def _plain(value: Any) -> Any:

@@ -130,6 +130,58 @@ class Trajectory:
         )
         return out[0] if tt.ndim == 0 else out
 
+    @classmethod
+    def concatenate(cls, parts: list[Trajectory]) -> Trajectory:
+        """One trajectory that runs ``parts`` one after the other: each starts where and when
+        the one before it stops (at rest, as a time law of a path does at its end), so their
+        joint samples merge into one (the later one's, which carries its first acceleration).
+
+        Raises:
+            InvalidInputError: no parts, or parts of other joints or limits, or one that does
+                not start where the one before it ends.
+        """
+        if not parts:
+            raise InvalidInputError("nothing to concatenate", name="parts", value=None)
+        first = parts[0]
+        times, waypoint_times = first.times.copy(), first.waypoint_times.copy()
+        rows = {k: getattr(first, k).copy() for k in ("positions", "velocities", "accelerations")}
+        for k, part in enumerate(parts[1:], start=1):
+            same = (part.joint_names == first.joint_names
+                    and np.array_equal(part.velocity_limits, first.velocity_limits)
+                    and np.array_equal(part.acceleration_limits, first.acceleration_limits))  # fmt: skip
+            if not same:
+                raise InvalidInputError(
+                    f"trajectory {k} has other joints or limits than the first",
+                    name="parts",
+                    value=k,
+                )
+            gap = float(np.max(np.abs(part.positions[0] - rows["positions"][-1])))
+            if gap > 1e-9:
+                raise InvalidInputError(
+                    f"trajectory {k} starts {gap:.3g} rad from where trajectory {k - 1} ends",
+                    name="parts",
+                    value=k,
+                )
+            offset = float(times[-1])
+            for key in ("velocities", "accelerations"):
+                rows[key][-1] = getattr(part, key)[0]
+            for key in rows:
+                rows[key] = np.concatenate([rows[key], getattr(part, key)[1:]])
+            times = np.concatenate([times, part.times[1:] + offset])
+            waypoint_times = np.concatenate([waypoint_times, part.waypoint_times[1:] + offset])
+        base = [p.baseline_duration for p in parts]
+        return cls(
+            joint_names=first.joint_names,
+            times=times,
+            **rows,
+            velocity_limits=first.velocity_limits,
+            acceleration_limits=first.acceleration_limits,
+            waypoint_times=waypoint_times,
+            method=first.method,
+            baseline_duration=None if None in base else float(sum(base)),
+            info={**first.info, "parts": len(parts)},
+        )
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (finite floats only)."""
         return {

@@ -1,0 +1,164 @@
+"""Pick and place (``wosmanip.planning.pick_place``, ``wosmanip pick-place``): three certified
+legs, the object in the world, in the hand, then at its new place, each rebuilt by verify."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from wosmanip.cli import main
+from wosmanip.errors import InvalidInputError
+from wosmanip.plan_metadata import metadata_scene
+from wosmanip.planning import RobotProblem
+from wosmanip.planning.pick_place import LEGS, ObjectPose, pick_place
+from wosmanip.robot import ROBOTS_DIR, load_robot
+from wosmanip.scene import load_motion_request, load_scene
+from wosmanip.trajectory.core import Trajectory
+from wosmanip.trajectory.timing import TimingSettings
+from wosmanip.verify import verify_path
+
+SCENE = ROBOTS_DIR / "mbm" / "panda" / "table_pick" / "scene0003.yaml"
+REQUEST = SCENE.parent / "request0003.yaml"
+#: The grasp turned 0.6 rad about the base: the can in free space over the table.
+TURN = 0.6
+
+
+@pytest.fixture(scope="module")
+def task():
+    request = load_motion_request(REQUEST)
+    robot = load_robot("panda", start_state=request.start)
+    scene = load_scene(SCENE)
+    problem = RobotProblem.from_request(request, robot, scene, scene_path=SCENE)
+    place = problem.goals[0].copy()
+    place[0] += TURN
+    return robot, scene, problem.start, problem.goals[0], place
+
+
+@pytest.fixture(scope="module")
+def done(task, tmp_path_factory):
+    robot, scene, start, grasp, place = task
+    result = pick_place(robot, scene, start, grasp, "Can1", place, scene_path=SCENE,
+                        overrides={"time_budget": 30}, timing=TimingSettings())  # fmt: skip
+    folder = tmp_path_factory.mktemp("pp")
+    result.write(folder)
+    return result, folder
+
+
+def _pose(obstacle):
+    return pin.SE3(obstacle.rotation, np.asarray(obstacle.position))
+
+
+def test_three_certified_legs_each_verified_from_its_path_json(done, task):
+    result, folder = done
+    _, _, start, grasp, place = task
+    assert result.success and result.certified and list(result.legs) == list(LEGS)
+    ends = [result.legs[leg].waypoints[[0, -1]] for leg in LEGS]
+    for (a, b), (c, d) in zip([(start, grasp), (grasp, place), (place, start)], ends, strict=True):
+        np.testing.assert_allclose(c, a, atol=1e-9)
+        np.testing.assert_allclose(d, b, atol=1e-9)
+    for leg in LEGS:
+        assert verify_path(folder / leg / "path.json").ok, leg
+    summary = json.loads((folder / "pick_place.json").read_text())
+    assert summary["status"] == "reached" and summary["held"]["name"] == "Can1"
+
+
+def test_the_object_is_in_the_world_then_in_the_hand_then_at_its_place(done, task):
+    _, folder = done
+    _, scene, _, _, _ = task
+    docs = {leg: json.loads((folder / leg / "path.json").read_text()) for leg in LEGS}
+    worlds = {leg: {o.name: o for o in metadata_scene(docs[leg]["metadata"]).obstacles}
+              for leg in LEGS}  # fmt: skip
+    picked = next(o for o in scene.obstacles if o.name == "Can1/0")
+    assert worlds["approach"]["Can1/0"] == picked
+    assert "Can1/0" not in worlds["carry"] and docs["carry"]["metadata"]["attached"]
+    # Where the retreat finds the can: where the hand left it, the grasp turned by TURN.
+    left = worlds["retreat"]["Can1/0"]
+    turn = pin.SE3(pin.utils.rpyToMatrix(0, 0, TURN), np.zeros(3))
+    expected = turn * _pose(picked)  # joint 1 turns about the base's z axis through 0
+    assert np.allclose(_pose(left).translation, expected.translation, atol=1e-6)
+    assert np.allclose(_pose(left).rotation, expected.rotation, atol=1e-6)
+    others = set(worlds["approach"]) - {"Can1/0"}
+    assert others <= set(worlds["retreat"]) and others <= set(worlds["carry"])
+
+
+def test_the_sequence_is_timed_at_rest_at_the_grasp_and_the_place(done):
+    result, folder = done
+    traj = result.trajectory
+    legs = [result.legs[leg] for leg in LEGS]
+    seq = result.sequence()
+    assert traj.positions.shape[1] == 7 and len(traj.waypoint_times) == len(seq)
+    for k in result.junctions():
+        i = int(np.flatnonzero(np.isclose(traj.times, traj.waypoint_times[k]))[0])
+        assert np.allclose(traj.velocities[i], 0.0) and np.allclose(traj.positions[i], seq[k])
+    assert traj.limit_excess()[0] <= 1e-9 and traj.limit_excess()[1] <= 1e-9
+    assert (folder / "trajectory.yaml").exists() and (folder / "trajectory.csv").exists()
+    assert sum(len(r.waypoints) - 1 for r in legs) == len(seq) - 1
+
+
+def test_a_place_pose_puts_the_object_there(task):
+    robot, scene, start, grasp, _ = task
+    target = ObjectPose(position=(0.91375, 0.15922, 0.30418), quaternion=(0, 0, 0.06495, 0.99789),
+                        position_tolerance=1e-3, orientation_tolerance=1e-2)  # fmt: skip
+    result = pick_place(robot, scene, start, grasp, "Can1", target, scene_path=SCENE,
+                        overrides={"time_budget": 30})  # fmt: skip
+    assert result.success and result.certified
+    left = next(o for o in result.placed if o.name == "Can1/0")
+    assert np.linalg.norm(np.asarray(left.position) - target.position) <= 1e-3 + 1e-9
+
+
+def test_the_replay_carries_the_object_only_between_grasp_and_place(done, tmp_path):
+    from wosmanip.replay import write_pick_place_replay
+    from wosmanip.replay.builder import Carried, ReplayBuilder
+
+    result, _ = done
+    robot = result.problems["approach"].robot
+    seq = result.sequence()
+    grasp, place = result.junctions()
+    times = result.trajectory.waypoint_times
+    held = result.held
+    builder = ReplayBuilder(robot, result.problems["carry"].scene, seq, np.zeros(len(seq)),
+                            geometry="collision", fps=10.0, duration=None, safe_balls=False,
+                            safe_ball_samples=3, max_triangles=1000,
+                            trajectory=result.trajectory,
+                            carried=Carried(shapes=held.shapes, link=held.link,
+                                            span=(float(times[grasp]), float(times[place]))))  # fmt: skip
+    poses = builder._carried_poses()
+    fid = robot.model.getFrameId(held.link)
+    at = {k: robot.forward(seq[k]).oMf[fid].homogeneous for k in (grasp, place)}
+    assert np.allclose(poses[0], at[grasp], atol=1e-9)  # waits at the pick
+    assert np.allclose(poses[-1], at[place], atol=1e-9)  # stays at the place
+    assert len({p.tobytes() for p in poses}) > 10  # and rides in between
+    out = write_pick_place_replay(result, tmp_path / "replay.html")
+    assert out.stat().st_size > 10_000
+
+
+def test_concatenation_refuses_trajectories_that_do_not_meet():
+    def line(a, b):
+        from wosmanip.trajectory.timing import time_waypoints
+
+        return time_waypoints(np.array([a, b]), [1.0, 1.0], [2.0, 2.0])
+
+    one, two = line([0, 0], [1, 0]), line([1, 0], [1, 1])
+    both = Trajectory.concatenate([one, two])
+    assert both.duration == pytest.approx(one.duration + two.duration)
+    np.testing.assert_allclose(both.at(one.duration), [1, 0], atol=1e-12)
+    with pytest.raises(InvalidInputError, match="starts 1 rad from where trajectory 0 ends"):
+        Trajectory.concatenate([one, line([2, 0], [1, 1])])
+
+
+def test_the_cli_plans_the_sequence_and_bad_input_is_one_line(tmp_path, capsys, task):
+    _, _, _, _, place = task
+    base = ["pick-place", "--robot", "panda", "--scene", str(SCENE), "--request", str(REQUEST),
+            "--out", str(tmp_path / "pp")]  # fmt: skip
+    assert main([*base, "--place", *map(str, place), "--quiet"]) == 0
+    assert "pick-place reached" in capsys.readouterr().out
+    assert {p.name for p in (tmp_path / "pp").iterdir()} >= {*LEGS, "pick_place.json"}
+    assert main([*base, "--place", *map(str, place), "--object", "Mug"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "has no object 'Mug'" in err and len(err.splitlines()) == 1
+    assert main([*base, "--place", "0", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "place must be 7 finite joint values" in err and len(err.splitlines()) == 1
