@@ -390,3 +390,20 @@ def test_a_failed_start_up_probe_does_not_lose_the_rows(monkeypatch):
     assert len(doc["problems"]) == 1 and doc["problems"][0]["rows"]
     assert "safe radius" in doc["startup"]["error"]
     assert "start-up: not measured" in format_report(doc)
+
+
+def test_the_retreat_holds_the_grasped_object_and_verifies_with_it():
+    """box 0002 backwards: from the grasp, holding Can1 (out of the world), to the start; a
+    bookshelf can that stands 10 mm inside its shelf makes its retreat invalid, reported."""
+    box = next(s for s in discover(MbmConfig(folder=MBM, scenes=("box",))) if s.index == 2)
+    config = MbmConfig(folder=MBM, planners=("wos", "rrt_connect"), time_budget=20.0,
+                       retreat=True)  # fmt: skip
+    out = run_problem(box, config)
+    assert out["valid"] and out["held"] == "Can1"
+    rows = {r["planner"]: r for r in out["rows"]}
+    assert rows["wos"]["status"] == "reached" and rows["wos"]["certified"]
+    assert rows["wos"]["verified"] and rows["wos"]["min_clearance"] > 0
+    shelf = next(s for s in discover(MbmConfig(folder=MBM, scenes=("bookshelf_small",)))
+                 if s.index == 1)  # fmt: skip
+    bad = run_problem(shelf, config)
+    assert not bad["valid"] and "'Can3/0' and obstacle 'shelf_bottom/0'" in bad["invalid_reason"]
