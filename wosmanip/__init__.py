@@ -27,6 +27,8 @@ load on first use, so ``import wosmanip`` stays fast):
   set: ``plan_robot(..., goal_pose=...)``), ``GoalSetSettings``, ``IKSettings``; ``time_result``
   (a time law along the certified path within the joint limits), ``TimingSettings``,
   ``Trajectory`` (MoveIt YAML and CSV in ``wosmanip.trajectory.export``).
+- **Held objects**: ``AttachedObject`` (``robot.attach(...)``: part of the robot for every
+  distance and the certificate), ``pick_place`` (approach, carry, retreat) and ``ObjectPose``.
 - **Errors**: ``WosmanipError`` (the base class), ``InvalidInputError``,
   ``TimeBudgetExceeded`` (a deadline passed inside an estimate), ``WosmanipWarning``.
 
@@ -71,12 +73,15 @@ _LAZY = {
     "TreeSettings": ".planner",
     "plan": ".planner",
     "plan_guided": ".planner",
+    "AttachedObject": ".robot",
     "ExactDistance": ".robot",
     "load_robot": ".robot",
     "load_motion_request": ".scene",
     "load_scene": ".scene",
     "RobotProblem": ".planning",
     "plan_robot": ".planning",
+    "ObjectPose": ".planning.pick_place",
+    "pick_place": ".planning.pick_place",
     "Planner": ".prepared",
     "PoseGoal": ".pose",
     "GoalSetSettings": ".goal_set",
@@ -88,6 +93,7 @@ _LAZY = {
 }
 
 __all__ = [
+    "AttachedObject",
     "BallDomain",
     "Box",
     "CompiledDistance",
@@ -99,6 +105,7 @@ __all__ = [
     "GoalSetSettings",
     "IKSettings",
     "InvalidInputError",
+    "ObjectPose",
     "PlanMethod",
     "PlanResult",
     "PlanStatus",
@@ -123,6 +130,7 @@ __all__ = [
     "load_motion_request",
     "load_robot",
     "load_scene",
+    "pick_place",
     "plan",
     "plan_guided",
     "plan_robot",

@@ -3,6 +3,7 @@
 Importing this package imports Pinocchio and Coal; the walk engine never does.
 """
 
+from .attached import AttachedObject, take_from_scene
 from .distance import (
     Closest,
     ExactDistance,
@@ -30,6 +31,7 @@ from .spheres import SphereCover, robot_sphere_cover
 
 __all__ = [
     "ROBOTS_DIR",
+    "AttachedObject",
     "Closest",
     "ExactDistance",
     "Robot",
@@ -48,6 +50,7 @@ __all__ = [
     "packaged_path",
     "robot_sphere_cover",
     "sampled_jacobian_norm",
+    "take_from_scene",
     "task_distance",
     "task_distances",
 ]
