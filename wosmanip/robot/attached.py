@@ -171,16 +171,27 @@ def body_links(robot: Robot) -> tuple[str, ...]:
     return tuple(f.name for f in robot.model.frames if f.type == pin.FrameType.BODY)
 
 
+def link_frame(robot: Robot, link: str, what: str = "") -> int:
+    """The frame id of the robot's link ``link``.
+
+    Raises:
+        InvalidInputError: a name that is not one of its links (``what`` prefixes the line).
+    """
+    links = body_links(robot)
+    if link not in links:
+        raise InvalidInputError(
+            f"{what}link {link!r} is not a link of robot {robot.name!r}; its links are "
+            f"{list(links)}",
+            name="link",
+            value=link,
+        )
+    return int(robot.model.getFrameId(link, pin.FrameType.BODY))
+
+
 def _check(robot: Robot, obj: AttachedObject) -> int:
     """The link's frame id, after checking the object against the robot."""
+    fid = link_frame(robot, obj.link, f"attached object {obj.name!r}: ")
     links = body_links(robot)
-    if obj.link not in links:
-        raise InvalidInputError(
-            f"attached object {obj.name!r}: link {obj.link!r} is not a link of robot "
-            f"{robot.name!r}; its links are {list(links)}",
-            name="link",
-            value=obj.link,
-        )
     unknown = [t for t in obj.touch_links if t not in links]
     if unknown:
         raise InvalidInputError(
@@ -196,7 +207,7 @@ def _check(robot: Robot, obj: AttachedObject) -> int:
             name="name",
             value=obj.name,
         )
-    return robot.model.getFrameId(obj.link, pin.FrameType.BODY)
+    return fid
 
 
 def attach(robot: Robot, objects: AttachedObject | Sequence[AttachedObject]) -> Robot:
@@ -332,15 +343,8 @@ def take_from_scene(robot: Robot, scene: Scene, name: str, q: ArrayLike, *,
             value=name,
         )
     link = hand_link(robot) if link is None else link
-    if link not in body_links(robot):
-        raise InvalidInputError(
-            f"link {link!r} is not a link of robot {robot.name!r}; its links are "
-            f"{list(body_links(robot))}",
-            name="link",
-            value=link,
-        )
+    fid = link_frame(robot, link)
     touch = gripper_links(robot, link) if touch_links is None else tuple(touch_links)
-    fid = robot.model.getFrameId(link, pin.FrameType.BODY)
     to_link = robot.forward(q).oMf[fid].inverse()
     shapes = [_posed(o, to_link) for o in scene.obstacles if o.name in parts]
     obj = AttachedObject(name=name, link=link, shapes=tuple(shapes), touch_links=touch,
@@ -376,15 +380,9 @@ def resolve_attached(robot: Robot, entries: Sequence[Any], q: ArrayLike) -> list
                     name="header.frame_id",
                     value=e.frame,
                 )
-            if e.link not in body_links(robot):
-                raise InvalidInputError(
-                    f"attached object {e.name!r}: link {e.link!r} is not a link of robot "
-                    f"{robot.name!r}; its links are {list(body_links(robot))}",
-                    name="link",
-                    value=e.link,
-                )
+            fid = link_frame(robot, e.link, f"attached object {e.name!r}: ")
             data = robot.forward(q) if data is None else data
-            to_link = data.oMf[robot.model.getFrameId(e.link, pin.FrameType.BODY)].inverse()
+            to_link = data.oMf[fid].inverse()
             shapes = tuple(_posed(s, to_link * world_frame) for s in shapes)
         out.append(AttachedObject(name=e.name, link=e.link, shapes=shapes,
                                   touch_links=tuple(e.touch_links)))  # fmt: skip
