@@ -490,7 +490,8 @@ def test_the_replay_modules_import_one_way():
 def test_the_replay_package_exports_what_it_always_did():
     """cli.py, demos and users import these from wosmanip.replay; the split must not move them."""
     module = importlib.import_module("wosmanip.replay")
-    assert set(module.__all__) == {"GEOMETRY_KINDS", "replay_from_file", "write_replay"}
+    assert set(module.__all__) == {"GEOMETRY_KINDS", "replay_from_file", "write_replay",
+                                   "write_pick_place_replay"}  # fmt: skip
     for name in module.__all__:
         assert getattr(module, name) is not None, name
     assert module.GEOMETRY_KINDS == ("collision", "visual")
