@@ -231,7 +231,7 @@ def pick_place(
     """Plan start -> grasp, carry ``obj`` grasp -> place, and retreat (module docstring).
 
     Args:
-        robot: the robot (holding nothing else it must keep: a held object stays held).
+        robot: the robot (an object it holds already stays held through every leg).
         scene: the scene, holding ``obj`` (an obstacle ``obj`` or its parts ``obj/k``).
         start: (n,) start configuration [rad].
         grasp: (n,) grasp configuration [rad], or a ``PoseGoal`` of the end-effector.
