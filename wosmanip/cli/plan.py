@@ -24,6 +24,7 @@ from ._common import (
     signals,
     walk_count,
 )
+from .attach import attach_arguments, attached_problem
 from .outputs import OutLock, check_out, warn_model_name, write_run
 from .timing import print_timing, timing_arguments, timing_settings
 
@@ -244,29 +245,7 @@ def plan_arguments(p: argparse.ArgumentParser) -> None:
         default=Path("out/plan"),
         help="output folder for path.json (default out/plan)",
     )
-    p.add_argument(
-        "--attach",
-        metavar="OBJECT",
-        default=None,
-        help="plan holding the scene's object OBJECT, grasped where it lies at the start: it "
-        "leaves the world and moves with --attach-link (path.json records it; verify and the "
-        "replay check and draw it)",
-    )
-    p.add_argument(
-        "--attach-link",
-        metavar="LINK",
-        default=None,
-        help="the link that holds --attach's object (default: the first link with geometry at "
-        "or above the end-effector frame, the Panda's panda_hand)",
-    )
-    p.add_argument(
-        "--touch-links",
-        metavar="LINK",
-        nargs="+",
-        default=None,
-        help="links the held object may touch (default: the links below --attach-link, the "
-        "fingers)",
-    )
+    attach_arguments(p)
     p.add_argument("--html", action="store_true", help="also write replay.html next to path.json")
     p.add_argument(
         "--force",
@@ -480,14 +459,7 @@ def _plan_locked(args: argparse.Namespace, robot, request=None) -> int:
             robot = robot.attach(resolve_attached(robot, scene.attached, start))
         problem = RobotProblem(robot=robot, scene=scene, scene_path=scene_path, start=start,
                                goals=goals, goal_pose=goal_pose)  # fmt: skip
-    if args.attach is not None:
-        from ..robot.attached import take_from_scene
-
-        held, rest = take_from_scene(problem.robot, problem.scene, args.attach, problem.start,
-                                     link=args.attach_link, touch_links=args.touch_links)  # fmt: skip
-        problem = dataclasses.replace(problem, robot=held, scene=rest)
-    elif args.attach_link is not None or args.touch_links is not None:
-        raise UsageError("--attach-link and --touch-links go with --attach OBJECT")
+    problem = attached_problem(args, problem)
     goal_set = None
     if goal_pose is not None:
         from ..goal_set import GoalSetSettings
