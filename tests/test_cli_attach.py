@@ -47,3 +47,33 @@ def test_bad_attach_input_exits_2_with_one_line(extra, message, tmp_path, capsys
     assert _plan(tmp_path, *extra) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1
+
+
+def test_a_moveit_request_whose_start_state_holds_a_box_plans_with_it(tmp_path, capsys):
+    """A box beside the fingers (at 12 cm, between them, it would hit the can at the grasp)."""
+    import yaml
+
+    doc = yaml.safe_load((SCENE.parent / "request0003.yaml").read_text())
+    doc["start_state"]["attached_collision_objects"] = [{
+        "link_name": "panda_hand", "touch_links": ["panda_leftfinger", "panda_rightfinger"],
+        "object": {"id": "tray", "header": {"frame_id": "panda_hand"},
+                   "primitives": [{"type": 1, "dimensions": [0.04, 0.04, 0.02]}],
+                   "primitive_poses": [{"position": [0.06, 0, 0.06], "orientation": [0, 0, 0, 1]}]},
+    }]  # fmt: skip
+    request = tmp_path / "request.yaml"
+    request.write_text(yaml.safe_dump(doc))
+    out = tmp_path / "out"
+    code = main(["plan", "--robot", "panda", "--scene", str(SCENE), "--request", str(request),
+                 "--out", str(out), "--quiet"])  # fmt: skip
+    printed = capsys.readouterr().out
+    assert code == 0 and "holding    tray on panda_hand" in printed
+    held = json.loads((out / "path.json").read_text())["metadata"]["attached"]
+    assert [h["name"] for h in held] == ["tray"] and held[0]["from_scene"] == []
+    assert main(["verify", str(out)]) == 0
+    doc["start_state"]["attached_collision_objects"][0]["link_name"] = "panda_palm"
+    request.write_text(yaml.safe_dump(doc))
+    assert main(["plan", "--robot", "panda", "--scene", str(SCENE), "--request", str(request),
+                 "--out", str(tmp_path / "bad"), "--quiet"]) == 2  # fmt: skip
+    err = capsys.readouterr().err.strip()
+    assert "attached object 'tray': link 'panda_palm' is not a link of robot" in err
+    assert len(err.splitlines()) == 1
