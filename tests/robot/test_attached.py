@@ -204,3 +204,10 @@ def test_the_replay_draws_the_held_object_in_its_own_colour(panda):
     assert parts["rod_0"].color != parts["panda_hand_0"].color
     visual = resolve_robot(held, {}, None, visual=True)
     assert "rod_0" in {p.name for p in robot_parts(visual, "visual", 0.01)}
+
+
+def test_no_grasped_object_is_named_when_nothing_is_between_the_fingers(panda):
+    scene = load_scene(ROBOTS_DIR / "mbm" / "panda" / "table_pick" / "scene0001.yaml")
+    with pytest.raises(InvalidInputError, match="no object is between the fingers") as err:
+        grasped_object(panda, scene, Q0)
+    assert "mm from them" in str(err.value) and "\n" not in str(err.value)

@@ -316,6 +316,21 @@ def gripper_links(robot: Robot, link: str) -> tuple[str, ...]:
     return tuple(below)
 
 
+def finger_links(robot: Robot, link: str) -> tuple[str, ...]:
+    """The tips of the gripper below ``link``: its ``gripper_links`` with no other one below
+    them (the Panda's two fingers, the Robotiq's finger and finger-tip links)."""
+    frames = robot.model.frames
+    below = gripper_links(robot, link)
+
+    def under(a: str, b: str) -> bool:  # b lies below a
+        fid, top = int(robot.model.getFrameId(b)), int(robot.model.getFrameId(a))
+        while fid > 0 and fid != top:
+            fid = int(frames[fid].parentFrame)
+        return fid == top and a != b
+
+    return tuple(a for a in below if not any(under(a, b) for b in below))
+
+
 def take_from_scene(robot: Robot, scene: Scene, name: str, q: ArrayLike, *,
                     link: str | None = None,
                     touch_links: Sequence[str] | None = None) -> tuple[Robot, Scene]:  # fmt: skip
@@ -397,13 +412,22 @@ def _posed(shape: Obstacle, tf: pin.SE3) -> Obstacle:
                                orientation=tuple(float(c) for c in quat))  # fmt: skip
 
 
-def grasped_object(robot: Robot, scene: Scene, q: ArrayLike, link: str | None = None) -> str:
-    """The scene object nearest the gripper at configuration q (n,) [rad]: the one with the
-    smallest exact Coal distance to the holding link and its ``gripper_links`` (an object
-    between the fingers has a negative one).
+#: How far from the fingers a grasped object may be [m]: MotionBenchMaker's grasps leave 2 to
+#: 11 mm between the Panda's fingers and the can.
+GRASP_REACH = 0.02
+
+
+def grasped_object(robot: Robot, scene: Scene, q: ArrayLike, link: str | None = None, *,
+                   within: float = GRASP_REACH) -> str:  # fmt: skip
+    """The scene object nearest the fingers at configuration q (n,) [rad]: the one with the
+    smallest exact Coal distance to the ``finger_links`` of the holding link (to the link and
+    its ``gripper_links`` when it has none). The fingers, not the whole hand: the UR5's Robotiq
+    gripper reaches into MotionBenchMaker's box with its palm closer to a wall than to the can
+    its fingers hold.
 
     Raises:
-        InvalidInputError: an empty scene, or a link the robot lacks.
+        InvalidInputError: an empty scene, a link the robot lacks, or no object within
+            ``within`` [m] of the fingers (the nearest named, with its distance).
     """
     import coal
 
@@ -412,7 +436,7 @@ def grasped_object(robot: Robot, scene: Scene, q: ArrayLike, link: str | None = 
             f"scene {scene.name!r} has no object to grasp", name="object", value=None
         )
     link = hand_link(robot) if link is None else link
-    hand = {link, *gripper_links(robot, link)}
+    hand = set(finger_links(robot, link)) or {link, *gripper_links(robot, link)}
     gdata = robot.geometry_data(q)
     best, name = np.inf, ""
     for i, g in enumerate(robot.collision_model.geometryObjects):
@@ -424,4 +448,11 @@ def grasped_object(robot: Robot, scene: Scene, q: ArrayLike, link: str | None = 
                               coal.DistanceRequest(), coal.DistanceResult())  # fmt: skip
             if d < best:
                 best, name = d, o.name.split("/", 1)[0]
+    if best > within:
+        raise InvalidInputError(
+            f"no object is between the fingers at this configuration: the nearest, {name!r}, "
+            f"is {best * 1e3:.0f} mm from them (a grasp holds one within {within * 1e3:.0f} mm)",
+            name="object",
+            value=name,
+        )
     return name
