@@ -110,10 +110,16 @@ def run_pick_place(args: argparse.Namespace) -> int:
                                                           "progress": False},
                         seed=args.seed, timing=timing)  # fmt: skip
     written = result.write(args.out)
+    from ..verify import verify_path
+
+    # Each leg as verify rebuilds it from its path.json (robot, held object, scene).
+    verdicts = {leg: verify_path(args.out / leg / "path.json").ok for leg in result.legs}
+    verified = ", ".join(f"{leg} {'passed' if ok else 'FAILED'}" for leg, ok in verdicts.items())
     if args.html and result.success:
         from ..replay import write_pick_place_replay
 
-        written.append(write_pick_place_replay(result, args.out / "replay.html"))
+        written.append(write_pick_place_replay(result, args.out / "replay.html",
+                                               verification=f"verify: {verified}"))  # fmt: skip
     if not args.quiet:
         for leg in LEGS:
             r = result.legs.get(leg)
@@ -126,7 +132,10 @@ def run_pick_place(args: argparse.Namespace) -> int:
             print(f"{'held':<10} {result.held.name} on {result.held.link}")
         if result.trajectory is not None:
             print(f"{'timed':<10} {result.trajectory.duration:.3f} s in all")
+        print(f"{'verify':<10} {verified}")
         for path in written:
             print(f"{'wrote':<10} {path}")
-    print(f"pick-place {result.status}: {result.reason} (certified: {result.certified})")
-    return EXIT_OK if result.success else EXIT_FAILED
+    ok = result.success and all(verdicts.values())
+    print(f"pick-place {result.status}: {result.reason} (certified: {result.certified}; "
+          f"verified: {all(verdicts.values()) and bool(verdicts)})")  # fmt: skip
+    return EXIT_OK if ok else EXIT_FAILED

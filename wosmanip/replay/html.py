@@ -157,16 +157,19 @@ def write_pick_place_replay(result: Any, html_path: str | Path, **options: Any) 
     seq = result.sequence()
     grasp, place = result.junctions()
 
+    # Each leg keeps its own waypoints and safe radii (the carry's are those of the robot with
+    # the object): a junction appears twice, joined by a segment of length 0, so the legs'
+    # certificates hold in the whole path as they do in each.
     def joined(key: str) -> np.ndarray:
         arrays = [np.asarray(getattr(r, key), dtype=float) for r in legs]
-        if key == "safe_radii":  # one per waypoint: each junction once
-            return np.concatenate([arrays[0], *[a[1:] for a in arrays[1:]]])
-        return np.concatenate(arrays)  # one per segment
+        if key in ("waypoints", "safe_radii"):
+            return np.concatenate(arrays)
+        gap = np.zeros((1, *arrays[0].shape[1:]))  # the junction's segment
+        return np.concatenate([arrays[0], gap, arrays[1], gap, arrays[2]])
 
-    whole = dataclasses.replace(
-        legs[0], waypoints=seq, goal=legs[-1].goal, trajectory=result.trajectory,
-        **{k: joined(k) for k in ("safe_radii", "gradients", "gradient_se", "direction_se")},
-    )  # fmt: skip
+    keys = ("waypoints", "safe_radii", "gradients", "gradient_se", "direction_se")
+    whole = dataclasses.replace(legs[0], goal=legs[-1].goal, trajectory=result.trajectory,
+                                **{k: joined(k) for k in keys})  # fmt: skip
     if result.trajectory is not None:
         times = result.trajectory.waypoint_times
         span = (float(times[grasp]), float(times[place]))

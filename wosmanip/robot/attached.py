@@ -44,8 +44,9 @@ __all__ = [
     "take_from_scene",
 ]
 
-#: RGBA of attached shapes in the replay (the robot's own links keep their colours).
-ATTACHED_COLOR = (0.95, 0.55, 0.1, 1.0)
+#: RGBA of attached shapes in the replay, teal: apart from the robot (orange), the obstacles
+#: (red), the start and goal ghosts (green, purple) and the trace (yellow).
+ATTACHED_COLOR = (0.0, 0.72, 0.68, 1.0)
 
 
 @dataclass(frozen=True)
