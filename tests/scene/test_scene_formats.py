@@ -100,6 +100,7 @@ obstacles:
   - {{name: wall, type: halfspace, normal: [1, 0, 0], position: [2, 0, 0]}}
   - {{name: cube, type: mesh, file: cube.obj, scale: [1, 2, 3], position: [5, 0, 0]}}
   - {{name: hull, type: mesh, file: cube.obj, convex: true, position: [6, 0, 0]}}
+  - {{name: cloud, type: points, points: [[0, 0, 0], [0, 0, 1]], point_radius: 0.01}}
 """,
     )
     scene = load_scene(path)
@@ -119,6 +120,8 @@ obstacles:
     assert o["cube"].file == str(tmp_path / "cube.obj")
     assert (o["cube"].scale, o["cube"].convex) == ((1.0, 2.0, 3.0), False)
     assert (o["hull"].scale, o["hull"].convex) == ((1.0, 1.0, 1.0), True)
+    assert o["cloud"].point_radius == 0.01 and o["cloud"].position == (0.0, 0.0, 0.0)
+    np.testing.assert_array_equal(o["cloud"].points(), [[0, 0, 0], [0, 0, 1]])
     # Types that do not use a size field leave it None: spheres.py and replay.py read them.
     assert o["ball"].half_extents is None and o["floor"].radius is None and o["cube"].length is None
     geoms = [type(g).__name__ for g, _ in scene.geometries()]
@@ -133,6 +136,7 @@ obstacles:
         "Halfspace",
         "BVHModelOBBRSS",
         "ConvexBase",  # qhull's hull (buildConvexHull), not the mesh-faced "Convex"
+        "BVHModelOBBRSS",  # a point cloud: Coal's point-cloud BVH (no distance: CloudDistance)
     ]
 
 

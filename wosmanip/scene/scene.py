@@ -6,7 +6,7 @@ The format (version 1) is documented in ``robots/rr_scene.yaml``::
     description: free text       # optional
     obstacles:
       - name: point
-        type: sphere             # sphere | box | capsule | cylinder | cone | halfspace | mesh
+        type: sphere             # sphere | box | capsule | cylinder | cone | halfspace | mesh | points
         radius: 0.0              # size fields depend on the type, lengths in [m]
         position: [0.0, 1.3, 0.0]
         orientation: [0, 0, 0, 1]  # quaternion [x, y, z, w], optional
@@ -30,6 +30,11 @@ Size fields by type (all in the obstacle's own frame, which ``position``/``orien
   false measures the mesh as Coal does, a triangle soup (a robot link wholly inside a closed mesh
   reads as a positive distance); true uses the convex hull of the vertices, a solid with signed
   distances (conservative for a concave mesh).
+- ``points``: a point cloud, the union of balls of radius ``point_radius`` (optional, >= 0 [m],
+  0 by default: the points themselves) centred on its points, given in the obstacle frame:
+  ``file`` (``.npy`` (N, 3), ASCII or binary little-endian ``.ply``, ASCII or binary ``.pcd``;
+  relative to the YAML file) or, inline, ``points`` [[x, y, z], ...] [m]. Every point must be
+  finite and there must be at least one (``wosmanip.scene.points``).
 
 Obstacle types are dispatched through ``OBSTACLE_TYPES`` (type name -> parser and Coal builder), so
 that a new type is one more table entry rather than another branch. ``load_scene`` also reads
@@ -53,6 +58,7 @@ from numpy.typing import NDArray
 
 from .._validate import finite_numbers, unit_quaternion
 from ..errors import InvalidInputError
+from .points import PointCloud, as_point_cloud, read_point_file
 
 __all__ = [
     "OBSTACLE_TYPES",
@@ -78,6 +84,8 @@ _SIZE_ATTRIBUTES = (
     "convex",
     "mesh_vertices",
     "mesh_triangles",
+    "cloud",
+    "point_radius",
 )
 
 
@@ -104,6 +112,9 @@ class Obstacle:
         mesh_vertices: inline mesh vertices in the obstacle frame, ((x, y, z), ...) [m]
             (unscaled), instead of ``file``.
         mesh_triangles: inline mesh triangles, ((i, j, k), ...) indices into ``mesh_vertices``.
+        cloud: inline points of a ``points`` obstacle, in the obstacle frame [m] (an (N, 3)
+            array is accepted and checked), instead of ``file``.
+        point_radius: radius of the ball around each point of a ``points`` obstacle [m].
     """
 
     name: str
@@ -120,6 +131,8 @@ class Obstacle:
     convex: bool | None = None
     mesh_vertices: tuple[tuple[float, float, float], ...] | None = None
     mesh_triangles: tuple[tuple[int, int, int], ...] | None = None
+    cloud: PointCloud | None = None
+    point_radius: float | None = None
 
     def __post_init__(self) -> None:
         if self.type not in OBSTACLE_TYPES:
@@ -222,6 +235,24 @@ class Obstacle:
             )
         return _mesh_of(self)[1]
 
+    def points(self) -> NDArray[np.float64]:
+        """The points of a ``points`` obstacle in the world frame, shape (N, 3) [m] (the pose
+        applied; each is the centre of a ball of radius ``point_radius``).
+
+        Raises:
+            InvalidInputError: if the obstacle is not a point cloud.
+        """
+        if self.type != "points":
+            raise InvalidInputError(
+                f"obstacle {self.name!r} of type {self.type!r} is not a point cloud",
+                name="type",
+                value=self.type,
+            )
+        local = _cloud_of(self).points
+        if self.orientation == (0.0, 0.0, 0.0, 1.0):
+            return local + np.asarray(self.position)
+        return local @ self.rotation.T + np.asarray(self.position)
+
     def aabb(self) -> NDArray[np.float64]:
         """Axis-aligned bounding box in the world frame, shape (2, 3): [[lo], [hi]] [m].
 
@@ -253,6 +284,8 @@ class ObstacleType:
         vertices: Obstacle -> (k, 3) points in its frame whose convex hull contains it; None for
             an unbounded type.
         aabb: Obstacle -> (2, 3) world bounding box; None: the box of the world vertices.
+        needs_position: whether a file entry must give ``position`` (a point cloud is usually
+            given in the world frame: its pose defaults to the identity).
     """
 
     attributes: tuple[str, ...]
@@ -264,6 +297,7 @@ class ObstacleType:
     paths: tuple[str, ...] = ()
     vertices: Callable[[Obstacle], NDArray[np.float64]] | None = None
     aabb: Callable[[Obstacle], NDArray[np.float64]] | None = None
+    needs_position: bool = True
 
 
 def _number(
@@ -541,6 +575,70 @@ def _build_mesh(o: Obstacle) -> coal.CollisionGeometry:
     return bvh
 
 
+def _parse_points(entry: Mapping[str, Any], where: str) -> dict[str, Any]:
+    # File entries name the inline array 'points'; an Obstacle built in code passes its own
+    # attribute, 'cloud': one parser checks both.
+    inline = entry.get("points", entry.get("cloud"))
+    file = entry.get("file")
+    if inline is not None and file is not None:
+        raise InvalidInputError(
+            f"{where}: give either 'file' or inline 'points' for a point cloud, not both",
+            name="file",
+            value=file,
+        )
+    radius = _number(entry, "point_radius", where) if "point_radius" in entry else 0.0
+    if inline is not None:
+        return {"cloud": as_point_cloud(inline, where, "field 'points'"), "point_radius": radius}
+    if file is None:
+        raise InvalidInputError(
+            f"{where}: a point cloud is missing its points: give 'file' (.npy, .ply or .pcd) "
+            "or inline 'points' [[x, y, z], ...]",
+            name="file",
+            value=None,
+        )
+    if not isinstance(file, (str, Path)) or not str(file):
+        raise InvalidInputError(
+            f"{where}: field 'file' must be the path of a point file (.npy, .ply or .pcd), "
+            f"got {file!r}",
+            name="file",
+            value=file,
+        )
+    path = str(Path(file).expanduser().absolute())
+    read_point_file(path, where)  # a missing or malformed file is an error of the entry
+    return {"file": path, "point_radius": radius}
+
+
+def _cloud_of(o: Obstacle) -> PointCloud:
+    """The points of a ``points`` obstacle in its own frame, inline or from its file."""
+    if o.cloud is not None:
+        return o.cloud
+    return read_point_file(o.file, f"obstacle {o.name!r}")
+
+
+def _points_vertices(o: Obstacle) -> NDArray[np.float64]:
+    # The corners of the local box of the points grown by the ball radius: their hull holds
+    # every ball.
+    pts = _cloud_of(o).points
+    lo, hi = pts.min(axis=0) - o.point_radius, pts.max(axis=0) + o.point_radius
+    return np.array(list(itertools.product(*zip(lo, hi, strict=True))))
+
+
+def _points_aabb(o: Obstacle) -> NDArray[np.float64]:
+    world = o.points()
+    return np.stack([world.min(axis=0) - o.point_radius, world.max(axis=0) + o.point_radius])
+
+
+def _build_points(o: Obstacle) -> coal.CollisionGeometry:
+    """Coal's point-cloud BVH of the points (for bounding boxes and display only: Coal measures
+    no distance to a point cloud; ``wosmanip.robot.cloud_distance`` does)."""
+    pts = _cloud_of(o).points
+    bvh = coal.BVHModelOBBRSS()
+    bvh.beginModel(0, int(pts.shape[0]))
+    bvh.addVertices(np.array(pts, dtype=float))
+    bvh.endModel()
+    return bvh
+
+
 _CORNERS = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))
 
 
@@ -649,6 +747,18 @@ OBSTACLE_TYPES: dict[str, ObstacleType] = {
         optional=("file", "scale", "convex", "mesh_vertices", "mesh_triangles"),
         paths=("file",),
         vertices=lambda o: _mesh_of(o)[0],
+    ),
+    "points": ObstacleType(
+        ("file", "cloud", "point_radius"),
+        ("file", "points", "point_radius"),
+        (("file", "points"),),
+        _parse_points,
+        _build_points,
+        optional=("file", "cloud", "point_radius"),
+        paths=("file",),
+        vertices=_points_vertices,
+        aabb=_points_aabb,
+        needs_position=False,
     ),
 }
 
@@ -768,7 +878,7 @@ def _parse_obstacle(entry: Any, index: int, source: str, base: Path | None = Non
                 name=group[0],
                 value=None,
             )
-    if "position" not in entry:
+    if "position" not in entry and spec.needs_position:
         raise InvalidInputError(
             f"{where}: missing required field 'position' ([x, y, z] in m)",
             name="position",
