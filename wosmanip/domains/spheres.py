@@ -9,7 +9,9 @@ measures, for a configuration q:
   |c_s - c_t| - r_s - r_t. sd_O is the exact signed distance of the obstacle's primitive, each a
   convex set (1-Lipschitz sd): sphere, box, capsule, cylinder (exact), half-space n·x <= d,
   two-sided plane, and, for any other shape (meshes, convex polytopes, ...), the box of its local
-  AABB, which contains it, so its distance never exceeds the shape's. Each ball contains the part
+  AABB, which contains it, so its distance never exceeds the shape's; a point cloud (the union
+  of balls of radius point_radius around its points) exactly, min_p |x - p| - point_radius,
+  through its k-d tree (``wosmanip.scene.cloud_tree``). Each ball contains the part
   of the geometry it covers, so d_τ never exceeds Coal's distance (``exact_task_distance``) while
   both are positive, and is <= 0 whenever Coal finds contact.
 - the clearance [rad], a lower bound on the C-space distance to collision, from per-ball
@@ -43,7 +45,9 @@ numba function: the packed FK (``wosmanip.robot.kinematics.fk_into``, inlined), 
 centres, then for each obstacle and each group of balls a bound from the group's enclosing ball
 (sd(C_g) - R_g <= d_s for every ball of the group, and 1/K_s >= min_s 1/K_s) skips the group
 whenever it cannot lower the running minimum; likewise for self pairs. The skips are exact: the
-result is the same minimum. A NaN in q returns NaN.
+result is the same minimum. A NaN in q returns NaN. Against a point cloud each ball's tree
+search is cut off at the distance that could still lower its group's minimum (a ball beyond it
+is not measured): the same minimum, with less searching.
 
 Packed data (one float64 array, ``SphereCoverDomain.pack``; integers stored as floats)::
 
@@ -62,8 +66,12 @@ Packed data (one float64 array, ``SphereCoverDomain.pack``; integers stored as f
     obstacle (17): [kind, p (3), R (9, row-major: world <- local), a, b, c, inflation]
                    kind 0 sphere (a = radius), 1 box (a, b, c half sides), 2 capsule (a radius,
                    b half-length, axis local z), 3 cylinder (same), 4 half-space (n = (a, b, c)
-                   unit, offset p[0]: sd = n·x - p[0]), 5 plane (two-sided |n·x - p[0]|);
-                   the inflation is subtracted from sd (Coal's swept-sphere radius).
+                   unit, offset p[0]: sd = n·x - p[0]), 5 plane (two-sided |n·x - p[0]|),
+                   6 axis-aligned box, 7 point cloud (a = point radius, b = offset of its
+                   block from the row's start); the inflation is subtracted from sd (Coal's
+                   swept-sphere radius).
+    blocks:       the k-d tree blocks of the point-cloud rows (``scene.cloud_tree``), right
+                  after the obstacle rows (none without point clouds: the layout is unchanged)
     pair (4):     [group a, group b, min weight, offset of the weights]
     weights:      per pair, n_a × n_b row-major weights 1/K_st (or 1).
     memo:         [D, row of the last minimum, one row per (obstacle, group) then per pair]
@@ -107,13 +115,16 @@ from ..robot.kinematics import (
 from ..robot.lipschitz import fk_lipschitz_constant
 from ..robot.model import Robot
 from ..robot.spheres import SphereCover, robot_sphere_cover
+from ..scene.cloud_tree import cloud_distance
 from ..scene.scene import Scene
 from ..scene.sdf import (
     _OBSTACLE,
     OBSTACLE_PACKERS,
+    POINTS,
     _sd,
     obstacle_rows,
     obstacle_signed_distance,
+    pack_obstacles,
 )
 from .base import CompiledDistance, batched, distance_function
 
@@ -166,10 +177,44 @@ def _group_obstacle(data, g, e, og, ob, buf, sw, margin):  # pragma: no cover - 
     b = og + _GROUP * g
     first, count = int(data[b + 1]), int(data[b + 2])
     own = np.inf
+    if int(data[e]) == POINTS:
+        return _group_cloud(data, g, e, og, ob, buf, sw, margin)
     for s in range(first, first + count):
         k = ob + _BALL * s
         d = _sd(data, e, buf[sw + 3 * s], buf[sw + 3 * s + 1], buf[sw + 3 * s + 2])
         v = (d - data[k + 3] - margin) * data[k + 4]
+        if v < own:
+            own = v
+    return own
+
+
+#: Relative and absolute slack of the cut-off of a cloud search [m]: a ball is dropped only when
+#: its distance is clearly (beyond rounding) too large to lower the group's minimum.
+_CUT_REL, _CUT_ABS = 1e-9, 1e-12
+
+
+@numba.njit
+def _group_cloud(data, g, e, og, ob, buf, sw, margin):  # pragma: no cover - compiled
+    """``_group_obstacle`` for a point-cloud row: the same minimum, each ball's tree search cut
+    off at the distance that could still lower it (a ball beyond is +inf, not measured)."""
+    b = og + _GROUP * g
+    first, count = int(data[b + 1]), int(data[b + 2])
+    c = e + int(data[e + 14])
+    rp = data[e + 13]
+    own = np.inf
+    for s in range(first, first + count):
+        k = ob + _BALL * s
+        w = data[k + 4]
+        cut = np.inf
+        if own < np.inf and w > 0.0:
+            cut = (own / w + data[k + 3] + margin + rp) * (1.0 + _CUT_REL) + _CUT_ABS
+            if cut <= 0.0:
+                continue  # no distance is negative: this ball cannot lower own
+        raw = cloud_distance(data, c, buf[sw + 3 * s], buf[sw + 3 * s + 1], buf[sw + 3 * s + 2],
+                             cut)  # fmt: skip
+        if raw == np.inf:
+            continue
+        v = (raw - rp - data[k + 3] - margin) * w
         if v < own:
             own = v
     return own
@@ -795,7 +840,8 @@ class SphereCoverDomain:
         self.pairs = tuple(sorted({(min(ga, gb), max(ga, gb)) for a, b in live
                                    for ga in chunks_of[a] for gb in chunks_of[b]}))  # fmt: skip
         self.global_lipschitz = float(fk_lipschitz_constant(robot))
-        self._obstacles = obstacle_rows(scene)
+        # Point clouds are exact rows whose k-d tree blocks follow the rows (``pack_obstacles``).
+        self._obstacles, self._obstacle_blocks = pack_obstacles(scene)
         self._enclosing_balls = tuple(  # per pack; the same groups recur in every scene
             robot.derived(("enclosing", g.centres.tobytes(), g.radii.tobytes()),
                           lambda g=g: _enclosing(g.centres, g.radii))
@@ -891,7 +937,8 @@ class SphereCoverDomain:
         off_g = off_kin + len(kin)
         off_b = off_g + _GROUP * len(group_rows)
         off_o = off_b + _BALL * first
-        off_p = off_o + _OBSTACLE * len(obstacles)
+        blocks = self._obstacle_blocks if len(self.scene) else np.zeros(0)
+        off_p = off_o + _OBSTACLE * len(obstacles) + len(blocks)
         off_w = off_p + _PAIR * len(pair_rows)
         for row, block in zip(pair_rows, wblocks, strict=True):
             row[3] = off_w
@@ -920,7 +967,7 @@ class SphereCoverDomain:
         ]
         parts = [head, kin, np.array(group_rows, dtype=float).reshape(-1),
                  np.vstack(ball_rows).reshape(-1) if ball_rows else np.zeros(0),
-                 obstacles.reshape(-1), np.array(pair_rows, dtype=float).reshape(-1),
+                 obstacles.reshape(-1), blocks, np.array(pair_rows, dtype=float).reshape(-1),
                  *wblocks, np.zeros(n_memo), [-1.0]]  # fmt: skip
         return np.concatenate(parts)
 

@@ -55,6 +55,7 @@ point, the common case for convex obstacles).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -67,6 +68,7 @@ from ..errors import InvalidInputError
 from ..scene.scene import Scene
 from ..scene.sdf import obstacle_rows
 from ._exact_kernels import geometry_centres, geometry_speeds, local_clearances, pair_gaps
+from .cloud_distance import CloudDistance
 from .model import Robot
 
 __all__ = [
@@ -232,7 +234,14 @@ class ExactDistance:
             hulls[i] = _hull(self._geoms[i])
         self._hulls = [hulls.get(i) for i in range(n_geoms)]  # None: not a mesh, or not measured
         self._geom_names = [g.name for g in objects]
-        self._obstacles = scene.geometries()
+        # A point cloud has no Coal distance: ``CloudDistance`` measures its balls (kept per
+        # obstacle, ``_cloud_of``), and its slot in the geometry list stays None.
+        self._clouds = {o: _cloud_of(ob) for o, ob in enumerate(scene.obstacles)
+                        if ob.type == "points"}  # fmt: skip
+        self._obstacles = [
+            (None, ob.transform()) if o in self._clouds else (ob.geometry(), ob.transform())
+            for o, ob in enumerate(scene.obstacles)
+        ]
         measured = set(self.obstacles)
         self._obstacle_hulls = [
             _hull(g) if o in measured else None for o, (g, _) in enumerate(self._obstacles)
@@ -275,6 +284,13 @@ class ExactDistance:
         self._pair_rows = [(int(a), int(b), bool(s)) for a, b, s in pairs]
         self._obstacle_pair = np.flatnonzero(~self._is_self)
         self._self_pair = np.flatnonzero(self._is_self)
+        # Per cloud: its pairs and their geometries, whose gaps the tree tightens (``_gaps``).
+        self._cloud_pairs = {
+            o: (np.array([p for p, (g, b, s) in enumerate(pairs) if not s and b == o],
+                         dtype=np.intp),
+                np.array([g for g, b, s in pairs if not s and b == o], dtype=np.intp))
+            for o in self._clouds
+        }  # fmt: skip
         self.pair_lipschitz = np.array(k_pairs, dtype=float)
         # A pair that no joint moves has a constant distance: K = 0 (clearance ±inf).
         self._inv_k = np.where(
@@ -505,8 +521,15 @@ class ExactDistance:
         geometry's bounding-sphere centre (``centres``, (n_geoms, 3) in the world) to the
         obstacle minus the sphere's radius, or the gap between two bounding spheres (compiled,
         ``_exact_kernels.pair_gaps``)."""
-        return pair_gaps(centres, self._g_radius, self._obstacle_rows, self._pairs,
-                         self._obstacle_pair, self._self_pair)  # fmt: skip
+        gap = pair_gaps(centres, self._g_radius, self._obstacle_rows, self._pairs,
+                        self._obstacle_pair, self._self_pair)  # fmt: skip
+        # A cloud's row is its bounding box; the nearest point to each centre is tighter.
+        for o, (ps, gs) in self._cloud_pairs.items():
+            if len(ps):
+                cloud = self._clouds[o]
+                near = cloud.nearest(centres[gs]) - cloud.radius - self._g_radius[gs]
+                gap[ps] = np.maximum(gap[ps], near)
+        return gap
 
     def _pair_distance(self, state: _QueryState, p: int, *, hull: bool = False) -> float | None:
         """Coal's distance of pair p [m] at the state's configuration; with ``hull``, of the
@@ -518,6 +541,17 @@ class ExactDistance:
         a, b, is_self = self._pair_rows[p]
         tf_a = state.transform(a)
         geom_a = self._geoms[a]
+        if not is_self and b in self._clouds:
+            if hull:  # no hull of a cloud: measured exactly (``CloudDistance``)
+                state.distances[key] = None
+                return None
+            self._result.clear()
+            d, p1, p2 = self._clouds[b].distance(a, geom_a, tf_a, state.centres[a],
+                                                 float(self._g_radius[a]), self._request,
+                                                 self._result)  # fmt: skip
+            state.distances[key] = d
+            state.points[key] = (p1, p2)
+            return d
         if is_self:
             geom_b, tf_b = self._geoms[b], state.transform(b)
             hull_b = self._hulls[b]
@@ -591,6 +625,19 @@ def _weighted(d: float, weight: float) -> float:
     if np.isfinite(weight):
         return d * weight
     return np.inf if d > 0 else -np.inf
+
+
+@functools.lru_cache(maxsize=8)
+def _cloud_distance(obstacle, digest: str) -> CloudDistance:
+    del digest  # part of the key: a point file read again with other points
+    return CloudDistance(obstacle.points(), obstacle.point_radius)
+
+
+def _cloud_of(obstacle) -> CloudDistance:
+    """The ``CloudDistance`` of a ``points`` obstacle, its k-d tree built once per obstacle."""
+    from ..scene.scene import _cloud_of as points_of
+
+    return _cloud_distance(obstacle, points_of(obstacle).digest)
 
 
 def _hull(geometry) -> coal.ConvexBase | None:

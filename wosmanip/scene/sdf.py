@@ -9,8 +9,16 @@ AABB, which contains them: its distance never exceeds theirs.
 Row layout (17 floats): [kind, p (3), R (9, row-major: world <- local), a, b, c, inflation]:
 kind 0 sphere (a = radius), 1 box (a, b, c half sides), 2 capsule (a radius, b half-length, axis
 local z), 3 cylinder (same), 4 half-space (n = (a, b, c) unit, offset p[0]: sd = n·x - p[0]),
-5 plane (two-sided |n·x - p[0]|), 6 axis-aligned box (a box with identity rotation); the
-inflation (Coal's swept-sphere radius) is subtracted from sd.
+5 plane (two-sided |n·x - p[0]|), 6 axis-aligned box (a box with identity rotation), 7 point
+cloud (a = point radius, b = offset of its k-d tree block from the row's start: p and R are
+unused, the block holds world points; ``wosmanip.scene.cloud_tree``); the inflation (Coal's
+swept-sphere radius) is subtracted from sd.
+
+Point clouds. ``obstacle_rows`` packs a ``points`` obstacle as its world bounding box grown by
+the point radius (a lower bound, as for any shape without a packer: every ball is inside it), so
+its rows stay 17 floats each. ``pack_obstacles`` packs it exactly, as a kind-7 row whose block
+follows the rows: sd = min over points |x - p| - point radius, the signed distance to the union
+of the balls (1-Lipschitz; exact, through the tree).
 """
 
 from __future__ import annotations
@@ -23,13 +31,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
-from .scene import Scene
+from .cloud_tree import cloud_distance, pack_cloud
+from .scene import Obstacle, Scene
 
-__all__ = ["OBSTACLE_PACKERS", "obstacle_rows", "obstacle_signed_distance"]
+__all__ = ["OBSTACLE_PACKERS", "obstacle_rows", "obstacle_signed_distance", "pack_obstacles"]
 
 _OBSTACLE = 17
 
-SPHERE, BOX, CAPSULE, CYLINDER, HALFSPACE, PLANE, AABB = 0, 1, 2, 3, 4, 5, 6
+SPHERE, BOX, CAPSULE, CYLINDER, HALFSPACE, PLANE, AABB, POINTS = 0, 1, 2, 3, 4, 5, 6, 7
 
 
 def _row(kind: int, position, rotation, a=0.0, b=0.0, c=0.0, inflation=0.0) -> NDArray:
@@ -108,21 +117,60 @@ OBSTACLE_PACKERS: dict[type, Callable] = {
 }
 
 
-def obstacle_rows(scene: Scene) -> NDArray[np.float64]:
-    """Packed obstacle rows (k, 17) of a scene (``OBSTACLE_PACKERS``)."""
-    rows = []
-    for geom, tf in scene.geometries():
-        rot, trans = np.asarray(tf.getRotation()), np.asarray(tf.getTranslation())
-        for cls in type(geom).__mro__:
-            if cls in OBSTACLE_PACKERS:
-                rows.append(OBSTACLE_PACKERS[cls](geom, rot, trans))
-                break
-        else:
-            rows.append(_pack_bounding_box(geom, rot, trans))
-    out = np.array(rows, dtype=float).reshape(-1, _OBSTACLE)
+def _geometry_row(geom, tf) -> NDArray[np.float64]:
+    rot, trans = np.asarray(tf.getRotation()), np.asarray(tf.getTranslation())
+    for cls in type(geom).__mro__:
+        if cls in OBSTACLE_PACKERS:
+            return OBSTACLE_PACKERS[cls](geom, rot, trans)
+    return _pack_bounding_box(geom, rot, trans)
+
+
+def _cloud_box_row(o: Obstacle) -> NDArray[np.float64]:
+    """A ``points`` obstacle as the world box of its balls (a lower bound of its distance)."""
+    lo, hi = o.aabb()
+    return _row(BOX, 0.5 * (lo + hi), np.eye(3), *(0.5 * (hi - lo)))
+
+
+def _finish(out: NDArray[np.float64]) -> NDArray[np.float64]:
     aligned = (out[:, 0] == BOX) & np.all(out[:, 4:13] == np.eye(3).reshape(-1), axis=1)
     out[aligned, 0] = AABB  # a box with identity rotation: no rotation in the kernel
     return out
+
+
+def obstacle_rows(scene: Scene) -> NDArray[np.float64]:
+    """Packed obstacle rows (k, 17) of a scene (``OBSTACLE_PACKERS``); a ``points`` obstacle
+    is packed as the box of its balls (module docstring)."""
+    rows = []
+    for o in scene.obstacles:
+        if o.type == "points":
+            rows.append(_cloud_box_row(o))
+        else:
+            rows.append(_geometry_row(o.geometry(), o.transform()))
+    return _finish(np.array(rows, dtype=float).reshape(-1, _OBSTACLE))
+
+
+def pack_obstacles(scene: Scene) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Exact packed obstacles: rows (k, 17) and the blocks (m,) that must follow them.
+
+    Like ``obstacle_rows``, but a ``points`` obstacle is a kind-7 row (its exact distance)
+    whose k-d tree block lies b floats after the row's start, b counted with the blocks placed
+    right after the k rows: ``np.concatenate([rows.reshape(-1), blocks])``. Without point
+    clouds the rows are ``obstacle_rows(scene)``'s and the blocks are empty.
+    """
+    rows, blocks = [], []
+    k = len(scene.obstacles)
+    used = 0
+    for i, o in enumerate(scene.obstacles):
+        if o.type != "points":
+            rows.append(_geometry_row(o.geometry(), o.transform()))
+            continue
+        block = pack_cloud(o.points())
+        rows.append(_row(POINTS, np.zeros(3), np.eye(3), float(o.point_radius),
+                         float(_OBSTACLE * (k - i) + used)))  # fmt: skip
+        blocks.append(block)
+        used += block.shape[0]
+    out = _finish(np.array(rows, dtype=float).reshape(-1, _OBSTACLE))
+    return out, (np.concatenate(blocks) if blocks else np.zeros(0))
 
 
 @numba.njit(inline="always")
@@ -144,6 +192,8 @@ def _sd(data, e, x, y, z):  # pragma: no cover - compiled
         return (
             abs(data[e + 13] * x + data[e + 14] * y + data[e + 15] * z - data[e + 1]) - data[e + 16]
         )
+    if kind == POINTS:
+        return cloud_distance(data, e + int(data[e + 14]), x, y, z, np.inf) - data[e + 13]
     lx = data[e + 4] * dx + data[e + 7] * dy + data[e + 10] * dz
     ly = data[e + 5] * dx + data[e + 8] * dy + data[e + 11] * dz
     lz = data[e + 6] * dx + data[e + 9] * dy + data[e + 12] * dz
@@ -174,8 +224,26 @@ def _sd_many(rows, points):  # pragma: no cover - compiled
     return out
 
 
-def obstacle_signed_distance(rows: ArrayLike, points: ArrayLike) -> NDArray[np.float64]:
-    """Signed distances (m, k) from points (m, 3) to packed obstacle rows (k, 17) [m]."""
+@numba.njit(cache=True)
+def _sd_flat(flat, k, points):  # pragma: no cover - compiled
+    out = np.empty((points.shape[0], k))
+    for i in range(points.shape[0]):
+        for o in range(k):
+            out[i, o] = _sd(flat, _OBSTACLE * o, points[i, 0], points[i, 1], points[i, 2])
+    return out
+
+
+def obstacle_signed_distance(
+    rows: ArrayLike, points: ArrayLike, blocks: ArrayLike | None = None
+) -> NDArray[np.float64]:
+    """Signed distances (m, k) from points (m, 3) to packed obstacle rows (k, 17) [m]; the
+    blocks of ``pack_obstacles`` when the rows hold point clouds."""
     r = np.ascontiguousarray(rows, dtype=float).reshape(-1, _OBSTACLE)
     p = np.ascontiguousarray(points, dtype=float).reshape(-1, 3)
-    return _sd_many(r, p)
+    if blocks is None or not np.size(blocks):
+        if np.any(r[:, 0] == POINTS):
+            raise InvalidInputError("obstacle rows of point clouds need their blocks "
+                                    "(pack_obstacles)", name="blocks", value=None)  # fmt: skip
+        return _sd_many(r, p)
+    flat = np.concatenate([r.reshape(-1), np.asarray(blocks, dtype=float).reshape(-1)])
+    return _sd_flat(flat, r.shape[0], p)
