@@ -115,13 +115,14 @@ from ..robot.kinematics import (
 from ..robot.lipschitz import fk_lipschitz_constant
 from ..robot.model import Robot
 from ..robot.spheres import SphereCover, robot_sphere_cover
-from ..scene.cloud_tree import cloud_distance
+from ..scene.cloud_tree import cloud_bounds, cloud_search, cloud_stack
 from ..scene.scene import Scene
 from ..scene.sdf import (
     _OBSTACLE,
     OBSTACLE_PACKERS,
     POINTS,
     _sd,
+    _sd_bound,
     obstacle_rows,
     obstacle_signed_distance,
     pack_obstacles,
@@ -172,13 +173,14 @@ def _place_balls(data, g, og, ob, buf, sw, done):  # pragma: no cover - compiled
 
 
 @numba.njit(inline="always")
-def _group_obstacle(data, g, e, og, ob, buf, sw, margin):  # pragma: no cover - compiled
-    """Min over group g's balls of (sd - r - margin) * weight for obstacle row e."""
+def _group_obstacle(data, g, e, og, ob, buf, sw, margin, best):  # pragma: no cover - compiled
+    """Min over group g's balls of (sd - r - margin) * weight for obstacle row e (for a point
+    cloud, a lower bound of it that is that minimum whenever it is below ``best``)."""
     b = og + _GROUP * g
     first, count = int(data[b + 1]), int(data[b + 2])
     own = np.inf
     if int(data[e]) == POINTS:
-        return _group_cloud(data, g, e, og, ob, buf, sw, margin)
+        return _group_cloud(data, g, e, og, ob, buf, sw, margin, best)
     for s in range(first, first + count):
         k = ob + _BALL * s
         d = _sd(data, e, buf[sw + 3 * s], buf[sw + 3 * s + 1], buf[sw + 3 * s + 2])
@@ -194,30 +196,55 @@ _CUT_REL, _CUT_ABS = 1e-9, 1e-12
 
 
 @numba.njit
-def _group_cloud(data, g, e, og, ob, buf, sw, margin):  # pragma: no cover - compiled
-    """``_group_obstacle`` for a point-cloud row: the same minimum, each ball's tree search cut
-    off at the distance that could still lower it (a ball beyond is +inf, not measured)."""
+def _group_cloud(data, g, e, og, ob, buf, sw, margin, best):  # pragma: no cover - compiled
+    """``_group_obstacle`` for a point-cloud row: the balls' tree searches are cut off at the
+    distance that could still lower the limit min(own, best, an upper bound of the term).
+
+    The upper bound: each ball's value is at most its grid upper bound (``cloud_bounds``), so
+    the term's minimum is below the least of those, and the ball that holds it is always
+    measured; a ball whose grid lower bound cannot go below the limit is not searched.
+    Returns min(the group's minimum, best) when that minimum is not below ``best``, else the
+    minimum itself: a lower bound of the term either way (a ball left out is at least the
+    cut-off away), and the same minimum of the kernel (a term that cannot go below the running
+    minimum does not change it), hence the same bits as measuring every ball.
+    """
     b = og + _GROUP * g
     first, count = int(data[b + 1]), int(data[b + 2])
     c = e + int(data[e + 14])
     rp = data[e + 13]
+    lows = np.empty(count)
+    upper = np.inf
+    for i in range(count):
+        s = first + i
+        k = ob + _BALL * s
+        lo, hi = cloud_bounds(data, c, buf[sw + 3 * s], buf[sw + 3 * s + 1], buf[sw + 3 * s + 2])
+        w = data[k + 4]
+        lows[i] = (lo - rp - data[k + 3] - margin) * w
+        up = (hi - rp - data[k + 3] - margin) * w
+        if up < upper:
+            upper = up
+    # Above the term's minimum, by more than the rounding of the weighted values.
+    upper = upper + abs(upper) * _CUT_REL + _CUT_ABS
+    stack = cloud_stack(data, c)
     own = np.inf
-    for s in range(first, first + count):
+    for i in range(count):
+        s = first + i
         k = ob + _BALL * s
         w = data[k + 4]
-        cut = np.inf
-        if own < np.inf and w > 0.0:
-            cut = (own / w + data[k + 3] + margin + rp) * (1.0 + _CUT_REL) + _CUT_ABS
-            if cut <= 0.0:
-                continue  # no distance is negative: this ball cannot lower own
-        raw = cloud_distance(data, c, buf[sw + 3 * s], buf[sw + 3 * s + 1], buf[sw + 3 * s + 2],
-                             cut)  # fmt: skip
+        limit = min(own, best, upper)
+        if lows[i] >= limit or w <= 0.0:
+            continue  # cannot go below the limit
+        cut = (limit / w + data[k + 3] + margin + rp) * (1.0 + _CUT_REL) + _CUT_ABS
+        if cut <= 0.0:
+            continue  # no distance is negative: this ball cannot lower the limit
+        raw = cloud_search(data, c, buf[sw + 3 * s], buf[sw + 3 * s + 1], buf[sw + 3 * s + 2],
+                           cut, stack)  # fmt: skip
         if raw == np.inf:
             continue
         v = (raw - rp - data[k + 3] - margin) * w
         if v < own:
             own = v
-    return own
+    return min(own, best)
 
 
 @numba.njit(inline="always")
@@ -270,7 +297,7 @@ def _group_bound(data, e, g, og, buf, gw, margin):  # pragma: no cover - compile
     """sd(C_g) - R_g - margin: group g's enclosing ball against obstacle row e; no ball of
     the group is nearer (sd is 1-Lipschitz)."""
     b = og + _GROUP * g
-    return _sd(data, e, buf[gw + 3 * g], buf[gw + 3 * g + 1], buf[gw + 3 * g + 2]) \
+    return _sd_bound(data, e, buf[gw + 3 * g], buf[gw + 3 * g + 1], buf[gw + 3 * g + 2]) \
         - data[b + 6] - margin  # fmt: skip
 
 
@@ -320,7 +347,7 @@ def _replay(
                 lb[i] = max(row, key + total)
                 continue
             _place_balls(data, g, og, ob, buf, sw, done)
-            own = _group_obstacle(data, g, e, og, ob, buf, sw, margin)
+            own = _group_obstacle(data, g, e, og, ob, buf, sw, margin, best)
             lb[i] = own + total
             if own < best:
                 best, arg = own, i
@@ -422,7 +449,8 @@ def _sphere_cover_distance(q, data):  # pragma: no cover - compiled
     if seed >= 0:
         g = seed % ng
         _place_balls(data, g, og, ob, buf, sw, done)
-        own = _group_obstacle(data, g, oo + _OBSTACLE * (seed // ng), og, ob, buf, sw, margin)
+        own = _group_obstacle(data, g, oo + _OBSTACLE * (seed // ng), og, ob, buf, sw, margin,
+                              best)  # fmt: skip
         if record:
             lb[seed] = own
             if own < best:
@@ -449,7 +477,7 @@ def _sphere_cover_distance(q, data):  # pragma: no cover - compiled
             if bound > 0.0 and bound * data[og + _GROUP * g + 7] >= best:
                 continue
             _place_balls(data, g, og, ob, buf, sw, done)
-            own = _group_obstacle(data, g, e, og, ob, buf, sw, margin)
+            own = _group_obstacle(data, g, e, og, ob, buf, sw, margin, best)
             if record:
                 lb[i] = own
                 if own < best:

@@ -7,11 +7,14 @@ the balls themselves, each a ``coal.Sphere(r)``, and skips the balls that cannot
 
 1. the geometry lies in its bounding sphere B(c, R), so ball p is at least |p - c| - R - r
    away; the ball of the point nearest c (cKDTree) is measured first, and only points with
-   |p - c| < best + R + r can then be nearer (``query_ball_point``);
-2. those candidates get a tighter lower bound in the geometry's frame: the signed distance of
-   the closed-form primitive (sphere, box, capsule, cylinder: ``scene.sdf``, exact) or, for a
-   mesh or convex shape, the largest of the signed plane distances of its convex hull's faces
-   (a point is at least that far from the hull, which contains the shape), minus r;
+   |p - c| < best + R + r can then be nearer; of those, only the points whose signed distance
+   to a shape that holds the geometry is below best + r: the closed-form primitive itself
+   (sphere, box, capsule, cylinder: ``scene.sdf``, exact) or, for a mesh or convex shape, the
+   box of its local AABB (compiled, ``_cloud_kernels.cloud_candidates``, on the cloud's k-d
+   tree);
+2. a mesh's or convex shape's candidates get a tighter lower bound: the largest of the signed
+   plane distances of its convex hull's faces (a point is at least that far from the hull,
+   which contains the shape), minus r;
 3. they are measured with Coal in increasing order of that bound until the bound reaches the
    best distance found.
 
@@ -27,21 +30,29 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, cKDTree
 
-from ..scene.sdf import OBSTACLE_PACKERS, obstacle_signed_distance
+from ..scene.sdf import BOX, OBSTACLE_PACKERS, _inflation, _row
+from ._cloud_kernels import cloud_candidates, hull_bounds
 
-__all__ = ["CloudDistance", "geometry_bound"]
+__all__ = ["CloudDistance"]
 
 
 class _Bound:
-    """A lower bound of a geometry's signed distance to points in its own frame [m]."""
+    """Lower bounds of a geometry's signed distance to points [m]: ``row`` (a packed obstacle
+    row, in the world at a placement) holds it, ``planes`` (its hull's faces, in its own frame)
+    when it is a mesh or a convex shape."""
 
     def __init__(self, geometry: coal.CollisionGeometry) -> None:
-        self.row = None
+        self.packer = None
         self.planes = None
         for cls in type(geometry).__mro__:
             if cls in OBSTACLE_PACKERS:
-                self.row = OBSTACLE_PACKERS[cls](geometry, np.eye(3), np.zeros(3))[None]
+                self.packer = OBSTACLE_PACKERS[cls]
                 return
+        # Any other bounded shape: the box of its local AABB, which contains it.
+        geometry.computeLocalAABB()
+        lo = np.asarray(geometry.aabb_local.min_, dtype=float)
+        hi = np.asarray(geometry.aabb_local.max_, dtype=float)
+        self.box = (0.5 * (lo + hi), 0.5 * (hi - lo), _inflation(geometry))
         verts = None
         if isinstance(geometry, coal.BVHModelBase):
             verts = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
@@ -56,21 +67,20 @@ class _Bound:
             inflation = float(getter()) if getter is not None else 0.0
             self.planes = (eq[:, :3].copy(), eq[:, 3] - inflation)
 
-    def __call__(self, local: NDArray[np.float64]) -> NDArray[np.float64] | None:
-        """Lower bounds (m,) for points (m, 3) in the geometry frame, or None (no bound)."""
-        if self.row is not None:
-            return obstacle_signed_distance(self.row, local)[:, 0]
+    def row(self, geometry, rot, trans) -> NDArray[np.float64]:
+        """The packed row of the shape that holds the geometry, placed at (rot, trans)."""
+        if self.packer is not None:
+            return np.ascontiguousarray(self.packer(geometry, rot, trans), dtype=float)
+        mid, half, inflation = self.box
+        return _row(BOX, trans + rot @ mid, rot, *half, inflation=inflation)
+
+    def __call__(self, block, idx, rot, trans, stop) -> NDArray[np.float64] | None:
+        """Hull-plane lower bounds (m,) of the block's points idx at the placement (rot,
+        trans), each scan stopped at ``stop``; None without a hull."""
         if self.planes is not None:
             n, off = self.planes
-            return np.max(local @ n.T + off, axis=1)
+            return hull_bounds(block, idx, rot, trans, n, off, stop)
         return None
-
-
-def geometry_bound(geometry: coal.CollisionGeometry):
-    """The lower bound used in step 2 for ``geometry`` (module docstring): a callable from
-    points (m, 3) in the geometry's frame to (m,) bounds [m], returning None when the shape
-    has none (only its bounding sphere bounds it)."""
-    return _Bound(geometry)
 
 
 class CloudDistance:
@@ -81,8 +91,12 @@ class CloudDistance:
         radius: the point radius r [m].
     """
 
-    def __init__(self, points: NDArray[np.float64], radius: float) -> None:
-        self.points = np.ascontiguousarray(points, dtype=float)
+    def __init__(self, block: NDArray[np.float64], radius: float) -> None:
+        """Args: block: the cloud's packed k-d tree (``scene.cloud_tree.pack_cloud``, world
+        points); radius: the point radius [m]."""
+        self.block = block
+        n, op = int(block[0]), int(block[3])
+        self.points = block[op : op + 3 * n].reshape(n, 3)  # tree order
         self.radius = float(radius)
         self.tree = cKDTree(self.points)
         self._sphere = coal.Sphere(self.radius)
@@ -115,19 +129,22 @@ class CloudDistance:
         """
         if key not in self._bounds:
             self._bounds[key] = _Bound(geometry)
+        bound = self._bounds[key]
         _, i0 = self.tree.query(centre)
         best, p1, p2 = self._measure(int(i0), geometry, tf, request, result)
         reach = best + bound_radius + self.radius
         if reach <= 0:
             return best, p1, p2
-        idx = np.asarray(self.tree.query_ball_point(centre, reach), dtype=np.intp)
-        idx = idx[idx != i0]
+        rot, trans = np.asarray(tf.getRotation()), np.asarray(tf.getTranslation())
+        idx, lb = cloud_candidates(self.block, float(centre[0]), float(centre[1]),
+                                   float(centre[2]), reach, bound.row(geometry, rot, trans),
+                                   best + self.radius)  # fmt: skip
+        keep = idx != i0
+        idx, lb = idx[keep], lb[keep]
         if not len(idx):
             return best, p1, p2
-        pts = self.points[idx]
-        lb = np.linalg.norm(pts - centre, axis=1) - bound_radius
-        rot, trans = np.asarray(tf.getRotation()), np.asarray(tf.getTranslation())
-        tight = self._bounds[key]((pts - trans) @ rot)
+        tight = bound(self.block, idx, np.ascontiguousarray(rot), np.ascontiguousarray(trans),
+                      best + self.radius)  # fmt: skip
         if tight is not None:
             lb = np.maximum(lb, tight)
         lb = lb - self.radius

@@ -66,7 +66,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
 from ..scene.scene import Scene
-from ..scene.sdf import obstacle_rows
+from ..scene.sdf import cloud_block, obstacle_rows
 from ._exact_kernels import geometry_centres, geometry_speeds, local_clearances, pair_gaps
 from .cloud_distance import CloudDistance
 from .model import Robot
@@ -630,11 +630,11 @@ def _weighted(d: float, weight: float) -> float:
 @functools.lru_cache(maxsize=8)
 def _cloud_distance(obstacle, digest: str) -> CloudDistance:
     del digest  # part of the key: a point file read again with other points
-    return CloudDistance(obstacle.points(), obstacle.point_radius)
+    return CloudDistance(cloud_block(obstacle), obstacle.point_radius)
 
 
 def _cloud_of(obstacle) -> CloudDistance:
-    """The ``CloudDistance`` of a ``points`` obstacle, its k-d tree built once per obstacle."""
+    """The ``CloudDistance`` of a ``points`` obstacle, its trees built once per obstacle."""
     from ..scene.scene import _cloud_of as points_of
 
     return _cloud_distance(obstacle, points_of(obstacle).digest)

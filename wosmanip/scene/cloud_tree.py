@@ -15,12 +15,21 @@ touching the cloud, and enclosing balls of whole links metres away), and a tree 
 about log2(N / LEAF) levels, exactly. Exact everywhere keeps the distance to the cloud
 1-Lipschitz, which the kernel's skips and the walks' memo rest on (``domains.spheres``).
 
+Cheaper bounds, for culling (``cloud_bound``, ``cloud_bounds``): the exact distances D(n) at the nodes n of
+a coarse grid over the cloud's box grown by ``GRID_MARGIN`` (at most ``GRID_NODES`` nodes, cKDTree
+once at packing), and, at x, D(n) - |x - n| for the node n nearest x (clamped into the grid).
+The distance is 1-Lipschitz, so this never exceeds it (a relative 1e-9 and 1e-12 m are also
+taken off, for cKDTree's own rounding), and D(n) + |x - n| (raised a little) is never below it;
+both are O(1), and about √3/2 grid steps loose at worst inside the grid.
+
 Block layout (float64, offsets from the block's start c)::
 
     [0] N   [1] depth D (leaves are the nodes 2^D - 1 .. 2^(D+1) - 2)   [2] nodes 2^(D+1) - 1
-    [3] offset of the points   [4..7] unused
+    [3] offset of the points   [4] offset of the grid   [5..7] unused
     boxes:  6 per node, node i at 8 + 6 i: [lo x, lo y, lo z, hi x, hi y, hi z] [m]
     points: 3 per point, in tree order [m]
+    grid:   [origin x, y, z, step h, nx, ny, nz, 0], then nx·ny·nz lower bounds of D at the
+            nodes origin + (i, j, k)·h, index (i·ny + j)·nz + k [m]
 """
 
 from __future__ import annotations
@@ -28,12 +37,19 @@ from __future__ import annotations
 import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
 
-__all__ = ["LEAF", "cloud_distance", "pack_cloud", "packed_cloud_distances"]
+__all__ = ["GRID_MARGIN", "GRID_NODES", "LEAF", "cloud_bound", "cloud_bounds", "cloud_distance", "cloud_search",
+           "cloud_stack", "pack_cloud", "packed_cloud_bounds", "packed_cloud_distances"]  # fmt: skip
 
 #: Most points of a leaf.
 LEAF = 8
 _HEAD = 8
+#: The culling grid: its box is the cloud's grown by this [m], with at most this many nodes
+#: (and steps of at least 1 cm).
+GRID_MARGIN = 0.3
+GRID_NODES = 40_000
+_GRID_MIN_STEP = 0.01
 
 
 def _depth(n: int) -> int:
@@ -49,20 +65,10 @@ def pack_cloud(points: ArrayLike) -> NDArray[np.float64]:
     pts = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
     n = pts.shape[0]
     depth = _depth(n)
-    order = np.arange(n)
+    order = _build_order(pts, depth)
     ranges = [(0, n)]
     for _level in range(depth):
-        nxt = []
-        for lo, hi in ranges:
-            mid = (lo + hi) // 2
-            if hi - lo > 1:
-                idx = order[lo:hi]
-                sub = pts[idx]
-                axis = int(np.argmax(sub.max(axis=0) - sub.min(axis=0)))
-                part = np.argpartition(sub[:, axis], mid - lo)
-                order[lo:hi] = idx[part]
-            nxt += [(lo, mid), (mid, hi)]
-        ranges = nxt
+        ranges = [r for lo, hi in ranges for r in ((lo, (lo + hi) // 2), ((lo + hi) // 2, hi))]
     sorted_pts = pts[order]
     n_nodes = (1 << (depth + 1)) - 1
     boxes = np.empty((n_nodes, 6))
@@ -82,9 +88,88 @@ def pack_cloud(points: ArrayLike) -> NDArray[np.float64]:
         left = np.arange(a, b) * 2 + 1
         boxes[a:b, :3] = np.minimum(boxes[left, :3], boxes[left + 1, :3])
         boxes[a:b, 3:] = np.maximum(boxes[left, 3:], boxes[left + 1, 3:])
+    grid = _grid(pts)
     head = np.zeros(_HEAD)
-    head[:4] = [n, depth, n_nodes, _HEAD + 6 * n_nodes]
-    return np.concatenate([head, boxes.reshape(-1), sorted_pts.reshape(-1)])
+    head[:5] = [n, depth, n_nodes, _HEAD + 6 * n_nodes, _HEAD + 6 * n_nodes + 3 * n]
+    return np.concatenate([head, boxes.reshape(-1), sorted_pts.reshape(-1), grid])
+
+
+def _grid(pts: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The culling grid's block (layout: module docstring)."""
+    lo = pts.min(axis=0) - GRID_MARGIN
+    hi = pts.max(axis=0) + GRID_MARGIN
+    volume = float(np.prod(hi - lo))
+    h = max(_GRID_MIN_STEP, (volume / GRID_NODES) ** (1.0 / 3.0))
+    dims = np.ceil((hi - lo) / h).astype(int) + 1
+    while np.prod(dims) > GRID_NODES:
+        h *= 1.05
+        dims = np.ceil((hi - lo) / h).astype(int) + 1
+    axes = [lo[a] + np.arange(dims[a]) * h for a in range(3)]  # the kernel's origin + i·h
+    nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    d = cKDTree(pts).query(nodes)[0]
+    d = d - 1e-9 * d - 1e-12  # below cKDTree's rounding of the true distance
+    head = np.array([*lo, h, *dims, 0.0])
+    return np.concatenate([head, d])
+
+
+@numba.njit(cache=True)
+def _build_order(pts, depth):  # pragma: no cover - compiled
+    """The tree order of the points: level by level, each node's range [lo, hi) partitioned
+    at mid = (lo + hi) // 2 along the longest side of its points' box (quickselect)."""
+    n = pts.shape[0]
+    order = np.arange(n)
+    key = np.empty(n)
+    for level in range(depth):
+        for j in range(1 << level):
+            # The range of node j of this level, from halving [0, n) level times.
+            lo, hi = 0, n
+            for bit in range(level - 1, -1, -1):
+                mid = (lo + hi) // 2
+                if (j >> bit) & 1:
+                    lo = mid
+                else:
+                    hi = mid
+            if hi - lo < 2:
+                continue
+            mid = (lo + hi) // 2
+            axis, width = 0, -1.0
+            for a in range(3):
+                vmin, vmax = np.inf, -np.inf
+                for k in range(lo, hi):
+                    v = pts[order[k], a]
+                    vmin = min(vmin, v)
+                    vmax = max(vmax, v)
+                if vmax - vmin > width:
+                    axis, width = a, vmax - vmin
+            for k in range(lo, hi):
+                key[k] = pts[order[k], axis]
+            _select(order, key, lo, hi - 1, mid)
+    return order
+
+
+@numba.njit(cache=True)
+def _select(order, key, left, right, kth):  # pragma: no cover - compiled
+    """Quickselect on order[left..right] by key (moved along): after it, key[kth] is the
+    kth smallest, none before is larger and none after is smaller."""
+    while right > left:
+        pivot = key[(left + right) // 2]
+        i, j = left, right
+        while i <= j:
+            while key[i] < pivot:
+                i += 1
+            while key[j] > pivot:
+                j -= 1
+            if i <= j:
+                key[i], key[j] = key[j], key[i]
+                order[i], order[j] = order[j], order[i]
+                i += 1
+                j -= 1
+        if kth <= j:
+            right = j
+        elif kth >= i:
+            left = i
+        else:
+            return
 
 
 @numba.njit(inline="always")
@@ -97,16 +182,28 @@ def _box_d2(data, b, x, y, z):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
+def cloud_stack(data, c):  # pragma: no cover - compiled
+    """Scratch for ``cloud_search`` on the cloud at data[c]: one far child per level waits on
+    the stack, D + 1 entries of (node, lo, hi)."""
+    return np.empty(3 * (int(data[c + 1]) + 2), dtype=np.int64)
+
+
+@numba.njit(cache=True)
 def cloud_distance(data, c, x, y, z, cap):  # pragma: no cover - compiled
     """min_p |(x, y, z) - p| over the cloud packed at data[c] if below ``cap``, else +inf."""
+    return cloud_search(data, c, x, y, z, cap, cloud_stack(data, c))
+
+
+@numba.njit(cache=True)
+def cloud_search(data, c, x, y, z, cap, stack):  # pragma: no cover - compiled
+    """``cloud_distance`` with its scratch (``cloud_stack``) given: a loop over many queries
+    allocates it once."""
     n = int(data[c])
     depth = int(data[c + 1])
     ob = c + _HEAD
     op = c + int(data[c + 3])
     first_leaf = (1 << depth) - 1
     best2 = cap * cap if cap < np.inf else np.inf
-    # One far child per level waits on the stack: D + 1 entries of (node, lo, hi).
-    stack = np.empty(3 * (depth + 2), dtype=np.int64)
     stack[0], stack[1], stack[2] = 0, 0, n
     sp = 1
     while sp > 0:
@@ -144,6 +241,49 @@ def cloud_distance(data, c, x, y, z, cap):  # pragma: no cover - compiled
     if cap < np.inf and not best2 < cap * cap:
         return np.inf
     return np.sqrt(best2)
+
+
+@numba.njit(cache=True)
+def cloud_bound(data, c, x, y, z):  # pragma: no cover - compiled
+    """A lower bound of min_p |(x, y, z) - p| from the cloud's grid (module docstring)."""
+    return cloud_bounds(data, c, x, y, z)[0]
+
+
+#: Relative and absolute slack [m] that puts ``cloud_bounds``' upper bound above cKDTree's
+#: rounding and the lowering of the stored node distances.
+_UP_REL, _UP_ABS = 1e-8, 1e-10
+
+
+@numba.njit(cache=True)
+def cloud_bounds(data, c, x, y, z):  # pragma: no cover - compiled
+    """(lower, upper) bounds of min_p |(x, y, z) - p| from the cloud's grid: D(n) ∓ |x - n|,
+    the upper one raised by a relative 1e-8 and 1e-10 m (the distance is 1-Lipschitz)."""
+    g = c + int(data[c + 4])
+    h = data[g + 3]
+    nx, ny, nz = int(data[g + 4]), int(data[g + 5]), int(data[g + 6])
+    i = min(max(int(np.floor((x - data[g]) / h + 0.5)), 0), nx - 1)
+    j = min(max(int(np.floor((y - data[g + 1]) / h + 0.5)), 0), ny - 1)
+    k = min(max(int(np.floor((z - data[g + 2]) / h + 0.5)), 0), nz - 1)
+    dx = x - (data[g] + i * h)
+    dy = y - (data[g + 1] + j * h)
+    dz = z - (data[g + 2] + k * h)
+    node = data[g + 8 + (i * ny + j) * nz + k]
+    off = np.sqrt(dx * dx + dy * dy + dz * dz)
+    return node - off, (node + off) * (1.0 + _UP_REL) + _UP_ABS
+
+
+@numba.njit(cache=True)
+def _bounds(block, queries):  # pragma: no cover - compiled
+    out = np.empty(queries.shape[0])
+    for i in range(queries.shape[0]):
+        out[i] = cloud_bound(block, 0, queries[i, 0], queries[i, 1], queries[i, 2])
+    return out
+
+
+def packed_cloud_bounds(block: ArrayLike, queries: ArrayLike) -> NDArray[np.float64]:
+    """``cloud_bound`` of the packed block at queries (m, 3) [m] -> (m,) [m]."""
+    b = np.ascontiguousarray(block, dtype=np.float64)
+    return _bounds(b, np.ascontiguousarray(queries, dtype=np.float64).reshape(-1, 3))
 
 
 @numba.njit(cache=True)

@@ -14,7 +14,8 @@ cloud (a = point radius, b = offset of its k-d tree block from the row's start: 
 unused, the block holds world points; ``wosmanip.scene.cloud_tree``); the inflation (Coal's
 swept-sphere radius) is subtracted from sd.
 
-Point clouds. ``obstacle_rows`` packs a ``points`` obstacle as its world bounding box grown by
+Point clouds. ``_sd_bound`` is ``_sd`` but for a cloud, where it is a cheaper lower bound (the
+grid of ``cloud_tree.cloud_bound``), for culling. ``obstacle_rows`` packs a ``points`` obstacle as its world bounding box grown by
 the point radius (a lower bound, as for any shape without a packer: every ball is inside it), so
 its rows stay 17 floats each. ``pack_obstacles`` packs it exactly, as a kind-7 row whose block
 follows the rows: sd = min over points |x - p| - point radius, the signed distance to the union
@@ -23,6 +24,7 @@ of the balls (1-Lipschitz; exact, through the tree).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 
 import coal
@@ -31,10 +33,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
-from .cloud_tree import cloud_distance, pack_cloud
+from .cloud_tree import cloud_bound, cloud_distance, pack_cloud
 from .scene import Obstacle, Scene
 
-__all__ = ["OBSTACLE_PACKERS", "obstacle_rows", "obstacle_signed_distance", "pack_obstacles"]
+__all__ = ["OBSTACLE_PACKERS", "cloud_block", "obstacle_rows", "obstacle_signed_distance",
+           "pack_obstacles"]  # fmt: skip
 
 _OBSTACLE = 17
 
@@ -149,6 +152,16 @@ def obstacle_rows(scene: Scene) -> NDArray[np.float64]:
     return _finish(np.array(rows, dtype=float).reshape(-1, _OBSTACLE))
 
 
+@functools.lru_cache(maxsize=8)
+def cloud_block(o: Obstacle) -> NDArray[np.float64]:
+    """The packed k-d tree of a ``points`` obstacle's world points (``cloud_tree.pack_cloud``),
+    read-only, built once per obstacle: a plan builds its domain more than once (the walks'
+    cover and the guide's finer one) and its exact distance too."""
+    block = pack_cloud(o.points())
+    block.flags.writeable = False
+    return block
+
+
 def pack_obstacles(scene: Scene) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Exact packed obstacles: rows (k, 17) and the blocks (m,) that must follow them.
 
@@ -164,7 +177,7 @@ def pack_obstacles(scene: Scene) -> tuple[NDArray[np.float64], NDArray[np.float6
         if o.type != "points":
             rows.append(_geometry_row(o.geometry(), o.transform()))
             continue
-        block = pack_cloud(o.points())
+        block = cloud_block(o)
         rows.append(_row(POINTS, np.zeros(3), np.eye(3), float(o.point_radius),
                          float(_OBSTACLE * (k - i) + used)))  # fmt: skip
         blocks.append(block)
@@ -212,6 +225,15 @@ def _sd(data, e, x, y, z):  # pragma: no cover - compiled
     da = abs(lz) - data[e + 14]
     orr, oa = max(dr, 0.0), max(da, 0.0)
     return min(max(dr, da), 0.0) + np.sqrt(orr * orr + oa * oa) - data[e + 16]
+
+
+@numba.njit(inline="always")
+def _sd_bound(data, e, x, y, z):  # pragma: no cover - compiled
+    """A lower bound of ``_sd`` that is cheap for every row: ``_sd`` itself, but for a point
+    cloud its grid bound (``cloud_tree.cloud_bound``) minus the point radius."""
+    if int(data[e]) == POINTS:
+        return cloud_bound(data, e + int(data[e + 14]), x, y, z) - data[e + 13]
+    return _sd(data, e, x, y, z)
 
 
 @numba.njit(cache=True)
