@@ -390,3 +390,29 @@ def test_a_failed_start_up_probe_does_not_lose_the_rows(monkeypatch):
     assert len(doc["problems"]) == 1 and doc["problems"][0]["rows"]
     assert "safe radius" in doc["startup"]["error"]
     assert "start-up: not measured" in format_report(doc)
+
+
+@pytest.mark.slow
+def test_point_cloud_option_plans_against_the_points_and_verifies(tmp_path):
+    """``--point-cloud``: the scene's obstacles become surface points (the grasped can, named
+    in the allowed collisions, a cloud of its own); the WoS path is certified and verified
+    against the points, and the table says how many points there were."""
+    spec = next(s for s in discover(MbmConfig(folder=MBM, scenes=("box",))) if s.index == 2)
+    config = MbmConfig(folder=MBM, planners=("wos",), point_cloud=0.01)
+    out = run_problem(spec, config)
+    assert out["valid"] and out["point_cloud"]["points"] > 50_000
+    assert out["point_cloud"]["spacing"] == 0.01 and out["point_cloud"]["kept"] == []
+    (row,) = out["rows"]
+    assert row["status"] == "reached" and row["certified"] and row["verified"], row
+    doc = {"config": {"point_cloud": 0.01, "point_radius": 0.0}, "problems": [out]}
+    from wosmanip.bench.mbm import _point_cloud_line
+
+    assert "every 10 mm" in _point_cloud_line(doc)[0]
+
+
+@pytest.mark.parametrize("flag", [["--point-cloud", "0"], ["--point-cloud", "nan"],
+                                  ["--point-cloud", "0.005", "--point-radius", "-1"]])  # fmt: skip
+def test_point_cloud_flags_refuse_bad_values_in_one_line(flag, capsys):
+    assert main(["bench", "mbm", "--planners", "wos", "--limit", "1", *flag]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "point_" in err, err

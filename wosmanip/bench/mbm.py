@@ -107,6 +107,10 @@ class MbmConfig:
         scenes: only these scene folders (None: all).
         limit: only the first ``limit`` problems of each scene (None: all).
         workers: processes (1: in this process).
+        point_cloud: None, or a spacing [m]: every obstacle of each scene is replaced by points
+            sampled on its surface at most this far apart (``as_point_cloud_scene``), with the
+            same start and goal; every planner and the verification see the points.
+        point_radius: the radius of each point's ball [m] with ``point_cloud``.
     """
 
     folder: Path | None = None
@@ -121,8 +125,11 @@ class MbmConfig:
     scenes: tuple[str, ...] | None = None
     limit: int | None = None
     workers: int = 1
+    point_cloud: float | None = None
+    point_radius: float = 0.0
 
     def __post_init__(self) -> None:
+        _check_point_cloud(self.point_cloud, self.point_radius)
         bad = [p for p in self.planners if p not in self.KNOWN]
         if bad or not self.planners:
             raise InvalidInputError(
@@ -220,6 +227,8 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
 
     base = {"scene": spec.scene_name, "problem": spec.index, "file": str(spec.scene)}
     scene = load_scene(spec.scene)
+    if config.point_cloud is not None:
+        scene, base["point_cloud"] = as_point_cloud_scene(scene, config)
     request = load_motion_request(spec.request)
     try:
         robot = robot_in_scene(_request_robot(config.robot, request.group_name, request.start),
@@ -255,6 +264,30 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
         row.update(_verify(robot, scene, waypoints, row, config.verify_resolution))
         rows.append({"planner": planner, **row})
     return {**base, "valid": True, "invalid_reason": None, "time_budget": budget, "rows": rows}
+
+
+def _check_point_cloud(spacing: float | None, radius: float) -> None:
+    from .._validate import positive
+
+    if spacing is not None:
+        positive(spacing, "point_cloud")
+    positive(radius, "point_radius", allow_zero=True)
+
+
+def as_point_cloud_scene(scene, config: MbmConfig):
+    """The scene as a depth camera would give it: each obstacle sampled on its surface every
+    ``config.point_cloud`` metres (``wosmanip.scene.sampling.scene_as_points``: one cloud, and
+    a cloud of its own for an obstacle the allowed collisions name), and what was made
+    (points, seconds) for the row."""
+    from ..scene.sampling import scene_as_points
+
+    t0 = time.perf_counter()
+    clouds = scene_as_points(scene, config.point_cloud, point_radius=config.point_radius)
+    n = sum(len(o.cloud) for o in clouds.obstacles if o.type == "points")
+    info = {"spacing": config.point_cloud, "point_radius": config.point_radius, "points": n,
+            "kept": [o.name for o in clouds.obstacles if o.type != "points"],
+            "sample_seconds": time.perf_counter() - t0}  # fmt: skip
+    return clouds, info
 
 
 def _request_robot(robot: str, group: str | None, start: dict[str, float]):
@@ -614,6 +647,7 @@ def _phases(rows: list[dict]) -> dict[str, float | None]:
 
 def format_report(doc: dict[str, Any]) -> str:
     """The printed table."""
+    head = _point_cloud_line(doc)
     cols = ("scene", "planner", "valid", "verified", "median s", "p95 s", "raw len", "len",
             "clear mm", "mid mm", "how found / failures")  # fmt: skip
     widths = (17, 11, 5, 8, 8, 8, 7, 6, 8, 6, 0)
@@ -682,4 +716,16 @@ def format_report(doc: dict[str, Any]) -> str:
         "alone); clear = median minimum "
         "clearance; mid = the same over the middle 80 % of the path's length"
     )
-    return "\n".join(lines)
+    return "\n".join([*head, *lines])
+
+
+def _point_cloud_line(doc: dict[str, Any]) -> list[str]:
+    """The header line of a ``--point-cloud`` run: the spacing, radius and cloud sizes."""
+    config = doc.get("config") or {}
+    if config.get("point_cloud") is None:
+        return []
+    n = [p["point_cloud"]["points"] for p in doc["problems"] if p.get("point_cloud")]
+    size = f"{int(np.median(n)):,} points median ({min(n):,} to {max(n):,})" if n else "no scene"
+    return [f"point clouds: every obstacle sampled on its surface every "
+            f"{config['point_cloud'] * 1000:g} mm, point radius "
+            f"{config['point_radius'] * 1000:g} mm; {size}; verified against the points"]  # fmt: skip

@@ -193,6 +193,21 @@ def bench_mbm_arguments(p: argparse.ArgumentParser) -> None:
         help="run the problems on a Dask scheduler at ADDRESS (pip install 'wosmanip[cluster]')",
     )
     p.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
+    p.add_argument(
+        "--point-cloud",
+        metavar="SPACING",
+        type=float,
+        default=None,
+        help="replace every obstacle by points sampled on its surface every SPACING m (e.g. "
+        "0.005), same start and goal: planners and verification see the points",
+    )
+    p.add_argument(
+        "--point-radius",
+        metavar="R",
+        type=float,
+        default=0.0,
+        help="with --point-cloud: radius of each point's ball [m] (default 0)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
 
 
@@ -216,6 +231,8 @@ def run_bench_mbm(args: argparse.Namespace) -> int:
         limit=args.limit,
         workers=args.workers,
         seed=args.seed,
+        point_cloud=args.point_cloud,
+        point_radius=args.point_radius,
     )
     bar = tqdm(total=1, file=sys.stderr, disable=args.quiet, unit="problem", leave=False)
 
