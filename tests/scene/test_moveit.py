@@ -375,7 +375,7 @@ def test_collision_object_errors_name_the_file_object_and_field(tmp_path, obj, f
         (
             "world: {collision_objects: [], octomap: {octomap: {data: [1, 2, 3]}}}\n",
             "octomap",
-            ["octomaps are not supported"],
+            ["octomaps are not read", "'points' obstacle", "point_radius"],
         ),
         (
             "robot_state: {attached_collision_objects: [{link_name: hand}]}\nworld: {}\n",

@@ -208,8 +208,10 @@ def moveit_scene_from_dict(
         _check_fields(world, _WORLD_FIELDS, f"{src}: world")
         if _octomap_has_data(world.get("octomap")):
             raise InvalidInputError(
-                f"{src}: world.octomap holds an octomap; octomaps are not "
-                "supported, give the obstacles as collision objects",
+                f"{src}: world.octomap holds an octomap; octomaps are not read (Coal's "
+                "bindings cannot load one): export its occupied voxel centres as points (.ply, "
+                ".pcd or .npy) and give them as a 'points' obstacle with point_radius = half "
+                "the voxel diagonal (resolution * 0.866), or as collision objects",
                 name="octomap",
                 value=None,
             )
