@@ -6,7 +6,7 @@ octree would measure voxels, not the balls. So ``CloudDistance`` measures the ge
 the balls themselves, each a ``coal.Sphere(r)``, and skips the balls that cannot be nearer:
 
 1. the geometry lies in its bounding sphere B(c, R), so ball p is at least |p - c| - R - r
-   away; the ball of the point nearest c (cKDTree) is measured first, and only points with
+   away; the ball of the point nearest c (the cloud's k-d tree) is measured first, and only points with
    |p - c| < best + R + r can then be nearer; of those, only the points whose signed distance
    to a shape that holds the geometry is below best + r: the closed-form primitive itself
    (sphere, box, capsule, cylinder: ``scene.sdf``, exact) or, for a mesh or convex shape, the
@@ -28,10 +28,10 @@ from __future__ import annotations
 import coal
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial import ConvexHull, cKDTree
+from scipy.spatial import ConvexHull
 
 from ..scene.sdf import BOX, OBSTACLE_PACKERS, _inflation, _row
-from ._cloud_kernels import cloud_candidates, hull_bounds
+from ._cloud_kernels import cloud_candidates, hull_bounds, nearest_points
 
 __all__ = ["CloudDistance"]
 
@@ -98,13 +98,14 @@ class CloudDistance:
         n, op = int(block[0]), int(block[3])
         self.points = block[op : op + 3 * n].reshape(n, 3)  # tree order
         self.radius = float(radius)
-        self.tree = cKDTree(self.points)
         self._sphere = coal.Sphere(self.radius)
+        self._place = coal.Transform3s()
         self._bounds: dict[int, _Bound] = {}
 
     def nearest(self, centres: NDArray[np.float64]) -> NDArray[np.float64]:
         """Distance (m,) from each of centres (m, 3) to the nearest point [m] (no radius)."""
-        return self.tree.query(np.asarray(centres, dtype=float).reshape(-1, 3))[0]
+        q = np.ascontiguousarray(centres, dtype=float).reshape(-1, 3)
+        return nearest_points(self.block, q)[0]
 
     def distance(
         self,
@@ -130,7 +131,7 @@ class CloudDistance:
         if key not in self._bounds:
             self._bounds[key] = _Bound(geometry)
         bound = self._bounds[key]
-        _, i0 = self.tree.query(centre)
+        i0 = int(nearest_points(self.block, np.ascontiguousarray(centre, dtype=float)[None])[1][0])
         best, p1, p2 = self._measure(int(i0), geometry, tf, request, result)
         reach = best + bound_radius + self.radius
         if reach <= 0:
@@ -160,6 +161,6 @@ class CloudDistance:
 
     def _measure(self, i, geometry, tf, request, result):
         result.clear()
-        place = coal.Transform3s(np.eye(3), self.points[i])
-        d = float(coal.distance(geometry, tf, self._sphere, place, request, result))
+        self._place.setTranslation(self.points[i])  # one transform, moved: a sphere has no turn
+        d = float(coal.distance(geometry, tf, self._sphere, self._place, request, result))
         return d, np.array(result.getNearestPoint1()), np.array(result.getNearestPoint2())
