@@ -6,7 +6,7 @@
 #   description: <str, optional>   free text
 #   obstacles:                     list (may be empty) of entries, each a mapping with
 #     - name: <str>                unique within the scene
-#       type: sphere | box | capsule | cylinder | cone | halfspace | mesh
+#       type: sphere | box | capsule | cylinder | cone | halfspace | mesh | points
 #       # size fields, by type (lengths in [m], in the obstacle's own frame):
 #       #   sphere:    radius >= 0            (a point is a sphere of radius 0)
 #       #   box:       half_extents: [hx, hy, hz] > 0, or size: [sx, sy, sz] > 0 (full sides)
@@ -20,6 +20,10 @@
 #       #              scale: [sx, sy, sz] > 0 (optional, [1, 1, 1]),
 #       #              convex: true | false (optional, false: measured as triangles; true: as the
 #       #              solid convex hull of its vertices)
+#       #   points:    file: <.npy (N x 3), .ply (ASCII or binary little-endian) or .pcd (ASCII or
+#       #              binary) path, relative to this YAML file>, or points: [[x, y, z], ...];
+#       #              point_radius: r >= 0 (optional, 0): the union of the balls B(p, r);
+#       #              position optional (the identity: points in the world frame)
 #       position: [x, y, z]          [m], in the world frame
 #       orientation: [x, y, z, w]    unit quaternion (optional; identity by default; a norm within
 #                                    0.01 of 1 is normalized, any other is an error)

@@ -44,11 +44,13 @@ from .bench import (
     bench_engine_arguments,
     bench_mbm_arguments,
     bench_plan_arguments,
+    bench_points_arguments,
     bench_startup_arguments,
     run_bench_covers,
     run_bench_engine,
     run_bench_mbm,
     run_bench_plan,
+    run_bench_points,
     run_bench_startup,
 )
 from .info import figures_arguments, robots_arguments, run_figures, run_robots
@@ -146,6 +148,16 @@ COMMANDS: dict[str, Command | Group] = {
                 "package's shipped covers; against issue 22's budgets (60 s, 1 s).",
                 add_arguments=bench_covers_arguments,
                 run=run_bench_covers,
+            ),
+            "points": Command(
+                help="point-cloud obstacles: load times, and plans against the same scenes "
+                "as boxes",
+                description="Write 100,000 surface points as .npy, .ply and .pcd and time "
+                "loading them ready to plan; plan MotionBenchMaker problems with WoS on their "
+                "scenes as boxes and as surface points, verify every path, and report the "
+                "planning-time ratio (issue 24's targets: 5 s, 2x).",
+                add_arguments=bench_points_arguments,
+                run=run_bench_points,
             ),
             "plan": Command(
                 help="WoS against RRT-Connect on seeded Panda and xArm7 table-top problems",

@@ -1,4 +1,4 @@
-"""``wosmanip bench engine|plan|mbm|startup|covers``: arguments, runs and tables."""
+"""``wosmanip bench engine|plan|mbm|startup|covers|points``: arguments, runs and tables."""
 
 from __future__ import annotations
 
@@ -272,6 +272,47 @@ def run_bench_startup(args: argparse.Namespace) -> int:
     print(
         f"plan command minus planning  {doc['cli_overhead_s']:.2f} s (wall less the plan's total_s)"
     )
+    if args.json is not None:
+        write_json(args.json, doc)
+        print(f"wrote {args.json}")
+    return EXIT_OK
+
+
+def bench_points_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--points", type=int, default=100_000,
+                   help="points of the load test (default 100000)")  # fmt: skip
+    p.add_argument("--spacing", type=float, default=0.005,
+                   help="surface sampling of the clouds [m] (default 0.005)")  # fmt: skip
+    p.add_argument("--scenes", nargs="+", default=["box", "bookshelf_small", "table_pick"],
+                   help="MotionBenchMaker scene folders of the Panda subset (default box "
+                   "bookshelf_small table_pick)")  # fmt: skip
+    p.add_argument("--limit", type=int, default=2, help="problems per scene (default 2)")
+    p.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
+    p.add_argument("--json", metavar="PATH", type=Path, default=None, help="write JSON to PATH")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+
+
+def run_bench_points(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from ..bench.points import PointsConfig, format_points_report, run_points_benchmark
+
+    if args.json is not None:
+        check_writable(args.json)
+    config = PointsConfig(n_points=args.points, spacing=args.spacing, scenes=tuple(args.scenes),
+                          limit=args.limit, seed=args.seed)  # fmt: skip
+    bar = tqdm(total=1, file=sys.stderr, disable=args.quiet, unit="problem", leave=False)
+
+    def progress(done: int, total: int, label: str) -> None:
+        bar.total = total
+        bar.update(done - bar.n)
+        bar.set_description_str(label)
+
+    try:
+        doc = run_points_benchmark(config, progress=progress)
+    finally:
+        bar.close()
+    print(format_points_report(doc))
     if args.json is not None:
         write_json(args.json, doc)
         print(f"wrote {args.json}")
