@@ -128,7 +128,12 @@ def test_exact_distance_is_coal_over_every_ball_of_the_cloud(panda):
     req.enable_signed_distance = True
     res = coal.DistanceResult()
     sphere = coal.Sphere(radius)
-    qs = _configurations(panda, 6, 12)
+    pool = _configurations(panda, 400, 12)
+    d = np.array([exact.task_distance(q) for q in pool])
+    # Near contact (where the candidate search is tightest) and in contact, and a few others.
+    near, contact, far = pool[(d > 0) & (d < 0.02)][:4], pool[d < 0][:3], pool[d > 0.05][:2]
+    assert (len(near), len(contact)) == (4, 3) and len(far) >= 1
+    qs = np.vstack([near, contact, far])
     for q in qs:
         data = panda.geometry_data(q)
         brute = np.inf

@@ -23,15 +23,19 @@ _HEAD = 8  # cloud_tree's block header
 
 
 @numba.njit(cache=True)
-def cloud_candidates(block, cx, cy, cz, reach, row, cap):  # pragma: no cover - compiled
+def cloud_candidates(block, cx, cy, cz, reach, row, cap, glo, ghi):  # pragma: no cover
     """(indices (m,) into the block's points in tree order, sd_box (m,)) of the points with
-    |p - c| < reach and sd_row(p) < cap (module docstring)."""
+    |p - c| < reach and sd_row(p) < cap (module docstring). A node is also dropped when its box
+    is at least ``cap`` from the world box [glo, ghi] (3,) that holds the row's shape: every
+    point of the node is then at least that far from the shape."""
     n = int(block[0])
     depth = int(block[1])
     ob = _HEAD
     op = int(block[3])
     first_leaf = (1 << depth) - 1
     reach2 = reach * reach
+    # A point with sd < cap <= 0 lies inside the shape, inside its box: gap 0.
+    gap2 = cap * cap if cap > 0.0 else 0.0
     stack = np.empty(3 * (depth + 2), dtype=np.int64)
     stack[0], stack[1], stack[2] = 0, 0, n
     sp = 1
@@ -46,6 +50,12 @@ def cloud_candidates(block, cx, cy, cz, reach, row, cap):  # pragma: no cover - 
         dy = max(block[b + 1] - cy, 0.0, cy - block[b + 4])
         dz = max(block[b + 2] - cz, 0.0, cz - block[b + 5])
         if dx * dx + dy * dy + dz * dz >= reach2:
+            continue
+        gx = max(block[b] - ghi[0], 0.0, glo[0] - block[b + 3])
+        gy = max(block[b + 1] - ghi[1], 0.0, glo[1] - block[b + 4])
+        gz = max(block[b + 2] - ghi[2], 0.0, glo[2] - block[b + 5])
+        g2 = gx * gx + gy * gy + gz * gz
+        if g2 >= gap2 and (cap > 0.0 or g2 > 0.0):
             continue
         if node >= first_leaf:
             for k in range(lo, hi):

@@ -44,15 +44,17 @@ class _Bound:
     def __init__(self, geometry: coal.CollisionGeometry) -> None:
         self.packer = None
         self.planes = None
+        # The local AABB (grown by the swept-sphere radius): a box that holds every shape.
+        geometry.computeLocalAABB()
+        lo = np.asarray(geometry.aabb_local.min_, dtype=float)
+        hi = np.asarray(geometry.aabb_local.max_, dtype=float)
+        inflation = _inflation(geometry)
+        self.box = (0.5 * (lo + hi), 0.5 * (hi - lo), inflation)
         for cls in type(geometry).__mro__:
             if cls in OBSTACLE_PACKERS:
                 self.packer = OBSTACLE_PACKERS[cls]
                 return
-        # Any other bounded shape: the box of its local AABB, which contains it.
-        geometry.computeLocalAABB()
-        lo = np.asarray(geometry.aabb_local.min_, dtype=float)
-        hi = np.asarray(geometry.aabb_local.max_, dtype=float)
-        self.box = (0.5 * (lo + hi), 0.5 * (hi - lo), _inflation(geometry))
+        # Any other bounded shape: measured through that box.
         verts = None
         if isinstance(geometry, coal.BVHModelBase):
             verts = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
@@ -73,6 +75,13 @@ class _Bound:
             return np.ascontiguousarray(self.packer(geometry, rot, trans), dtype=float)
         mid, half, inflation = self.box
         return _row(BOX, trans + rot @ mid, rot, *half, inflation=inflation)
+
+    def world_box(self, rot, trans) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(lo, hi) (3,) of a world box that holds the geometry at (rot, trans)."""
+        mid, half, inflation = self.box
+        c = trans + rot @ mid
+        h = np.abs(rot) @ half + inflation
+        return c - h, c + h
 
     def __call__(self, block, idx, rot, trans, stop) -> NDArray[np.float64] | None:
         """Hull-plane lower bounds (m,) of the block's points idx at the placement (rot,
@@ -137,9 +146,10 @@ class CloudDistance:
         if reach <= 0:
             return best, p1, p2
         rot, trans = np.asarray(tf.getRotation()), np.asarray(tf.getTranslation())
+        glo, ghi = bound.world_box(rot, trans)
         idx, lb = cloud_candidates(self.block, float(centre[0]), float(centre[1]),
                                    float(centre[2]), reach, bound.row(geometry, rot, trans),
-                                   best + self.radius)  # fmt: skip
+                                   best + self.radius, glo, ghi)  # fmt: skip
         keep = idx != i0
         idx, lb = idx[keep], lb[keep]
         if not len(idx):
