@@ -6,9 +6,10 @@ same scene given as boxes. Two measurements:
 1. **Load.** ``n_points`` points (a random subset, seeded, of the surface samples of the first
    problem's scene every ``spacing``) are written as .npy, binary and ASCII .ply, binary and
    ASCII .pcd; for each file, the time of ``load_scene`` on a one-entry scene YAML (reading and
-   checking the points) and then of making it ready to plan: the compiled k-d tree and grid of
-   the sphere-cover distance (``scene.sdf.cloud_block``) and the exact distance's cKDTree
-   (``robot.distance``), each built once per obstacle. Every file must give the same points.
+   checking the points) and then of making it ready to plan: the compiled k-d tree and grid
+   (``scene.sdf.cloud_block``, built once per obstacle, shared by the sphere-cover and the
+   exact distance) and the exact distance's ``CloudDistance``. Every file must give the same
+   points.
 2. **Plan.** Each MotionBenchMaker problem (``bench mbm``'s subset and seeds) is planned by WoS
    (``wosmanip plan``'s defaults, the request's budget) on its scene as boxes, then on the same
    scene with every obstacle sampled on its surface every ``spacing`` (``bench.mbm``'s
@@ -85,14 +86,13 @@ def write_point_files(points: np.ndarray, folder: Path) -> dict[str, Path]:
 
 
 def _load_rows(points: np.ndarray) -> list[dict[str, Any]]:
-    from ..robot.distance import _cloud_of
+    from ..robot.cloud_distance import CloudDistance
     from ..scene import Obstacle, load_scene
     from ..scene.sdf import cloud_block
 
     # Compiled code is read from numba's cache on first use: not part of any row.
     warm = Obstacle("warm", "points", cloud=points[:100])
-    cloud_block(warm)
-    _cloud_of(warm)
+    CloudDistance(cloud_block(warm), 0.0)
     rows = []
     with tempfile.TemporaryDirectory(prefix="wosmanip-points-") as tmp:
         files = write_point_files(points, Path(tmp))
@@ -103,9 +103,9 @@ def _load_rows(points: np.ndarray) -> list[dict[str, Any]]:
             scene = load_scene(yaml)
             t1 = time.perf_counter()
             (obstacle,) = scene.obstacles
-            cloud_block(obstacle)
+            block = cloud_block(obstacle)
             t2 = time.perf_counter()
-            _cloud_of(obstacle)
+            CloudDistance(block, obstacle.point_radius)
             t3 = time.perf_counter()
             same = bool(np.array_equal(obstacle.points(), points))
             rows.append({"format": kind, "points": len(points), "bytes": path.stat().st_size,
@@ -117,7 +117,6 @@ def _load_rows(points: np.ndarray) -> list[dict[str, Any]]:
 def run_points_benchmark(config: PointsConfig, progress=None) -> dict[str, Any]:
     """Both measurements (module docstring) as a JSON-ready document."""
     from ..planning import RobotProblem, check_free, robot_in_scene
-    from ..robot.distance import _cloud_of
     from ..scene import load_motion_request, load_scene
     from ..scene.sdf import cloud_block
     from . import mbm
@@ -143,7 +142,6 @@ def run_points_benchmark(config: PointsConfig, progress=None) -> dict[str, Any]:
                 for o in scene.obstacles:  # built before the timed plan, as on loading
                     if o.type == "points":
                         cloud_block(o)
-                        _cloud_of(o)
             robot = robot_in_scene(mbm._request_robot("panda", request.group_name,
                                                       request.start), scene)  # fmt: skip
             problem = RobotProblem.from_request(request, robot, scene, scene_path=spec.scene)

@@ -100,16 +100,22 @@ class CloudDistance:
         radius: the point radius r [m].
     """
 
-    def __init__(self, block: NDArray[np.float64], radius: float) -> None:
+    def __init__(
+        self, block: NDArray[np.float64], radius: float, bounds: dict | None = None
+    ) -> None:
         """Args: block: the cloud's packed k-d tree (``scene.cloud_tree.pack_cloud``, world
-        points); radius: the point radius [m]."""
+        points); radius: the point radius [m]; bounds: the geometries' bounds by key, shared
+        (read-only once made) by the clouds of one robot; None: this instance's own.
+
+        An instance is not thread-safe (it moves one Coal transform), like ``ExactDistance``,
+        which makes its own."""
         self.block = block
         n, op = int(block[0]), int(block[3])
         self.points = block[op : op + 3 * n].reshape(n, 3)  # tree order
         self.radius = float(radius)
         self._sphere = coal.Sphere(self.radius)
         self._place = coal.Transform3s()
-        self._bounds: dict[int, _Bound] = {}
+        self._bounds: dict[int, _Bound] = {} if bounds is None else bounds
 
     def nearest(self, centres: NDArray[np.float64]) -> NDArray[np.float64]:
         """Distance (m,) from each of centres (m, 3) to the nearest point [m] (no radius)."""

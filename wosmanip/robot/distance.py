@@ -55,7 +55,6 @@ point, the common case for convex obstacles).
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -234,10 +233,11 @@ class ExactDistance:
             hulls[i] = _hull(self._geoms[i])
         self._hulls = [hulls.get(i) for i in range(n_geoms)]  # None: not a mesh, or not measured
         self._geom_names = [g.name for g in objects]
-        # A point cloud has no Coal distance: ``CloudDistance`` measures its balls (kept per
-        # obstacle, ``_cloud_of``), and its slot in the geometry list stays None.
-        self._clouds = {o: _cloud_of(ob) for o, ob in enumerate(scene.obstacles)
-                        if ob.type == "points"}  # fmt: skip
+        # A point cloud has no Coal distance: ``CloudDistance`` measures its balls (its tree
+        # built once per obstacle, ``cloud_block``), and its slot in the geometry list stays None.
+        bounds = robot.derived("cloud_bounds", dict)  # per geometry, shared by every cloud
+        self._clouds = {o: CloudDistance(cloud_block(ob), ob.point_radius, bounds)
+                        for o, ob in enumerate(scene.obstacles) if ob.type == "points"}  # fmt: skip
         self._obstacles = [
             (None, ob.transform()) if o in self._clouds else (ob.geometry(), ob.transform())
             for o, ob in enumerate(scene.obstacles)
@@ -625,19 +625,6 @@ def _weighted(d: float, weight: float) -> float:
     if np.isfinite(weight):
         return d * weight
     return np.inf if d > 0 else -np.inf
-
-
-@functools.lru_cache(maxsize=8)
-def _cloud_distance(obstacle, digest: str) -> CloudDistance:
-    del digest  # part of the key: a point file read again with other points
-    return CloudDistance(cloud_block(obstacle), obstacle.point_radius)
-
-
-def _cloud_of(obstacle) -> CloudDistance:
-    """The ``CloudDistance`` of a ``points`` obstacle, its trees built once per obstacle."""
-    from ..scene.scene import _cloud_of as points_of
-
-    return _cloud_distance(obstacle, points_of(obstacle).digest)
 
 
 def _hull(geometry) -> coal.ConvexBase | None:
