@@ -15,7 +15,8 @@ same scene given as boxes. Two measurements:
    scene with every obstacle sampled on its surface every ``spacing`` (``bench.mbm``'s
    ``as_point_cloud_scene``); each path is verified against the scene it was planned in. The
    ratio of the two planning times is reported per problem and as the median. The clouds are
-   built before the timed plan, as a loaded scene would be (their time is in part 1).
+   built before the timed plan, as a loaded scene would be (their time is in part 1). A
+   problem whose start or goal is not free (``check_free``) is listed and not counted.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from .._validate import positive, positive_int
+from ..errors import InvalidInputError
 
 __all__ = ["PointsConfig", "format_points_report", "run_points_benchmark", "write_point_files"]
 
@@ -128,7 +130,7 @@ def run_points_benchmark(config: PointsConfig, progress=None) -> dict[str, Any]:
     rng = np.random.default_rng(config.seed)
     pick = rng.choice(len(dense), size=min(config.n_points, len(dense)), replace=False)
     load = _load_rows(dense[np.sort(pick)])
-    plans = []
+    plans, invalid = [], []
     for k, spec in enumerate(specs):
         boxes = load_scene(spec.scene)
         request = load_motion_request(spec.request)
@@ -142,18 +144,25 @@ def run_points_benchmark(config: PointsConfig, progress=None) -> dict[str, Any]:
                 for o in scene.obstacles:  # built before the timed plan, as on loading
                     if o.type == "points":
                         cloud_block(o)
-            robot = robot_in_scene(mbm._request_robot("panda", request.group_name,
-                                                      request.start), scene)  # fmt: skip
-            problem = RobotProblem.from_request(request, robot, scene, scene_path=spec.scene)
-            check_free(problem)
+            try:
+                robot = robot_in_scene(mbm._request_robot("panda", request.group_name,
+                                                          request.start), scene)  # fmt: skip
+                problem = RobotProblem.from_request(request, robot, scene, scene_path=spec.scene)
+                check_free(problem)
+            except InvalidInputError as exc:  # an invalid problem: listed, not counted
+                row["invalid_reason"] = str(exc)
+                break
             res = mbm._run_wos(problem, budget, seed)
             waypoints = res.pop("waypoints")
             res.update(mbm._verify(robot, scene, waypoints, res, 0.01))
             row[label] = {key: res.get(key) for key in ("status", "seconds", "certified",
                                                         "verified", "length", "method")}  # fmt: skip
-        b, p = row["boxes"]["seconds"], row["points"]["seconds"]
-        row["ratio"] = p / b if b > 0 else None
-        plans.append(row)
+        if "invalid_reason" in row:
+            invalid.append(row)
+        else:
+            b, p = row["boxes"]["seconds"], row["points"]["seconds"]
+            row["ratio"] = p / b if b > 0 else None
+            plans.append(row)
         if progress is not None:
             progress(k + 1, len(specs), f"{spec.scene_name}#{spec.index}")
     ok = [r for r in plans if r["points"]["status"] == "reached" and r["points"]["verified"]
@@ -163,6 +172,7 @@ def run_points_benchmark(config: PointsConfig, progress=None) -> dict[str, Any]:
         "config": asdict(config),
         "load": load,
         "plans": plans,
+        "invalid": invalid,
         "summary": {
             "max_load_s": max(r["total_s"] for r in load),
             "load_budget_s": LOAD_BUDGET_S,
@@ -211,4 +221,8 @@ def format_points_report(doc: dict[str, Any]) -> str:
                  f"as points, median ratio {ratio} (target <= {s['ratio_target']:g}); certified "
                  f"and verified: boxes {s['boxes_certified_verified']}/{s['problems']}, points "
                  f"{s['points_certified_verified']}/{s['problems']}")  # fmt: skip
+    invalid = doc.get("invalid") or []
+    if invalid:
+        lines.append(f"invalid problems (not counted): {len(invalid)}")
+        lines += [f"  {r['scene']}#{r['problem']}: {r['invalid_reason']}" for r in invalid]
     return "\n".join(lines)

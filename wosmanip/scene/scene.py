@@ -624,6 +624,14 @@ def _points_vertices(o: Obstacle) -> NDArray[np.float64]:
 
 
 def _points_aabb(o: Obstacle) -> NDArray[np.float64]:
+    return _points_aabb_of(o, _cloud_of(o).digest).copy()
+
+
+@functools.lru_cache(maxsize=32)
+def _points_aabb_of(o: Obstacle, digest: str) -> NDArray[np.float64]:
+    # Kept per obstacle (and content): every exact distance and domain asks for it, and a
+    # cloud has hundreds of thousands of points.
+    del digest
     world = o.points()
     return np.stack([world.min(axis=0) - o.point_radius, world.max(axis=0) + o.point_radius])
 
