@@ -1,4 +1,4 @@
-"""``wosmanip bench engine|plan|mbm|startup|covers``: arguments, runs and tables."""
+"""``wosmanip bench engine|plan|mbm|startup|covers|points``: arguments, runs and tables."""
 
 from __future__ import annotations
 
@@ -200,6 +200,21 @@ def bench_mbm_arguments(p: argparse.ArgumentParser) -> None:
         "goal holding the scene object nearest the gripper (taken out of the world), and plan "
         "to the request's start",
     )
+    p.add_argument(
+        "--point-cloud",
+        metavar="SPACING",
+        type=float,
+        default=None,
+        help="replace every obstacle by points sampled on its surface every SPACING m (e.g. "
+        "0.005), same start and goal: planners and verification see the points",
+    )
+    p.add_argument(
+        "--point-radius",
+        metavar="R",
+        type=float,
+        default=0.0,
+        help="with --point-cloud: radius of each point's ball [m] (default 0)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
 
 
@@ -224,6 +239,8 @@ def run_bench_mbm(args: argparse.Namespace) -> int:
         workers=args.workers,
         seed=args.seed,
         retreat=args.retreat,
+        point_cloud=args.point_cloud,
+        point_radius=args.point_radius,
     )
     bar = tqdm(total=1, file=sys.stderr, disable=args.quiet, unit="problem", leave=False)
 
@@ -263,6 +280,47 @@ def run_bench_startup(args: argparse.Namespace) -> int:
     print(
         f"plan command minus planning  {doc['cli_overhead_s']:.2f} s (wall less the plan's total_s)"
     )
+    if args.json is not None:
+        write_json(args.json, doc)
+        print(f"wrote {args.json}")
+    return EXIT_OK
+
+
+def bench_points_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--points", type=int, default=100_000,
+                   help="points of the load test (default 100000)")  # fmt: skip
+    p.add_argument("--spacing", type=float, default=0.005,
+                   help="surface sampling of the clouds [m] (default 0.005)")  # fmt: skip
+    p.add_argument("--scenes", nargs="+", default=["box", "bookshelf_small", "table_pick"],
+                   help="MotionBenchMaker scene folders of the Panda subset (default box "
+                   "bookshelf_small table_pick)")  # fmt: skip
+    p.add_argument("--limit", type=int, default=2, help="problems per scene (default 2)")
+    p.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
+    p.add_argument("--json", metavar="PATH", type=Path, default=None, help="write JSON to PATH")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+
+
+def run_bench_points(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from ..bench.points import PointsConfig, format_points_report, run_points_benchmark
+
+    if args.json is not None:
+        check_writable(args.json)
+    config = PointsConfig(n_points=args.points, spacing=args.spacing, scenes=tuple(args.scenes),
+                          limit=args.limit, seed=args.seed)  # fmt: skip
+    bar = tqdm(total=1, file=sys.stderr, disable=args.quiet, unit="problem", leave=False)
+
+    def progress(done: int, total: int, label: str) -> None:
+        bar.total = total
+        bar.update(done - bar.n)
+        bar.set_description_str(label)
+
+    try:
+        doc = run_points_benchmark(config, progress=progress)
+    finally:
+        bar.close()
+    print(format_points_report(doc))
     if args.json is not None:
         write_json(args.json, doc)
         print(f"wrote {args.json}")

@@ -1,0 +1,182 @@
+"""Exact Coal distance between a robot geometry and a point-cloud obstacle.
+
+A ``points`` obstacle is the union of balls B(p, r) (``wosmanip.scene.points``). Coal measures
+no distance to a point cloud (its point-cloud BVH is refused by every distance routine) and its
+octree would measure voxels, not the balls. So ``CloudDistance`` measures the geometry against
+the balls themselves, each a ``coal.Sphere(r)``, and skips the balls that cannot be nearer:
+
+1. the geometry lies in its bounding sphere B(c, R), so ball p is at least |p - c| - R - r
+   away; the ball of the point nearest c (the cloud's k-d tree) is measured first, and only points with
+   |p - c| < best + R + r can then be nearer; of those, only the points whose signed distance
+   to a shape that holds the geometry is below best + r: the closed-form primitive itself
+   (sphere, box, capsule, cylinder: ``scene.sdf``, exact) or, for a mesh or convex shape, the
+   box of its local AABB (compiled, ``_cloud_kernels.cloud_candidates``, on the cloud's k-d
+   tree);
+2. a mesh's or convex shape's candidates get a tighter lower bound: the largest of the signed
+   plane distances of its convex hull's faces (a point is at least that far from the hull,
+   which contains the shape), minus r;
+3. they are measured with Coal in increasing order of that bound until the bound reaches the
+   best distance found.
+
+Every ball that is skipped is at least the returned distance away, so the result is Coal's
+minimum over all the balls (exact up to Coal's GJK tolerance, like every pair of
+``ExactDistance``), with Coal's closest points.
+"""
+
+from __future__ import annotations
+
+import coal
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import ConvexHull
+
+from ..scene.sdf import BOX, OBSTACLE_PACKERS, _inflation, _row
+from ._cloud_kernels import cloud_candidates, hull_bounds, nearest_points
+
+__all__ = ["CloudDistance"]
+
+
+class _Bound:
+    """Lower bounds of a geometry's signed distance to points [m]: ``row`` (a packed obstacle
+    row, in the world at a placement) holds it, ``planes`` (its hull's faces, in its own frame)
+    when it is a mesh or a convex shape."""
+
+    def __init__(self, geometry: coal.CollisionGeometry) -> None:
+        self.packer = None
+        self.planes = None
+        # The local AABB (grown by the swept-sphere radius): a box that holds every shape.
+        geometry.computeLocalAABB()
+        lo = np.asarray(geometry.aabb_local.min_, dtype=float)
+        hi = np.asarray(geometry.aabb_local.max_, dtype=float)
+        inflation = _inflation(geometry)
+        self.box = (0.5 * (lo + hi), 0.5 * (hi - lo), inflation)
+        for cls in type(geometry).__mro__:
+            if cls in OBSTACLE_PACKERS:
+                self.packer = OBSTACLE_PACKERS[cls]
+                return
+        # Any other bounded shape: measured through that box.
+        verts = None
+        if isinstance(geometry, coal.BVHModelBase):
+            verts = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
+        elif isinstance(geometry, coal.ConvexBase):
+            verts = np.asarray(geometry.points(), dtype=float).reshape(-1, 3)
+        if verts is not None and len(verts) >= 4:
+            try:
+                eq = ConvexHull(verts).equations  # n·x + offset <= 0 inside, |n| = 1
+            except Exception:  # flat or degenerate: the bounding sphere decides
+                return
+            getter = getattr(geometry, "getSweptSphereRadius", None)
+            inflation = float(getter()) if getter is not None else 0.0
+            self.planes = (eq[:, :3].copy(), eq[:, 3] - inflation)
+
+    def row(self, geometry, rot, trans) -> NDArray[np.float64]:
+        """The packed row of the shape that holds the geometry, placed at (rot, trans)."""
+        if self.packer is not None:
+            return np.ascontiguousarray(self.packer(geometry, rot, trans), dtype=float)
+        mid, half, inflation = self.box
+        return _row(BOX, trans + rot @ mid, rot, *half, inflation=inflation)
+
+    def world_box(self, rot, trans) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(lo, hi) (3,) of a world box that holds the geometry at (rot, trans)."""
+        mid, half, inflation = self.box
+        c = trans + rot @ mid
+        h = np.abs(rot) @ half + inflation
+        return c - h, c + h
+
+    def __call__(self, block, idx, rot, trans, stop) -> NDArray[np.float64] | None:
+        """Hull-plane lower bounds (m,) of the block's points idx at the placement (rot,
+        trans), each scan stopped at ``stop``; None without a hull."""
+        if self.planes is not None:
+            n, off = self.planes
+            return hull_bounds(block, idx, rot, trans, n, off, stop)
+        return None
+
+
+class CloudDistance:
+    """The exact distance of robot geometries to one point cloud (module docstring).
+
+    Attributes:
+        points: (N, 3) world points [m].
+        radius: the point radius r [m].
+    """
+
+    def __init__(
+        self, block: NDArray[np.float64], radius: float, bounds: dict | None = None
+    ) -> None:
+        """Args: block: the cloud's packed k-d tree (``scene.cloud_tree.pack_cloud``, world
+        points); radius: the point radius [m]; bounds: the geometries' bounds by key, shared
+        (read-only once made) by the clouds of one robot; None: this instance's own.
+
+        An instance is not thread-safe (it moves one Coal transform), like ``ExactDistance``,
+        which makes its own."""
+        self.block = block
+        n, op = int(block[0]), int(block[3])
+        self.points = block[op : op + 3 * n].reshape(n, 3)  # tree order
+        self.radius = float(radius)
+        self._sphere = coal.Sphere(self.radius)
+        self._place = coal.Transform3s()
+        self._bounds: dict[int, _Bound] = {} if bounds is None else bounds
+
+    def nearest(self, centres: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Distance (m,) from each of centres (m, 3) to the nearest point [m] (no radius)."""
+        q = np.ascontiguousarray(centres, dtype=float).reshape(-1, 3)
+        return nearest_points(self.block, q)[0]
+
+    def distance(
+        self,
+        key: int,
+        geometry: coal.CollisionGeometry,
+        tf: coal.Transform3s,
+        centre: NDArray[np.float64],
+        bound_radius: float,
+        request: coal.DistanceRequest,
+        result: coal.DistanceResult,
+    ) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
+        """Coal's signed distance of ``geometry`` at ``tf`` to the nearest ball [m], with the
+        closest points (on the geometry, on the ball) in the world.
+
+        Args:
+            key: an id of the geometry (its tighter bound is built once per key).
+            geometry: the robot geometry, in its own frame.
+            tf: its world placement.
+            centre: (3,) world centre of a sphere of radius ``bound_radius`` [m] holding it.
+            bound_radius: that sphere's radius [m].
+            request, result: Coal's (signed distance enabled by the caller).
+        """
+        if key not in self._bounds:
+            self._bounds[key] = _Bound(geometry)
+        bound = self._bounds[key]
+        i0 = int(nearest_points(self.block, np.ascontiguousarray(centre, dtype=float)[None])[1][0])
+        best, p1, p2 = self._measure(int(i0), geometry, tf, request, result)
+        reach = best + bound_radius + self.radius
+        if reach <= 0:
+            return best, p1, p2
+        rot, trans = np.asarray(tf.getRotation()), np.asarray(tf.getTranslation())
+        glo, ghi = bound.world_box(rot, trans)
+        idx, lb = cloud_candidates(self.block, float(centre[0]), float(centre[1]),
+                                   float(centre[2]), reach, bound.row(geometry, rot, trans),
+                                   best + self.radius, glo, ghi)  # fmt: skip
+        keep = idx != i0
+        idx, lb = idx[keep], lb[keep]
+        if not len(idx):
+            return best, p1, p2
+        tight = bound(self.block, idx, np.ascontiguousarray(rot), np.ascontiguousarray(trans),
+                      best + self.radius)  # fmt: skip
+        if tight is not None:
+            lb = np.maximum(lb, tight)
+        lb = lb - self.radius
+        keep = lb < best
+        idx, lb = idx[keep], lb[keep]
+        for j in np.argsort(lb, kind="stable"):
+            if lb[j] >= best:
+                break
+            d, q1, q2 = self._measure(int(idx[j]), geometry, tf, request, result)
+            if d < best:
+                best, p1, p2 = d, q1, q2
+        return best, p1, p2
+
+    def _measure(self, i, geometry, tf, request, result):
+        result.clear()
+        self._place.setTranslation(self.points[i])  # one transform, moved: a sphere has no turn
+        d = float(coal.distance(geometry, tf, self._sphere, self._place, request, result))
+        return d, np.array(result.getNearestPoint1()), np.array(result.getNearestPoint2())
