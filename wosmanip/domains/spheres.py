@@ -89,7 +89,7 @@ those that cannot change the result: the same minimum, the same bits as a fresh 
 (``test_the_memo_gives_the_fresh_distance``). Every other caller (batches, the tree) shares
 the data with -1 in the move slot, so it neither reads nor writes the memo.
 """
-# numba-stamp: domains/base.py=c1a99ae42754 robot/kinematics.py=041e10d9d248 scene/cloud_tree.py=4cd78b7aac27 scene/sdf.py=2bb80b6cacf3
+# numba-stamp: domains/base.py=c1a99ae42754 robot/kinematics.py=041e10d9d248 scene/cloud_tree.py=4cd78b7aac27 scene/sdf.py=9a318ae056da
 
 from __future__ import annotations
 
@@ -123,8 +123,8 @@ from ..scene.sdf import (
     _OBSTACLE,
     OBSTACLE_PACKERS,
     POINTS,
-    _sd,
     _sd_bound,
+    _sd_primitive,
     obstacle_rows,
     obstacle_signed_distance,
     pack_obstacles,
@@ -185,7 +185,7 @@ def _group_obstacle(data, g, e, og, ob, buf, sw, margin, best):  # pragma: no co
         return _group_cloud(data, g, e, og, ob, buf, sw, margin, best)
     for s in range(first, first + count):
         k = ob + _BALL * s
-        d = _sd(data, e, buf[sw + 3 * s], buf[sw + 3 * s + 1], buf[sw + 3 * s + 2])
+        d = _sd_primitive(data, e, buf[sw + 3 * s], buf[sw + 3 * s + 1], buf[sw + 3 * s + 2])
         v = (d - data[k + 3] - margin) * data[k + 4]
         if v < own:
             own = v

@@ -8,7 +8,7 @@ box that holds the geometry (``wosmanip.scene.sdf`` row): both are lower bounds 
 geometry's distance to p (plus the sphere's radius for the first), so a point left out is at
 least that far. In numpy the same filter took most of an exact query against a cloud.
 """
-# numba-stamp: scene/cloud_tree.py=4cd78b7aac27 scene/sdf.py=2bb80b6cacf3
+# numba-stamp: scene/cloud_tree.py=4cd78b7aac27 scene/sdf.py=9a318ae056da
 
 from __future__ import annotations
 

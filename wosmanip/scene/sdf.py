@@ -189,7 +189,17 @@ def pack_obstacles(scene: Scene) -> tuple[NDArray[np.float64], NDArray[np.float6
 
 @numba.njit(inline="always")
 def _sd(data, e, x, y, z):  # pragma: no cover - compiled
-    """Signed distance from (x, y, z) to the obstacle row at data[e]."""
+    """Signed distance from (x, y, z) to the obstacle row at data[e], of any kind."""
+    if int(data[e]) == POINTS:
+        return cloud_distance(data, e + int(data[e + 14]), x, y, z, np.inf) - data[e + 13]
+    return _sd_primitive(data, e, x, y, z)
+
+
+@numba.njit(inline="always")
+def _sd_primitive(data, e, x, y, z):  # pragma: no cover - compiled
+    """``_sd`` of a row that is not a point cloud. The sphere-cover kernel's inner loop calls
+    it (it handles clouds apart): with the cloud's branch and call inlined there, the Panda's
+    walk step was 14-24 % slower (demos/step_time_before_after.py)."""
     kind = int(data[e])
     dx, dy, dz = x - data[e + 1], y - data[e + 2], z - data[e + 3]
     if kind == AABB:
@@ -206,8 +216,6 @@ def _sd(data, e, x, y, z):  # pragma: no cover - compiled
         return (
             abs(data[e + 13] * x + data[e + 14] * y + data[e + 15] * z - data[e + 1]) - data[e + 16]
         )
-    if kind == POINTS:
-        return cloud_distance(data, e + int(data[e + 14]), x, y, z, np.inf) - data[e + 13]
     lx = data[e + 4] * dx + data[e + 7] * dy + data[e + 10] * dz
     ly = data[e + 5] * dx + data[e + 8] * dy + data[e + 11] * dz
     lz = data[e + 6] * dx + data[e + 9] * dy + data[e + 12] * dz
@@ -234,7 +242,7 @@ def _sd_bound(data, e, x, y, z):  # pragma: no cover - compiled
     cloud its grid bound (``cloud_tree.cloud_bound``) minus the point radius."""
     if int(data[e]) == POINTS:
         return cloud_bound(data, e + int(data[e + 14]), x, y, z) - data[e + 13]
-    return _sd(data, e, x, y, z)
+    return _sd_primitive(data, e, x, y, z)
 
 
 @numba.njit(cache=True)
