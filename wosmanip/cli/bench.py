@@ -16,6 +16,24 @@ from ._common import (
 )
 
 
+def _with_bar(run, *, quiet: bool, unit: str, total: int = 1):
+    """``run(progress)`` with a tqdm bar on stderr (none with ``quiet``): ``progress(done,
+    total, label)`` moves it, the bar is closed however ``run`` ends; ``run``'s result."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, file=sys.stderr, disable=quiet, unit=unit, leave=False)
+
+    def progress(done: int, total: int, label: str) -> None:
+        bar.total = total
+        bar.update(done - bar.n)
+        bar.set_description_str(label)
+
+    try:
+        return run(progress)
+    finally:
+        bar.close()
+
+
 def bench_engine_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--json",
@@ -58,7 +76,6 @@ def bench_engine_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run_bench_engine(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
 
     from ..bench import engine as bench
 
@@ -75,18 +92,8 @@ def run_bench_engine(args: argparse.Namespace) -> int:
     if args.json is not None:
         check_writable(args.json)
 
-    bar = tqdm(
-        total=bench.n_cases(config), file=sys.stderr, disable=args.quiet, unit="case", leave=False
-    )
-
-    def progress(index: int, total: int, label: str) -> None:
-        bar.update(index - bar.n)
-        bar.set_description_str(label)
-
-    try:
-        result = bench.run_benchmark(config, progress=progress)
-    finally:
-        bar.close()
+    result = _with_bar(lambda progress: bench.run_benchmark(config, progress=progress),
+                       quiet=args.quiet, unit="case", total=bench.n_cases(config))  # fmt: skip
 
     print(bench.format_report(result))
     if args.json is not None:
@@ -118,7 +125,6 @@ def bench_plan_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run_bench_plan(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
 
     from ..bench import plan as bench
 
@@ -130,17 +136,8 @@ def run_bench_plan(args: argparse.Namespace) -> int:
         time_budget=10.0 if args.quick else args.time_budget,
         seed=args.seed,
     )
-    bar = tqdm(total=1, file=sys.stderr, disable=args.quiet, unit="plan", leave=False)
-
-    def progress(index: int, total: int, label: str) -> None:
-        bar.total = total
-        bar.update(index - bar.n)
-        bar.set_description_str(label)
-
-    try:
-        doc = bench.run_plan_benchmark(config, progress=progress)
-    finally:
-        bar.close()
+    doc = _with_bar(lambda progress: bench.run_plan_benchmark(config, progress=progress),
+                    quiet=args.quiet, unit="plan")  # fmt: skip
     print(bench.format_report(doc))
     if args.json is not None:
         write_json(args.json, doc)
@@ -219,7 +216,6 @@ def bench_mbm_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run_bench_mbm(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
 
     from ..bench import mbm as bench
 
@@ -242,17 +238,9 @@ def run_bench_mbm(args: argparse.Namespace) -> int:
         point_cloud=args.point_cloud,
         point_radius=args.point_radius,
     )
-    bar = tqdm(total=1, file=sys.stderr, disable=args.quiet, unit="problem", leave=False)
-
-    def progress(done: int, total: int, label: str) -> None:
-        bar.total = total
-        bar.update(done - bar.n)
-        bar.set_description_str(label)
-
-    try:
-        doc = bench.run_mbm_benchmark(config, progress=progress, cluster=args.cluster)
-    finally:
-        bar.close()
+    doc = _with_bar(lambda progress: bench.run_mbm_benchmark(config, progress=progress,
+                                                             cluster=args.cluster),
+                    quiet=args.quiet, unit="problem")  # fmt: skip
     print(bench.format_report(doc))
     if args.json is not None:
         write_json(args.json, doc)
@@ -301,7 +289,6 @@ def bench_points_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run_bench_points(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
 
     from ..bench.points import PointsConfig, format_points_report, run_points_benchmark
 
@@ -309,17 +296,8 @@ def run_bench_points(args: argparse.Namespace) -> int:
         check_writable(args.json)
     config = PointsConfig(n_points=args.points, spacing=args.spacing, scenes=tuple(args.scenes),
                           limit=args.limit, seed=args.seed)  # fmt: skip
-    bar = tqdm(total=1, file=sys.stderr, disable=args.quiet, unit="problem", leave=False)
-
-    def progress(done: int, total: int, label: str) -> None:
-        bar.total = total
-        bar.update(done - bar.n)
-        bar.set_description_str(label)
-
-    try:
-        doc = run_points_benchmark(config, progress=progress)
-    finally:
-        bar.close()
+    doc = _with_bar(lambda progress: run_points_benchmark(config, progress=progress),
+                    quiet=args.quiet, unit="problem")  # fmt: skip
     print(format_points_report(doc))
     if args.json is not None:
         write_json(args.json, doc)
