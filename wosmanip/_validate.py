@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -108,3 +110,26 @@ def unit_quaternion(value: Any, what: str) -> tuple[float, float, float, float]:
             value=value,
         )
     return (q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm)
+
+
+def readable_file(path: Any, where: str, what: str) -> tuple[Path, os.stat_result]:
+    """A scene entry's ``file`` as a path and its stat (its time stamp keys the caches).
+
+    Raises:
+        InvalidInputError: a path that cannot be read or is not a file, naming ``where``,
+            ``what`` (e.g. "mesh file") and the path.
+    """
+    p = Path(str(path))
+    try:
+        st = p.stat()
+    except OSError as exc:
+        raise InvalidInputError(
+            f"{where}: field 'file': cannot read {what} {str(p)!r}: {exc.strerror or exc}",
+            name="file",
+            value=str(p),
+        ) from exc
+    if not p.is_file():
+        raise InvalidInputError(
+            f"{where}: field 'file': {str(p)!r} is not a file", name="file", value=str(p)
+        )
+    return p, st

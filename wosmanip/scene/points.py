@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._validate import readable_file
 from ..errors import InvalidInputError
 
 __all__ = ["POINT_FILE_SUFFIXES", "PointCloud", "as_point_cloud", "read_point_file"]
@@ -120,19 +121,7 @@ def read_point_file(path: str | Path, where: str) -> PointCloud:
         InvalidInputError: a missing or unreadable file (naming the path), an unknown suffix, a
             malformed file, or points that ``as_point_cloud`` refuses.
     """
-    p = Path(str(path))
-    try:
-        st = p.stat()
-    except OSError as exc:
-        raise InvalidInputError(
-            f"{where}: field 'file': cannot read point file {str(p)!r}: {exc.strerror or exc}",
-            name="file",
-            value=str(p),
-        ) from exc
-    if not p.is_file():
-        raise InvalidInputError(
-            f"{where}: field 'file': {str(p)!r} is not a file", name="file", value=str(p)
-        )
+    p, st = readable_file(path, where, "point file")
     if p.suffix.lower() not in POINT_FILE_SUFFIXES:
         raise InvalidInputError(
             f"{where}: field 'file': {str(p)!r} is not a point file; expected one of "

@@ -57,7 +57,7 @@ import numpy as np
 import yaml
 from numpy.typing import NDArray
 
-from .._validate import finite_numbers, unit_quaternion
+from .._validate import finite_numbers, readable_file, unit_quaternion
 from ..errors import InvalidInputError
 from .points import PointCloud, as_point_cloud, read_point_file
 
@@ -518,19 +518,7 @@ def _mesh_arrays(
     path: str | None, scale: tuple[float, float, float] | None, where: str
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Read-only (vertices (k, 3), triangles (t, 3)) of a mesh file, scaled; cached."""
-    p = Path(str(path))
-    try:
-        st = p.stat()
-    except OSError as exc:
-        raise InvalidInputError(
-            f"{where}: field 'file': cannot read mesh file {str(p)!r}: {exc.strerror or exc}",
-            name="file",
-            value=str(p),
-        ) from exc
-    if not p.is_file():
-        raise InvalidInputError(
-            f"{where}: field 'file': {str(p)!r} is not a file", name="file", value=str(p)
-        )
+    p, st = readable_file(path, where, "mesh file")
     try:
         vertices, triangles = _load_mesh(
             str(p), tuple(scale or (1.0, 1.0, 1.0)), (st.st_mtime_ns, st.st_size)
