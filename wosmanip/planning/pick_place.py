@@ -35,7 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
 from ..pose import PoseGoal
-from ..robot.attached import AttachedObject, shape_record, take_from_scene
+from ..robot.attached import AttachedObject, object_parts, shape_record, take_from_scene
 from ..scene.scene import Obstacle, Scene
 from .problem import RobotProblem
 from .run import plan_robot
@@ -260,8 +260,7 @@ def pick_place(
     if end is None:
         raise InvalidInputError("retreat must be joint values", name="retreat", value=retreat)
     grasp_q, grasp_pose = _goal(grasp, "grasp", n)
-    if not scene.object_names(obj):
-        take_from_scene(robot, scene, obj, q0)  # raises, naming the scene's objects
+    object_parts(scene, obj)  # an object the scene lacks is refused before any leg plans
     path = None if scene_path is None else Path(scene_path)
     legs: dict[str, PlanResult] = {}
     problems: dict[str, RobotProblem] = {}

@@ -332,6 +332,23 @@ def finger_links(robot: Robot, link: str) -> tuple[str, ...]:
     return tuple(a for a in below if not any(under(a, b) for b in below))
 
 
+def object_parts(scene: Scene, name: str) -> tuple[str, ...]:
+    """The obstacle names of the scene's object ``name`` (``Scene.object_names``).
+
+    Raises:
+        InvalidInputError: the scene has no such object (its objects are named).
+    """
+    parts = scene.object_names(name)
+    if not parts:
+        ids = sorted(dict.fromkeys(o.name.split("/", 1)[0] for o in scene.obstacles))
+        raise InvalidInputError(
+            f"scene {scene.name!r} has no object {name!r}; its objects are {ids}",
+            name="object",
+            value=name,
+        )
+    return parts
+
+
 def take_from_scene(robot: Robot, scene: Scene, name: str, q: ArrayLike, *,
                     link: str | None = None,
                     touch_links: Sequence[str] | None = None) -> tuple[Robot, Scene]:  # fmt: skip
@@ -350,14 +367,7 @@ def take_from_scene(robot: Robot, scene: Scene, name: str, q: ArrayLike, *,
         InvalidInputError: an object the scene lacks (the scene's objects named), or what
             ``attach`` refuses.
     """
-    parts = scene.object_names(name)
-    if not parts:
-        ids = sorted(dict.fromkeys(o.name.split("/", 1)[0] for o in scene.obstacles))
-        raise InvalidInputError(
-            f"scene {scene.name!r} has no object {name!r}; its objects are {ids}",
-            name="object",
-            value=name,
-        )
+    parts = object_parts(scene, name)
     link = hand_link(robot) if link is None else link
     fid = link_frame(robot, link)
     touch = gripper_links(robot, link) if touch_links is None else tuple(touch_links)
