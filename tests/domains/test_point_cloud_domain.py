@@ -88,8 +88,8 @@ def test_cloud_clearance_is_within_the_sampling_gap_of_the_box(panda, domains):
 
 
 def test_the_cloud_memo_gives_the_fresh_distance(panda, box_and_cloud):
-    """A walk's copy of the data (the memo) answers with the bits of a fresh call along walk
-    paths that end near the cloud, self pairs included."""
+    """A walk's memo (after its point) answers with the bits of a fresh call along walk paths
+    that end near the cloud, self pairs included; the shared data is never written."""
     dom = SphereCoverDomain(panda, box_and_cloud[1])
     compiled = dom.compiled
     assert compiled.memo > 0
@@ -108,10 +108,12 @@ def test_the_cloud_memo_gives_the_fresh_distance(panda, box_and_cloud):
             pts.append(pts[-1] + min(r, 0.3) * u / np.linalg.norm(u))
         pts = np.array(pts)
         fresh = dom.clearance(pts)
-        local, got = compiled.data.copy(), []
+        memo, got = np.zeros(compiled.memo), []
         for k, x in enumerate(pts):
-            local[-1] = np.inf if k == 0 else float(np.linalg.norm(x - pts[k - 1]))
-            got.append(compiled.fn(np.ascontiguousarray(x), local))
+            memo[-1] = np.inf if k == 0 else float(np.linalg.norm(x - pts[k - 1]))
+            xm = np.concatenate([x, memo])
+            got.append(compiled.fn(xm, compiled.data))
+            memo[:] = xm[len(x) :]
         np.testing.assert_array_equal(got, fresh)
     np.testing.assert_array_equal(compiled.data, shared)
 

@@ -510,16 +510,24 @@ def _walk_points(domain, rng, x0, n_steps):
     return np.array(pts)
 
 
+def _with_memo(compiled, x, memo):
+    """``compiled.fn`` at x (n,) called as a walk calls it, with its memo (updated in place)."""
+    xm = np.concatenate([x, memo])
+    value = compiled.fn(xm, compiled.data)
+    memo[:] = xm[len(x) :]
+    return value
+
+
 def test_the_memo_gives_the_fresh_distance(domains, scene):
-    """A walk's copy of the data, told how far the walk moved at each call, answers with the
-    bits of a fresh call at every point of 40 walk paths per arm (most of them ending near
-    contact, where the memo skips the most); the shared data's memo is never touched. Told
-    that the walk did not move while it did, the memo skips terms it must not: the distances
-    then differ, which shows that the comparison sees the memo at work."""
+    """A walk's memo (after its point), told how far the walk moved at each call, answers with
+    the bits of a fresh call at every point of 40 walk paths per arm (most of them ending near
+    contact, where the memo skips the most); the shared data is never written. Told that the
+    walk did not move while it did, the memo skips terms it must not: the distances then
+    differ, which shows that the comparison sees the memo at work."""
     rng = np.random.default_rng(21)
     for domain in domains.values():
         compiled = domain.compiled
-        assert compiled.memo > 0 and compiled.data[-1] == -1.0
+        assert compiled.memo > 0
         shared = compiled.data.copy()
         starts = _near_contact(domain, rng, 40, width=0.2)
         starts = starts[domain.clearance(starts) > 0.02]
@@ -528,13 +536,13 @@ def test_the_memo_gives_the_fresh_distance(domains, scene):
         for x0 in starts:
             pts = _walk_points(domain, rng, x0, 60)
             fresh = domain.clearance(pts)
-            local, wrong = compiled.data.copy(), compiled.data.copy()
+            local, wrong = np.zeros(compiled.memo), np.zeros(compiled.memo)
             got, bad = [], []
             for k, x in enumerate(pts):
                 moved = np.inf if k == 0 else float(np.linalg.norm(x - pts[k - 1]))
                 local[-1], wrong[-1] = moved, (np.inf if k == 0 else 0.0)
-                got.append(compiled.fn(np.ascontiguousarray(x), local))
-                bad.append(compiled.fn(np.ascontiguousarray(x), wrong))
+                got.append(_with_memo(compiled, x, local))
+                bad.append(_with_memo(compiled, x, wrong))
             np.testing.assert_array_equal(got, fresh)
             lied += int(np.any(np.asarray(bad) != fresh))
         assert lied > len(starts) // 2

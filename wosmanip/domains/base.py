@@ -49,11 +49,12 @@ class CompiledDistance:
         fn: function made by ``distance_function``: of a point x (float64, shape (n,)) and
             ``data``, it returns a lower bound on the distance from x to the obstacles (≤ 0 inside).
         data: packed parameters, float64 array of shape (k,), passed to every call.
-        memo: floats at the end of ``data`` that ``fn`` keeps as a walk's memo (0: none). The
-            walk engine gives each walk a copy of them and writes into the last one how far the
-            walk moved since its last call [rad] (+inf: from scratch, and record); elsewhere
-            the last one is -1 and ``fn`` is a plain function of x. The memo may only save
-            work: ``fn`` returns the same value with it as without.
+        memo: floats that ``fn`` keeps as a walk's memo (0: none). The walk engine gives each
+            walk its own, after its point: it calls ``fn`` with x of shape (n + memo,), and
+            writes into the last float how far the walk moved since its last call [rad] (+inf:
+            from scratch, and record). ``data`` is shared and only read, so no walk copies
+            it. Called with x of shape (n,), ``fn`` is a plain function of x. The memo may only
+            save work: ``fn`` returns the same value with it as without.
     """
 
     fn: Any
@@ -70,17 +71,9 @@ class CompiledDistance:
             )
         data = np.ascontiguousarray(self.data, dtype=np.float64).reshape(-1)
         object.__setattr__(self, "data", data)
-        if not (isinstance(self.memo, int) and 0 <= self.memo <= data.shape[0]):
+        if not (isinstance(self.memo, int) and not isinstance(self.memo, bool) and self.memo >= 0):
             raise InvalidInputError(
-                f"CompiledDistance.memo must be an int in [0, {data.shape[0]}] (len(data)), "
-                f"got {self.memo!r}",
-                name="memo",
-                value=self.memo,
-            )
-        if self.memo and data[-1] != -1.0:
-            raise InvalidInputError(
-                "CompiledDistance.data must end with -1 (the move slot of a shared copy) when "
-                f"memo > 0, got {data[-1]!r}",
+                f"CompiledDistance.memo must be an int >= 0, got {self.memo!r}",
                 name="memo",
                 value=self.memo,
             )

@@ -32,7 +32,7 @@ The nearest point is found in one of two ways, with the same value bit for bit:
   (0.1-0.2 s for the default 256 cells and 200 points, plus a one-time numba compile of the
   builder, cached on disk).
 """
-# numba-stamp: domains/base.py=c1a99ae42754
+# numba-stamp: domains/base.py=4cdefd327b8a
 
 from __future__ import annotations
 

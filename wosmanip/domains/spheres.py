@@ -57,8 +57,8 @@ Packed data (one float64 array, ``SphereCoverDomain.pack``; integers stored as f
                   [6] n_obstacles       [7] offset of the obstacle rows
                   [8] n_pairs           [9] offset of the pair rows
                   [10] constant term (value of the parts that never move) [11] margin [m]
-                  [12] 2 (layout version)  [13] offset of the memo  [14] memo floats, the
-                  move slot included  [15] unused
+                  [12] 3 (layout version)  [13] offset of the memo in a walk's point (n)
+                  [14] memo floats, the move slot included  [15] unused
     kinematics:   ``PackedKinematics.pack()`` (its own layout)
     group (9):    [body (-1 world), first ball, n balls, C (3) in the body frame, R, min weight,
                    1 if checked against obstacles else 0]
@@ -74,22 +74,22 @@ Packed data (one float64 array, ``SphereCoverDomain.pack``; integers stored as f
                   after the obstacle rows (none without point clouds: the layout is unchanged)
     pair (4):     [group a, group b, min weight, offset of the weights]
     weights:      per pair, n_a × n_b row-major weights 1/K_st (or 1).
-    memo:         [D, row of the last minimum, one row per (obstacle, group) then per pair]
-    move (1):     the last float: -1 (no memo), +inf (fresh, recorded) or the move since the
-                  last call [rad]
 
 The walks' memo. A walk asks the distance at every step, from a point at most the last radius
-away, and near the boundary most terms are far above the minimum. The walk engine gives each
-task its own copy of the data (``CompiledDistance.memo`` floats at its end are the walk's own)
-and writes into the move slot how far the walk moved since the last call. Every term (an
-obstacle and a group, or a self pair) is a minimum of 1-Lipschitz functions of q, so a lower
-bound of it at the last call, minus the move, holds now; a term whose bound cannot lower the
-running minimum is skipped without its enclosing-ball bound. The skipped terms are exactly
+away, and near the boundary most terms are far above the minimum. The memo is the walk's own,
+so it travels with the walk's point, not in the shared data: the walk engine calls ``fn`` with
+x = [q (n), memo (``CompiledDistance.memo`` floats)], the memo being [D, row of the last
+minimum, one row per (obstacle, group) then per pair, move], and writes into the move slot
+how far the walk moved since the last call [rad] (+inf: fresh, record the memo). Every term
+(an obstacle and a group, or a self pair) is a minimum of 1-Lipschitz functions of q, so a
+lower bound of it at the last call, minus the move, holds now; a term whose bound cannot lower
+the running minimum is skipped without its enclosing-ball bound. The skipped terms are exactly
 those that cannot change the result: the same minimum, the same bits as a fresh call
-(``test_the_memo_gives_the_fresh_distance``). Every other caller (batches, the tree) shares
-the data with -1 in the move slot, so it neither reads nor writes the memo.
+(``test_the_memo_gives_the_fresh_distance``). Every other caller (batches, the tree) passes q
+alone, so nothing reads or writes a memo, and the data is only read: no walk copies it (a
+point cloud's k-d tree makes it megabytes).
 """
-# numba-stamp: domains/base.py=c1a99ae42754 robot/kinematics.py=041e10d9d248 scene/cloud_tree.py=4cd78b7aac27 scene/sdf.py=9a318ae056da
+# numba-stamp: domains/base.py=4cdefd327b8a robot/kinematics.py=041e10d9d248 scene/cloud_tree.py=4cd78b7aac27 scene/sdf.py=9a318ae056da
 
 from __future__ import annotations
 
@@ -316,7 +316,7 @@ def _pair_bound(data, e, og, buf, gw, margin):  # pragma: no cover - compiled
 
 @numba.njit(inline="always")
 def _replay(
-    data, mo, moved, best, margin, buf, done, ng, og, ob, no, oo, npair, op, sw, gw
+    data, memo, moved, best, margin, buf, done, ng, og, ob, no, oo, npair, op, sw, gw
 ):  # pragma: no cover - compiled
     """The distance from the memo of the last call, the point having moved at most ``moved``.
 
@@ -327,10 +327,10 @@ def _replay(
     minimum is skipped, as the enclosing-ball bounds skip it in a fresh call: the minimum is
     the same. The term that gave the last minimum goes first.
     """
-    total = data[mo] + moved * (1.0 + _MEMO_REL) + _MEMO_ABS
-    data[mo] = total
-    lb = data[mo + 2 : mo + 2 + no * ng + npair]
-    first = int(data[mo + 1])
+    total = memo[0] + moved * (1.0 + _MEMO_REL) + _MEMO_ABS
+    memo[0] = total
+    lb = memo[2 : 2 + no * ng + npair]
+    first = int(memo[1])
     arg = first
     nterms = no * ng + npair
     for k in range(-1, nterms):
@@ -367,7 +367,7 @@ def _replay(
             lb[i] = own + total
             if new < best:
                 best, arg = new, i
-    data[mo + 1] = arg
+    memo[1] = arg
     return best
 
 
@@ -386,9 +386,10 @@ def _sphere_cover_distance(q, data):  # pragma: no cover - compiled
     npair, op = int(data[8]), int(data[9])
     best = data[10]
     margin = data[11]
-    # The memo (module docstring): -1 in the last slot (every shared copy) leaves it alone.
-    mo = int(data[13])
-    moved = data[data.shape[0] - 1] if mo > 0 else -1.0
+    # The memo (module docstring): a walk's, after its point; a plain q has none.
+    mo, nm = int(data[13]), int(data[14])
+    memo = q[mo : mo + nm]
+    moved = memo[nm - 1] if mo > 0 and q.shape[0] >= mo + nm else -1.0
     record = moved == np.inf
     replay = moved >= 0.0 and not record
     nj = int(data[ok])
@@ -413,9 +414,9 @@ def _sphere_cover_distance(q, data):  # pragma: no cover - compiled
         buf[gw + 3 * g + 1] = buf[f + 10] + buf[f + 3] * x + buf[f + 4] * y + buf[f + 5] * z
         buf[gw + 3 * g + 2] = buf[f + 11] + buf[f + 6] * x + buf[f + 7] * y + buf[f + 8] * z
     if replay:
-        return _replay(data, mo, moved, best, margin, buf, done, ng, og, ob, no, oo, npair, op,
+        return _replay(data, memo, moved, best, margin, buf, done, ng, og, ob, no, oo, npair, op,
                        sw, gw)  # fmt: skip
-    lb = data[mo + 2 : mo + 2 + no * ng + npair] if record else bounds  # memo rows (record)
+    lb = memo[2 : 2 + no * ng + npair] if record else bounds  # memo rows (record)
     # Pass 1: a bound per (obstacle, group) and per self pair, from the groups' enclosing balls.
     # The most promising of each kind is evaluated first, so that the running minimum is near its
     # final value before the others are tested against it.
@@ -501,8 +502,8 @@ def _sphere_cover_distance(q, data):  # pragma: no cover - compiled
                 arg = no * ng + p
         best = new
     if record:
-        data[mo] = 0.0
-        data[mo + 1] = arg
+        memo[0] = 0.0
+        memo[1] = arg
     return best
 
 
@@ -982,9 +983,8 @@ class SphereCoverDomain:
         for row, block in zip(pair_rows, wblocks, strict=True):
             row[3] = off_w
             off_w += len(block)
-        # The walks' memo (module docstring): D, the last minimum's row, a row per term; then
-        # the move slot, -1: the shared copy never reads or writes the memo.
-        off_memo = off_w
+        # The walks' memo (module docstring), after the point: D, the last minimum's row, a row
+        # per term, the move slot.
         n_memo = 2 + len(obstacles) * len(group_rows) + len(pair_rows)
         head = np.zeros(_HEADER)
         head[:15] = [
@@ -1000,14 +1000,14 @@ class SphereCoverDomain:
             off_p,
             const,
             self.margin,
-            2.0,
-            off_memo,
+            3.0,
+            self.robot.dim,
             n_memo + 1,
         ]
         parts = [head, kin, np.array(group_rows, dtype=float).reshape(-1),
                  np.vstack(ball_rows).reshape(-1) if ball_rows else np.zeros(0),
                  obstacles.reshape(-1), blocks, np.array(pair_rows, dtype=float).reshape(-1),
-                 *wblocks, np.zeros(n_memo), [-1.0]]  # fmt: skip
+                 *wblocks]  # fmt: skip
         return np.concatenate(parts)
 
     # ----------------------------------------------------------------------------- queries

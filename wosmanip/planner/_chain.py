@@ -8,7 +8,7 @@ makes the same floating-point operations in the same order as the Python loop (t
 distance function), so it returns the same chain, bit for bit
 (``test_the_compiled_chain_is_the_python_chain``).
 """
-# numba-stamp: domains/base.py=c1a99ae42754
+# numba-stamp: domains/base.py=4cdefd327b8a
 
 from __future__ import annotations
 

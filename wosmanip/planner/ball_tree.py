@@ -26,7 +26,7 @@ distance, so their maximum is one too.
 The search runs in compiled chunks of iterations; the Python driver checks the time budget and
 Ctrl-C between chunks, so neither waits for more than one chunk.
 """
-# numba-stamp: domains/base.py=c1a99ae42754 walk/_random.py=5b81ce100f2a
+# numba-stamp: domains/base.py=4cdefd327b8a walk/_random.py=5b81ce100f2a
 
 from __future__ import annotations
 

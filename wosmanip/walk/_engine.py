@@ -25,7 +25,7 @@ Walk model (see ``wosmanip.green`` for the sign convention): at x_k with safe ra
   and the weight is multiplied by H(x_k)/H(y) and the draw's own correction;
 - reflecting box axes fold the sampled point back into the box.
 """
-# numba-stamp: domains/base.py=c1a99ae42754 walk/_goals.py=9f4a8e93a0f5 walk/_random.py=5b81ce100f2a walk/_tables.py=e033d1e951ea
+# numba-stamp: domains/base.py=4cdefd327b8a walk/_goals.py=9f4a8e93a0f5 walk/_random.py=5b81ce100f2a walk/_tables.py=e033d1e951ea
 
 from __future__ import annotations
 
@@ -334,10 +334,10 @@ def run_compiled(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, prob
     Every walk draws from its own stream, so the sums have the same bits as one task per
     block, however many threads run them.
 
-    ``memo`` > 0 (``CompiledDistance.memo``): each task runs on its own copy of ``dist_data``,
-    whose last ``memo`` floats are the walk's memo; every walk starts from the memo recorded at
+    ``memo`` > 0 (``CompiledDistance.memo``): each walk keeps its memo after its point, in
+    x = [position (n), memo] given to ``dist_fn``; every walk starts from the memo recorded at
     x0, and before each call the last float says how far the walk moved since the last one.
-    The distances are the same, so are the bits.
+    ``dist_data`` is shared and only read. The distances are the same, so are the bits.
     """
     n = x0.shape[0]
     n_blocks = (n_walks + block - 1) // block
@@ -346,11 +346,11 @@ def run_compiled(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, prob
     fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi = problem
     # Every walk starts at x0: its first clearance is computed once, not once per walk, and so
     # is the memo there.
-    size = dist_data.shape[0]
-    base = dist_data.copy() if memo > 0 else dist_data
+    x0m = np.zeros(n + memo)
+    x0m[:n] = x0
     if memo > 0:
-        base[size - 1] = np.inf
-    r0 = dist_fn(x0, base)
+        x0m[n + memo - 1] = np.inf
+    r0 = dist_fn(x0m, dist_data)
     group = GROUP_BLOCKS * block
     for g0 in range(0, n_walks, group):
         gm = min(group, n_walks - g0)
@@ -377,17 +377,14 @@ def run_compiled(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, prob
             ybuf = np.empty(n)
             udir = np.empty(n)
             near = np.empty(n, dtype=np.int64)
-            prev = np.empty(n)
-            local = base.copy() if memo > 0 else base
+            xm = np.empty(n + memo)  # the point and its memo (memo > 0)
             _init_arrays(pos, lw, hx, acc, steps, status, rng, x0, seed, walk_offset + g0 + i0,
                          log_h0)  # fmt: skip
             for i in range(m):
                 r_obs = r0
                 if memo > 0:
-                    local[size - memo :] = base[size - memo :]
+                    xm[:] = x0m
                 while stop[0] == 0:
-                    if memo > 0:
-                        prev[:] = pos[i]
                     _advance(i, r_obs,
                              pos, lw, hx, acc, steps, status, rng, first_dir, omega, ybuf, udir,
                              near, fp, ip, lo, hi, kind, goals, gp, tab_mass, tab_psi)  # fmt: skip
@@ -396,9 +393,12 @@ def run_compiled(dist_fn, dist_data, x0, n_walks, block, seed, walk_offset, prob
                     if memo > 0:
                         moved = 0.0
                         for a in range(n):
-                            moved += (pos[i, a] - prev[a]) ** 2
-                        local[size - 1] = np.sqrt(moved)
-                    r_obs = dist_fn(pos[i], local)
+                            moved += (pos[i, a] - xm[a]) ** 2
+                            xm[a] = pos[i, a]
+                        xm[n + memo - 1] = np.sqrt(moved)
+                        r_obs = dist_fn(xm, dist_data)
+                    else:
+                        r_obs = dist_fn(pos[i], dist_data)
             for i in range(m):
                 g_acc[i0 + i] = acc[i]
                 g_steps[i0 + i] = steps[i]

@@ -13,7 +13,7 @@ accepts. Importance sampling needs n ≥ 3 (``GoalModel.check_importance``), and
 stay in the generic loop: they are rare with two joints, and their folds and mirror images,
 even behind a flag that is false, cost the RR step a few per cent.
 """
-# numba-stamp: walk/_engine.py=c23e43ea033d walk/_goals.py=9f4a8e93a0f5 walk/_random.py=5b81ce100f2a walk/_tables.py=e033d1e951ea
+# numba-stamp: walk/_engine.py=263064b8a0c8 walk/_goals.py=9f4a8e93a0f5 walk/_random.py=5b81ce100f2a walk/_tables.py=e033d1e951ea
 
 from __future__ import annotations
 
