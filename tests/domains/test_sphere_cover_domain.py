@@ -17,6 +17,7 @@ import pytest
 from tests.robot.coal_reference import min_distance, placements
 from wosmanip.domains.base import CompiledDistance, batched
 from wosmanip.domains.spheres import (
+    _PAIR,
     OBSTACLE_PACKERS,
     SphereCoverDomain,
     coal_self_distances,
@@ -282,7 +283,7 @@ def test_culling_does_not_change_the_minimum(domains):
     for g in range(ng):
         data[og + 9 * g + 7] = 0.0  # min weight 0: no (obstacle, group) bound ever skips
     for p in range(npair):
-        data[op + 4 * p + 2] = 0.0
+        data[op + _PAIR * p + 2] = 0.0
     rng = np.random.default_rng(6)
     q = rng.uniform(dom.robot.lower, dom.robot.upper, size=(2000, dom.dim))
     full = batched(CompiledDistance(dom.compiled.fn, data))(q)

@@ -34,6 +34,15 @@ measures, for a configuration q:
   minus those of c_t for joints only on t's branch (frame-independent norms ρ_{j,s}, ρ_{j,t}),
   so d_st is K_st-Lipschitz with K_st = sqrt(Σ_{j only above s} ρ_{j,s}² + Σ_{j only above t}
   ρ_{j,t}²); a joint moving both moves them rigidly together.
+  A pair of a world-fixed ball s and a ball t whose first joint (the root of its chain) is
+  revolute, about a world-fixed axis (o, u), also has a bound that this joint does not move:
+  with z = u·(c - o) and ρ = |c - o - z u| (height along the axis and distance from it),
+  d_rev = |(ρ_s, z_s) - (ρ_t, z_t)| - r_s - r_t <= d_st (the circle that the root's turn sweeps
+  c_s through is at least that far from c_t). A turn of the root leaves (ρ_t, z_t) as it is,
+  and the map c -> (ρ, z) is 1-Lipschitz, so d_rev is K_rev-Lipschitz with K_rev =
+  sqrt(Σ_{j above t, j not the root} ρ_{j,t}²), and the pair's clearance is at least
+  max(d_st / K_st, d_rev / K_rev). Near a round base (a UR5's, whose upper arm passes 15 mm
+  from it) the root's term is most of K_st, and the second bound is the larger.
   A ball fixed to the world (K_s = 0) and a pair with no joint between them never change: their
   distances are computed once, with Coal on the exact geometry, and enter as a constant (+inf
   when positive, else the non-positive distance: in collision everywhere).
@@ -57,7 +66,7 @@ Packed data (one float64 array, ``SphereCoverDomain.pack``; integers stored as f
                   [6] n_obstacles       [7] offset of the obstacle rows
                   [8] n_pairs           [9] offset of the pair rows
                   [10] constant term (value of the parts that never move) [11] margin [m]
-                  [12] 3 (layout version)  [13] offset of the memo in a walk's point (n)
+                  [12] 4 (layout version)  [13] offset of the memo in a walk's point (n)
                   [14] memo floats, the move slot included  [15] unused
     kinematics:   ``PackedKinematics.pack()`` (its own layout)
     group (9):    [body (-1 world), first ball, n balls, C (3) in the body frame, R, min weight,
@@ -72,8 +81,11 @@ Packed data (one float64 array, ``SphereCoverDomain.pack``; integers stored as f
                    swept-sphere radius).
     blocks:       the k-d tree blocks of the point-cloud rows (``scene.cloud_tree``), right
                   after the obstacle rows (none without point clouds: the layout is unchanged)
-    pair (4):     [group a, group b, min weight, offset of the weights]
-    weights:      per pair, n_a × n_b row-major weights 1/K_st (or 1).
+    pair (5):     [group a, group b, min weight, offset of the weights, offset of the revolved
+                   block (0: none)]
+    weights:      per pair, n_a × n_b row-major weights 1/K_st (or 1), then for a revolved
+                  pair (clearance only) its block: [o (3), u (3), 0 if group a is the fixed
+                  one else 1, (ρ, z) of each fixed ball, n_a × n_b weights 1/K_rev]
 
 The walks' memo. A walk asks the distance at every step, from a point at most the last radius
 away, and near the boundary most terms are far above the minimum. The memo is the walk's own,
@@ -109,6 +121,7 @@ from ..robot.cover_cache import cached_arrays
 from ..robot.distance import ExactDistance
 from ..robot.kinematics import (
     FRAME_SIZE,
+    REVOLUTE,
     PackedKinematics,
     axis_distance_bounds,
     fk_into,
@@ -137,7 +150,7 @@ __all__ = ["OBSTACLE_PACKERS", "SphereCoverDomain", "coal_self_distance", "coal_
 _HEADER = 16
 _GROUP = 9
 _BALL = 5
-_PAIR = 4
+_PAIR = 5
 
 
 #: Smallest Lipschitz constant used (a ball centred on its only joint's axis does not move).
@@ -263,6 +276,9 @@ def _pair(data, e, og, ob, buf, sw, gw, margin, best):  # pragma: no cover - com
     fb, nb2 = int(data[bb + 1]), int(data[bb + 2])
     w = int(data[e + 3])
     wmin = data[e + 2]
+    rev = int(data[e + 4])
+    fixed_b = rev > 0 and data[rev + 6] != 0.0
+    wrev = rev + 7 + 2 * (nb2 if fixed_b else na)
     cbx, cby, cbz = buf[gw + 3 * gb], buf[gw + 3 * gb + 1], buf[gw + 3 * gb + 2]
     rb = data[bb + 6]
     own = np.inf
@@ -275,18 +291,41 @@ def _pair(data, e, og, ob, buf, sw, gw, margin, best):  # pragma: no cover - com
         if bound > 0.0 and bound * wmin >= best:
             own = min(own, bound * wmin)
             continue
+        rho_a, z_a = 0.0, 0.0
+        if rev > 0:
+            if fixed_b:
+                rho_a, z_a = _revolved(data, rev, ax, ay, az)
+            else:
+                rho_a, z_a = data[rev + 7 + 2 * i], data[rev + 8 + 2 * i]
         for j in range(nb2):
             sb = fb + j
-            dx = ax - buf[sw + 3 * sb]
-            dy = ay - buf[sw + 3 * sb + 1]
-            dz = az - buf[sw + 3 * sb + 2]
-            d = np.sqrt(dx * dx + dy * dy + dz * dz) - ra - data[ob + _BALL * sb + 3]
+            bx, by, bz = buf[sw + 3 * sb], buf[sw + 3 * sb + 1], buf[sw + 3 * sb + 2]
+            dx, dy, dz = ax - bx, ay - by, az - bz
+            rb_s = data[ob + _BALL * sb + 3]
+            d = np.sqrt(dx * dx + dy * dy + dz * dz) - ra - rb_s
             v = d * data[w + i * nb2 + j]
+            if rev > 0:
+                if fixed_b:
+                    rho_b, z_b = data[rev + 7 + 2 * j], data[rev + 8 + 2 * j]
+                else:
+                    rho_b, z_b = _revolved(data, rev, bx, by, bz)
+                dr, dz2 = rho_a - rho_b, z_a - z_b
+                v = max(v, (np.sqrt(dr * dr + dz2 * dz2) - ra - rb_s) * data[wrev + i * nb2 + j])
             if v < own:
                 own = v
             if v < best:
                 best = v
     return best, own
+
+
+@numba.njit(inline="always")
+def _revolved(data, rev, x, y, z):  # pragma: no cover - compiled
+    """(ρ, z): distance of (x, y, z) from the axis of the revolved block at data[rev], and its
+    height along it (module docstring)."""
+    px, py, pz = x - data[rev], y - data[rev + 1], z - data[rev + 2]
+    h = px * data[rev + 3] + py * data[rev + 4] + pz * data[rev + 5]
+    rx, ry, rz = px - h * data[rev + 3], py - h * data[rev + 4], pz - h * data[rev + 5]
+    return np.sqrt(rx * rx + ry * ry + rz * rz), h
 
 
 #: Slack of the memo's decay per call, relative and absolute [rad]: it covers the rounding of
@@ -936,6 +975,35 @@ class SphereCoverDomain:
         self._pair_k[pair] = np.sqrt(ka[:, None] + kb[None, :])
         return self._pair_k[pair]
 
+    def revolved_pair(self, pair: int) -> tuple[NDArray[np.float64], ...] | None:
+        """The revolved bound of self pair ``pair`` (module docstring), or None when it has
+        none (no world-fixed group in it, or the moving group's root joint is prismatic):
+        (o (3,), u (3,) [the root's world axis], side (0: group a is the fixed one, else 1),
+        (ρ, z) (n_fixed, 2) of the fixed balls [m], K_rev (n_a, n_b) [m/rad])."""
+        ga, gb = (self.groups[i] for i in self.pairs[pair])
+        if (ga.body < 0) == (gb.body < 0):
+            return None
+        fixed, moving, side = (ga, gb, 0) if ga.body < 0 else (gb, ga, 1)
+        kin = self.kinematics
+        above = kin.ancestors(moving.body)
+        root = above[0]
+        if int(kin.kinds[root]) != REVOLUTE:
+            return None
+        # The root's frame is fixed in the world (it has no packed parent), and turning about
+        # its own axis moves neither that axis nor its origin.
+        o = np.asarray(kin.translations[root], dtype=float)
+        u = np.asarray(kin.rotations[root], dtype=float) @ np.asarray(kin.axes[root], dtype=float)
+        u = u / np.linalg.norm(u)
+        rel = fixed.centres - o
+        z = rel @ u
+        rho = np.linalg.norm(rel - z[:, None] * u, axis=1)
+        others = np.array(above[1:], dtype=np.intp)
+        k = np.sqrt(np.sum(moving.rho[:, others] ** 2, axis=1)) if len(others) else np.zeros(
+            len(moving.radii))  # fmt: skip
+        k_rev = np.broadcast_to(k[None, :] if side == 0 else k[:, None],
+                                (len(ga.radii), len(gb.radii)))  # fmt: skip
+        return o, u, side, np.column_stack([rho, z]), np.array(k_rev)
+
     def pack(self, mode: str = "clearance") -> NDArray[np.float64]:
         """The packed data of the compiled function (layout: module docstring).
 
@@ -963,11 +1031,15 @@ class SphereCoverDomain:
                                1.0 if g.moving else 0.0])  # fmt: skip
             ball_rows.append(np.column_stack([g.centres, g.radii, w]))
             first += len(g.radii)
-        pair_rows, wblocks = [], []
+        pair_rows, wblocks, rblocks = [], [], []
         for p, (a, b) in enumerate(self.pairs):
             w = weights(self.pair_lipschitz(p))
-            pair_rows.append([a, b, float(w.min()), 0.0])
+            pair_rows.append([a, b, float(w.min()), 0.0, 0.0])
             wblocks.append(w.reshape(-1))
+            rev = self.revolved_pair(p) if mode == "clearance" else None
+            rblocks.append(None if rev is None else np.concatenate(
+                [rev[0], rev[1], [float(rev[2])], rev[3].reshape(-1),
+                 weights(rev[4]).reshape(-1)]))  # fmt: skip
         obstacles = self._obstacles if len(self.scene) else np.zeros((0, _OBSTACLE))
         if mode == "task":
             const = self.constant_distance
@@ -980,9 +1052,12 @@ class SphereCoverDomain:
         blocks = self._obstacle_blocks if len(self.scene) else np.zeros(0)
         off_p = off_o + _OBSTACLE * len(obstacles) + len(blocks)
         off_w = off_p + _PAIR * len(pair_rows)
-        for row, block in zip(pair_rows, wblocks, strict=True):
+        for row, block, rblock in zip(pair_rows, wblocks, rblocks, strict=True):
             row[3] = off_w
             off_w += len(block)
+            if rblock is not None:
+                row[4] = off_w
+                off_w += len(rblock)
         # The walks' memo (module docstring), after the point: D, the last minimum's row, a row
         # per term, the move slot.
         n_memo = 2 + len(obstacles) * len(group_rows) + len(pair_rows)
@@ -1000,14 +1075,15 @@ class SphereCoverDomain:
             off_p,
             const,
             self.margin,
-            3.0,
+            4.0,
             self.robot.dim,
             n_memo + 1,
         ]
         parts = [head, kin, np.array(group_rows, dtype=float).reshape(-1),
                  np.vstack(ball_rows).reshape(-1) if ball_rows else np.zeros(0),
                  obstacles.reshape(-1), blocks, np.array(pair_rows, dtype=float).reshape(-1),
-                 *wblocks]  # fmt: skip
+                 *(part for w, r in zip(wblocks, rblocks, strict=True)
+                   for part in (w, np.zeros(0) if r is None else r))]  # fmt: skip
         return np.concatenate(parts)
 
     # ----------------------------------------------------------------------------- queries
