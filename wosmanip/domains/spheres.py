@@ -34,13 +34,14 @@ measures, for a configuration q:
   minus those of c_t for joints only on t's branch (frame-independent norms ρ_{j,s}, ρ_{j,t}),
   so d_st is K_st-Lipschitz with K_st = sqrt(Σ_{j only above s} ρ_{j,s}² + Σ_{j only above t}
   ρ_{j,t}²); a joint moving both moves them rigidly together.
-  A pair of a world-fixed ball s and a ball t whose first joint (the root of its chain) is
-  revolute, about a world-fixed axis (o, u), also has a bound that this joint does not move:
+  A pair of a world-fixed ball s and a ball t whose first revolute joint r turns about an axis
+  line (o, u) that stays put (r is the root of t's chain, or only slides along r's axis
+  lie above it) also has a bound that r does not move:
   with z = u·(c - o) and ρ = |c - o - z u| (height along the axis and distance from it),
-  d_rev = |(ρ_s, z_s) - (ρ_t, z_t)| - r_s - r_t <= d_st (the circle that the root's turn sweeps
-  c_s through is at least that far from c_t). A turn of the root leaves (ρ_t, z_t) as it is,
+  d_rev = |(ρ_s, z_s) - (ρ_t, z_t)| - r_s - r_t <= d_st (the circle that a turn of r sweeps
+  c_s through is at least that far from c_t). A turn of r leaves (ρ_t, z_t) as it is,
   and the map c -> (ρ, z) is 1-Lipschitz, so d_rev is K_rev-Lipschitz with K_rev =
-  sqrt(Σ_{j above t, j not the root} ρ_{j,t}²), and the pair's clearance is at least
+  sqrt(Σ_{j above t, j not r} ρ_{j,t}²), and the pair's clearance is at least
   max(d_st / K_st, d_rev / K_rev). Near a round base (a UR5's, whose upper arm passes 15 mm
   from it) the root's term is most of K_st, and the second bound is the larger.
   A ball fixed to the world (K_s = 0) and a pair with no joint between them never change: their
@@ -977,27 +978,44 @@ class SphereCoverDomain:
 
     def revolved_pair(self, pair: int) -> tuple[NDArray[np.float64], ...] | None:
         """The revolved bound of self pair ``pair`` (module docstring), or None when it has
-        none (no world-fixed group in it, or the moving group's root joint is prismatic):
-        (o (3,), u (3,) [the root's world axis], side (0: group a is the fixed one, else 1),
-        (ρ, z) (n_fixed, 2) of the fixed balls [m], K_rev (n_a, n_b) [m/rad])."""
+        none (no world-fixed group in it, or no revolute joint whose axis line stays put):
+        (o (3,), u (3,) [a point and the direction of the axis], side (0: group a is the fixed
+        one, else 1), (ρ, z) (n_fixed, 2) of the fixed balls [m], K_rev (n_a, n_b) [m/rad]).
+
+        The axis is that of the first revolute joint r moving the other group, provided the
+        joints above it are prismatic along that axis (a Fetch's torso lifts its shoulder pan
+        along the pan axis): the axis line then stays where it is, whatever their values, and
+        turning r moves neither it nor (ρ, z) of any centre; only r's term leaves K_rev (a
+        prismatic joint moves z at speed 1, its ρ_{j,t}).
+        """
         ga, gb = (self.groups[i] for i in self.pairs[pair])
         if (ga.body < 0) == (gb.body < 0):
             return None
         fixed, moving, side = (ga, gb, 0) if ga.body < 0 else (gb, ga, 1)
         kin = self.kinematics
         above = kin.ancestors(moving.body)
-        root = above[0]
-        if int(kin.kinds[root]) != REVOLUTE:
+        # World frame of each joint of the chain at value 0 (prismatic joints above r only
+        # translate it, along the axis; r's own turn moves neither its axis nor its origin).
+        rot, org = np.eye(3), np.zeros(3)
+        slides = []
+        for pos, j in enumerate(above):
+            org = org + rot @ np.asarray(kin.translations[j], dtype=float)
+            rot = rot @ np.asarray(kin.rotations[j], dtype=float)
+            axis = rot @ np.asarray(kin.axes[j], dtype=float)
+            axis = axis / np.linalg.norm(axis)
+            if int(kin.kinds[j]) == REVOLUTE:
+                if any(abs(float(axis @ d)) < 1.0 - 1e-12 for d in slides):
+                    return None  # a slide across the axis moves the axis line
+                root = pos
+                break
+            slides.append(axis)
+        else:
             return None
-        # The root's frame is fixed in the world (it has no packed parent), and turning about
-        # its own axis moves neither that axis nor its origin.
-        o = np.asarray(kin.translations[root], dtype=float)
-        u = np.asarray(kin.rotations[root], dtype=float) @ np.asarray(kin.axes[root], dtype=float)
-        u = u / np.linalg.norm(u)
+        o, u = org, axis
         rel = fixed.centres - o
         z = rel @ u
         rho = np.linalg.norm(rel - z[:, None] * u, axis=1)
-        others = np.array(above[1:], dtype=np.intp)
+        others = np.array([j for i, j in enumerate(above) if i != root], dtype=np.intp)
         k = np.sqrt(np.sum(moving.rho[:, others] ** 2, axis=1)) if len(others) else np.zeros(
             len(moving.radii))  # fmt: skip
         k_rev = np.broadcast_to(k[None, :] if side == 0 else k[:, None],
