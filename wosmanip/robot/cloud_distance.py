@@ -16,7 +16,10 @@ the balls themselves, each a ``coal.Sphere(r)``, and skips the balls that cannot
    plane distances of its convex hull's faces (a point is at least that far from the hull,
    which contains the shape), minus r;
 3. they are measured with Coal in increasing order of that bound until the bound reaches the
-   best distance found.
+   best distance found; given the geometry's convex hull, each is first measured against the
+   hull (a Coal ``Convex``, about 1.5 µs against 9.5 µs for a Panda link's mesh), a lower
+   bound up to Coal's tolerance, and against the mesh only when that can still be nearer
+   (the Panda's links are convex, so that is about one candidate in ten).
 
 Every ball that is skipped is at least the returned distance away, so the result is Coal's
 minimum over all the balls (exact up to Coal's GJK tolerance, like every pair of
@@ -34,6 +37,10 @@ from ..scene.sdf import BOX, OBSTACLE_PACKERS, _inflation, _row
 from ._cloud_kernels import cloud_candidates, hull_bounds, nearest_points
 
 __all__ = ["CloudDistance"]
+
+#: How far a Coal distance to a hull may read above the distance to the mesh it holds [m]: the
+#: solvers' tolerance (1e-6 m); the largest excess seen on the Panda's links was 1.2e-7 m.
+_HULL_SLACK = 1e-6
 
 
 class _Bound:
@@ -131,6 +138,7 @@ class CloudDistance:
         bound_radius: float,
         request: coal.DistanceRequest,
         result: coal.DistanceResult,
+        hull: coal.CollisionGeometry | None = None,
     ) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
         """Coal's signed distance of ``geometry`` at ``tf`` to the nearest ball [m], with the
         closest points (on the geometry, on the ball) in the world.
@@ -142,6 +150,7 @@ class CloudDistance:
             centre: (3,) world centre of a sphere of radius ``bound_radius`` [m] holding it.
             bound_radius: that sphere's radius [m].
             request, result: Coal's (signed distance enabled by the caller).
+            hull: the convex hull of a mesh ``geometry`` (it must hold the geometry), or None.
         """
         if key not in self._bounds:
             self._bounds[key] = _Bound(geometry)
@@ -170,10 +179,19 @@ class CloudDistance:
         for j in np.argsort(lb, kind="stable"):
             if lb[j] >= best:
                 break
+            if hull is not None:
+                h = self._hull_distance(int(idx[j]), hull, tf, request, result)
+                if h - _HULL_SLACK >= best:
+                    continue  # the hull, which holds the geometry, is already that far
             d, q1, q2 = self._measure(int(idx[j]), geometry, tf, request, result)
             if d < best:
                 best, p1, p2 = d, q1, q2
         return best, p1, p2
+
+    def _hull_distance(self, i, hull, tf, request, result) -> float:
+        result.clear()
+        self._place.setTranslation(self.points[i])
+        return float(coal.distance(hull, tf, self._sphere, self._place, request, result))
 
     def _measure(self, i, geometry, tf, request, result):
         result.clear()

@@ -548,7 +548,7 @@ class ExactDistance:
             self._result.clear()
             d, p1, p2 = self._clouds[b].distance(a, geom_a, tf_a, state.centres[a],
                                                  float(self._g_radius[a]), self._request,
-                                                 self._result)  # fmt: skip
+                                                 self._result, hull=self._hulls[a])  # fmt: skip
             state.distances[key] = d
             state.points[key] = (p1, p2)
             return d
