@@ -12,7 +12,8 @@ the pan joint's speed term used to cap every clearance near 0.03 rad:
 - every configuration in the raised certified balls is free by exact Coal, including balls
   stepped along the root joint alone, which the new bound does not charge for;
 - on the UR5 and on the Fetch (whose torso lifts the shoulder pan along its own axis), a turn
-  of that joint leaves d_rev as it is, and no step moves it faster than K_rev.
+  of that joint leaves d_rev as it is, and no step moves it faster than K_rev;
+- the kernel reads a pair row with the fixed group second as it reads it first.
 """
 
 from __future__ import annotations
@@ -141,3 +142,32 @@ def test_the_revolved_distance_moves_no_faster_than_k_rev(name):
             assert np.all(change <= rev[4] * 0.02 + 1e-12)
             worst = max(worst, float(np.max(change / (rev[4] * 0.02 + 1e-300))))
     assert worst > 0.2  # the constants are not loose by orders of magnitude
+
+
+def test_a_pair_with_the_fixed_group_second_reads_the_same(ur5):
+    """The kernel's other side (the fixed group second in its pair row: no robot here packs it
+    so, but a cover may): every revolved pair row swapped, its weight blocks transposed and its
+    side flag set, gives the same clearance up to the rounding of the radii's sum."""
+    data = ur5.compiled.data.copy()
+    op, npair = int(data[9]), int(data[8])
+    swapped = 0
+    for p in range(npair):
+        e = op + _PAIR * p
+        rev = int(data[e + 4])
+        if rev == 0:
+            continue
+        ga, gb = (ur5.groups[i] for i in ur5.pairs[p])
+        na, nb = len(ga.radii), len(gb.radii)
+        assert data[rev + 6] == 0.0  # packed with the fixed group first
+        w = int(data[e + 3])
+        data[w : w + na * nb] = data[w : w + na * nb].reshape(na, nb).T.reshape(-1)
+        wrev = rev + 7 + 2 * na
+        data[wrev : wrev + na * nb] = data[wrev : wrev + na * nb].reshape(na, nb).T.reshape(-1)
+        data[e], data[e + 1], data[rev + 6] = data[e + 1], data[e], 1.0
+        swapped += 1
+    assert swapped >= 8
+    robot = ur5.robot
+    q = np.random.default_rng(31).uniform(robot.lower, robot.upper, size=(3000, robot.dim))
+    got = batched(CompiledDistance(ur5.compiled.fn, data))(q)
+    np.testing.assert_allclose(got, ur5.clearance(q), rtol=0, atol=1e-9)
+    assert np.sum(got > _without_revolved(ur5)(q)) > 500  # the swapped rows still raise it
