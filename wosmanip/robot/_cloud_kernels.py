@@ -8,14 +8,14 @@ box that holds the geometry (``wosmanip.scene.sdf`` row): both are lower bounds 
 geometry's distance to p (plus the sphere's radius for the first), so a point left out is at
 least that far. In numpy the same filter took most of an exact query against a cloud.
 """
-# numba-stamp: scene/cloud_tree.py=4cd78b7aac27 scene/sdf.py=9a318ae056da
+# numba-stamp: scene/cloud_tree.py=36500bdf365e scene/sdf.py=814f626b7044
 
 from __future__ import annotations
 
 import numba
 import numpy as np
 
-from ..scene.cloud_tree import _box_d2
+from ..scene.cloud_tree import cloud_nearest, cloud_stack
 from ..scene.sdf import _sd
 
 __all__ = ["cloud_candidates", "hull_bounds", "nearest_points"]
@@ -109,47 +109,11 @@ def hull_bounds(block, idx, rot, trans, normals, offsets, stop):  # pragma: no c
 @numba.njit(cache=True)
 def nearest_points(block, queries):  # pragma: no cover - compiled
     """(distances (m,), indices (m,) into the block's points in tree order) of the point
-    nearest to each of queries (m, 3): the search of ``cloud_tree.cloud_search``, keeping the
-    index."""
-    n = int(block[0])
-    depth = int(block[1])
-    op = int(block[3])
-    first_leaf = (1 << depth) - 1
-    stack = np.empty(3 * (depth + 2), dtype=np.int64)
+    nearest to each of queries (m, 3) (``cloud_tree.cloud_nearest``)."""
+    stack = cloud_stack(block, 0)
     dist = np.empty(queries.shape[0])
     index = np.empty(queries.shape[0], dtype=np.int64)
     for q in range(queries.shape[0]):
-        x, y, z = queries[q, 0], queries[q, 1], queries[q, 2]
-        best2, arg = np.inf, -1
-        stack[0], stack[1], stack[2] = 0, 0, n
-        sp = 1
-        while sp > 0:
-            sp -= 1
-            node, lo, hi = stack[3 * sp], stack[3 * sp + 1], stack[3 * sp + 2]
-            if _box_d2(block, _HEAD + 6 * node, x, y, z) >= best2:
-                continue
-            if node >= first_leaf:
-                for k in range(lo, hi):
-                    p = op + 3 * k
-                    dx, dy, dz = x - block[p], y - block[p + 1], z - block[p + 2]
-                    d2 = dx * dx + dy * dy + dz * dz
-                    if d2 < best2:
-                        best2, arg = d2, k
-                continue
-            mid = (lo + hi) // 2
-            left = 2 * node + 1
-            dl = _box_d2(block, _HEAD + 6 * left, x, y, z)
-            dr = _box_d2(block, _HEAD + 6 * (left + 1), x, y, z)
-            near, far = (left, left + 1) if dl <= dr else (left + 1, left)
-            dn, df = (dl, dr) if dl <= dr else (dr, dl)
-            nlo, nhi = (lo, mid) if near == left else (mid, hi)
-            flo, fhi = (mid, hi) if near == left else (lo, mid)
-            if df < best2:
-                stack[3 * sp], stack[3 * sp + 1], stack[3 * sp + 2] = far, flo, fhi
-                sp += 1
-            if dn < best2:
-                stack[3 * sp], stack[3 * sp + 1], stack[3 * sp + 2] = near, nlo, nhi
-                sp += 1
-        dist[q] = np.sqrt(best2)
-        index[q] = arg
+        dist[q], index[q] = cloud_nearest(block, 0, queries[q, 0], queries[q, 1], queries[q, 2],
+                                          np.inf, stack)  # fmt: skip
     return dist, index

@@ -39,8 +39,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
-__all__ = ["GRID_MARGIN", "GRID_NODES", "LEAF", "cloud_bound", "cloud_bounds", "cloud_distance", "cloud_search",
-           "cloud_stack", "pack_cloud", "packed_cloud_bounds", "packed_cloud_distances"]  # fmt: skip
+__all__ = ["GRID_MARGIN", "GRID_NODES", "LEAF", "cloud_bound", "cloud_bounds", "cloud_distance",
+           "cloud_nearest", "cloud_search", "cloud_stack", "pack_cloud", "packed_cloud_bounds",
+           "packed_cloud_distances"]  # fmt: skip
 
 #: Most points of a leaf.
 LEAF = 8
@@ -198,12 +199,20 @@ def cloud_distance(data, c, x, y, z, cap):  # pragma: no cover - compiled
 def cloud_search(data, c, x, y, z, cap, stack):  # pragma: no cover - compiled
     """``cloud_distance`` with its scratch (``cloud_stack``) given: a loop over many queries
     allocates it once."""
+    return cloud_nearest(data, c, x, y, z, cap, stack)[0]
+
+
+@numba.njit(cache=True)
+def cloud_nearest(data, c, x, y, z, cap, stack):  # pragma: no cover - compiled
+    """(``cloud_search``'s distance, the index in tree order of a point at that distance, -1
+    when none is below ``cap``): the one search of the module docstring."""
     n = int(data[c])
     depth = int(data[c + 1])
     ob = c + _HEAD
     op = c + int(data[c + 3])
     first_leaf = (1 << depth) - 1
     best2 = cap * cap if cap < np.inf else np.inf
+    arg = -1
     stack[0], stack[1], stack[2] = 0, 0, n
     sp = 1
     while sp > 0:
@@ -217,7 +226,7 @@ def cloud_search(data, c, x, y, z, cap, stack):  # pragma: no cover - compiled
                 dx, dy, dz = x - data[p], y - data[p + 1], z - data[p + 2]
                 d2 = dx * dx + dy * dy + dz * dz
                 if d2 < best2:
-                    best2 = d2
+                    best2, arg = d2, k
             continue
         mid = (lo + hi) // 2
         left = 2 * node + 1
@@ -239,8 +248,8 @@ def cloud_search(data, c, x, y, z, cap, stack):  # pragma: no cover - compiled
                 stack[3 * sp], stack[3 * sp + 1], stack[3 * sp + 2] = left + 1, mid, hi
                 sp += 1
     if cap < np.inf and not best2 < cap * cap:
-        return np.inf
-    return np.sqrt(best2)
+        return np.inf, -1
+    return np.sqrt(best2), arg
 
 
 @numba.njit(cache=True)
