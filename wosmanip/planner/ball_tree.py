@@ -86,13 +86,18 @@ class TreeSettings:
             tree (within ``local_reach`` of its safe radii) instead of a uniform sample.
         local_reach: how far local targets lie, in safe radii of their node.
         connect_steps: greedy steps of the other tree toward a new node (RRT-Connect's CONNECT).
+        extend_steps: greedy steps of the growing tree toward its target (1: RRT's one EXTEND
+            step of a ball). Balls a few milliradians wide near a robot's own body (a Fetch's
+            tucked arm) make one step a tiny advance; more steps carry a branch as far as a
+            long RRT-Connect edge would, each step inside the ball of the one before.
         exact_below: compiled radius below which the exact oracle is asked, [rad]. Near a
             goal inside a cage the compiled radius reads about half the exact one; asking below
             0.005 rad (not 0.002) solved 7 of 8 cage plans in 40 s, against 5 of 8.
         exact_near: the oracle is asked only within this distance of the node's own root, where
             near-contact starts and goals need it, [rad].
         max_exact: exact queries per search.
-        chunk: iterations per compiled call (the budget and Ctrl-C are checked between calls).
+        chunk: iterations per compiled call (the budget and Ctrl-C are checked between calls),
+            divided by ``extend_steps``.
     """
 
     max_nodes: int = 200_000
@@ -102,6 +107,7 @@ class TreeSettings:
     local_bias: float = 0.3
     local_reach: float = 4.0
     connect_steps: int = 200
+    extend_steps: int = 1
     exact_below: float = 5e-3
     exact_near: float = 1.0
     max_exact: int = 10_000
@@ -126,6 +132,7 @@ class TreeSettings:
             )
         positive(self.local_reach, "local_reach")
         positive_int(self.connect_steps, "connect_steps")
+        positive_int(self.extend_steps, "extend_steps")
         positive(self.exact_below, "exact_below", allow_zero=True)
         positive(self.exact_near, "exact_near", allow_zero=True)
         positive_int(self.max_exact, "max_exact", minimum=0)
@@ -294,7 +301,8 @@ _S_EXACT_NEAR = 5
 _S_MAX_EXACT = 6
 _S_LOCAL_BIAS = 7
 _S_LOCAL_REACH = 8
-_N_SETTINGS = 9
+_S_EXTEND_STEPS = 9
+_N_SETTINGS = 10
 
 
 @numba.njit(cache=True)
@@ -390,7 +398,7 @@ def _search(dist_fn, dist_data, nodes, radii, parents, sizes, lo, hi, rng, count
     PENDING when every request slot is filed.
 
     settings: [step_fraction, min_radius, goal_bias, connect_steps, exact_below, exact_near,
-    max_exact, local_bias, local_reach]. counters: [fast queries, exact queries, iterations].
+    max_exact, local_bias, local_reach, extend_steps]. counters: [fast queries, exact queries, iterations].
     """
     n = lo.shape[0]
     target = np.empty(n)
@@ -429,9 +437,14 @@ def _search(dist_fn, dist_data, nodes, radii, parents, sizes, lo, hi, rng, count
             for k in range(n):
                 state, u = next_uniform(state)
                 target[k] = lo[k] + u * (hi[k] - lo[k])
-        a = _extend(dist_fn, dist_data, nodes, radii, parents, sizes, t, target, lo, hi, counters,
-                    settings, buf, pending, pending_meta, n_pending, kd_perm, kd_meta, kd_box,
-                    kd_rmax, kd_built)  # fmt: skip
+        a = -1
+        for _step in range(int(settings[_S_EXTEND_STEPS])):
+            e = _extend(dist_fn, dist_data, nodes, radii, parents, sizes, t, target, lo, hi,
+                        counters, settings, buf, pending, pending_meta, n_pending, kd_perm,
+                        kd_meta, kd_box, kd_rmax, kd_built)  # fmt: skip
+            if e < 0:
+                break
+            a = e
         if n_pending[0] >= pending.shape[0]:
             rng[0] = state
             return PENDING
@@ -569,6 +582,7 @@ def _grow(distance, q0, q1, lo, hi, r0, r1, settings, exact, time_budget, seed, 
     packed[_S_MAX_EXACT] = settings.max_exact
     packed[_S_LOCAL_BIAS] = settings.local_bias
     packed[_S_LOCAL_REACH] = settings.local_reach
+    packed[_S_EXTEND_STEPS] = settings.extend_steps
 
     n_heap = 4 * cap // _LEAF + 8
     kd_perm = np.zeros((2, cap), dtype=np.int64)
@@ -579,6 +593,9 @@ def _grow(distance, q0, q1, lo, hi, r0, r1, settings, exact, time_budget, seed, 
     pending = np.zeros((_MAX_PENDING, n))
     pending_meta = np.zeros((_MAX_PENDING, 2), dtype=np.int64)
     n_pending = np.zeros(1, dtype=np.int64)
+    # An iteration extends by up to extend_steps balls: the chunk keeps its number of steps, so
+    # the budget is still checked as often.
+    iterations = max(1, settings.chunk // settings.extend_steps)
     t0 = time.perf_counter()
     status = "timeout"
     if np.linalg.norm(q1 - q0) < r0 + r1:
@@ -590,7 +607,7 @@ def _grow(distance, q0, q1, lo, hi, r0, r1, settings, exact, time_budget, seed, 
         try:
             while True:
                 code = _search(distance.pointer, distance.data, nodes, radii, parents, sizes, lo,
-                               hi, rng, counters, packed, link, settings.chunk, pending,
+                               hi, rng, counters, packed, link, iterations, pending,
                                pending_meta, n_pending, kd_perm, kd_meta, kd_box, kd_rmax,
                                kd_built)  # fmt: skip
                 if code == CONNECTED:
