@@ -122,6 +122,34 @@ def test_ball_tree_budget_ends_an_impossible_search():
     assert res.status == "timeout" and res.seconds < 5.0 and len(res.path) == 0
 
 
+@distance_function
+def _constant(x, data):
+    """A safe radius of data[0] everywhere (an empty space)."""
+    return data[0]
+
+
+def test_extend_steps_carry_one_extend_that_many_balls():
+    """With the other root as the only target and one CONNECT step, a tree gains at most one
+    ball per iteration; extend_steps = 20 crosses 16 rad of 0.45 rad steps in two iterations,
+    where one step needs at least (16 - 1) / (2 · 0.45) of them (the trees meet once two balls
+    of radius 0.5 overlap). Both paths are certified chains."""
+    space = CompiledDistance(_constant, np.array([0.5]))
+    settings = dict(goal_bias=1.0, local_bias=0.0, connect_steps=1)
+    runs = {}
+    for k in (1, 20):
+        runs[k] = grow_trees(space, START, GOAL, BOX.lower, BOX.upper, start_radius=0.5,
+                             goal_radius=0.5, settings=TreeSettings(**settings, extend_steps=k),
+                             time_budget=20.0, seed=0)  # fmt: skip
+        res = runs[k]
+        assert res.status == "reached", res
+        seg = np.linalg.norm(np.diff(res.path, axis=0), axis=1)
+        assert np.all(seg < res.radii[:-1] + res.radii[1:])
+        assert np.all(seg <= 0.9 * 0.5 + 1e-12)  # every edge a step inside its ball
+    assert runs[20].iterations <= 2 < (16 - 1) / 0.9 <= runs[1].iterations
+    with pytest.raises(InvalidInputError, match="extend_steps"):
+        TreeSettings(extend_steps=0)
+
+
 def test_kd_tree_finds_the_ball_nearest_to_a_target_like_a_scan():
     """The KD-tree query returns the exact minimiser of |t - c| - r, with an unindexed tail."""
     from wosmanip.planner import ball_tree as bt

@@ -6,7 +6,9 @@ toward a target t from the node whose ball comes closest to it (least |t - c| - 
 node is c + s·(t - c)/|t - c| with s = min(|t - c|, step_fraction·r(c)), projected onto the joint
 box. The projection onto a convex set that holds c moves no point farther from c, so the new node
 stays inside the ball of c and the edge c -> new is free; it is in the box because both ends are.
-Two nodes a, b whose balls overlap (|a - b| < r(a) + r(b)) certify the segment between them: each
+An EXTEND repeats that step toward the same target up to ``extend_steps`` times (each from the
+node whose ball comes closest, mostly the one just added), as RRT-Connect's range carries one
+edge far; the other tree then CONNECTs greedily toward the last node added. Two nodes a, b whose balls overlap (|a - b| < r(a) + r(b)) certify the segment between them: each
 point of it is within r(a) of a or within r(b) of b. The trees connect through such a pair.
 
 So every path a tree returns is a chain of safe balls, each segment certified by the balls of its
@@ -88,8 +90,11 @@ class TreeSettings:
         connect_steps: greedy steps of the other tree toward a new node (RRT-Connect's CONNECT).
         extend_steps: greedy steps of the growing tree toward its target (1: RRT's one EXTEND
             step of a ball). Balls a few milliradians wide near a robot's own body (a Fetch's
-            tucked arm) make one step a tiny advance; more steps carry a branch as far as a
-            long RRT-Connect edge would, each step inside the ball of the one before.
+            tucked arm, a UR5 in a cage) make one step a tiny advance, and a tree of such steps
+            fills its pocket instead of leaving it; more steps carry a branch as far as a long
+            RRT-Connect edge would, each step inside the ball of the one before. With 50
+            instead of 1, at 10 s on the dev subsets: Fetch 41/67 instead of 22/67, UR5 58/70
+            instead of 47/70 (cage 10/10 instead of 0/10); the Panda's 63 are unchanged.
         exact_below: compiled radius below which the exact oracle is asked, [rad]. Near a
             goal inside a cage the compiled radius reads about half the exact one; asking below
             0.005 rad (not 0.002) solved 7 of 8 cage plans in 40 s, against 5 of 8.
@@ -107,7 +112,7 @@ class TreeSettings:
     local_bias: float = 0.3
     local_reach: float = 4.0
     connect_steps: int = 200
-    extend_steps: int = 1
+    extend_steps: int = 50
     exact_below: float = 5e-3
     exact_near: float = 1.0
     max_exact: int = 10_000
