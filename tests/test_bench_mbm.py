@@ -73,12 +73,19 @@ def test_bench_rows_are_verified_and_identical_on_a_dask_cluster(tmp_path):
 
     def key(doc):
         return [
-            (p["scene"], p["problem"], r["status"], r["method"], round(r["length"], 9))
+            (p["scene"], p["problem"], r["status"], r["method"])
             for p in doc["problems"]
             for r in p["rows"]
         ]
 
+    def lengths(doc):
+        return [r["length"] for p in doc["problems"] for r in p["rows"]]
+
     assert key(remote) == key(serial)
+    # Coal's distances carry the process's history in their last bits (one box-box distance
+    # first moves a sum of 300 exact Panda distances by 1e-9 m), and a path of ~5 rad moved by
+    # 5e-10 rad between this process and a fresh worker: equal up to that, not bit for bit.
+    assert lengths(remote) == pytest.approx(lengths(serial), rel=1e-8)
 
 
 @pytest.mark.slow
