@@ -93,8 +93,9 @@ class TreeSettings:
             tucked arm, a UR5 in a cage) make one step a tiny advance, and a tree of such steps
             fills its pocket instead of leaving it; more steps carry a branch as far as a long
             RRT-Connect edge would, each step inside the ball of the one before. With 50
-            instead of 1, at 10 s on the dev subsets: Fetch 41/67 instead of 22/67, UR5 58/70
-            instead of 47/70 (cage 10/10 instead of 0/10); the Panda's 63 are unchanged.
+            instead of 1, at 10 s on the dev subsets side by side: Fetch 41/67 instead of
+            25/67, UR5 58/70 instead of 48/70 (cage 10/10 instead of 0/10); the Panda's 63 are
+            unchanged.
         exact_below: compiled radius below which the exact oracle is asked, [rad]. Near a
             goal inside a cage the compiled radius reads about half the exact one; asking below
             0.005 rad (not 0.002) solved 7 of 8 cage plans in 40 s, against 5 of 8.
