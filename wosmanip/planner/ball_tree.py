@@ -8,8 +8,9 @@ box. The projection onto a convex set that holds c moves no point farther from c
 stays inside the ball of c and the edge c -> new is free; it is in the box because both ends are.
 An EXTEND repeats that step toward the same target up to ``extend_steps`` times (each from the
 node whose ball comes closest, mostly the one just added), as RRT-Connect's range carries one
-edge far; the other tree then CONNECTs greedily toward the last node added. Two nodes a, b whose balls overlap (|a - b| < r(a) + r(b)) certify the segment between them: each
-point of it is within r(a) of a or within r(b) of b. The trees connect through such a pair.
+edge far; the other tree then CONNECTs greedily toward the last node added. Two nodes a, b
+whose balls overlap (|a - b| < r(a) + r(b)) certify the segment between them: each point of it
+is within r(a) of a or within r(b) of b. The trees connect through such a pair.
 
 So every path a tree returns is a chain of safe balls, each segment certified by the balls of its
 two ends (``PlanResult.certified`` checks exactly that).
@@ -404,7 +405,8 @@ def _search(dist_fn, dist_data, nodes, radii, parents, sizes, lo, hi, rng, count
     PENDING when every request slot is filed.
 
     settings: [step_fraction, min_radius, goal_bias, connect_steps, exact_below, exact_near,
-    max_exact, local_bias, local_reach, extend_steps]. counters: [fast queries, exact queries, iterations].
+    max_exact, local_bias, local_reach, extend_steps]. counters: [fast queries, exact queries,
+    iterations].
     """
     n = lo.shape[0]
     target = np.empty(n)
