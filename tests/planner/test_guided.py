@@ -272,3 +272,28 @@ def test_guided_planner_refuses_a_goal_set_and_an_unbounded_box():
     with pytest.raises(InvalidInputError, match="finite joint limits"):
         plan_guided(ENV, START, GoalBall(GOAL, 0.5), box=Box([-10, -10, -np.inf],
                     [10, 10, np.inf]), walk=walk, planner=planner)  # fmt: skip
+
+
+def test_an_escape_chain_closing_in_on_contact_stops_before_its_steps_lose_their_certificate(
+    monkeypatch,
+):
+    """A chain heading straight for a wall shrinks its radii about 5× a step: within a few
+    ulps of the wall the rounding of q + step exceeds the two balls (a step rounded up to one
+    ulp u, against radii 0.9 u and ~0). Every kept step must still be certified
+    (|q' - q| < r + r'), as the ball tree checks on its branches (Fetch table_pick #8 was
+    refused for such a chain)."""
+    import wosmanip.planner.escape as esc
+
+    class Wall:  # exact clearance 0.9 (1 - x), never 0: a wall at x = 1 [rad]
+        def clearance(self, q):
+            return float(0.9 * (1.0 - q[0]) + 1e-30)
+
+    monkeypatch.setattr(esc, "escape_direction", lambda *a, **k: (np.array([1.0, 0.0]), 1.0))
+    q0 = np.array([0.5, 0.3])
+    chain = esc.escape_chain(Wall(), lambda pts: np.zeros(len(pts)), q0, np.zeros(2),
+                             np.full(2, 2.0), radius0=0.5, open_radius=10.0, max_steps=200,
+                             guide=lambda q: np.array([1.0, 0.0]))  # fmt: skip
+    steps = np.linalg.norm(np.diff(chain.nodes, axis=0), axis=1)
+    assert np.all(steps < chain.radii[:-1] + chain.radii[1:])
+    assert chain.reason == "the step is below the rounding of q"
+    assert 10 < len(chain.nodes) < 200

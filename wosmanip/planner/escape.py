@@ -20,7 +20,8 @@ Each step is step_fraction times the exact safe radius of the current node
 says; the linear program only chooses where to go.
 
 The chain stops once the compiled (fast) distance alone reads ``open_radius``, the exact radius
-reaches it, a step fails to open the pairs (t <= 0), or ``max_steps`` is spent.
+reaches it, a step fails to open the pairs (t <= 0), a step's two balls no longer certify it in
+floating point (radii of a few ulps of q, near contact), or ``max_steps`` is spent.
 """
 
 from __future__ import annotations
@@ -219,6 +220,11 @@ def escape_chain(
             r_next = max(r_fast, r_exact)
         if not r_next > 0:
             reason = "the step closed a pair"
+            break
+        # A chain that closes in on contact shrinks its radii geometrically; near 1e-16 rad the
+        # rounding of q + step is as large as the step, and the two balls no longer certify it.
+        if not float(np.linalg.norm(nxt - q)) < r + r_next:
+            reason = "the step is below the rounding of q"
             break
         nodes.append(nxt)
         radii.append(r_next)
