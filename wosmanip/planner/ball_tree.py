@@ -6,9 +6,13 @@ toward a target t from the node whose ball comes closest to it (least |t - c| - 
 node is c + s·(t - c)/|t - c| with s = min(|t - c|, step_fraction·r(c)), projected onto the joint
 box. The projection onto a convex set that holds c moves no point farther from c, so the new node
 stays inside the ball of c and the edge c -> new is free; it is in the box because both ends are.
-An EXTEND repeats that step toward the same target up to ``extend_steps`` times (each from the
-node whose ball comes closest, mostly the one just added), as RRT-Connect's range carries one
-edge far; the other tree then CONNECTs greedily toward the last node added. Two nodes a, b
+An EXTEND repeats that step toward the same target up to ``extend_steps`` times, as
+RRT-Connect's range carries one edge far: the first step leaves from the node whose ball comes
+closest, each next one from the node just added. The other tree then CONNECTs greedily toward
+the last node added, in the same way: from its node whose ball comes closest, then on from each
+node it adds. Stepping on from the new node saves a k-d search per step: on a Fetch bookshelf
+problem with about 50,000 nodes per tree, a step (a search and a distance) took 37 µs with the
+search and 21 µs without it. Two nodes a, b
 whose balls overlap (|a - b| < r(a) + r(b)) certify the segment between them: each point of it
 is within r(a) of a or within r(b) of b. The trees connect through such a pair.
 
@@ -315,8 +319,9 @@ _N_SETTINGS = 10
 @numba.njit(cache=True)
 def _extend(dist_fn, dist_data, nodes, radii, parents, sizes, t, target, lo, hi, counters,
             settings, buf, pending, pending_meta, n_pending, kd_perm, kd_meta, kd_box,
-            kd_rmax, kd_built):  # fmt: skip
-    """Grow tree t one step toward target; returns the new node's index or -1.
+            kd_rmax, kd_built, j):  # fmt: skip
+    """Grow tree t one step toward target from node j (-1: the node whose ball comes closest);
+    returns the new node's index or -1.
 
     A node whose compiled radius is below ``exact_below``, near its root, is filed as a request
     for the exact oracle (while slots and budget remain) instead of being added now.
@@ -325,9 +330,10 @@ def _extend(dist_fn, dist_data, nodes, radii, parents, sizes, t, target, lo, hi,
     size = sizes[t]
     if size >= nodes.shape[1]:
         return -2
-    _kd_refresh(t, nodes, radii, sizes, kd_perm, kd_meta, kd_box, kd_rmax, kd_built)
-    j = _kd_nearest(nodes[t], radii[t], size, kd_built[t], kd_perm[t], kd_meta[t], kd_box[t],
-                    kd_rmax[t], target)  # fmt: skip
+    if j < 0:
+        _kd_refresh(t, nodes, radii, sizes, kd_perm, kd_meta, kd_box, kd_rmax, kd_built)
+        j = _kd_nearest(nodes[t], radii[t], size, kd_built[t], kd_perm[t], kd_meta[t],
+                        kd_box[t], kd_rmax[t], target)  # fmt: skip
     c = nodes[t, j]
     d2 = 0.0
     for k in range(n):
@@ -449,7 +455,7 @@ def _search(dist_fn, dist_data, nodes, radii, parents, sizes, lo, hi, rng, count
         for _step in range(int(settings[_S_EXTEND_STEPS])):
             e = _extend(dist_fn, dist_data, nodes, radii, parents, sizes, t, target, lo, hi,
                         counters, settings, buf, pending, pending_meta, n_pending, kd_perm,
-                        kd_meta, kd_box, kd_rmax, kd_built)  # fmt: skip
+                        kd_meta, kd_box, kd_rmax, kd_built, a)  # fmt: skip
             if e < 0:
                 break
             a = e
@@ -460,10 +466,13 @@ def _search(dist_fn, dist_data, nodes, radii, parents, sizes, lo, hi, rng, count
             # CONNECT: the other tree runs greedily toward the new node until their balls overlap.
             for k in range(n):
                 target[k] = nodes[t, a, k]
+            b = -1
             for _step in range(int(settings[_S_CONNECT_STEPS])):
-                _kd_refresh(o, nodes, radii, sizes, kd_perm, kd_meta, kd_box, kd_rmax, kd_built)
-                b = _kd_nearest(nodes[o], radii[o], sizes[o], kd_built[o], kd_perm[o],
-                                kd_meta[o], kd_box[o], kd_rmax[o], target)  # fmt: skip
+                if b < 0:
+                    _kd_refresh(o, nodes, radii, sizes, kd_perm, kd_meta, kd_box, kd_rmax,
+                                kd_built)  # fmt: skip
+                    b = _kd_nearest(nodes[o], radii[o], sizes[o], kd_built[o], kd_perm[o],
+                                    kd_meta[o], kd_box[o], kd_rmax[o], target)  # fmt: skip
                 d2 = 0.0
                 for k in range(n):
                     diff = target[k] - nodes[o, b, k]
@@ -475,7 +484,7 @@ def _search(dist_fn, dist_data, nodes, radii, parents, sizes, lo, hi, rng, count
                     return CONNECTED
                 b = _extend(dist_fn, dist_data, nodes, radii, parents, sizes, o, target, lo, hi,
                             counters, settings, buf, pending, pending_meta, n_pending, kd_perm,
-                            kd_meta, kd_box, kd_rmax, kd_built)  # fmt: skip
+                            kd_meta, kd_box, kd_rmax, kd_built, b)  # fmt: skip
                 if b < 0:  # blocked, or tree o is full
                     break
     rng[0] = state
