@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import venv
@@ -90,9 +91,26 @@ def installed(tmp_path_factory) -> tuple[Path, dict[str, str], Path]:
           "--no-index", "-q", str(wheel)], tmp, plain)  # fmt: skip
     work = tmp / "work"
     work.mkdir()
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
-    env |= {"WOSMANIP_CACHE_DIR": str(tmp / "cache"), "NUMBA_CACHE_DIR": str(tmp / "numba")}
+    _copy_numba_cache(ROOT / "wosmanip", site / "wosmanip")
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("PYTHONPATH", "VIRTUAL_ENV", "NUMBA_CACHE_DIR")}  # fmt: skip
+    env |= {"WOSMANIP_CACHE_DIR": str(tmp / "cache")}
     return env_dir, env, work
+
+
+def _copy_numba_cache(checkout: Path, installed: Path) -> None:
+    """Copy the checkout's numba cache next to the installed sources.
+
+    numba keys a cached function by a hash of its source file's content, so the installed
+    copy of an unchanged file reads the checkout's compiled code, and one it does not find is
+    compiled there as before. Without it the first installed command compiled the walk
+    engine again: `wosmanip robots` took 134 s of a suite of 12 min with a cold cache.
+    """
+    for cached in checkout.rglob("__pycache__/*.nb[ic]"):
+        target = installed / cached.relative_to(checkout)
+        if target.parent.parent.is_dir():
+            target.parent.mkdir(exist_ok=True)
+            shutil.copy2(cached, target)
 
 
 @pytest.mark.slow
