@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import shutil
@@ -440,3 +441,31 @@ def test_point_cloud_flags_refuse_bad_values_in_one_line(flag, capsys):
     assert main(["bench", "mbm", "--planners", "wos", "--limit", "1", *flag]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "point_" in err, err
+
+
+def test_the_warm_up_plans_the_first_valid_problem_once_untimed_and_is_not_counted(monkeypatch):
+    """Before the timed rows the first valid problem is planned once with a 1 s budget (a cold
+    numba cache compiles there, not inside the first row's budget); its row is not counted, and
+    a run without a WoS planner has no warm-up."""
+    import wosmanip.bench.mbm as bench
+    import wosmanip.bench.startup as startup
+
+    monkeypatch.setattr(startup, "startup_times", lambda *a: {"error": "not probed here"})
+    calls = []
+    real = bench.run_problem
+
+    def spy(spec, config):
+        calls.append((f"{spec.scene_name}#{spec.index}", config.time_budget, config.planners))
+        return real(spec, config)
+
+    monkeypatch.setattr(bench, "run_problem", spy)
+    config = MbmConfig(robot="panda", planners=("tree",), time_budget=30.0, limit=1,
+                       scenes=("box",))  # fmt: skip
+    doc = run_mbm_benchmark(config)
+    assert calls == [("box#1", bench.WARM_UP_BUDGET, ("wos",)), ("box#1", 30.0, ("tree",))]
+    assert doc["warm_up"]["problem"] == "box#1" and doc["warm_up"]["seconds"] > 0
+    assert len(doc["problems"]) == 1 and doc["summary"][-1]["valid"] == 1
+    assert "warm-up: box#1 planned once untimed" in bench.format_report(doc)
+    calls.clear()
+    rrt = run_mbm_benchmark(dataclasses.replace(config, planners=("rrt_connect",)))
+    assert rrt["warm_up"] is None and [c[2] for c in calls] == [("rrt_connect",)]

@@ -490,6 +490,7 @@ def run_mbm_benchmark(
             notes["vamp"] = vamp_model_note(config.robot)
     total = len(specs)
     results: list[dict[str, Any]] = []
+    warm_up = _warm_up(specs, config) if cluster is None else None
     if cluster is not None:
         results = _run_on_cluster(cluster, specs, config, progress)
     elif config.workers == 1:
@@ -511,6 +512,7 @@ def run_mbm_benchmark(
         "notes": notes,
         "vamp": _vamp_info(config.robot) if "vamp" in config.planners else None,
         "startup": _startup(config.robot, specs[0]),
+        "warm_up": warm_up,
         "wall_seconds": time.perf_counter() - t0,
         "cpu_count": os.cpu_count(),
     }
@@ -518,6 +520,30 @@ def run_mbm_benchmark(
 
     # Strict JSON: a NaN or inf (a failed plan's length, an empty mean) becomes null.
     return strict_json(json.loads(json.dumps(doc, default=_jsonable)))
+
+
+#: Budget of the untimed warm-up plan (``_warm_up``) [s].
+WARM_UP_BUDGET = 1.0
+
+
+def _warm_up(specs: list[ProblemSpec], config: MbmConfig) -> dict[str, Any] | None:
+    """Plan the first valid problem once, untimed, with ``WARM_UP_BUDGET``, so that a cold
+    numba cache compiles before the timed rows instead of inside the first one's budget (a
+    fresh checkout's first Fetch row spent 30 s of wall time against 10 s, its tree never
+    started). Worker processes then read the compiled code from the disk cache. Returns the
+    problem and the seconds, or None where no WoS planner runs or no problem is valid."""
+    if not any(p in ("wos", "tree", "ascent") for p in config.planners):
+        return None
+    quick = dataclasses.replace(config, time_budget=WARM_UP_BUDGET, planners=("wos",))
+    for spec in specs[:3]:
+        t0 = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", WosmanipWarning)
+            done = run_problem(spec, quick)
+        if done["valid"]:
+            return {"problem": f"{spec.scene_name}#{spec.index}",
+                    "seconds": time.perf_counter() - t0}  # fmt: skip
+    return None
 
 
 def _startup(robot: str, spec: ProblemSpec) -> dict[str, Any]:
@@ -746,6 +772,10 @@ def format_report(doc: dict[str, Any]) -> str:
     if invalid:
         lines.append(f"invalid problems (not counted): {len(invalid)}")
         lines += [f"  {p['scene']}#{p['problem']}: {p['invalid_reason']}" for p in invalid]
+    warm = doc.get("warm_up")
+    if warm:
+        lines.append(f"warm-up: {warm['problem']} planned once untimed in {warm['seconds']:.1f} s "
+                     f"(a {WARM_UP_BUDGET:g} s budget; on a cold cache it compiles), not counted")  # fmt: skip
     st = doc.get("startup") or {}
     if st.get("error"):
         lines.append(f"start-up: not measured ({st['error']})")
