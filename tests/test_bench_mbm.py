@@ -469,3 +469,19 @@ def test_the_warm_up_plans_the_first_valid_problem_once_untimed_and_is_not_count
     calls.clear()
     rrt = run_mbm_benchmark(dataclasses.replace(config, planners=("rrt_connect",)))
     assert rrt["warm_up"] is None and [c[2] for c in calls] == [("rrt_connect",)]
+
+
+def test_workers_are_spawned_so_walks_run_in_this_process_first_stay_sound(monkeypatch):
+    """With --workers 2 after walks ran in this process (the warm-up plans here): forked
+    workers inherited numba's OpenMP threads, and their walks read NaN or hung (libgomp:
+    "fork() called from a process already using GNU OpenMP"). Spawned ones plan as usual."""
+    import wosmanip.bench.startup as startup
+
+    monkeypatch.setattr(startup, "startup_times", lambda *a: {"error": "not probed here"})
+    config = MbmConfig(robot="panda", planners=("wos",), time_budget=30.0, limit=1,
+                       scenes=("box", "table_pick"), workers=2)  # fmt: skip
+    doc = run_mbm_benchmark(config)
+    assert doc["warm_up"]["problem"] == "box#1"
+    rows = [row for p in doc["problems"] for row in p["rows"]]
+    assert len(rows) == 2 and all(r["status"] == "reached" and r["verified"] for r in rows)
+    assert all(r["method"] == "guided_ascent" for r in rows)

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import multiprocessing
 import os
 import re
 import threading
@@ -499,7 +500,11 @@ def run_mbm_benchmark(
             if progress is not None:
                 progress(k + 1, total, f"{spec.scene_name}#{spec.index}")
     else:
-        with ProcessPoolExecutor(max_workers=config.workers) as pool:
+        # Spawned, not forked: a process whose walks have run holds numba's OpenMP threads,
+        # and a forked child's walks then read NaN or hang (libgomp: "fork() called from a
+        # process already using GNU OpenMP, this is unsafe").
+        spawn = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=config.workers, mp_context=spawn) as pool:
             futures = [pool.submit(run_problem, spec, config) for spec in specs]
             for k, (spec, fut) in enumerate(zip(specs, futures, strict=True)):
                 results.append(fut.result())
@@ -530,7 +535,7 @@ def _warm_up(specs: list[ProblemSpec], config: MbmConfig) -> dict[str, Any] | No
     """Plan the first valid problem once, untimed, with ``WARM_UP_BUDGET``, so that a cold
     numba cache compiles before the timed rows instead of inside the first one's budget (a
     fresh checkout's first Fetch row spent 30 s of wall time against 10 s, its tree never
-    started). Worker processes then read the compiled code from the disk cache. Returns the
+    started); worker processes then read the compiled code from the disk cache. Returns the
     problem and the seconds, or None where no WoS planner runs or no problem is valid."""
     if not any(p in ("wos", "tree", "ascent") for p in config.planners):
         return None
