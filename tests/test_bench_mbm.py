@@ -473,8 +473,9 @@ def test_the_warm_up_plans_the_first_valid_problem_once_untimed_and_is_not_count
 
 def test_workers_are_spawned_so_walks_run_in_this_process_first_stay_sound(monkeypatch):
     """With --workers 2 after walks ran in this process (the warm-up plans here): forked
-    workers inherited numba's OpenMP threads, and their walks read NaN or hung (libgomp:
-    "fork() called from a process already using GNU OpenMP"). Spawned ones plan as usual."""
+    workers inherited numba's OpenMP threads, and their walks gave invalid values or hung
+    (libgomp: "fork() called from a process already using GNU OpenMP"). Spawned ones plan as
+    usual."""
     import wosmanip.bench.startup as startup
 
     monkeypatch.setattr(startup, "startup_times", lambda *a: {"error": "not probed here"})

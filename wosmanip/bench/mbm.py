@@ -501,8 +501,8 @@ def run_mbm_benchmark(
                 progress(k + 1, total, f"{spec.scene_name}#{spec.index}")
     else:
         # Spawned, not forked: a process whose walks have run holds numba's OpenMP threads,
-        # and a forked child's walks then read NaN or hang (libgomp: "fork() called from a
-        # process already using GNU OpenMP, this is unsafe").
+        # and a forked child's walks then give invalid values or hang (libgomp: "fork()
+        # called from a process already using GNU OpenMP, this is unsafe").
         spawn = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=config.workers, mp_context=spawn) as pool:
             futures = [pool.submit(run_problem, spec, config) for spec in specs]
