@@ -779,8 +779,10 @@ def format_report(doc: dict[str, Any]) -> str:
         lines += [f"  {p['scene']}#{p['problem']}: {p['invalid_reason']}" for p in invalid]
     warm = doc.get("warm_up")
     if warm:
-        lines.append(f"warm-up: {warm['problem']} planned once untimed in {warm['seconds']:.1f} s "
-                     f"(a {WARM_UP_BUDGET:g} s budget; on a cold cache it compiles), not counted")  # fmt: skip
+        lines.append(
+            f"warm-up: {warm['problem']} planned once untimed in {warm['seconds']:.1f} s "
+            f"(a {WARM_UP_BUDGET:g} s budget; on a cold cache it compiles), not counted"
+        )
     st = doc.get("startup") or {}
     if st.get("error"):
         lines.append(f"start-up: not measured ({st['error']})")
