@@ -532,7 +532,8 @@ WARM_UP_BUDGET = 1.0
 
 
 def _warm_up(specs: list[ProblemSpec], config: MbmConfig) -> dict[str, Any] | None:
-    """Plan the first valid problem once, untimed, with ``WARM_UP_BUDGET``, so that a cold
+    """Plan the first valid problem (among the first three) once, untimed, with
+    ``WARM_UP_BUDGET``, so that a cold
     numba cache compiles before the timed rows instead of inside the first one's budget (a
     fresh checkout's first Fetch row spent 30 s of wall time against 10 s, its tree never
     started); worker processes then read the compiled code from the disk cache. Returns the

@@ -12,9 +12,9 @@ closest, each next one from the node just added. The other tree then CONNECTs gr
 the last node added, in the same way: from its node whose ball comes closest, then on from each
 node it adds. Stepping on from the new node saves a k-d search per step: on a Fetch bookshelf
 problem with about 50,000 nodes per tree, a step (a search and a distance) took 37 µs with the
-search and 21 µs without it. Two nodes a, b
-whose balls overlap (|a - b| < r(a) + r(b)) certify the segment between them: each point of it
-is within r(a) of a or within r(b) of b. The trees connect through such a pair.
+search and 21 µs without it. Two nodes a, b whose balls overlap (|a - b| < r(a) + r(b)) certify
+the segment between them: each point of it is within r(a) of a or within r(b) of b. The trees
+connect through such a pair.
 
 So every path a tree returns is a chain of safe balls, each segment certified by the balls of its
 two ends (``PlanResult.certified`` checks exactly that).
