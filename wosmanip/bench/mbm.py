@@ -533,11 +533,11 @@ WARM_UP_BUDGET = 1.0
 
 def _warm_up(specs: list[ProblemSpec], config: MbmConfig) -> dict[str, Any] | None:
     """Plan the first valid problem (among the first three) once, untimed, with
-    ``WARM_UP_BUDGET``, so that a cold
-    numba cache compiles before the timed rows instead of inside the first one's budget (a
-    fresh checkout's first Fetch row spent 30 s of wall time against 10 s, its tree never
-    started); worker processes then read the compiled code from the disk cache. Returns the
-    problem and the seconds, or None where no WoS planner runs or no problem is valid."""
+    ``WARM_UP_BUDGET``, so that a cold numba cache compiles before the timed rows instead of
+    inside the first one's budget (a fresh checkout's first Fetch row spent 30 s of wall time
+    against 10 s, its tree never started); worker processes then read the compiled code from
+    the disk cache. Returns the problem and the seconds, or None where no WoS planner runs or
+    none of those problems is valid."""
     if not any(p in ("wos", "tree", "ascent") for p in config.planners):
         return None
     quick = dataclasses.replace(config, time_budget=WARM_UP_BUDGET, planners=("wos",))
