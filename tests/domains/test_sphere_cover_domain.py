@@ -95,9 +95,15 @@ def domains(robots, scene):
 
 
 def _exact(domain, q):
-    """Coal's full task distance, built from the moving part plus the constant part."""
+    """(Coal's distance of what the balls measure, moving parts only; Coal's full task
+    distance: that, the constant part, and the self pairs that tables measure, if any)."""
     moving = domain.exact_task_distance(q, constant=False)
-    return moving, np.minimum(moving, domain.constant_distance)
+    full = np.minimum(moving, domain.constant_distance)
+    if domain.table_pairs:
+        tables = ExactDistance(domain.robot, Scene(()), geometries=[],
+                               self_pairs=domain.table_pairs)  # fmt: skip
+        full = np.minimum(full, tables.task_distances(q) - domain.margin)
+    return moving, full
 
 
 def _near_contact(domain, rng, n, pool=40_000, width=0.01):
@@ -122,7 +128,8 @@ def test_fast_task_distance_never_exceeds_coal(domains, name):
     q = np.vstack([rng.uniform(robot.lower, robot.upper, size=(n_random, robot.dim)),
                    _near_contact(dom, rng, n_near)])  # fmt: skip
     assert len(q) >= n_random + n_near // 2
-    exact_moving, exact = _exact(dom, q)
+    exact_moving, _ = _exact(dom, q)
+    exact = np.minimum(exact_moving, dom.constant_distance)  # what the balls measure
     fast_moving = dom.task_distance(q, constant=False)
     fast = dom.task_distance(q)
     tol = 1e-6  # Coal's GJK tolerance on mesh pairs
@@ -524,14 +531,18 @@ def test_the_memo_gives_the_fresh_distance(domains, scene):
     the bits of a fresh call at every point of 40 walk paths per arm (most of them ending near
     contact, where the memo skips the most); the shared data is never written. Told that the
     walk did not move while it did, the memo skips terms it must not: the distances then
-    differ, which shows that the comparison sees the memo at work."""
+    differ, which shows that the comparison sees the memo at work. The UR5 measured on its
+    pair tables (``pair_tables=True``) is held to the same."""
     rng = np.random.default_rng(21)
-    for domain in domains.values():
+    # The UR5 on its pair tables too: their lookups run before the memo, in both calls.
+    ur5 = SphereCoverDomain(load_robot("ur5"), scene, pair_tables=True)
+    assert ur5.pair_tables
+    for domain in (*domains.values(), ur5):
         compiled = domain.compiled
         assert compiled.memo > 0
         shared = compiled.data.copy()
-        starts = _near_contact(domain, rng, 40, width=0.2)
-        starts = starts[domain.clearance(starts) > 0.02]
+        starts = _near_contact(domain, rng, 120, width=0.2)
+        starts = starts[domain.clearance(starts) > 0.02][:40]
         assert len(starts) >= 20
         lied = 0
         for x0 in starts:

@@ -4,8 +4,9 @@ A robot's sphere cover (``wosmanip.robot.spheres``) is built from its collision 
 stored in the user cache (``wosmanip.robot.cover_cache``) and read back by every later process.
 Each measurement runs in a fresh interpreter (``subprocess``) with its own empty user cache, and
 times ``SphereCoverDomain(robot, empty scene, max_spheres=n)`` at the robot's own candidate spacing
-(``wosmanip.robot.model.cover_settings``: 1 cm for the UR5) only (robot loading and imports are
-reported apart):
+and with its pair tables when it has them (``wosmanip.robot.model.cover_settings``: the UR5's;
+``wosmanip.domains.pair_tables``, stored and shipped the same way) only (robot loading and
+imports are reported apart):
 
 - **first build**: the package's shipped covers hidden, as for a robot of the user's own;
 - **cached load**: the same again, reading what the first build stored;
@@ -42,8 +43,9 @@ if sys.argv[3] == "hide":
 imported = time.perf_counter()
 robot = load_robot(sys.argv[1])
 loaded = time.perf_counter()
+settings = cover_settings(robot)
 dom = SphereCoverDomain(robot, Scene(obstacles=()), max_spheres=int(sys.argv[2]),
-                        cover_spacing=cover_settings(robot).spacing)
+                        cover_spacing=settings.spacing, pair_tables=settings.pair_tables)
 done = time.perf_counter()
 print(json.dumps({"import_s": imported - t, "robot_s": loaded - imported,
                   "cover_s": done - loaded, "balls": int(dom.n_spheres)}))

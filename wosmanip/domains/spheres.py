@@ -47,6 +47,11 @@ measures, for a configuration q:
   A ball fixed to the world (K_s = 0) and a pair with no joint between them never change: their
   distances are computed once, with Coal on the exact geometry, and enter as a constant (+inf
   when positive, else the non-positive distance: in collision everywhere).
+- with ``pair_tables``, the self pairs that one or two revolute joints move are measured by
+  clearance tables instead of balls (``wosmanip.domains.pair_tables``): a lower bound on the
+  C-space distance to the pair's contact, tabulated once from Coal on the robot's meshes. The
+  clearance is the minimum of the tables' values and of the terms above; the task distance
+  and the global-K clearance measure the balls' terms alone.
 - ``global_lipschitz_clearance``: min_s d_s / K with the robot's global K
   (``wosmanip.robot.fk_lipschitz_constant``), for comparison.
 
@@ -68,7 +73,8 @@ Packed data (one float64 array, ``SphereCoverDomain.pack``; integers stored as f
                   [8] n_pairs           [9] offset of the pair rows
                   [10] constant term (value of the parts that never move) [11] margin [m]
                   [12] 4 (layout version)  [13] offset of the memo in a walk's point (n)
-                  [14] memo floats, the move slot included  [15] unused
+                  [14] memo floats, the move slot included
+                  [15] offset of the pair tables (0: none)
     kinematics:   ``PackedKinematics.pack()`` (its own layout)
     group (9):    [body (-1 world), first ball, n balls, C (3) in the body frame, R, min weight,
                    1 if checked against obstacles else 0]
@@ -87,6 +93,8 @@ Packed data (one float64 array, ``SphereCoverDomain.pack``; integers stored as f
     weights:      per pair, n_a × n_b row-major weights 1/K_st (or 1), then for a revolved
                   pair (clearance only) its block: [o (3), u (3), 0 if group a is the fixed
                   one else 1, (ρ, z) of each fixed ball, n_a × n_b weights 1/K_rev]
+    tables:       (clearance only, with ``pair_tables``) [count, then the rows and values of
+                  ``wosmanip.domains.pair_tables.pack_tables``]
 
 The walks' memo. A walk asks the distance at every step, from a point at most the last radius
 away, and near the boundary most terms are far above the minimum. The memo is the walk's own,
@@ -102,7 +110,7 @@ those that cannot change the result: the same minimum, the same bits as a fresh 
 alone, so nothing reads or writes a memo, and the data is only read: no walk copies it (a
 point cloud's k-d tree makes it megabytes).
 """
-# numba-stamp: domains/base.py=4cdefd327b8a robot/kinematics.py=041e10d9d248 scene/cloud_tree.py=36500bdf365e scene/sdf.py=814f626b7044
+# numba-stamp: domains/base.py=4cdefd327b8a domains/pair_tables.py=f355fb60f5bc robot/kinematics.py=041e10d9d248 scene/cloud_tree.py=36500bdf365e scene/sdf.py=814f626b7044
 
 from __future__ import annotations
 
@@ -144,6 +152,7 @@ from ..scene.sdf import (
     pack_obstacles,
 )
 from .base import CompiledDistance, batched, distance_function
+from .pair_tables import PairTable, cached_pair_table, pack_tables, table_clearance, table_joints
 
 __all__ = ["OBSTACLE_PACKERS", "SphereCoverDomain", "coal_self_distance", "coal_self_distances",
            "obstacle_rows", "obstacle_signed_distance"]  # fmt: skip
@@ -426,6 +435,10 @@ def _sphere_cover_distance(q, data):  # pragma: no cover - compiled
     npair, op = int(data[8]), int(data[9])
     best = data[10]
     margin = data[11]
+    # The pair tables first: a few lookups, and a lower start lets more terms be skipped.
+    ot = int(data[15])
+    if ot > 0:
+        best = table_clearance(q, data, ot + 1, int(data[ot]), best)
     # The memo (module docstring): a walk's, after its point; a plain q has none.
     mo, nm = int(data[13]), int(data[14])
     memo = q[mo : mo + nm]
@@ -780,6 +793,9 @@ class SphereCoverDomain:
         groups: the ball groups (body, partners) in packed order.
         pairs: (group a, group b) self pairs checked.
         geometry_pairs: the geometry pairs of the self check (exact and fast).
+        table_pairs: the geometry pairs measured by clearance tables, not balls (or by
+            nothing: no angle brings them into contact); empty without ``pair_tables``.
+        pair_tables: the tables of those that can touch (``wosmanip.domains.pair_tables``).
         constant_distance: exact distance of the parts that never move (world-fixed geometry vs
             obstacles, pairs with no joint between them) minus the margin [m]; +inf if none.
         global_lipschitz: the robot's global K [m/rad].
@@ -789,7 +805,7 @@ class SphereCoverDomain:
     def __init__(self, robot: Robot, scene: Scene, *, self_collision: bool = True,
                  margin: float = 0.0, max_spheres: int = 128, tolerance: float = 0.0,
                  covers: Sequence[SphereCover] | None = None, group_size: int = 32,
-                 cover_spacing: float | None = None) -> None:  # fmt: skip
+                 cover_spacing: float | None = None, pair_tables: bool = False) -> None:  # fmt: skip
         """Build the domain.
 
         Args:
@@ -807,6 +823,9 @@ class SphereCoverDomain:
                 of one body sharing their self partners are split along principal axes.
             cover_spacing: largest spacing of the mesh covers' candidate centres [m]
                 (``robot_sphere_cover``'s ``spacing``); None: the default covers.
+            pair_tables: measure the self pairs that one or two revolute joints move by their
+                clearance tables (``wosmanip.domains.pair_tables``), not by balls: built from
+                Coal once per robot (seconds to a minute a pair) and cached on disk.
         """
         self.robot = robot
         self.scene = scene
@@ -815,7 +834,7 @@ class SphereCoverDomain:
         # What ``with_spheres`` builds a finer copy from (covers given explicitly: None).
         self._options = None if covers is not None else {
             "max_spheres": max_spheres, "tolerance": tolerance, "group_size": group_size,
-            "cover_spacing": cover_spacing}  # fmt: skip
+            "cover_spacing": cover_spacing, "pair_tables": pair_tables}  # fmt: skip
         self._finer: dict[int, SphereCoverDomain] = {}
         kin = pack_kinematics(robot.model, robot.joint_ids, robot.q_neutral)
         self.kinematics: PackedKinematics = kin
@@ -837,6 +856,21 @@ class SphereCoverDomain:
 
         rigid = [p for p in pairs if not relative_joints(*p)]
         live = [p for p in pairs if relative_joints(*p)]
+        # Pairs that one or two revolute joints move leave the balls for their tables; a pair
+        # that no angle brings into contact needs neither.
+        tables, tabled = [], set()
+        if pair_tables:
+            for a, b in live:
+                joints = table_joints(kin, body[a], body[b])
+                if joints is not None:
+                    tabled.add((a, b))
+                    table = cached_pair_table(robot, kin, a, b, joints)
+                    if table is not None:
+                        tables.append(table)
+        self.pair_tables: tuple[PairTable, ...] = tuple(tables)
+        self.table_pairs = tuple(p for p in live if p in tabled)
+        live = [p for p in live if p not in tabled]
+        self._ball_pairs = tuple(p for p in pairs if p not in tabled)
         self._live_pairs = tuple(live)
         moving = [i for i in range(len(objs)) if body[i] >= 0]
         needed = sorted(set(moving) | {i for p in live for i in p})
@@ -1079,7 +1113,13 @@ class SphereCoverDomain:
         # The walks' memo (module docstring), after the point: D, the last minimum's row, a row
         # per term, the move slot.
         n_memo = 2 + len(obstacles) * len(group_rows) + len(pair_rows)
+        # The clearance's tables (module docstring) come last: [count, rows, values].
+        tables = self.pair_tables if mode == "clearance" else ()
+        off_t = off_w
+        table_part = (np.concatenate([[float(len(tables))], pack_tables(tables, off_t + 1)])
+                      if tables else np.zeros(0))  # fmt: skip
         head = np.zeros(_HEADER)
+        head[15] = off_t if tables else 0.0
         head[:15] = [
             self.robot.dim,
             off_kin,
@@ -1101,7 +1141,7 @@ class SphereCoverDomain:
                  np.vstack(ball_rows).reshape(-1) if ball_rows else np.zeros(0),
                  obstacles.reshape(-1), blocks, np.array(pair_rows, dtype=float).reshape(-1),
                  *(part for w, r in zip(wblocks, rblocks, strict=True)
-                   for part in (w, np.zeros(0) if r is None else r))]  # fmt: skip
+                   for part in (w, np.zeros(0) if r is None else r)), table_part]  # fmt: skip
         return np.concatenate(parts)
 
     # ----------------------------------------------------------------------------- queries
@@ -1124,7 +1164,8 @@ class SphereCoverDomain:
         return batched(self.compiled)(_configurations(self.robot, points, "points"))
 
     def task_distance(self, points: ArrayLike, *, constant: bool = True) -> NDArray[np.float64]:
-        """Fast task-space distance (obstacles and self pairs) minus the margin [m].
+        """Fast task-space distance (obstacles and the self pairs of balls: not
+        ``table_pairs``, which enter the clearance alone) minus the margin [m].
 
         Args:
             points: (m, n) configurations [rad].
@@ -1144,15 +1185,15 @@ class SphereCoverDomain:
 
     def exact_task_distance(self, points: ArrayLike, *,
                             constant: bool = True) -> NDArray[np.float64]:  # fmt: skip
-        """Coal's distance (robot geometry vs obstacles, and the allowed self pairs) minus the
-        margin [m]; (m, n) -> (m,).
+        """Coal's distance (robot geometry vs obstacles, and the allowed self pairs that the
+        balls measure: all but ``table_pairs``) minus the margin [m]; (m, n) -> (m,).
 
         With ``constant=False`` only the moving geometry against the obstacles and the self pairs
         with a joint between them (the parts ``task_distance(constant=False)`` measures).
         """
         arr = _configurations(self.robot, points, "points")
         if constant:
-            exact = ExactDistance(self.robot, self.scene, self_pairs=self.geometry_pairs)
+            exact = ExactDistance(self.robot, self.scene, self_pairs=self._ball_pairs)
         else:
             exact = ExactDistance(self.robot, self.scene, geometries=self._moving,
                                   self_pairs=self._live_pairs)  # fmt: skip

@@ -41,7 +41,8 @@ def _spheres(robot: Robot, scene: Scene) -> Domain:
     from ..domains.spheres import SphereCoverDomain
 
     cover = cover_settings(robot)  # a named robot's own balls and spacing, else the defaults
-    return SphereCoverDomain(robot, scene, max_spheres=cover.spheres, cover_spacing=cover.spacing)
+    return SphereCoverDomain(robot, scene, max_spheres=cover.spheres, cover_spacing=cover.spacing,
+                             pair_tables=cover.pair_tables)  # fmt: skip
 
 
 def _any_robot(robot: Robot, scene: Scene) -> bool:

@@ -42,7 +42,7 @@ import numpy as np
 from .meshes import mesh_triangle_indices
 
 __all__ = ["COVER_FORMAT", "FILE_FORMAT", "cache_dir", "cached_arrays", "cached_covers",
-           "contents_digest", "cover_key"]  # fmt: skip
+           "contents_digest", "cover_key", "geometry_bytes"]  # fmt: skip
 
 log = logging.getLogger(__name__)
 
@@ -69,7 +69,9 @@ def cache_dir() -> Path:
     return Path(base).expanduser() / "wosmanip"
 
 
-def _geometry_bytes(gobj, triangles: np.ndarray | None = None) -> bytes:
+def geometry_bytes(gobj, triangles: np.ndarray | None = None) -> bytes:
+    """What a derivation from one geometry object depends on: its shape type, name, parent
+    joint, placement and mesh (vertices and triangles) or serialised primitive."""
     g = gobj.geometry
     parts = [type(g).__name__.encode(), gobj.name.encode(), str(int(gobj.parentJoint)).encode()]
     parts.append(np.round(np.asarray(gobj.placement.homogeneous, dtype=float), 12).tobytes())
@@ -91,7 +93,7 @@ def cover_key(robot, geometries: Sequence[int], params: dict[str, float],
     objs = robot.collision_model.geometryObjects
     for i in geometries:
         tris = None if triangles is None else triangles.get(int(i))
-        h.update(str(int(i)).encode() + b"|" + _geometry_bytes(objs[int(i)], tris))
+        h.update(str(int(i)).encode() + b"|" + geometry_bytes(objs[int(i)], tris))
     for name in sorted(params):
         h.update(f"|{name}={params[name]!r}".encode())
     return h.hexdigest()
@@ -227,8 +229,9 @@ def cached_arrays(
     *,
     check: Check | None = None,
 ) -> list[np.ndarray]:
-    """Arrays that ``build()`` derives from ``parts`` alone, from the user cache or built and
-    stored there (under ``kind/``, keyed by a SHA-256 of ``kind``, ``FILE_FORMAT`` and ``parts``).
+    """Arrays that ``build()`` derives from ``parts`` alone, from the shipped folder (under
+    ``kind/``: the named robots' pair tables), the user cache, or built and stored there (under
+    ``kind/``, keyed by a SHA-256 of ``kind``, ``FILE_FORMAT`` and ``parts``).
 
     ``kind`` names the derivation and its version (e.g. "axis-bounds-v1"): a change to the code
     behind ``build`` must change it, as ``COVER_FORMAT`` does for covers. ``check`` spot-checks
@@ -240,16 +243,20 @@ def cached_arrays(
         h.update(len(part).to_bytes(8, "little") + part)
     key = h.hexdigest()
     path = cache_dir() / kind / (key + ".npz")
-    if path.is_file():
-        arrays = _load(path, key)
-        if arrays is not None:
-            try:
-                found = [arrays[f"a{i}"] for i in range(len(arrays))]
-            except KeyError as exc:
-                log.warning("ignoring cache %s: no array %s; rebuilding", path, exc)
-            else:
-                if _checked(path, found, check, kind):
-                    return found
+    shipped = _shipped_dir()
+    for where in (None if shipped is None else shipped / kind / (key + ".npz"), path):
+        if where is None or not where.is_file():
+            continue
+        arrays = _load(where, key)
+        if arrays is None:
+            continue
+        try:
+            found = [arrays[f"a{i}"] for i in range(len(arrays))]
+        except KeyError as exc:
+            log.warning("ignoring cache %s: no array %s; rebuilding", where, exc)
+            continue
+        if _checked(where, found, check, kind):
+            return found
     built = build()
     _store(path, key, {f"a{i}": a for i, a in enumerate(built)})
     return built

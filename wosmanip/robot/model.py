@@ -126,11 +126,14 @@ class CoverSettings:
             mesh's extent (34 mm on a 0.55 m link).
         guide_spheres: balls of the finer cover the guided planner's certificate reads
             (``PlannerSettings.guide_spheres``), at the same spacing.
+        pair_tables: measure the self pairs that one or two revolute joints move by clearance
+            tables, not balls (``SphereCoverDomain``'s ``pair_tables``).
     """
 
     spheres: int = 128
     spacing: float | None = None
     guide_spheres: int = 256
+    pair_tables: bool = False
 
 
 @dataclass(frozen=True)

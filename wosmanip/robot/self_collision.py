@@ -177,12 +177,12 @@ def srdf_text(name: str, pairs: list[DisabledPair], note: str = "") -> str:
 
 
 def _key(urdf: Path, collision: pin.GeometryModel) -> str:
-    from .cover_cache import _geometry_bytes
+    from .cover_cache import geometry_bytes
 
     h = hashlib.sha256(f"{SRDF_FORMAT}|{SAMPLES}".encode())
     h.update(Path(urdf).read_bytes())
     for g in collision.geometryObjects:  # meshes live outside the URDF
-        part = _geometry_bytes(g)
+        part = geometry_bytes(g)
         h.update(len(part).to_bytes(8, "little") + part)
     return h.hexdigest()
 

@@ -1,0 +1,155 @@
+"""Pair tables: the self pairs that one or two revolute joints move, as certified lookups.
+
+The lookup is checked against sets whose torus distance is known in closed form; a UR5 table,
+built here from Coal, against Coal at seeded angles and at points within its value; the
+cache's spot check against tables shifted and scaled up; and a UR5 domain that measures its
+near pairs by tables against the same domain on balls.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.robot.mbm_robots import mbm_robot, mbm_scene
+from wosmanip.domains.pair_tables import (
+    PairTable,
+    _PairDistance,
+    pair_table,
+    table_joints,
+    table_problem,
+)
+from wosmanip.domains.spheres import SphereCoverDomain
+from wosmanip.robot.kinematics import pack_kinematics
+
+TWO_PI = 2.0 * np.pi
+
+
+def _torus_distance(theta, centre, radius):
+    """Distance on the torus [0, 2π)^m from θ (k, m) to the closed ball (centre, radius)."""
+    d = np.abs(theta - centre) % TWO_PI
+    d = np.minimum(d, TWO_PI - d)
+    return np.maximum(np.linalg.norm(d, axis=1) - radius, 0.0)
+
+
+@pytest.mark.parametrize("m, size", [(1, 4096), (2, 256)])
+def test_the_lookup_is_a_lower_bound_within_a_cell_diagonal_of_the_distance(m, size):
+    """A table of the exact torus distance to a ball (centred near the seam, so that the
+    lookup must wrap around 2π, and off the diagonal, so that swapped joints would show)
+    reads at most that distance everywhere, angles outside [0, 2π) included, and at most a
+    cell diagonal below it: the corner logic is tight."""
+    centre, radius = np.array([0.2, 4.0])[:m], 0.5
+    nodes = np.stack(np.meshgrid(*[np.arange(size) * TWO_PI / size] * m, indexing="ij"), -1)
+    values = _torus_distance(nodes.reshape(-1, m), centre, radius).reshape((size,) * m)
+    table = PairTable(geometries=(0, 1), columns=tuple(range(m)), rho=np.ones(m), size=size,
+                      values=values, evaluations=0)  # fmt: skip
+    rng = np.random.default_rng(5)
+    theta = rng.uniform(-3 * np.pi, 3 * np.pi, size=(20_000, m))
+    got = table.clearance(theta)
+    exact = _torus_distance(theta, centre, radius)
+    assert np.all(got <= exact + 1e-12), np.max(got - exact)
+    assert np.all(got >= exact - table.step * np.sqrt(m)), np.min(got - exact)
+    inside = exact == 0.0
+    assert inside.sum() > 50 and np.all(got[inside] <= 0.0)
+
+
+@pytest.fixture(scope="module")
+def ur5_forearm_wrist():
+    """The UR5's forearm / wrist 2 pair (14 mm apart over most of the box) and its table,
+    built here from Coal (a few seconds)."""
+    robot = mbm_robot("ur5")
+    kin = pack_kinematics(robot.model, robot.joint_ids, robot.q_neutral)
+    names = [g.name for g in robot.collision_model.geometryObjects]
+    a, b = names.index("forearm_link_0"), names.index("wrist_2_link_0")
+    objs = robot.collision_model.geometryObjects
+    bodies = [kin.attach(int(objs[i].parentJoint), objs[i].placement)[0] for i in (a, b)]
+    joints = table_joints(kin, *bodies)
+    assert joints is not None and len(joints) == 2
+    return robot, pair_table(robot, kin, a, b, joints)
+
+
+def test_a_ur5_table_keeps_the_meshes_apart_within_its_value(ur5_forearm_wrist):
+    """Where Coal finds the meshes in contact the table reads <= 0; within its value of a
+    positive angle they are apart at every seeded point; and it is worth having: its median
+    is above half a radian, where a Lipschitz ball of this pair (14 mm / 0.2 m/rad) is 0.07."""
+    robot, table = ur5_forearm_wrist
+    distance = _PairDistance(robot, *table.geometries)
+    rng = np.random.default_rng(11)
+    theta = rng.uniform(0.0, TWO_PI, size=(300, 2))
+    values = table.clearance(theta)
+    q = np.zeros(robot.dim)
+    contacts = checked = 0
+    for t, v in zip(theta, values, strict=True):
+        q[list(table.columns)] = t
+        distance.place(q)
+        if not distance.apart(0.0):
+            contacts += 1
+            assert v <= 0.0
+        for _ in range(3 if v > 0 else 0):
+            u = rng.normal(size=2)
+            q[list(table.columns)] = t + u / np.linalg.norm(u) * v * rng.random() ** 0.5
+            distance.place(q)
+            assert distance.apart(0.0), f"contact {v} rad or nearer to {t}"
+            checked += 1
+    assert contacts >= 5 and checked >= 600
+    assert np.median(values) > 0.5
+
+
+def test_a_ur5_table_reads_contact_on_the_edge_of_contact(ur5_forearm_wrist):
+    """Where a certificate that is too bold would show: angles in contact (Coal) a hair from
+    free ones, found by bisecting between seeded angles in contact and free ones, all read
+    <= 0."""
+    robot, table = ur5_forearm_wrist
+    distance = _PairDistance(robot, *table.geometries)
+    q = np.zeros(robot.dim)
+    cols = list(table.columns)
+
+    def touching(t):
+        q[cols] = t
+        distance.place(q)
+        return not distance.apart(0.0)
+
+    rng = np.random.default_rng(17)
+    theta = rng.uniform(0.0, TWO_PI, size=(5000, 2))
+    hit = np.array([touching(t) for t in theta])
+    inside, outside = theta[hit][:200], theta[~hit][:200]
+    assert len(inside) == 200
+    edge = []
+    for a, b in zip(inside, outside, strict=True):
+        for _ in range(16):  # a in contact, b free
+            mid = 0.5 * (a + b)
+            a, b = (mid, b) if touching(mid) else (a, mid)
+        edge.append(a)
+    values = table.clearance(np.array(edge))
+    assert np.all(values <= 0.0), values.max()
+
+
+def test_the_spot_check_rejects_a_table_shifted_or_scaled_up(ur5_forearm_wrist):
+    """A cached table read back must pass ``table_problem``: its own values do, the same
+    values plus 0.05 rad (contact read positive) or times 3 (points inside the value touch)
+    do not."""
+    robot, table = ur5_forearm_wrist
+    assert table_problem(robot, table) is None
+    for values in (table.values + 0.05, table.values * 3.0):
+        wrong = PairTable(geometries=table.geometries, columns=table.columns, rho=table.rho,
+                          size=table.size, values=values, evaluations=0)  # fmt: skip
+        assert table_problem(robot, wrong) is not None
+
+
+def test_a_ur5_domain_on_tables_drops_their_ball_pairs_and_reads_more_configurations_free():
+    """With ``pair_tables`` the UR5's six pairs that one or two joints move leave the balls
+    (two of them never touch and need no table); the same cover then reads more of the
+    configurations Coal finds free with a positive clearance, and never one in contact."""
+    robot, scene = mbm_robot("ur5"), mbm_scene("ur5")
+    balls = SphereCoverDomain(robot, scene)
+    tables = SphereCoverDomain(robot, scene, pair_tables=True)
+    assert len(tables.table_pairs) == 6 and len(tables.pair_tables) == 4
+    assert len(tables.pairs) < len(balls.pairs)
+    rng = np.random.default_rng(3)
+    q = rng.uniform(robot.lower, robot.upper, size=(400, robot.dim))
+    exact = balls.exact_task_distance(q)  # every pair, tables' included (``_ball_pairs``: not)
+    with_tables = tables.clearance(q)
+    on_balls = balls.clearance(q)
+    free = exact > 0
+    assert not np.any(~free & (with_tables > 0))
+    assert np.mean(with_tables[free] > 0) > np.mean(on_balls[free] > 0) + 0.3
