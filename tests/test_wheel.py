@@ -152,6 +152,26 @@ def test_the_mbm_robots_load_from_the_wheel(installed):
 
 
 @pytest.mark.slow
+def test_the_ur5_reads_its_pair_tables_from_the_wheel(installed):
+    # the shipped tables are package data: the installed UR5 builds none (about 50 s) and
+    # writes none to its empty user cache
+    env_dir, env, work = installed
+    code = (
+        "import wosmanip.domains.pair_tables as t\n"
+        "from wosmanip.planning import make_domain\n"
+        "from wosmanip.robot import load_robot\n"
+        "from wosmanip.scene import Scene\n"
+        "def refuse(*a, **k):\n"
+        "    raise SystemExit('a shipped pair table was rebuilt')\n"
+        "t.pair_table = refuse\n"
+        "print(len(make_domain(load_robot('ur5'), Scene(()), 'spheres').pair_tables))\n"
+    )
+    out = _run([str(env_dir / "bin" / "python"), "-c", code], work, env).stdout.split()
+    assert out[-1] == "4"
+    assert not (Path(env["WOSMANIP_CACHE_DIR"]) / "pair-table-v1").exists()
+
+
+@pytest.mark.slow
 def test_rr_plans_from_the_wheel(installed):
     env_dir, env, work = installed
     cmd = [str(env_dir / "bin" / "wosmanip"), "plan", "--robot", "rr", "--start", "0.785", "0.8",

@@ -24,14 +24,24 @@ import pytest
 from tests.domains.test_sphere_cover_domain import _ball_points, _exact, _near_contact
 from tests.robot.mbm_robots import mbm_robot
 from wosmanip.domains import CompiledDistance, batched
-from wosmanip.domains.spheres import _PAIR
+from wosmanip.domains.spheres import _PAIR, SphereCoverDomain
 from wosmanip.planning import make_domain
 from wosmanip.scene import Scene
 
 
+def _on_balls(name):
+    """The robot's domain with every self pair on balls: the UR5's at the cover it planned with
+    before its pair tables (1 cm candidates, 881 balls), where its base / upper arm pair, now a
+    table, is the revolved bound's case."""
+    robot = mbm_robot(name)
+    if name == "ur5":
+        return SphereCoverDomain(robot, Scene(obstacles=()), max_spheres=1024, cover_spacing=0.01)
+    return make_domain(robot, Scene(obstacles=()), "spheres")
+
+
 @pytest.fixture(scope="module")
 def ur5():
-    return make_domain(mbm_robot("ur5"), Scene(obstacles=()), "spheres")
+    return _on_balls("ur5")
 
 
 def _without_revolved(dom):
@@ -108,7 +118,7 @@ def test_the_revolved_distance_moves_no_faster_than_k_rev(name):
     kernel): some joint (the UR5's shoulder pan; the Fetch's, which its torso lifts along the
     pan axis) turns without changing d_rev, and a step δ of any joints changes it by at most
     K_rev |δ|."""
-    dom = make_domain(mbm_robot(name), Scene(obstacles=()), "spheres")
+    dom = _on_balls(name)
     robot = dom.robot
     rng = np.random.default_rng(23)
     starts = np.cumsum([0] + [len(g.radii) for g in dom.groups])

@@ -223,21 +223,30 @@ def test_the_shipped_covers_load_without_a_build(cache, monkeypatch):
 def test_the_mbm_robots_covers_are_shipped_for_their_requests(cache, monkeypatch):
     """UR5, Fetch, MBM's Panda and Baxter as their MBM requests load them (the group planned,
     the other joints held): the covers a plan uses (the robot's ``CoverSettings``: the walks'
-    and the guide's) come from the package, not a 10-30 s build."""
+    and the guide's) come from the package, not a 10-30 s build, and so do the UR5's pair
+    tables (a 50 s build)."""
     from wosmanip.bench.mbm import mbm_folder
+    from wosmanip.domains import pair_tables
     from wosmanip.robot import spheres
     from wosmanip.scene import load_motion_request
 
     def refuse(*args, **kwargs):
         raise AssertionError("a shipped cover was rebuilt")
 
+    def refuse_table(*args, **kwargs):
+        raise AssertionError("a shipped pair table was rebuilt")
+
     monkeypatch.setattr(spheres, "_allocate", refuse)
+    monkeypatch.setattr(pair_tables, "pair_table", refuse_table)
+    monkeypatch.setattr(pair_tables, "_MEMO", {})
     scene = load_scene(ROBOTS_DIR / "scenes" / "table.yaml")
     for name in ("panda-mbm", "ur5", "fetch", "baxter"):
         request = load_motion_request(sorted(mbm_folder(name).glob("*/request0001.yaml"))[0])
         robot = load_robot(name, group=request.group_name, start_state=request.start)
-        make_domain(robot, scene, "spheres").with_spheres(cover_settings(robot).guide_spheres)
-    assert not (cache / "covers").exists()
+        domain = make_domain(robot, scene, "spheres")
+        domain.with_spheres(cover_settings(robot).guide_spheres)
+        assert len(domain.pair_tables) == (4 if name == "ur5" else 0)
+    assert not (cache / "covers").exists() and not (cache / "pair-table-v1").exists()
 
 
 def test_a_vertex_that_no_triangle_uses_does_not_fail_the_spot_check(cache, monkeypatch, caplog):

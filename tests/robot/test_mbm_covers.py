@@ -152,7 +152,8 @@ def test_fast_task_distance_never_exceeds_coal(domains, name):
     q = np.vstack([rng.uniform(robot.lower, robot.upper, size=(N_RANDOM, robot.dim)),
                    _near_contact(dom, rng, N_NEAR)])  # fmt: skip
     assert len(q) >= N_RANDOM + N_NEAR // 2
-    exact_moving, exact = _exact(dom, q)
+    exact_moving, _ = _exact(dom, q)
+    exact = np.minimum(exact_moving, dom.constant_distance)  # what the balls measure
     fast_moving = dom.task_distance(q, constant=False)
     fast = dom.task_distance(q)
     tol = 1e-6  # Coal's GJK tolerance on mesh pairs
@@ -202,39 +203,32 @@ def test_configurations_in_the_certified_ball_are_collision_free(domains, name):
 
 
 @pytest.mark.slow
-def test_a_finer_candidate_grid_and_more_balls_give_the_ur5_positive_clearances(cover_cache):
-    """Why the UR5's ``CoverSettings`` are finer than the default: the default cover reads
-    contact everywhere, its long links getting candidate centres 34 mm apart (1/16 of 0.55 m)
-    and 128 balls shared by 17 meshes, while its enabled self pairs stay 14 to 28 mm apart.
-    Candidates at most 1 cm apart and 1024 balls (the UR5's settings) bound most free
-    configurations above zero, and stay conservative."""
+def test_pair_tables_give_the_ur5_positive_clearances_on_the_default_cover(cover_cache):
+    """Why the UR5's ``CoverSettings`` measure its near self pairs by tables: on balls, the
+    default cover reads contact everywhere, its long links getting candidate centres 34 mm
+    apart (1/16 of 0.55 m), while its enabled pairs base / upper arm and forearm / wrist 2 stay
+    14 to 16 mm apart. With those pairs (and the others that one or two joints move) measured
+    by their tables, the same cover bounds most free configurations above zero, and never one
+    that Coal finds in contact (every pair, the tables' included)."""
     robot = mbm_robot("ur5")
     scene = mbm_scene("ur5")
-    assert cover_settings(robot) == CoverSettings(spheres=1024, spacing=0.01, guide_spheres=1024)
+    assert cover_settings(robot) == CoverSettings(pair_tables=True)
     t0 = time.perf_counter()
-    fine = SphereCoverDomain(robot, scene, cover_spacing=0.01, max_spheres=1024)
+    fine = SphereCoverDomain(robot, scene, pair_tables=True)
     build_s = time.perf_counter() - t0
     coarse = SphereCoverDomain(robot, scene)
+    assert len(fine.table_pairs) == 6 and len(fine.pairs) < len(coarse.pairs)
     rng = np.random.default_rng(0)
     q = rng.uniform(robot.lower, robot.upper, size=(400, robot.dim))
-    _, exact = _exact(fine, q)
+    _, exact = _exact(coarse, q)
     free = exact > 0
     share = {}
-    for what, dom in (("default", coarse), ("fine", fine)):
-        f = dom.task_distance(q)
-        assert not np.any(free & (f > exact + 1e-6)), what
-        share[what] = float(np.mean(f[free] > 0))
-    print(f"\nur5: {fine.n_spheres} balls, built in {build_s:.1f} s; share of {free.sum()} free "
-          f"configurations with a positive bound: default {share['default']:.2f}, "
-          f"fine {share['fine']:.2f}")  # fmt: skip
-    assert share["default"] == 0.0
-    assert share["fine"] > 0.3  # 0.51 with this seed
-    objs = robot.collision_model.geometryObjects
-    for cov in fine.covers:  # every fine cover holds its geometry, as the default ones do
-        gobj = objs[cov.geometry_index]
-        rot, trans = np.asarray(gobj.placement.rotation), np.asarray(gobj.placement.translation)
-        if isinstance(gobj.geometry, coal.BVHModelBase):
-            points = _surface_probes(mesh_triangles(gobj.geometry), rng, 400)
-        else:
-            points = _primitive_probes(gobj.geometry, rng, 400)
-        _check_cover(gobj.geometry, (cov.centres - trans) @ rot, cov.radii, points)
+    for what, dom in (("balls", coarse), ("tables", fine)):
+        c = dom.clearance(q)
+        assert not np.any(~free & (c > 0)), what
+        share[what] = float(np.mean(c[free] > 0))
+    print(f"\nur5: {fine.n_spheres} balls and {len(fine.pair_tables)} tables, built in "
+          f"{build_s:.1f} s; share of {free.sum()} free configurations with a positive "
+          f"clearance: balls {share['balls']:.2f}, tables {share['tables']:.2f}")  # fmt: skip
+    assert share["balls"] == 0.0
+    assert share["tables"] > 0.5

@@ -231,10 +231,12 @@ _REGISTRY: dict[str, RobotSpec] = {
         notes="UR5 with a Robotiq 85 gripper and an FT300 sensor (MotionBenchMaker's)",
         # Its enabled self pairs base/upper arm and forearm/wrist 2 stay 14-16 mm apart over
         # most of the joint box: the default cover's balls (34 mm candidate spacing, 20-30 mm
-        # excess) overlap there at every configuration, so no walk or tree ball is positive.
-        # Candidates 1 cm apart read most free configurations positive: 881 balls (the spacing,
-        # not the count, bounds the cover), which serve the guide too.
-        cover=CoverSettings(spheres=1024, spacing=0.01, guide_spheres=1024),
+        # excess) overlap there at every configuration. Those pairs, and the others that one
+        # or two joints move, are measured by clearance tables instead (shipped), so the
+        # default cover serves: 9 µs a query against 72 µs for the 881 balls at a 1 cm spacing
+        # it needed without them, and more configurations read free (48 % against 37 %, of
+        # 66 % free by Coal, on bookshelf_small #1).
+        cover=CoverSettings(pair_tables=True),
     ),
     "fetch": RobotSpec(
         "fetch/fetch.urdf",
