@@ -21,6 +21,7 @@ from wosmanip.domains.pair_tables import (
 )
 from wosmanip.domains.spheres import SphereCoverDomain
 from wosmanip.robot.kinematics import pack_kinematics
+from wosmanip.scene import Scene
 
 TWO_PI = 2.0 * np.pi
 
@@ -153,3 +154,23 @@ def test_a_ur5_domain_on_tables_drops_their_ball_pairs_and_reads_more_configurat
     free = exact > 0
     assert not np.any(~free & (with_tables > 0))
     assert np.mean(with_tables[free] > 0) > np.mean(on_balls[free] > 0) + 0.3
+
+
+def test_a_held_objects_pairs_stay_on_balls():
+    """An object held on the UR5's wrist 3 link pairs with wrist 2 across one joint, but a table
+    for it would be built inside a plan's budget: its pairs stay on balls, and the robot's own
+    tables are those it has without the object."""
+    from wosmanip.robot.attached import AttachedObject
+    from wosmanip.scene import Obstacle
+
+    robot = mbm_robot("ur5")
+    box = Obstacle(name="box", type="box", half_extents=(0.02, 0.02, 0.05), position=(0, 0, 0.2))
+    held = robot.attach(AttachedObject(name="box", link="wrist_3_link", shapes=(box,)))
+    objs = held.collision_model.geometryObjects
+    first = len(objs) - 1  # the box: the held geometry follows the robot's own
+    bare = SphereCoverDomain(robot, Scene(()), pair_tables=True)
+    domain = SphereCoverDomain(held, Scene(()), pair_tables=True)
+    assert any(first in p for p in domain.geometry_pairs)
+    assert not any(first in p for p in domain.table_pairs)
+    assert domain.table_pairs == bare.table_pairs
+    assert [t.geometries for t in domain.pair_tables] == [t.geometries for t in bare.pair_tables]

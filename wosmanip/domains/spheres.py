@@ -857,12 +857,14 @@ class SphereCoverDomain:
         rigid = [p for p in pairs if not relative_joints(*p)]
         live = [p for p in pairs if relative_joints(*p)]
         # Pairs that one or two revolute joints move leave the balls for their tables; a pair
-        # that no angle brings into contact needs neither.
+        # that no angle brings into contact needs neither. A held object's pairs stay on balls:
+        # its table would be built inside a plan's budget (seconds to a minute a pair).
         tables, tabled = [], set()
         if pair_tables:
+            own = own_geometry_count(robot)
             for a, b in live:
                 joints = table_joints(kin, body[a], body[b])
-                if joints is not None:
+                if joints is not None and a < own and b < own:
                     tabled.add((a, b))
                     table = cached_pair_table(robot, kin, a, b, joints)
                     if table is not None:
