@@ -96,11 +96,9 @@ def test_a_ur5_table_keeps_the_meshes_apart_within_its_value(ur5_forearm_wrist):
     assert np.median(values) > 0.5
 
 
-def test_a_ur5_table_reads_contact_on_the_edge_of_contact(ur5_forearm_wrist):
-    """Where a certificate that is too bold would show: angles in contact (Coal) a hair from
-    free ones, found by bisecting between seeded angles in contact and free ones, all read
-    <= 0."""
-    robot, table = ur5_forearm_wrist
+def _edge_of_contact(robot, table, seed, n=200):
+    """Angles in contact (the meshes nearer than the table's margin, by Coal) a hair from free
+    ones: bisections between seeded angles in contact and free ones."""
     distance = _PairDistance(robot, *table.geometries)
     q = np.zeros(robot.dim)
     cols = list(table.columns)
@@ -108,20 +106,27 @@ def test_a_ur5_table_reads_contact_on_the_edge_of_contact(ur5_forearm_wrist):
     def touching(t):
         q[cols] = t
         distance.place(q)
-        return not distance.apart(0.0)
+        return not distance.apart(table.margin)
 
-    rng = np.random.default_rng(17)
+    rng = np.random.default_rng(seed)
     theta = rng.uniform(0.0, TWO_PI, size=(5000, 2))
     hit = np.array([touching(t) for t in theta])
-    inside, outside = theta[hit][:200], theta[~hit][:200]
-    assert len(inside) == 200
+    inside, outside = theta[hit][:n], theta[~hit][:n]
+    assert len(inside) == n
     edge = []
     for a, b in zip(inside, outside, strict=True):
         for _ in range(16):  # a in contact, b free
             mid = 0.5 * (a + b)
             a, b = (mid, b) if touching(mid) else (a, mid)
         edge.append(a)
-    values = table.clearance(np.array(edge))
+    return np.array(edge)
+
+
+def test_a_ur5_table_reads_contact_on_the_edge_of_contact(ur5_forearm_wrist):
+    """Where a certificate that is too bold would show: angles in contact a hair from free
+    ones all read <= 0."""
+    robot, table = ur5_forearm_wrist
+    values = table.clearance(_edge_of_contact(robot, table, 17))
     assert np.all(values <= 0.0), values.max()
 
 
@@ -174,3 +179,40 @@ def test_a_held_objects_pairs_stay_on_balls():
     assert not any(first in p for p in domain.table_pairs)
     assert domain.table_pairs == bare.table_pairs
     assert [t.geometries for t in domain.pair_tables] == [t.geometries for t in bare.pair_tables]
+
+
+def test_a_table_with_a_margin_keeps_the_meshes_that_far_apart(ur5_forearm_wrist):
+    """With a 5 mm margin (a domain's required clearance) contact means "nearer than 5 mm":
+    within the table's value of a positive angle the meshes stay more than 5 mm apart, angles
+    a hair nearer read <= 0, and it reads no more than the contact table anywhere."""
+    robot, contact = ur5_forearm_wrist
+    kin = pack_kinematics(robot.model, robot.joint_ids, robot.q_neutral)
+    a, b = contact.geometries
+    objs = robot.collision_model.geometryObjects
+    bodies = [kin.attach(int(objs[i].parentJoint), objs[i].placement)[0] for i in (a, b)]
+    table = pair_table(robot, kin, a, b, table_joints(kin, *bodies), margin=0.005)
+    assert table.margin == 0.005
+    distance = _PairDistance(robot, a, b)
+    rng = np.random.default_rng(19)
+    theta = rng.uniform(0.0, TWO_PI, size=(300, 2))
+    values = table.clearance(theta)
+    assert np.all(values <= contact.clearance(theta) + 1e-12)
+    q = np.zeros(robot.dim)
+    near = checked = 0
+    for t, v in zip(theta, values, strict=True):
+        q[list(table.columns)] = t
+        distance.place(q)
+        if not distance.apart(0.005):
+            near += 1
+            assert v <= 0.0
+        for _ in range(3 if v > 0 else 0):
+            u = rng.normal(size=2)
+            q[list(table.columns)] = t + u / np.linalg.norm(u) * v * rng.random() ** 0.5
+            distance.place(q)
+            assert distance.apart(0.005)
+            checked += 1
+    assert near >= 5 and checked >= 600
+    # Angles a hair nearer than 5 mm read <= 0: a table certified for contact alone reads them
+    # positive (they are up to 5 mm / ρ from contact).
+    edge = table.clearance(_edge_of_contact(robot, table, 23))
+    assert np.all(edge <= 0.0), edge.max()

@@ -36,6 +36,8 @@ centre), read at every node of the coarser grid. The distance to U is 1-Lipschit
 
 is a lower bound on the C-space distance from q to the pair's collision set. Negative (or
 zero) values mean "maybe in contact". A pair whose U is empty never collides: it needs no table.
+With a margin m > 0 (a domain's required clearance), contact means "nearer than m": the cells
+are certified against Σ_j ρ_j e + m, and the table is another one, cached under its own key.
 
 Packed rows (``pack_tables``, read by ``table_clearance``)::
 
@@ -94,6 +96,8 @@ class PairTable:
         size: nodes a side of the stored grid (h = 2π / size).
         values: (size,)*m E_i [rad]: lower bounds on the torus distance from node i to U.
         evaluations: Coal distances the construction took.
+        margin: what counts as contact: the geometries nearer than this [m] (a domain's
+            required clearance).
     """
 
     geometries: tuple[int, int]
@@ -102,6 +106,7 @@ class PairTable:
     size: int
     values: NDArray[np.float64]
     evaluations: int
+    margin: float = 0.0
 
     @property
     def step(self) -> float:
@@ -127,7 +132,8 @@ def table_joints(kin: PackedKinematics, body_a: int, body_b: int) -> tuple[int, 
 
 
 def pair_table(robot: Robot, kin: PackedKinematics, a: int, b: int, joints: Sequence[int], *,
-               levels: int = 10, coarse: int = 4, stored: int = 8) -> PairTable | None:  # fmt: skip
+               levels: int = 10, coarse: int = 4, stored: int = 8,
+               margin: float = 0.0) -> PairTable | None:  # fmt: skip
     """Build the table of self pair (a, b), whose relative pose the packed ``joints`` move.
 
     Args:
@@ -138,6 +144,7 @@ def pair_table(robot: Robot, kin: PackedKinematics, a: int, b: int, joints: Sequ
         levels: the finest cells are 2π / 2**levels a side.
         coarse: the first split is into 2**coarse cells a side.
         stored: the stored grid has 2**stored nodes a side (at most 2**levels).
+        margin: contact is the geometries nearer than this [m] (0: touching).
 
     Returns:
         The table, or None when no θ can bring the pair into contact (U is empty).
@@ -160,13 +167,13 @@ def pair_table(robot: Robot, kin: PackedKinematics, a: int, b: int, joints: Sequ
         level, idx = todo.pop()
         s = 2 ** (levels - level)
         q[list(cols)] = (np.asarray(idx) * s + 0.5 * (s - 1)) * h
-        need = float(np.sum(rho)) * 0.5 * s * h + COAL_TOLERANCE
+        need = float(np.sum(rho)) * 0.5 * s * h + COAL_TOLERANCE + margin
         finest = level == levels
         distance.place(q)
         # The hulls certify most cells for a few µs; the meshes are tested where they do not.
         if distance.hulls() > need or distance.apart(need):
             continue
-        if finest or (level >= levels - 3 and not distance.apart(0.0)):
+        if finest or (level >= levels - 3 and not distance.apart(margin)):
             blocked[tuple(slice(i * s, (i + 1) * s) for i in idx)] = True
             continue
         todo.extend((level + 1, tuple(2 * np.asarray(idx) + np.asarray(off)))
@@ -184,7 +191,7 @@ def pair_table(robot: Robot, kin: PackedKinematics, a: int, b: int, joints: Sequ
     step = 2 ** (levels - min(stored, levels))
     values = np.ascontiguousarray(values[(slice(None, None, step),) * m])
     return PairTable(geometries=(a, b), columns=cols, rho=rho, size=n_fine // step,
-                     values=values, evaluations=evaluations)  # fmt: skip
+                     values=values, evaluations=evaluations, margin=margin)  # fmt: skip
 
 
 class _PairDistance:
@@ -243,7 +250,7 @@ _CHECK_SEED = 20262
 
 
 def cached_pair_table(robot: Robot, kin: PackedKinematics, a: int, b: int,
-                      joints: Sequence[int]) -> PairTable | None:  # fmt: skip
+                      joints: Sequence[int], margin: float = 0.0) -> PairTable | None:  # fmt: skip
     """``pair_table`` of (a, b) at its default resolution (1 joint: 2**14 finest cells, 2
     joints: 2**10 a side), read from the shipped or user cache when it is there
     (``wosmanip.robot.cover_cache.cached_arrays``), once per process.
@@ -255,6 +262,8 @@ def cached_pair_table(robot: Robot, kin: PackedKinematics, a: int, b: int,
     objs = robot.collision_model.geometryObjects
     common = [np.asarray(joints, dtype=np.int64).tobytes(),
               f"levels={levels}|tolerance={COAL_TOLERANCE!r}".encode()]  # fmt: skip
+    if margin:  # keys of the contact tables (margin 0) are those they always had
+        common.append(f"margin={float(margin)!r}".encode())
     for i in (a, b):
         body, placement = kin.attach(int(objs[i].parentJoint), objs[i].placement)
         common += [str(body).encode(), np.round(placement.homogeneous, 12).tobytes()]
@@ -279,7 +288,7 @@ def cached_pair_table(robot: Robot, kin: PackedKinematics, a: int, b: int,
     parts = [geometry_bytes(objs[a]), geometry_bytes(objs[b]), *common]
 
     def build() -> list[NDArray[np.float64]]:
-        t = pair_table(robot, kin, a, b, joints, levels=levels)
+        t = pair_table(robot, kin, a, b, joints, levels=levels, margin=margin)
         if t is None:
             return [np.zeros(0), np.zeros(0), np.zeros(0)]
         return [t.values, t.rho, np.array([*t.columns, t.evaluations], dtype=float)]
@@ -290,12 +299,12 @@ def cached_pair_table(robot: Robot, kin: PackedKinematics, a: int, b: int,
             return None
         return PairTable(geometries=(a, b), columns=tuple(int(c) for c in meta[:-1]),
                          rho=rho, size=int(values.shape[0]), values=values,
-                         evaluations=int(meta[-1]))  # fmt: skip
+                         evaluations=int(meta[-1]), margin=margin)  # fmt: skip
 
     def check(arrays: list[NDArray[np.float64]]) -> str | None:
         values, _, meta = arrays
         if values.size == 0:
-            return never_problem(robot, a, b, [int(kin.q_index[j]) for j in joints])
+            return never_problem(robot, a, b, [int(kin.q_index[j]) for j in joints], margin)
         if values.ndim != len(joints) or len(meta) != len(joints) + 1:
             return f"a table of shape {values.shape} for {len(joints)} joints"
         return table_problem(robot, table_of(arrays))
@@ -329,7 +338,7 @@ def table_problem(robot: Robot, table: PairTable) -> str | None:
         r = float(table.clearance(theta[None])[0])
         q[cols] = theta
         distance.place(q)
-        if not distance.apart(0.0):
+        if not distance.apart(table.margin):
             contacts += 1
             if r > 0.0:
                 return f"the meshes touch at angles {theta.tolist()}, where it reads {r:.6g} rad"
@@ -341,12 +350,13 @@ def table_problem(robot: Robot, table: PairTable) -> str | None:
             u = rng.normal(size=m)
             q[cols] = theta + u / np.linalg.norm(u) * r * rng.random()
             distance.place(q)
-            if not distance.apart(0.0):
+            if not distance.apart(table.margin):
                 return f"the meshes touch {r:.6g} rad or nearer to angles {theta.tolist()}"
     return None
 
 
-def never_problem(robot: Robot, a: int, b: int, columns: Sequence[int]) -> str | None:
+def never_problem(robot: Robot, a: int, b: int, columns: Sequence[int],
+                  margin: float = 0.0) -> str | None:  # fmt: skip
     """Spot check of a cached "never in contact" (an empty table): None when the meshes are
     apart at a few seeded angles, else where they touch."""
     rng = np.random.default_rng(_CHECK_SEED)
@@ -355,7 +365,7 @@ def never_problem(robot: Robot, a: int, b: int, columns: Sequence[int]) -> str |
     for _ in range(_CHECK_CONFIGURATIONS * _CHECK_POINTS):
         q[list(columns)] = rng.random(len(columns)) * _TWO_PI
         distance.place(q)
-        if not distance.apart(0.0):
+        if not distance.apart(margin):
             return f"cached as never in contact, the meshes touch at angles {q[list(columns)]}"
     return None
 

@@ -110,7 +110,7 @@ those that cannot change the result: the same minimum, the same bits as a fresh 
 alone, so nothing reads or writes a memo, and the data is only read: no walk copies it (a
 point cloud's k-d tree makes it megabytes).
 """
-# numba-stamp: domains/base.py=4cdefd327b8a domains/pair_tables.py=f355fb60f5bc robot/kinematics.py=041e10d9d248 scene/cloud_tree.py=36500bdf365e scene/sdf.py=814f626b7044
+# numba-stamp: domains/base.py=4cdefd327b8a domains/pair_tables.py=9e5f843ed1c6 robot/kinematics.py=041e10d9d248 scene/cloud_tree.py=36500bdf365e scene/sdf.py=814f626b7044
 
 from __future__ import annotations
 
@@ -825,7 +825,8 @@ class SphereCoverDomain:
                 (``robot_sphere_cover``'s ``spacing``); None: the default covers.
             pair_tables: measure the self pairs that one or two revolute joints move by their
                 clearance tables (``wosmanip.domains.pair_tables``), not by balls: built from
-                Coal once per robot (seconds to a minute a pair) and cached on disk.
+                Coal once per robot and margin (seconds to a minute a pair) and cached on disk
+                (the UR5's, at margin 0, ship).
         """
         self.robot = robot
         self.scene = scene
@@ -866,7 +867,7 @@ class SphereCoverDomain:
                 joints = table_joints(kin, body[a], body[b])
                 if joints is not None and a < own and b < own:
                     tabled.add((a, b))
-                    table = cached_pair_table(robot, kin, a, b, joints)
+                    table = cached_pair_table(robot, kin, a, b, joints, margin=self.margin)
                     if table is not None:
                         tables.append(table)
         self.pair_tables: tuple[PairTable, ...] = tuple(tables)
