@@ -28,7 +28,7 @@ its side is the finest (2π / 2**levels); one whose centre is in contact is spli
 8 finest cells a side, then kept whole. The cells left, U, hold every θ in contact.
 
 The table holds, at nodes θ_i = i·h of a grid of ``size`` nodes a side (h = 2π / size, 256
-nodes for two joints), a lower bound E_i on the torus distance from θ_i to U [rad]: a Euclidean
+by default), a lower bound E_i on the torus distance from θ_i to U [rad]: a Euclidean
 distance transform of the finest cells, less half a cell's diagonal (it measures centre to
 centre), read at every node of the coarser grid. The distance to U is 1-Lipschitz, so at any θ
 
