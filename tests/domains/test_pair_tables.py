@@ -74,26 +74,35 @@ def test_a_ur5_table_keeps_the_meshes_apart_within_its_value(ur5_forearm_wrist):
     positive angle they are apart at every seeded point; and it is worth having: its median
     is above half a radian, where a Lipschitz ball of this pair (14 mm / 0.2 m/rad) is 0.07."""
     robot, table = ur5_forearm_wrist
-    distance = _PairDistance(robot, *table.geometries)
     rng = np.random.default_rng(11)
     theta = rng.uniform(0.0, TWO_PI, size=(300, 2))
     values = table.clearance(theta)
+    contacts, checked = _check_against_coal(robot, table, theta, values, rng)
+    assert contacts >= 5 and checked >= 600
+    assert np.median(values) > 0.5
+
+
+def _check_against_coal(robot, table, theta, values, rng):
+    """Assert that at each angle θ in contact (the meshes nearer than the table's margin, by
+    Coal) the table's value is <= 0, and that at three seeded points within the value of each
+    positive one they are apart; (angles in contact, points checked)."""
+    distance = _PairDistance(robot, *table.geometries)
     q = np.zeros(robot.dim)
+    cols = list(table.columns)
     contacts = checked = 0
     for t, v in zip(theta, values, strict=True):
-        q[list(table.columns)] = t
+        q[cols] = t
         distance.place(q)
-        if not distance.apart(0.0):
+        if not distance.apart(table.margin):
             contacts += 1
             assert v <= 0.0
         for _ in range(3 if v > 0 else 0):
             u = rng.normal(size=2)
-            q[list(table.columns)] = t + u / np.linalg.norm(u) * v * rng.random() ** 0.5
+            q[cols] = t + u / np.linalg.norm(u) * v * rng.random() ** 0.5
             distance.place(q)
-            assert distance.apart(0.0), f"contact {v} rad or nearer to {t}"
+            assert distance.apart(table.margin), f"contact {v} rad or nearer to {t}"
             checked += 1
-    assert contacts >= 5 and checked >= 600
-    assert np.median(values) > 0.5
+    return contacts, checked
 
 
 def _edge_of_contact(robot, table, seed, n=200):
@@ -192,25 +201,11 @@ def test_a_table_with_a_margin_keeps_the_meshes_that_far_apart(ur5_forearm_wrist
     bodies = [kin.attach(int(objs[i].parentJoint), objs[i].placement)[0] for i in (a, b)]
     table = pair_table(robot, kin, a, b, table_joints(kin, *bodies), margin=0.005)
     assert table.margin == 0.005
-    distance = _PairDistance(robot, a, b)
     rng = np.random.default_rng(19)
     theta = rng.uniform(0.0, TWO_PI, size=(300, 2))
     values = table.clearance(theta)
     assert np.all(values <= contact.clearance(theta) + 1e-12)
-    q = np.zeros(robot.dim)
-    near = checked = 0
-    for t, v in zip(theta, values, strict=True):
-        q[list(table.columns)] = t
-        distance.place(q)
-        if not distance.apart(0.005):
-            near += 1
-            assert v <= 0.0
-        for _ in range(3 if v > 0 else 0):
-            u = rng.normal(size=2)
-            q[list(table.columns)] = t + u / np.linalg.norm(u) * v * rng.random() ** 0.5
-            distance.place(q)
-            assert distance.apart(0.005)
-            checked += 1
+    near, checked = _check_against_coal(robot, table, theta, values, rng)
     assert near >= 5 and checked >= 600
     # Angles a hair nearer than 5 mm read <= 0: a table certified for contact alone reads them
     # positive (they are up to 5 mm / ρ from contact).
