@@ -297,3 +297,31 @@ def test_an_escape_chain_closing_in_on_contact_stops_before_its_steps_lose_their
     assert np.all(steps < chain.radii[:-1] + chain.radii[1:])
     assert chain.reason == "the step is below the rounding of q"
     assert 10 < len(chain.nodes) < 200
+
+
+def test_an_escape_chain_from_a_nearly_open_root_stops_when_its_ball_stops_growing(monkeypatch):
+    """``patience``: a chain from a root at least half ``open_radius`` (0.1) wide stops after
+    that many steps in which its largest radius did not grow by 1 %, and only then; a chain
+    from a root deeper in contact runs on. Along x the exact clearance is flat at ``level``
+    up to x = ``edge`` and grows beyond it; each step is 0.9 radii along x."""
+    import wosmanip.planner.escape as esc
+
+    monkeypatch.setattr(esc, "escape_direction", lambda *a, **k: (np.array([1.0, 0.0]), 1.0))
+
+    def chain(level, edge, patience):
+        class Plateau:
+            def clearance(self, q):
+                return float(level + max(q[0] - edge, 0.0))
+
+        return esc.escape_chain(Plateau(), lambda pts: np.zeros(len(pts)), np.array([0.0, 0.3]),
+                                np.full(2, -2.0), np.full(2, 50.0), radius0=level,
+                                open_radius=0.1, max_steps=200, patience=patience,
+                                guide=lambda q: np.array([1.0, 0.0]))  # fmt: skip
+
+    flat = chain(0.06, 100.0, 20)  # nearly open, and never wider
+    assert flat.reason == "no progress in 20 steps" and len(flat.nodes) == 21
+    assert chain(0.06, 100.0, 0).reason == "200 steps"
+    assert chain(0.02, 100.0, 20).reason == "200 steps"  # deep: crawls on
+    crossed = chain(0.06, 0.5, 20)  # a plateau of about 10 steps, then wider
+    assert crossed.reason == "open" and crossed.radii[-1] >= 0.1
+    assert chain(0.06, 0.5, 5).reason == "no progress in 5 steps"

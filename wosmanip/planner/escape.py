@@ -169,6 +169,7 @@ def escape_chain(
     max_steps: int = 100,
     guide: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
     step_radii: float = 0.0,
+    patience: int = 0,
     deadline: float | None = None,
 ) -> EscapeChain:
     """Grow a certified chain from q0 out of near contact (module docstring).
@@ -187,13 +188,24 @@ def escape_chain(
             makes progress along c without closing a near pair.
         step_radii: > step_fraction tries a step this many safe radii long first, kept when
             the two balls certify it (|q' - q| < r + r'); else (or 0) step_fraction·r.
+        patience: > 0 stops a chain from a root that is nearly open (``radius0`` at least
+            half ``open_radius``) once its largest radius has not grown by 1 % over this many
+            steps (reason "no progress"); 0, or a root deeper in contact, never stops.
         deadline: a ``time.monotonic()`` time [s]; no step starts after it (the chain so
             far is kept, with reason "time budget"). None: no deadline.
     """
     nodes, radii = [np.array(q0, dtype=float)], [float(radius0)]
     queries = 0
     reason = f"{max_steps} steps"
-    for _ in range(max_steps):
+    # A root deep in contact (a grasp inside a cage) crawls out over plateaus of one radius,
+    # and a long chain is worth its steps there: the tree would take longer. From a nearly
+    # open root, a chain that does not widen its ball wanders on the spot.
+    patient = patience > 0 and radius0 >= 0.5 * open_radius
+    best, best_step = float(radius0), 0
+    for step in range(max_steps):
+        if patient and step - best_step >= patience:
+            reason = f"no progress in {patience} steps"
+            break
         if deadline is not None and time.monotonic() >= deadline:
             reason = "time budget"
             break
@@ -228,6 +240,8 @@ def escape_chain(
             break
         nodes.append(nxt)
         radii.append(r_next)
+        if r_next > 1.01 * best:
+            best, best_step = r_next, step + 1
         if r_fast >= open_radius or r_exact >= open_radius:
             reason = "open"
             break

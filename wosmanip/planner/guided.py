@@ -165,6 +165,7 @@ def plan_guided(
                                   open_radius=planner.open_radius,
                                   max_steps=planner.escape_steps,
                                   step_radii=planner.escape_step_radii,
+                                  patience=planner.escape_patience,
                                   deadline=escape_deadline)  # fmt: skip
                 n_exact += ch.exact_queries
                 if len(ch.nodes) > 1:

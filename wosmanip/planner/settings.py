@@ -57,6 +57,16 @@ class PlannerSettings:
             MBM problems, 1.8 made 32% fewer exact queries than 0 (and 54 of 99 chains opened
             against 49), and 3 made 50% more (each long step failed and cost a query); on 12
             of them 1.95 made 11% fewer than 1.8.
+        escape_patience: an escape chain from a nearly open root (a safe radius at least half
+            ``open_radius``) stops once its largest radius has not grown by 1 % over this many
+            steps ("guided"; 0: never). From such a root (a UR5 grasp in a box, 0.06 rad) a
+            chain between two fingers that straddle the object wanders on the spot for the rest
+            of its ``escape_steps``. A root deeper in contact (a Panda grasp in the cage, 0.003
+            rad) crawls out over plateaus of one radius, and its long chains save the tree more
+            time than they take: applied to every root, 40 steps made the Panda's cage plans
+            2.9 times slower. With 40 from nearly open roots, side by side at 10 s, the UR5's
+            median escape took 0.098 s instead of 0.137 (median plan time ratio 0.93, 70 of
+            70 both), and 62 of the Panda's 63 plans were the same.
         escape_first_open: grow the escape chains of a start or goal in order (open every
             near pair, back out along the approach axis, head for the other end) only until one
             reaches ``open_radius``; False (the default) grows all of them ("guided"). True
@@ -120,6 +130,7 @@ class PlannerSettings:
     open_radius: float = 0.1
     escape_steps: int = 400
     escape_step_radii: float = 1.9
+    escape_patience: int = 40
     escape_first_open: bool = False
     tree_restart: float = 5.0
     guide_spheres: int = 256
@@ -154,6 +165,7 @@ class PlannerSettings:
                      "lookahead_radii", "step_radii", "simplify_time"):  # fmt: skip
             positive(getattr(self, name), name, allow_zero=name == "exact_below")
         positive_int(self.escape_steps, "escape_steps", minimum=0)
+        positive_int(self.escape_patience, "escape_patience", minimum=0)
         positive(self.escape_step_radii, "escape_step_radii", allow_zero=True)
         positive(self.tree_restart, "tree_restart", allow_zero=True)
         positive_int(self.max_exact, "max_exact", minimum=0)
