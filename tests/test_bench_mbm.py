@@ -400,6 +400,30 @@ def test_a_failed_start_up_probe_does_not_lose_the_rows(monkeypatch):
     assert "start-up: not measured" in format_report(doc)
 
 
+def test_the_start_up_probe_moves_on_to_a_problem_it_can_walk_in(monkeypatch):
+    # Fetch's first problem reads in contact on the cover at both ends (its folded start and
+    # its goal): the probe tries the next problems in order, and the report names the one used
+    import wosmanip.bench.startup as startup
+    from wosmanip.bench.mbm import _startup, discover, format_report
+
+    specs = list(discover(MbmConfig(robot="ur5", scenes=("box",), limit=3)))
+    tried = []
+
+    def probe(robot, scene, request):
+        tried.append(scene)
+        if len(tried) < 2:
+            raise RuntimeError("start-up probe failed: ['safe radius -0.00427 <= 0']")
+        return {"import_s": 0.1, "first_walk_s": 0.2, "cli_overhead_s": 0.3, "robot": robot}
+
+    monkeypatch.setattr(startup, "startup_times", probe)
+    got = _startup("ur5", specs)
+    assert tried == [specs[0].scene, specs[1].scene]
+    assert got["problem"] == "box#2" and got["first_walk_s"] == 0.2
+    doc = {"problems": [], "summary": [], "notes": [], "startup": got, "wall_seconds": 1.0,
+           "cpu_count": 2, "config": {}}  # fmt: skip
+    assert "start-up (box#2): import wosmanip 0.10 s" in format_report(doc)
+
+
 def test_the_retreat_holds_the_grasped_object_and_verifies_with_it():
     """box 0002 backwards: from the grasp, holding Can1 (out of the world), to the start; a
     bookshelf can that stands 10 mm inside its shelf makes its retreat invalid, reported."""

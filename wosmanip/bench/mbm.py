@@ -516,7 +516,7 @@ def run_mbm_benchmark(
         "summary": summarize(results, config.planners),
         "notes": notes,
         "vamp": _vamp_info(config.robot) if "vamp" in config.planners else None,
-        "startup": _startup(config.robot, specs[0]),
+        "startup": _startup(config.robot, specs),
         "warm_up": warm_up,
         "wall_seconds": time.perf_counter() - t0,
         "cpu_count": os.cpu_count(),
@@ -552,15 +552,26 @@ def _warm_up(specs: list[ProblemSpec], config: MbmConfig) -> dict[str, Any] | No
     return None
 
 
-def _startup(robot: str, spec: ProblemSpec) -> dict[str, Any]:
-    """The start-up times on the first problem, or why the probe failed (a first walk that
-    cannot start there, say a start outside the sphere-cover domain): the rows still count."""
+#: Problems the start-up probe tries, in order, for one whose start or goal the walks' sphere
+#: cover reads free.
+STARTUP_TRIES = 5
+
+
+def _startup(robot: str, specs: Sequence[ProblemSpec]) -> dict[str, Any]:
+    """The start-up times on the first problem whose start or goal the sphere cover reads free
+    (a first walk cannot start outside the domain: Fetch's folded start reads in contact, and
+    its first problem's goal too), named as ``problem``; or why the probe failed on each of the
+    first ``STARTUP_TRIES`` problems: the rows still count."""
     from .startup import startup_times
 
-    try:
-        return startup_times(robot, spec.scene, spec.request)
-    except RuntimeError as exc:
-        return {"robot": robot, "error": str(exc)}
+    error = "no problem"
+    for spec in specs[:STARTUP_TRIES]:
+        try:
+            return {**startup_times(robot, spec.scene, spec.request),
+                    "problem": f"{spec.scene_name}#{spec.index}"}  # fmt: skip
+        except RuntimeError as exc:
+            error = str(exc)
+    return {"robot": robot, "error": error}
 
 
 #: Seconds a Dask scheduler has to answer before ``--cluster`` gives up.
@@ -789,9 +800,10 @@ def format_report(doc: dict[str, Any]) -> str:
         lines.append(f"start-up: not measured ({st['error']})")
     elif st:
         lines.append(
-            f"start-up: import wosmanip {st['import_s']:.2f} s; plan command to first walk "
-            f"{st['first_walk_s']:.2f} s; plan command minus planning "
-            f"{st.get('cli_overhead_s', float('nan')):.2f} s (warm cache)"
+            f"start-up ({st.get('problem', 'the first problem')}): import wosmanip "
+            f"{st['import_s']:.2f} s; plan command to first walk {st['first_walk_s']:.2f} s; "
+            f"plan command minus planning {st.get('cli_overhead_s', float('nan')):.2f} s "
+            "(warm cache)"
         )
     lines.append(
         f"wall time {doc['wall_seconds']:.0f} s on {doc['cpu_count']} cores; verified = the path "

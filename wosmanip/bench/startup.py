@@ -28,7 +28,9 @@ print(time.perf_counter() - t)
 
 # What `wosmanip plan --robot R --scene S --request Q` does before its first walk: load the
 # robot, scene and request, check start and goal exactly, build the sphere-cover domain, and
-# run one gradient estimate. Timed from the launch of the interpreter.
+# run one gradient estimate. Timed from the launch of the interpreter. A start that the cover
+# reads in contact (Fetch's folded arm, free by 45 mm to Coal) is left by an escape chain, never
+# by a walk: the estimate then runs from the goal toward the start instead.
 _FIRST_WALK = """
 import sys, time
 launched = float(sys.argv[1])
@@ -48,8 +50,10 @@ problem = RobotProblem.from_request(request, robot, scene)
 check_free(problem)
 domain = make_domain(robot, scene, "spheres")
 walk = WalkSettings(n_walks=32, eps=2e-3, screening=10.0, importance=True)
-estimate(domain, problem.start, GoalBall(problem.goals[0], 0.1), walk,
-         box=robot.joint_box(reflecting=True))
+x0, target = problem.start, problem.goals[0]
+if not domain.clearance(x0[None])[0] > 0:
+    x0, target = target, x0
+estimate(domain, x0, GoalBall(target, 0.1), walk, box=robot.joint_box(reflecting=True))
 print(time.time() - launched)
 """
 
