@@ -15,6 +15,7 @@ from tests.robot.mbm_robots import mbm_robot, mbm_scene
 from wosmanip.domains.pair_tables import (
     PairTable,
     _PairDistance,
+    never_problem,
     pair_table,
     table_joints,
     table_problem,
@@ -211,3 +212,27 @@ def test_a_table_with_a_margin_keeps_the_meshes_that_far_apart(ur5_forearm_wrist
     # positive (they are up to 5 mm / ρ from contact).
     edge = table.clearance(_edge_of_contact(robot, table, 23))
     assert np.all(edge <= 0.0), edge.max()
+
+
+def test_the_never_check_passes_pairs_that_never_touch_and_rejects_one_that_does():
+    """A pair cached as "never in contact" has no table, so nothing measures it: on load it is
+    checked at seeded angles. The UR5's wrist 1 and wrist 2 against its FT sensor (built as
+    never touching) pass; its forearm / wrist 2 and base / upper arm pairs, which touch at a
+    few per cent of their angles, are caught."""
+    robot = mbm_robot("ur5")
+    domain = SphereCoverDomain(robot, Scene(()), pair_tables=True)
+    names = [g.name for g in robot.collision_model.geometryObjects]
+    columns = {t.geometries: t.columns for t in domain.pair_tables}
+    never = [p for p in domain.table_pairs if p not in columns]
+    assert sorted(names[b] for _, b in never) == ["fts_robotside_0", "fts_robotside_0"]
+    kin = domain.kinematics
+    objs = robot.collision_model.geometryObjects
+    for a, b in never:
+        bodies = [kin.attach(int(objs[i].parentJoint), objs[i].placement)[0] for i in (a, b)]
+        joints = table_joints(kin, *bodies)
+        assert never_problem(robot, a, b, [int(kin.q_index[j]) for j in joints]) is None
+    for first, second in (("forearm_link_0", "wrist_2_link_0"),
+                          ("base_link_0", "upper_arm_link_0")):  # fmt: skip
+        pair = (names.index(first), names.index(second))
+        problem = never_problem(robot, *pair, columns[pair])
+        assert problem is not None and "the meshes touch at angles" in problem

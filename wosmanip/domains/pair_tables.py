@@ -247,6 +247,10 @@ _CHECK_CONFIGURATIONS = 3
 _CHECK_POINTS = 2
 _CHECK_TRIES = 64
 _CHECK_SEED = 20262
+#: Seeded angles at which a cached "never in contact" is checked (about 15 ms a UR5 pair): the
+#: UR5's forearm / wrist 2 and base / upper arm pairs touch at a few per cent of their angles,
+#: which the six of a table's check missed (``test_pair_tables.py``).
+_NEVER_ANGLES = 128
 
 
 def cached_pair_table(robot: Robot, kin: PackedKinematics, a: int, b: int,
@@ -358,11 +362,11 @@ def table_problem(robot: Robot, table: PairTable) -> str | None:
 def never_problem(robot: Robot, a: int, b: int, columns: Sequence[int],
                   margin: float = 0.0) -> str | None:  # fmt: skip
     """Spot check of a cached "never in contact" (an empty table): None when the meshes are
-    apart at a few seeded angles, else where they touch."""
+    apart at ``_NEVER_ANGLES`` seeded angles, else where they touch."""
     rng = np.random.default_rng(_CHECK_SEED)
     distance = _PairDistance(robot, a, b)
     q = np.zeros(robot.dim)
-    for _ in range(_CHECK_CONFIGURATIONS * _CHECK_POINTS):
+    for _ in range(_NEVER_ANGLES):
         q[list(columns)] = rng.random(len(columns)) * _TWO_PI
         distance.place(q)
         if not distance.apart(margin):
