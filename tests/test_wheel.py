@@ -68,9 +68,15 @@ def _run(cmd: list[str], cwd: Path, env: dict[str, str], timeout: float = 900):
 def installed(tmp_path_factory) -> tuple[Path, dict[str, str], Path]:
     tmp = tmp_path_factory.mktemp("wheel")
     dist = tmp / "dist"
+    # pip builds in the source tree, and setuptools reuses what a checkout's build/ holds: a
+    # stale build/lib let the wheel carry package data that the globs no longer ship. Build
+    # from a copy without it (nor the checkout's other outputs).
+    source = tmp / "source"
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(
+        "build", "dist", ".git", ".venv", "out", "*.egg-info", "__pycache__"))  # fmt: skip
     # No build isolation: the dev extras install the build backend, so no index is needed.
     _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
-          "-w", str(dist), str(ROOT)], tmp, dict(os.environ), timeout=600)  # fmt: skip
+          "-w", str(dist), str(source)], tmp, dict(os.environ), timeout=600)  # fmt: skip
     (wheel,) = dist.glob("wosmanip-*.whl")
     env_dir = tmp / "env"
     venv.EnvBuilder(with_pip=False).create(env_dir)
