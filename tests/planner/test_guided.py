@@ -325,3 +325,31 @@ def test_an_escape_chain_from_a_nearly_open_root_stops_when_its_ball_stops_growi
     crossed = chain(0.06, 0.5, 20)  # a plateau of about 10 steps, then wider
     assert crossed.reason == "open" and crossed.radii[-1] >= 0.1
     assert chain(0.06, 0.5, 5).reason == "no progress in 5 steps"
+
+
+def test_a_guide_search_whose_trees_fill_up_starts_again_while_the_budget_lasts(monkeypatch):
+    """``tree_restart``: a search that ends with full trees (``max_nodes``) and budget left
+    starts again from the same roots with another seed, as one that timed out does; before,
+    a Fetch cage plan ended after 25 s of a 60 s budget. The first search here is made to
+    come back full; the second connects, and the plan says it restarted once."""
+    import dataclasses
+
+    import wosmanip.planner.guided as guided
+
+    real, seeds = guided.grow_trees, []
+
+    def first_one_full(*args, **kwargs):
+        seeds.append(kwargs["seed"])
+        res = real(*args, **kwargs)
+        if len(seeds) > 1:
+            return res
+        return dataclasses.replace(res, status="max_nodes", path=np.empty((0, 3)),
+                                   radii=np.empty(0))  # fmt: skip
+
+    monkeypatch.setattr(guided, "grow_trees", first_one_full)
+    walk = WalkSettings(n_walks=64, eps=1e-2, screening=1.0, importance=True, seed=0)
+    planner = PlannerSettings(strategy="guided", time_budget=60.0, step_max=1.0, ascent=False)
+    res = plan_guided(ENV, START, GoalBall(GOAL, 0.5), box=BOX, walk=walk, planner=planner)
+    assert res.status == PlanStatus.REACHED and res.certified
+    assert len(seeds) == 2 and seeds[0] != seeds[1]
+    assert res.metadata["stats"]["tree_restarts"] == 1

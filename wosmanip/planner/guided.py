@@ -205,7 +205,12 @@ def plan_guided(
         )
         tree_s, fast_q, exact_q = tree_s + tree.seconds, fast_q + tree.fast_queries, (
             exact_q + tree.exact_queries)  # fmt: skip
-        if tree.success or not restart or tree.status != "timeout":
+        # A search whose trees filled up (``TreeSettings.max_nodes``) before the budget was
+        # spent starts again too: Fetch cage searches filled both trees and ended after 25
+        # to 31 s of a 60 s budget. No plan that connects ever filled a tree, so those are
+        # the same bit for bit.
+        full = tree.status == "max_nodes" and share > 0 and budget_left() > 0
+        if tree.success or not (full or (restart and tree.status == "timeout")):
             break
         attempt, share = attempt + 1, 2.0 * share
     n_exact += exact_q

@@ -80,7 +80,9 @@ class PlannerSettings:
             with the whole budget. Searches that connect within the first share are those of a
             single search, bit for bit. On the five slowest shared MBM problems (three cages,
             two under-table picks) 5 s solved all five in 2.6 to 46 s; one search left a cage
-            unconnected after 60 s, and 2 s shares made an under-table pick take 27 s.
+            unconnected after 60 s, and 2 s shares made an under-table pick take 27 s. A
+            search whose trees fill up (``TreeSettings.max_nodes``) with budget left starts
+            again in the same way.
         guide_spheres: balls of the sphere cover that measures the certified guide: the
             escape chains' compiled radii, the trees, the certification of the ascent's steps and
             the shortcuts ("guided", sphere-cover domains; 0: the walks' own cover). The walks
