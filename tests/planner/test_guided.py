@@ -331,7 +331,8 @@ def test_a_guide_search_whose_trees_fill_up_starts_again_while_the_budget_lasts(
     """``tree_restart``: a search that ends with full trees (``max_nodes``) and budget left
     starts again from the same roots with another seed, as one that timed out does; before,
     a Fetch cage plan ended after 25 s of a 60 s budget. The first search here is made to
-    come back full; the second connects, and the plan says it restarted once."""
+    come back full; the second connects, and the plan says it restarted once. Without a
+    finite budget a full search still ends the plan."""
     import dataclasses
 
     import wosmanip.planner.guided as guided
@@ -353,3 +354,9 @@ def test_a_guide_search_whose_trees_fill_up_starts_again_while_the_budget_lasts(
     assert res.status == PlanStatus.REACHED and res.certified
     assert len(seeds) == 2 and seeds[0] != seeds[1]
     assert res.metadata["stats"]["tree_restarts"] == 1
+    # Without a finite budget nothing else would end a search that always fills up: it ends
+    # the plan, as before.
+    seeds.clear()
+    endless = dataclasses.replace(planner, time_budget=float("inf"))
+    res = plan_guided(ENV, START, GoalBall(GOAL, 0.5), box=BOX, walk=walk, planner=endless)
+    assert res.status == PlanStatus.MAX_STEPS and len(seeds) == 1

@@ -208,8 +208,9 @@ def plan_guided(
         # A search whose trees filled up (``TreeSettings.max_nodes``) before the budget was
         # spent starts again too: Fetch cage searches filled both trees and ended after 25
         # to 31 s of a 60 s budget. No plan that connects ever filled a tree, so those are
-        # the same bit for bit.
-        full = tree.status == "max_nodes" and share > 0 and budget_left() > 0
+        # the same bit for bit. Without a finite budget full trees still end the plan: nothing
+        # else would.
+        full = tree.status == "max_nodes" and share > 0 and 0 < budget_left() < np.inf
         if tree.success or not (full or (restart and tree.status == "timeout")):
             break
         attempt, share = attempt + 1, 2.0 * share
