@@ -206,7 +206,7 @@ def plan_guided(
         tree_s, fast_q, exact_q = tree_s + tree.seconds, fast_q + tree.fast_queries, (
             exact_q + tree.exact_queries)  # fmt: skip
         # A search whose trees filled up (``TreeSettings.max_nodes``) before the budget was
-        # spent starts again too: Fetch cage searches filled both trees and ended after 25
+        # spent starts again too: Fetch cage searches filled both trees and ended after 24
         # to 31 s of a 60 s budget. No plan that connects ever filled a tree, so those are
         # the same bit for bit. Without a finite budget full trees still end the plan: nothing
         # else would.
