@@ -236,3 +236,56 @@ def test_the_never_check_passes_pairs_that_never_touch_and_rejects_one_that_does
         pair = (names.index(first), names.index(second))
         problem = never_problem(robot, *pair, columns[pair])
         assert problem is not None and "the meshes touch at angles" in problem
+
+
+def test_a_table_split_between_processes_is_the_table_built_in_one(monkeypatch):
+    """The quadtree's first cells spread over forked processes give the same table, bit for
+    bit, with the same count of Coal calls, as one process (the UR5's forearm / wrist 2 pair,
+    at 2**7 finest cells a side to keep it short)."""
+    import wosmanip.domains.pair_tables as pt
+
+    robot = mbm_robot("ur5")
+    kin = pack_kinematics(robot.model, robot.joint_ids, robot.q_neutral)
+    names = [g.name for g in robot.collision_model.geometryObjects]
+    a, b = names.index("forearm_link_0"), names.index("wrist_2_link_0")
+    objs = robot.collision_model.geometryObjects
+    joints = table_joints(kin, *[kin.attach(int(objs[i].parentJoint), objs[i].placement)[0]
+                                 for i in (a, b)])  # fmt: skip
+    monkeypatch.setattr(pt, "_workers", lambda: 1)
+    one = pair_table(robot, kin, a, b, joints, levels=7, coarse=3, stored=7)
+    here = []  # the cells this process measures itself: none, when the split forks
+
+    def counted(job, cells):
+        here.append(len(cells))
+        return real(job, cells)
+
+    real = pt._quadtree
+    monkeypatch.setattr(pt, "_quadtree", counted)
+    monkeypatch.setattr(pt, "_workers", lambda: 2)
+    monkeypatch.setattr(pt, "PARALLEL_MIN_CELLS", 1)
+    split = pair_table(robot, kin, a, b, joints, levels=7, coarse=3, stored=7)
+    assert here == []
+    assert one is not None and split is not None
+    assert np.array_equal(one.values, split.values) and one.values.max() > 0
+    assert split.evaluations == one.evaluations
+
+
+def _table_in_a_worker(_):
+    import wosmanip.domains.pair_tables as pt
+
+    robot = mbm_robot("ur5")
+    kin = pack_kinematics(robot.model, robot.joint_ids, robot.q_neutral)
+    pt.PARALLEL_MIN_CELLS = 1  # the forked copy's, not this process's
+    return pt.pair_table(robot, kin, 3, 5, (3, 4), levels=6, coarse=3, stored=6).evaluations
+
+
+def test_a_table_builds_in_a_daemonic_pool_worker():
+    """A multiprocessing.Pool worker may not fork children: its table is built in its own
+    process, the same as here."""
+    import multiprocessing as mp
+
+    robot = mbm_robot("ur5")
+    kin = pack_kinematics(robot.model, robot.joint_ids, robot.q_neutral)
+    here = pair_table(robot, kin, 3, 5, (3, 4), levels=6, coarse=3, stored=6).evaluations
+    with mp.get_context("fork").Pool(1) as pool:
+        assert pool.map(_table_in_a_worker, [0]) == [here]

@@ -25,7 +25,11 @@ from j's axis to that geometry, ``geometry_lipschitz_radii``): |d(θ) - d(θ_c)|
 hulls (a lower bound of d, a few µs) and, where that fails, Coal's collision test of the meshes
 with the right side as security margin (exact). A cell that is not certified is split until
 its side is the finest (2π / 2**levels); one whose centre is in contact is split only down to
-8 finest cells a side, then kept whole. The cells left, U, hold every θ in contact.
+8 finest cells a side, then kept whole. The cells left, U, hold every θ in contact. Each
+cell is decided from its own centre and size, so a table of many first cells splits them
+between forked processes, one per core (``_split_cells``): the same cells and table, in about
+half the time on two cores (the UR5's base / upper arm table, 38 s alone, most of its first
+build).
 
 The table holds, at nodes θ_i = i·h of a grid of ``size`` nodes a side (h = 2π / size, 256
 by default), a lower bound E_i on the torus distance from θ_i to U [rad]: a Euclidean
@@ -49,6 +53,8 @@ Packed rows (``pack_tables``, read by ``table_clearance``)::
 from __future__ import annotations
 
 import hashlib
+import multiprocessing as mp
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -119,7 +125,7 @@ class PairTable:
         theta = np.atleast_2d(np.asarray(theta, dtype=float))
         q = np.zeros((len(theta), max(self.columns) + 1))
         q[:, list(self.columns)] = theta
-        return np.array([_one_table(q[i], rows, 0) for i in range(len(q))])
+        return _lookups(q, rows)
 
 
 def table_joints(kin: PackedKinematics, body_a: int, body_b: int) -> tuple[int, ...] | None:
@@ -155,30 +161,15 @@ def pair_table(robot: Robot, kin: PackedKinematics, a: int, b: int, joints: Sequ
     moves_a = radii[a] > 0
     moves_b = radii[b] > 0
     rho = np.array([radii[a, c] if moves_a[c] and not moves_b[c] else radii[b, c] for c in cols])
-    distance = _PairDistance(robot, a, b)
-    q = np.zeros(robot.dim)
     n_fine = 2**levels
     h = _TWO_PI / n_fine
+    job = _Job(robot, a, b, cols, rho, levels, margin)
+    cells = [(coarse, idx) for idx in np.ndindex(*(2**coarse,) * m)]
+    found, evaluations = _split_cells(job, cells)
     blocked = np.zeros((n_fine,) * m, dtype=bool)
-    # Cells are (level, index tuple); a cell of level l spans s = 2**(levels - l) finest cells
-    # a side: finest cells k*s .. (k+1)*s - 1, each centred on its node (k*s + i)·h.
-    todo = [(coarse, idx) for idx in np.ndindex(*(2**coarse,) * m)]
-    while todo:
-        level, idx = todo.pop()
+    for level, idx in found:
         s = 2 ** (levels - level)
-        q[list(cols)] = (np.asarray(idx) * s + 0.5 * (s - 1)) * h
-        need = float(np.sum(rho)) * 0.5 * s * h + COAL_TOLERANCE + margin
-        finest = level == levels
-        distance.place(q)
-        # The hulls certify most cells for a few µs; the meshes are tested where they do not.
-        if distance.hulls() > need or distance.apart(need):
-            continue
-        if finest or (level >= levels - 3 and not distance.apart(margin)):
-            blocked[tuple(slice(i * s, (i + 1) * s) for i in idx)] = True
-            continue
-        todo.extend((level + 1, tuple(2 * np.asarray(idx) + np.asarray(off)))
-                    for off in np.ndindex(*(2,) * m))  # fmt: skip
-    evaluations = distance.calls
+        blocked[tuple(slice(i * s, (i + 1) * s) for i in idx)] = True
     if not blocked.any():
         return None
     # Torus distance transform: pad by half a period each side so that the nearest blocked
@@ -192,6 +183,91 @@ def pair_table(robot: Robot, kin: PackedKinematics, a: int, b: int, joints: Sequ
     values = np.ascontiguousarray(values[(slice(None, None, step),) * m])
     return PairTable(geometries=(a, b), columns=cols, rho=rho, size=n_fine // step,
                      values=values, evaluations=evaluations, margin=margin)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class _Job:
+    """One table's quadtree: the pair, its joints' columns and speeds, the finest level and the
+    contact margin (``pair_table``)."""
+
+    robot: Robot
+    a: int
+    b: int
+    cols: tuple[int, ...]
+    rho: NDArray[np.float64]
+    levels: int
+    margin: float
+
+
+def _quadtree(job: _Job, cells: list[tuple[int, tuple[int, ...]]]) -> tuple[list, int]:
+    """The cells of U under ``cells`` (module docstring), as (level, index) pairs, and the
+    Coal calls it took. Each cell is decided from its own centre and size alone, so the cells
+    can be split in any order and between processes: the same cells come out."""
+    distance = _PairDistance(job.robot, job.a, job.b)
+    q = np.zeros(job.robot.dim)
+    h = _TWO_PI / 2**job.levels
+    speed = float(np.sum(job.rho))
+    found = []
+    todo = list(cells)
+    while todo:
+        level, idx = todo.pop()
+        s = 2 ** (job.levels - level)
+        q[list(job.cols)] = (np.asarray(idx) * s + 0.5 * (s - 1)) * h
+        need = speed * 0.5 * s * h + COAL_TOLERANCE + job.margin
+        finest = level == job.levels
+        distance.place(q)
+        # The hulls certify most cells for a few µs; the meshes are tested where they do not.
+        if distance.hulls() > need or distance.apart(need):
+            continue
+        if finest or (level >= job.levels - 3 and not distance.apart(job.margin)):
+            found.append((level, idx))
+            continue
+        todo.extend((level + 1, tuple(2 * np.asarray(idx) + np.asarray(off)))
+                    for off in np.ndindex(*(2,) * len(idx)))  # fmt: skip
+    return found, distance.calls
+
+
+#: The job the forked workers of ``_split_cells`` read (set before the fork, so each child
+#: has the robot without pickling it).
+_FORKED: _Job | None = None
+#: A table of at least this many first cells is split between processes (a UR5's base / upper
+#: arm table took 38 s alone, most of its first build); fewer are not worth a fork.
+PARALLEL_MIN_CELLS = 64
+
+
+def _forked(cells: list[tuple[int, tuple[int, ...]]]) -> tuple[list, int]:
+    assert _FORKED is not None
+    return _quadtree(_FORKED, cells)
+
+
+def _workers() -> int:
+    """The processes a table may use: the cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _split_cells(job: _Job, cells: list[tuple[int, tuple[int, ...]]]) -> tuple[list, int]:
+    """``_quadtree`` of the cells, spread over forked processes when there are cores and cells
+    enough and the platform forks (else in this process): the same cells, in another order,
+    and the same count of calls. A daemonic process (a ``multiprocessing.Pool`` worker) may
+    not have children, so it builds in its own process."""
+    global _FORKED
+    workers = min(_workers(), 8)
+    if (workers < 2 or len(cells) < PARALLEL_MIN_CELLS or mp.current_process().daemon
+            or "fork" not in mp.get_all_start_methods()):  # fmt: skip
+        return _quadtree(job, cells)
+    # Interleaved chunks, several per worker: neighbouring cells cost alike, far ones do not.
+    chunks = [cells[i :: 4 * workers] for i in range(4 * workers)]
+    _FORKED = job
+    try:
+        with mp.get_context("fork").Pool(workers) as pool:
+            parts = pool.map(_forked, chunks)
+    finally:
+        _FORKED = None
+    found = [c for part, _ in parts for c in part]
+    return found, sum(n for _, n in parts)
 
 
 class _PairDistance:
@@ -417,6 +493,17 @@ def _one_table(q, data, e):  # pragma: no cover - compiled
             if g > best:
                 best = g
     return best - _LOOKUP_SLACK
+
+
+@numba.njit(cache=True)
+def _lookups(q, data):  # pragma: no cover - compiled
+    """``_one_table`` of the table at data[0] at each row of q (k, n): a cached entry point,
+    where a call from Python of the inlined lookup compiled it anew in every process (0.6 s of
+    a UR5's 1.3 s cached load, in the cache's spot check)."""
+    out = np.empty(q.shape[0])
+    for i in range(q.shape[0]):
+        out[i] = _one_table(q[i], data, 0)
+    return out
 
 
 @numba.njit(inline="always")

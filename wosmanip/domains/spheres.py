@@ -110,7 +110,7 @@ those that cannot change the result: the same minimum, the same bits as a fresh 
 alone, so nothing reads or writes a memo, and the data is only read: no walk copies it (a
 point cloud's k-d tree makes it megabytes).
 """
-# numba-stamp: domains/base.py=4cdefd327b8a domains/pair_tables.py=631d8663bd2e robot/kinematics.py=041e10d9d248 scene/cloud_tree.py=36500bdf365e scene/sdf.py=814f626b7044
+# numba-stamp: domains/base.py=4cdefd327b8a domains/pair_tables.py=c640fb4b0a18 robot/kinematics.py=041e10d9d248 scene/cloud_tree.py=3b7bac92b3a6 scene/sdf.py=b841ca01af2a
 
 from __future__ import annotations
 
