@@ -183,3 +183,55 @@ def test_a_cloud_of_the_table_blocks_the_straight_path(panda, tmp_path):
     exact = ExactDistance(panda, scene)
     bound = np.array([exact.clearance(q) for q in result.waypoints])
     assert np.all(result.safe_radii <= bound + 1e-12)
+
+
+def test_the_nearest_point_to_any_probe_is_the_least_of_each_probes_nearest(box_and_cloud):
+    """``nearest_point`` (probes searched in the order of their grid bounds, each below the
+    best so far) gives the least of ``nearest_points``' distances to the bit, with a point at
+    that distance, for probe sets near the cloud, inside its box, and far from it."""
+    from wosmanip.robot._cloud_kernels import nearest_point, nearest_points
+    from wosmanip.scene.cloud_tree import pack_cloud
+
+    _, _, pts = box_and_cloud
+    block = pack_cloud(pts)
+    order = block[int(block[3]) :][: 3 * len(pts)].reshape(-1, 3)  # the points in tree order
+    rng = np.random.default_rng(7)
+    centre = pts.mean(axis=0)
+    for spread, offset in ((0.02, 0.0), (0.1, 0.0), (0.05, 0.3), (0.2, 2.0)):
+        for _ in range(50):
+            probes = centre + offset + rng.normal(size=(16, 3)) * spread
+            dist, _ = nearest_points(block, probes)
+            d, k = nearest_point(block, probes)
+            assert d == dist.min()
+            assert np.min(np.linalg.norm(probes - order[k], axis=1)) == pytest.approx(d, rel=1e-12)
+
+
+def test_placed_bounds_are_the_box_row_aabb_and_dop_of_the_placed_geometry():
+    """``placed_bounds`` (compiled) gives, at random placements, the packed box row that
+    ``scene.sdf`` packs for the local box, a world AABB that holds every vertex of the placed
+    box, and the world DOP half-spaces u·x <= s + u·t with u = R·u_local, each holding the
+    placed vertices with one of them on its plane."""
+    from scipy.spatial.transform import Rotation
+
+    from wosmanip.robot._cloud_kernels import placed_bounds
+    from wosmanip.robot.cloud_distance import _DOP_DIRS
+    from wosmanip.scene.sdf import BOX, _row
+
+    rng = np.random.default_rng(11)
+    verts = rng.normal(size=(40, 3)) * (0.05, 0.02, 0.12) + (0.01, -0.02, 0.03)
+    mid = 0.5 * (verts.min(axis=0) + verts.max(axis=0))
+    half = 0.5 * (verts.max(axis=0) - verts.min(axis=0))
+    support = (verts @ _DOP_DIRS.T).max(axis=0)
+    corners = mid + half * np.array(list(np.ndindex(2, 2, 2))) * 2 - half
+    for k in range(20):
+        rot = np.ascontiguousarray(Rotation.random(random_state=k).as_matrix())
+        trans = rng.uniform(-1, 1, 3)
+        row, lo, hi, dirs, offs = placed_bounds(rot, trans, mid, half, 0.0, _DOP_DIRS, support)
+        np.testing.assert_allclose(row, _row(BOX, trans + rot @ mid, rot, *half), atol=1e-15)
+        world = corners @ rot.T + trans
+        assert np.all(world >= lo - 1e-12) and np.all(world <= hi + 1e-12)
+        assert np.allclose(lo, world.min(axis=0)) and np.allclose(hi, world.max(axis=0))
+        np.testing.assert_allclose(dirs, _DOP_DIRS @ rot.T, atol=1e-15)
+        placed = verts @ rot.T + trans
+        gaps = offs[None, :] - placed @ dirs.T  # >= 0 inside each half-space, 0 on its plane
+        assert gaps.min() > -1e-12 and np.allclose(gaps.min(axis=0), 0.0, atol=1e-12)

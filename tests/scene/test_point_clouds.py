@@ -13,7 +13,7 @@ from scipy.spatial import cKDTree
 
 from wosmanip.errors import InvalidInputError
 from wosmanip.scene import Obstacle, Scene, load_scene
-from wosmanip.scene.cloud_tree import LEAF, pack_cloud, packed_cloud_distances
+from wosmanip.scene.cloud_tree import LEAF, cloud_bounds, pack_cloud, packed_cloud_distances
 from wosmanip.scene.sampling import scene_as_points, surface_points
 from wosmanip.scene.sdf import obstacle_rows, obstacle_signed_distance, pack_obstacles
 
@@ -158,6 +158,32 @@ def test_tree_distance_is_the_brute_force_minimum(n):
     below = brute < 0.05 - 1e-12
     np.testing.assert_array_equal(cut[below], got[below])
     assert np.all(np.isinf(cut[brute > 0.05 + 1e-12]))
+
+
+@pytest.mark.parametrize("spacing", [0.005, 0.02])
+def test_the_culling_grid_brackets_the_distance_within_two_half_diagonals(spacing):
+    """The grid's bounds hold the exact distance everywhere (in the grid and past its margin)
+    and, in the grid, are within √3 steps h of it: each node is exact, and a query is at most
+    √3/2 h from its node, on either side."""
+    box = Obstacle("b", "box", position=(0.4, -0.1, 0.5), orientation=(0.2, -0.1, 0.3, 0.93),
+                   half_extents=(0.3, 0.2, 0.02))  # fmt: skip
+    pts = surface_points(box, spacing)
+    block = pack_cloud(pts)
+    g = 8 + 6 * int(block[2]) + 3 * len(pts)  # the grid's header (module layout)
+    h = block[g + 3]
+    rng = np.random.default_rng(RNG_SEED)
+    near = pts[rng.integers(0, len(pts), 2000)] + rng.normal(size=(2000, 3)) * 0.03
+    wide = rng.uniform(-0.4, 1.2, size=(3000, 3))
+    q = np.vstack([near, wide, rng.normal(size=(200, 3)) * 4.0])
+    exact = cKDTree(pts).query(q)[0]
+    lo, hi = np.array([cloud_bounds(block, 0, *x) for x in q]).T
+    assert np.all(lo <= exact) and np.all(exact <= hi)
+    lo_grid, hi_grid = block[g : g + 3], block[g : g + 3] + (block[g + 4 : g + 7] - 1) * h
+    inside = np.all((q >= lo_grid) & (q <= hi_grid), axis=1)
+    assert inside.sum() > 2000 and (~inside).sum() > 100
+    assert np.max((exact - lo)[inside]) <= np.sqrt(3) * h + 1e-9
+    assert np.max((hi - exact)[inside]) <= np.sqrt(3) * h * 1.001 + 1e-9
+    assert np.max((exact - lo)[inside]) > 0.2 * h  # the check is not empty: the nodes are h apart
 
 
 def test_packed_cloud_rows_are_the_distance_to_the_union_of_balls():

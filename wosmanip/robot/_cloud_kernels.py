@@ -4,30 +4,36 @@ robot geometry than a given distance.
 ``cloud_candidates`` walks the cloud's k-d tree (``wosmanip.scene.cloud_tree``), dropping every
 node whose box is at least ``reach`` from the geometry's bounding-sphere centre, and keeps the
 points p with |p - c| < reach and sd_box(p) < cap, sd_box being the exact signed distance to a
-box that holds the geometry (``wosmanip.scene.sdf`` row): both are lower bounds of the
-geometry's distance to p (plus the sphere's radius for the first), so a point left out is at
-least that far. In numpy the same filter took most of an exact query against a cloud.
+box that holds the geometry (``wosmanip.scene.sdf`` row), and, for a mesh or convex shape, with
+max_k (u_k·p - s_k) < cap too: the distance to the half-spaces u_k·x <= s_k of its 26-DOP (the
+support planes in 26 fixed directions, which hold it). Each is a lower bound of the geometry's
+distance to p (plus the sphere's radius for the first), so a point left out is at least that
+far; the DOP drops nodes as well (a box's least u·x is u·centre - |u|·half). In numpy the same
+filter took most of an exact query against a cloud. The DOP cuts the box's corners: on MBM's box
+problem as a 5 mm cloud it left 329 candidates a query on average where the box left 729.
 """
-# numba-stamp: scene/cloud_tree.py=36500bdf365e scene/sdf.py=814f626b7044
+# numba-stamp: scene/cloud_tree.py=3b7bac92b3a6 scene/sdf.py=b841ca01af2a
 
 from __future__ import annotations
 
 import numba
 import numpy as np
 
-from ..scene.cloud_tree import cloud_nearest, cloud_stack
-from ..scene.sdf import _sd
+from ..scene.cloud_tree import cloud_bounds, cloud_nearest, cloud_stack
+from ..scene.sdf import BOX, _sd
 
-__all__ = ["cloud_candidates", "hull_bounds", "nearest_points"]
+__all__ = ["cloud_candidates", "hull_bounds", "nearest_point", "nearest_points", "placed_bounds"]
 
 _HEAD = 8  # cloud_tree's block header
 
 
 @numba.njit(cache=True)
-def cloud_candidates(block, cx, cy, cz, reach, row, cap, glo, ghi):  # pragma: no cover
-    """(indices (m,) into the block's points in tree order, sd_box (m,)) of the points with
-    |p - c| < reach and sd_row(p) < cap (module docstring). A node is also dropped when its box
-    is at least ``cap`` from the world box [glo, ghi] (3,) that holds the row's shape: every
+def cloud_candidates(block, cx, cy, cz, reach, row, cap, glo, ghi, dirs, offs):  # pragma: no cover
+    """(indices (m,) into the block's points in tree order, lower bounds (m,)) of the points
+    with |p - c| < reach, sd_row(p) < cap and max_k (dirs_k·p - offs_k) < cap (module
+    docstring); each bound is the larger of the last two. A node is also dropped when its box
+    is at least ``cap`` from the world box [glo, ghi] (3,) that holds the row's shape, or from
+    one of the half-spaces dirs_k·x <= offs_k (unit dirs (k, 3), world) that hold it: every
     point of the node is then at least that far from the shape."""
     n = int(block[0])
     depth = int(block[1])
@@ -58,6 +64,23 @@ def cloud_candidates(block, cx, cy, cz, reach, row, cap, glo, ghi):  # pragma: n
         g2 = gx * gx + gy * gy + gz * gz
         if g2 >= gap2 and (cap > 0.0 or g2 > 0.0):
             continue
+        if dirs.shape[0] > 0:
+            # The node's box at its nearest to each half-space: u·centre - |u|·half - offset.
+            mx = 0.5 * (block[b] + block[b + 3])
+            my = 0.5 * (block[b + 1] + block[b + 4])
+            mz = 0.5 * (block[b + 2] + block[b + 5])
+            hx = 0.5 * (block[b + 3] - block[b])
+            hy = 0.5 * (block[b + 4] - block[b + 1])
+            hz = 0.5 * (block[b + 5] - block[b + 2])
+            far = False
+            for f in range(dirs.shape[0]):
+                ux, uy, uz = dirs[f, 0], dirs[f, 1], dirs[f, 2]
+                v = ux * mx + uy * my + uz * mz - abs(ux) * hx - abs(uy) * hy - abs(uz) * hz
+                if v - offs[f] >= cap:
+                    far = True
+                    break
+            if far:
+                continue
         if node >= first_leaf:
             for k in range(lo, hi):
                 p = op + 3 * k
@@ -66,6 +89,12 @@ def cloud_candidates(block, cx, cy, cz, reach, row, cap, glo, ghi):  # pragma: n
                 if ex * ex + ey * ey + ez * ez >= reach2:
                     continue
                 s = _sd(row, 0, x, y, z)
+                for f in range(dirs.shape[0]):
+                    if s >= cap:
+                        break
+                    v = dirs[f, 0] * x + dirs[f, 1] * y + dirs[f, 2] * z - offs[f]
+                    if v > s:
+                        s = v
                 if s < cap:
                     if m == idx.shape[0]:
                         idx = np.concatenate((idx, np.empty(m, dtype=np.int64)))
@@ -86,21 +115,31 @@ def cloud_candidates(block, cx, cy, cz, reach, row, cap, glo, ghi):  # pragma: n
 def hull_bounds(block, idx, rot, trans, normals, offsets, stop):  # pragma: no cover - compiled
     """Per point block[idx] (world), max over the hull's faces of n·p_local + offset (a lower
     bound of its distance to the hull, hence to the shape it holds), p_local = rotᵀ(p - trans);
-    the scan of a point's faces stops once the bound reaches ``stop`` (it is then dropped)."""
+    the scan of a point's faces stops once the bound reaches ``stop`` (it is then dropped).
+
+    A dropped point's scan starts at the face that dropped the point before it: points next in
+    the tree's order lie close together, and one face often drops a run of them. Its value is
+    then that face's, also at least ``stop``; a point kept is scanned in full, as before."""
     op = int(block[3])
     out = np.empty(idx.shape[0])
+    hint = 0
     for i in range(idx.shape[0]):
         p = op + 3 * idx[i]
         dx, dy, dz = block[p] - trans[0], block[p + 1] - trans[1], block[p + 2] - trans[2]
         lx = rot[0, 0] * dx + rot[1, 0] * dy + rot[2, 0] * dz
         ly = rot[0, 1] * dx + rot[1, 1] * dy + rot[2, 1] * dz
         lz = rot[0, 2] * dx + rot[1, 2] * dy + rot[2, 2] * dz
+        v = normals[hint, 0] * lx + normals[hint, 1] * ly + normals[hint, 2] * lz + offsets[hint]
+        if v >= stop:
+            out[i] = v
+            continue
         best = -np.inf
         for f in range(normals.shape[0]):
             v = normals[f, 0] * lx + normals[f, 1] * ly + normals[f, 2] * lz + offsets[f]
             if v > best:
                 best = v
                 if best >= stop:
+                    hint = f
                     break
         out[i] = best
     return out
@@ -117,3 +156,59 @@ def nearest_points(block, queries):  # pragma: no cover - compiled
         dist[q], index[q] = cloud_nearest(block, 0, queries[q, 0], queries[q, 1], queries[q, 2],
                                           np.inf, stack)  # fmt: skip
     return dist, index
+
+
+@numba.njit(cache=True)
+def nearest_point(block, queries):  # pragma: no cover - compiled
+    """(distance, index into the block's points in tree order) of the point nearest to any of
+    queries (m, 3): the least of ``nearest_points``' distances. The queries are searched in
+    the order of their grid lower bounds (``cloud_tree.cloud_bounds``), each only for points
+    nearer than the best so far, and none once its bound reaches the best: of a link's 16
+    hull probes, a few are searched."""
+    m = queries.shape[0]
+    lower = np.empty(m)
+    for q in range(m):
+        lower[q] = cloud_bounds(block, 0, queries[q, 0], queries[q, 1], queries[q, 2])[0]
+    stack = cloud_stack(block, 0)
+    best, arg = np.inf, -1
+    for q in np.argsort(lower, kind="mergesort"):
+        if lower[q] >= best:
+            break
+        d, k = cloud_nearest(block, 0, queries[q, 0], queries[q, 1], queries[q, 2], best, stack)
+        if k >= 0:
+            best, arg = d, k
+    return best, arg
+
+
+@numba.njit(cache=True)
+def placed_bounds(rot, trans, mid, half, inflation, dirs, support):  # pragma: no cover
+    """The shapes that hold a mesh or convex geometry, placed at (rot (3, 3), trans (3,)):
+    its local box (centre ``mid``, half sides ``half`` (3,), grown by ``inflation`` [m]) as a
+    packed obstacle row (17,) (``scene.sdf``'s layout), that box's world AABB (lo (3,), hi
+    (3,)), and its k-DOP's half-spaces u·x <= offset in the world (directions (k, 3),
+    offsets (k,)) from the local ones (``dirs`` (k, 3), ``support`` (k,)): what
+    ``cloud_candidates`` takes, in one call where numpy took a dozen."""
+    row = np.empty(17)
+    lo = np.empty(3)
+    hi = np.empty(3)
+    row[0] = BOX
+    for i in range(3):
+        c = trans[i] + rot[i, 0] * mid[0] + rot[i, 1] * mid[1] + rot[i, 2] * mid[2]
+        e = (abs(rot[i, 0]) * half[0] + abs(rot[i, 1]) * half[1] + abs(rot[i, 2]) * half[2]
+             + inflation)  # fmt: skip
+        row[1 + i] = c
+        lo[i] = c - e
+        hi[i] = c + e
+        for j in range(3):
+            row[4 + 3 * i + j] = rot[i, j]
+        row[13 + i] = half[i]
+    row[16] = inflation
+    k = dirs.shape[0]
+    world = np.empty((k, 3))
+    offsets = np.empty(k)
+    for f in range(k):
+        for i in range(3):
+            world[f, i] = dirs[f, 0] * rot[i, 0] + dirs[f, 1] * rot[i, 1] + dirs[f, 2] * rot[i, 2]
+        offsets[f] = (support[f] + world[f, 0] * trans[0] + world[f, 1] * trans[1]
+                      + world[f, 2] * trans[2])  # fmt: skip
+    return row, lo, hi, world, offsets

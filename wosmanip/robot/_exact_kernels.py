@@ -7,7 +7,7 @@ calls each), more than the Coal distances of a typical escape step; here they ar
 each. They can differ from numpy's in the last bits (numpy's ``einsum`` sums in its own
 order): a gap only orders the pairs, and a speed bound moves a clearance by an ulp or two.
 """
-# numba-stamp: scene/sdf.py=814f626b7044
+# numba-stamp: scene/sdf.py=b841ca01af2a
 
 from __future__ import annotations
 

@@ -6,12 +6,15 @@ octree would measure voxels, not the balls. So ``CloudDistance`` measures the ge
 the balls themselves, each a ``coal.Sphere(r)``, and skips the balls that cannot be nearer:
 
 1. the geometry lies in its bounding sphere B(c, R), so ball p is at least |p - c| - R - r
-   away; the ball of the point nearest c (the cloud's k-d tree) is measured first, and only points with
-   |p - c| < best + R + r can then be nearer; of those, only the points whose signed distance
-   to a shape that holds the geometry is below best + r: the closed-form primitive itself
-   (sphere, box, capsule, cylinder: ``scene.sdf``, exact) or, for a mesh or convex shape, the
-   box of its local AABB (compiled, ``_cloud_kernels.cloud_candidates``, on the cloud's k-d
-   tree);
+   away. The ball measured first is the one of the point nearest a hull vertex (16 of them,
+   spread out) of a mesh or convex shape, or nearest c for a primitive; only points with
+   |p - c| < best + R + r can then be nearer, and of those only the points whose signed
+   distance to shapes that hold the geometry is below best + r: the closed-form primitive
+   itself (sphere, box, capsule, cylinder: ``scene.sdf``, exact) or, for a mesh or convex
+   shape, the box of its local AABB and its 26-DOP (compiled,
+   ``_cloud_kernels.cloud_candidates``, on the cloud's k-d tree). A link is long: on MBM's
+   box problem as a 5 mm cloud, the nearest vertex's ball and the DOP left 329 candidates a
+   query on average, where the centre's ball and the box left 926;
 2. a mesh's or convex shape's candidates get a tighter lower bound: the largest of the signed
    plane distances of its convex hull's faces (a point is at least that far from the hull,
    which contains the shape), minus r;
@@ -28,19 +31,39 @@ minimum over all the balls (exact up to Coal's GJK tolerance, like every pair of
 
 from __future__ import annotations
 
+import itertools
+
 import coal
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull
 
-from ..scene.sdf import BOX, OBSTACLE_PACKERS, _inflation, _row
-from ._cloud_kernels import cloud_candidates, hull_bounds, nearest_points
+from ..scene.sdf import OBSTACLE_PACKERS, _inflation
+from ._cloud_kernels import (
+    cloud_candidates,
+    hull_bounds,
+    nearest_point,
+    nearest_points,
+    placed_bounds,
+)
 
 __all__ = ["CloudDistance"]
 
 #: How far a Coal distance to a hull may read above the distance to the mesh it holds [m]: the
 #: solvers' tolerance (1e-6 m); the largest excess seen on the Panda's links was 1.2e-7 m.
 _HULL_SLACK = 1e-6
+#: Hull vertices of a geometry whose nearest points pick the first ball measured.
+_PROBES = 16
+
+
+def _dop_directions() -> NDArray[np.float64]:
+    """The 26 unit directions of a 26-DOP: every non-zero vector of {-1, 0, 1}^3, normalised."""
+    d = np.array([v for v in itertools.product((-1.0, 0.0, 1.0), repeat=3) if any(v)])
+    return np.ascontiguousarray(d / np.linalg.norm(d, axis=1, keepdims=True))
+
+
+_DOP_DIRS = _dop_directions()
+_NO_DIRS = np.zeros((0, 3))
 
 
 class _Bound:
@@ -51,6 +74,8 @@ class _Bound:
     def __init__(self, geometry: coal.CollisionGeometry) -> None:
         self.packer = None
         self.planes = None
+        self.dop = (_NO_DIRS, np.zeros(0))
+        self.probes = None
         # The local AABB (grown by the swept-sphere radius): a box that holds every shape.
         geometry.computeLocalAABB()
         lo = np.asarray(geometry.aabb_local.min_, dtype=float)
@@ -69,26 +94,28 @@ class _Bound:
             verts = np.asarray(geometry.points(), dtype=float).reshape(-1, 3)
         if verts is not None and len(verts) >= 4:
             try:
-                eq = ConvexHull(verts).equations  # n·x + offset <= 0 inside, |n| = 1
+                hull = ConvexHull(verts)
             except Exception:  # flat or degenerate: the bounding sphere decides
                 return
-            getter = getattr(geometry, "getSweptSphereRadius", None)
-            inflation = float(getter()) if getter is not None else 0.0
+            eq = hull.equations  # n·x + offset <= 0 inside, |n| = 1
             self.planes = (eq[:, :3].copy(), eq[:, 3] - inflation)
+            # Its k-DOP: the support planes u·x <= max_v u·v (+ inflation) in fixed directions.
+            self.dop = (_DOP_DIRS, (verts @ _DOP_DIRS.T).max(axis=0) + inflation)
+            self.probes = _spread(verts[hull.vertices], _PROBES)
 
-    def row(self, geometry, rot, trans) -> NDArray[np.float64]:
-        """The packed row of the shape that holds the geometry, placed at (rot, trans)."""
-        if self.packer is not None:
-            return np.ascontiguousarray(self.packer(geometry, rot, trans), dtype=float)
+    def placed(self, geometry, rot, trans) -> tuple[NDArray[np.float64], ...]:
+        """At the placement (rot (3, 3) C-contiguous, trans (3,)): (the packed row (17,) of
+        the shape that holds the geometry, lo (3,) and hi (3,) of a world box that holds it,
+        the unit directions (k, 3) and offsets (k,) of its k-DOP's half-spaces u·x <= offset
+        in the world, none for a primitive, whose exact distance bounds it)."""
         mid, half, inflation = self.box
-        return _row(BOX, trans + rot @ mid, rot, *half, inflation=inflation)
-
-    def world_box(self, rot, trans) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """(lo, hi) (3,) of a world box that holds the geometry at (rot, trans)."""
-        mid, half, inflation = self.box
+        if self.packer is None:
+            dirs, support = self.dop
+            return placed_bounds(rot, trans, mid, half, inflation, dirs, support)
+        row = np.ascontiguousarray(self.packer(geometry, rot, trans), dtype=float)
         c = trans + rot @ mid
         h = np.abs(rot) @ half + inflation
-        return c - h, c + h
+        return row, c - h, c + h, *self.dop
 
     def __call__(self, block, idx, rot, trans, stop) -> NDArray[np.float64] | None:
         """Hull-plane lower bounds (m,) of the block's points idx at the placement (rot,
@@ -97,6 +124,19 @@ class _Bound:
             n, off = self.planes
             return hull_bounds(block, idx, rot, trans, n, off, stop)
         return None
+
+
+def _spread(points: NDArray[np.float64], m: int) -> NDArray[np.float64]:
+    """At most m of points (k, 3), spread out: farthest-point order from the first."""
+    if len(points) <= m:
+        return np.ascontiguousarray(points, dtype=float)
+    chosen = [0]
+    d = np.linalg.norm(points - points[0], axis=1)
+    for _ in range(m - 1):
+        i = int(np.argmax(d))
+        chosen.append(i)
+        d = np.minimum(d, np.linalg.norm(points - points[i], axis=1))
+    return np.ascontiguousarray(points[chosen], dtype=float)
 
 
 class CloudDistance:
@@ -155,22 +195,28 @@ class CloudDistance:
         if key not in self._bounds:
             self._bounds[key] = _Bound(geometry)
         bound = self._bounds[key]
-        i0 = int(nearest_points(self.block, np.ascontiguousarray(centre, dtype=float)[None])[1][0])
-        best, p1, p2 = self._measure(int(i0), geometry, tf, request, result)
+        rot = np.ascontiguousarray(tf.getRotation(), dtype=float)
+        trans = np.ascontiguousarray(tf.getTranslation(), dtype=float)
+        # The first ball measured: the one nearest a point of the geometry (a hull vertex), or
+        # the centre of its bounding sphere. The nearer it is, the fewer candidates below.
+        if bound.probes is not None:
+            i0 = int(nearest_point(self.block, bound.probes @ rot.T + trans)[1])
+        else:
+            c = np.ascontiguousarray(centre, dtype=float)[None]
+            i0 = int(nearest_points(self.block, c)[1][0])
+        best, p1, p2 = self._measure(i0, geometry, tf, request, result)
         reach = best + bound_radius + self.radius
         if reach <= 0:
             return best, p1, p2
-        rot, trans = np.asarray(tf.getRotation()), np.asarray(tf.getTranslation())
-        glo, ghi = bound.world_box(rot, trans)
+        row, glo, ghi, dirs, offs = bound.placed(geometry, rot, trans)
         idx, lb = cloud_candidates(self.block, float(centre[0]), float(centre[1]),
-                                   float(centre[2]), reach, bound.row(geometry, rot, trans),
-                                   best + self.radius, glo, ghi)  # fmt: skip
+                                   float(centre[2]), reach, row, best + self.radius, glo, ghi,
+                                   dirs, offs)  # fmt: skip
         keep = idx != i0
         idx, lb = idx[keep], lb[keep]
         if not len(idx):
             return best, p1, p2
-        tight = bound(self.block, idx, np.ascontiguousarray(rot), np.ascontiguousarray(trans),
-                      best + self.radius)  # fmt: skip
+        tight = bound(self.block, idx, rot, trans, best + self.radius)
         if tight is not None:
             lb = np.maximum(lb, tight)
         lb = lb - self.radius

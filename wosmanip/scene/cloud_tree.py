@@ -15,12 +15,14 @@ touching the cloud, and enclosing balls of whole links metres away), and a tree 
 about log2(N / LEAF) levels, exactly. Exact everywhere keeps the distance to the cloud
 1-Lipschitz, which the kernel's skips and the walks' memo rest on (``domains.spheres``).
 
-Cheaper bounds, for culling (``cloud_bound``, ``cloud_bounds``): the exact distances D(n) at the nodes n of
-a coarse grid over the cloud's box grown by ``GRID_MARGIN`` (at most ``GRID_NODES`` nodes, cKDTree
-once at packing), and, at x, D(n) - |x - n| for the node n nearest x (clamped into the grid).
-The distance is 1-Lipschitz, so this never exceeds it (a relative 1e-9 and 1e-12 m are also
-taken off, for cKDTree's own rounding), and D(n) + |x - n| (raised a little) is never below it;
-both are O(1), and about √3/2 grid steps loose at worst inside the grid.
+Cheaper bounds, for culling (``cloud_bound``, ``cloud_bounds``): the exact distances D(n) at the
+nodes n of a grid over the cloud's box grown by ``GRID_MARGIN`` (at most ``GRID_NODES`` nodes,
+measured once at packing with the tree itself), and, at x, the largest D(n) - |x - n| over the
+eight corners n of x's grid cell (clamped into the grid). The distance is 1-Lipschitz, so this
+never exceeds it (a relative 1e-9 and 1e-12 m are also taken off, for rounding), and the least
+D(n) + |x - n| (raised a little) is never below it; both are O(1), and at most √3 grid steps
+loose inside the grid. The best of eight corners, not the nearest node alone: a fresh query of
+MBM's box scene as a 5 mm cloud took 2.7-3.6 µs against 6.8, the tree searched less.
 
 Block layout (float64, offsets from the block's start c)::
 
@@ -37,7 +39,6 @@ from __future__ import annotations
 import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
 
 __all__ = ["GRID_MARGIN", "GRID_NODES", "LEAF", "cloud_bound", "cloud_bounds", "cloud_distance",
            "cloud_nearest", "cloud_search", "cloud_stack", "pack_cloud", "packed_cloud_bounds",
@@ -49,7 +50,7 @@ _HEAD = 8
 #: The culling grid: its box is the cloud's grown by this [m], with at most this many nodes
 #: (and steps of at least 1 cm).
 GRID_MARGIN = 0.3
-GRID_NODES = 40_000
+GRID_NODES = 400_000
 _GRID_MIN_STEP = 0.01
 
 
@@ -89,14 +90,15 @@ def pack_cloud(points: ArrayLike) -> NDArray[np.float64]:
         left = np.arange(a, b) * 2 + 1
         boxes[a:b, :3] = np.minimum(boxes[left, :3], boxes[left + 1, :3])
         boxes[a:b, 3:] = np.maximum(boxes[left, 3:], boxes[left + 1, 3:])
-    grid = _grid(pts)
     head = np.zeros(_HEAD)
     head[:5] = [n, depth, n_nodes, _HEAD + 6 * n_nodes, _HEAD + 6 * n_nodes + 3 * n]
-    return np.concatenate([head, boxes.reshape(-1), sorted_pts.reshape(-1), grid])
+    tree = np.concatenate([head, boxes.reshape(-1), sorted_pts.reshape(-1)])
+    return np.concatenate([tree, _grid(pts, tree)])
 
 
-def _grid(pts: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The culling grid's block (layout: module docstring)."""
+def _grid(pts: NDArray[np.float64], tree: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The culling grid's block (layout: module docstring), its distances from ``tree`` (the
+    block so far: header, boxes and points)."""
     lo = pts.min(axis=0) - GRID_MARGIN
     hi = pts.max(axis=0) + GRID_MARGIN
     volume = float(np.prod(hi - lo))
@@ -105,10 +107,13 @@ def _grid(pts: NDArray[np.float64]) -> NDArray[np.float64]:
     while np.prod(dims) > GRID_NODES:
         h *= 1.05
         dims = np.ceil((hi - lo) / h).astype(int) + 1
+    dims = np.maximum(dims, 2)  # a cell has two corners a side
     axes = [lo[a] + np.arange(dims[a]) * h for a in range(3)]  # the kernel's origin + i·h
     nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    d = cKDTree(pts).query(nodes)[0]
-    d = d - 1e-9 * d - 1e-12  # below cKDTree's rounding of the true distance
+    # This tree, not cKDTree: for a node far from a surface cloud cKDTree took about 200 µs
+    # (3 µs here), and a grid of 400,000 such nodes minutes.
+    d = _many(tree, nodes, np.inf)
+    d = d - 1e-9 * d - 1e-12  # below the rounding of the true distance
     head = np.array([*lo, h, *dims, 0.0])
     return np.concatenate([head, d])
 
@@ -265,20 +270,28 @@ _UP_REL, _UP_ABS = 1e-8, 1e-10
 
 @numba.njit(cache=True)
 def cloud_bounds(data, c, x, y, z):  # pragma: no cover - compiled
-    """(lower, upper) bounds of min_p |(x, y, z) - p| from the cloud's grid: D(n) ∓ |x - n|,
-    the upper one raised by a relative 1e-8 and 1e-10 m (the distance is 1-Lipschitz)."""
+    """(lower, upper) bounds of min_p |(x, y, z) - p| from the cloud's grid: the best of
+    D(n) ∓ |x - n| over the corners n of x's cell, the upper one raised by a relative 1e-8 and
+    1e-10 m (the distance is 1-Lipschitz)."""
     g = c + int(data[c + 4])
     h = data[g + 3]
     nx, ny, nz = int(data[g + 4]), int(data[g + 5]), int(data[g + 6])
-    i = min(max(int(np.floor((x - data[g]) / h + 0.5)), 0), nx - 1)
-    j = min(max(int(np.floor((y - data[g + 1]) / h + 0.5)), 0), ny - 1)
-    k = min(max(int(np.floor((z - data[g + 2]) / h + 0.5)), 0), nz - 1)
-    dx = x - (data[g] + i * h)
-    dy = y - (data[g + 1] + j * h)
-    dz = z - (data[g + 2] + k * h)
-    node = data[g + 8 + (i * ny + j) * nz + k]
-    off = np.sqrt(dx * dx + dy * dy + dz * dz)
-    return node - off, (node + off) * (1.0 + _UP_REL) + _UP_ABS
+    # The corners of x's cell (clamped into the grid): each bounds it; the best of them.
+    i0 = min(max(int(np.floor((x - data[g]) / h)), 0), nx - 2)
+    j0 = min(max(int(np.floor((y - data[g + 1]) / h)), 0), ny - 2)
+    k0 = min(max(int(np.floor((z - data[g + 2]) / h)), 0), nz - 2)
+    lo, hi = -np.inf, np.inf
+    for i in range(i0, i0 + 2):
+        dx = x - (data[g] + i * h)
+        for j in range(j0, j0 + 2):
+            dy = y - (data[g + 1] + j * h)
+            for k in range(k0, k0 + 2):
+                dz = z - (data[g + 2] + k * h)
+                node = data[g + 8 + (i * ny + j) * nz + k]
+                off = np.sqrt(dx * dx + dy * dy + dz * dz)
+                lo = max(lo, node - off)
+                hi = min(hi, node + off)
+    return lo, hi * (1.0 + _UP_REL) + _UP_ABS
 
 
 @numba.njit(cache=True)

@@ -21,7 +21,7 @@ its rows stay 17 floats each. ``pack_obstacles`` packs it exactly, as a kind-7 r
 follows the rows: sd = min over points |x - p| - point radius, the signed distance to the union
 of the balls (1-Lipschitz; exact, through the tree).
 """
-# numba-stamp: scene/cloud_tree.py=36500bdf365e
+# numba-stamp: scene/cloud_tree.py=3b7bac92b3a6
 
 from __future__ import annotations
 
