@@ -8,9 +8,15 @@ problem's seed, and ``wosmanip verify`` of the path (a success counts only when 
 certified and verified).
 
     python demos/mbm_before_after.py --before /tmp/wos-before [--limit 10] [--json out/x.json]
+        [--scenes box cage] [--point-cloud 0.005]
 
-Prints per-tree medians, p95, solved/verified counts and the median ratio of the plan times
-(before / after, per problem), and writes every row as JSON.
+``--point-cloud SPACING`` plans the scenes with every obstacle sampled on its surface
+(``wosmanip bench mbm --point-cloud``); the clouds are packed before the timed plan, in the
+validity check, as there.
+
+Each worker first plans the first problem once, uncounted (a fresh tree compiles its kernels
+there). Prints per-tree medians, p95, solved/verified counts and the median ratio of the plan
+times (before / after, per problem), and writes every row as JSON.
 """
 
 from __future__ import annotations
@@ -31,7 +37,8 @@ from pathlib import Path
 from wosmanip.bench.mbm import MbmConfig, discover, run_problem
 warnings.simplefilter("ignore")
 folder, limit = Path(sys.argv[1]), int(sys.argv[2])
-config = MbmConfig(folder=folder, planners=("wos",), limit=limit)
+cloud = None if sys.argv[3] == "none" else float(sys.argv[3])
+config = MbmConfig(folder=folder, planners=("wos",), limit=limit, point_cloud=cloud)
 specs = {(s.scene_name, s.index): s for s in discover(config)}
 print("ready", flush=True)
 for line in sys.stdin:
@@ -45,10 +52,11 @@ for line in sys.stdin:
 """
 
 
-def _worker(tree: Path, folder: Path, limit: int) -> subprocess.Popen:
+def _worker(tree: Path, folder: Path, limit: int, cloud: float | None) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": str(tree)}
+    spacing = "none" if cloud is None else repr(cloud)
     proc = subprocess.Popen(
-        [sys.executable, "-c", _WORKER, str(folder), str(limit)],
+        [sys.executable, "-c", _WORKER, str(folder), str(limit), spacing],
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         text=True,
@@ -86,13 +94,28 @@ def _summary(rows: list[dict]) -> dict:
 def main() -> None:
     parser = tree_parser(__doc__.splitlines()[0], repeats_help="unused", json_name="mbm_ba.json")
     parser.add_argument("--limit", type=int, default=10, help="problems per scene")
+    parser.add_argument("--scenes", nargs="+", default=None, help="scene folders (default all)")
+    parser.add_argument("--point-cloud", type=float, default=None, metavar="SPACING",
+                        help="sample every obstacle on its surface this far apart [m]")  # fmt: skip
     args = parser.parse_args()
     check_trees(parser, args)
+    if args.point_cloud is not None and not args.point_cloud > 0:
+        parser.error(f"--point-cloud must be a spacing > 0 [m], got {args.point_cloud}")
     folder = (args.after / "robots" / "mbm" / "panda").resolve()
     names = sorted(p.name for p in folder.iterdir() if p.is_dir())
+    if args.scenes is not None:
+        unknown = sorted(set(args.scenes) - set(names))
+        if unknown:
+            parser.error(f"--scenes: no scene folders {unknown} in {folder}; there are {names}")
+        names = [n for n in names if n in args.scenes]
     problems = [(n, k) for n in names for k in range(1, args.limit + 1)
                 if (folder / n / f"scene{k:04d}.yaml").is_file()]  # fmt: skip
-    workers = {t: _worker(getattr(args, t), folder, args.limit) for t in ("before", "after")}
+    workers = {t: _worker(getattr(args, t), folder, args.limit, args.point_cloud)
+               for t in ("before", "after")}  # fmt: skip
+    # The first problem once in each tree, not counted: a fresh tree compiles its kernels
+    # (numba's cache) and reads its covers in its first plan, up to half a minute.
+    for proc in workers.values():
+        _ask(proc, *problems[0])
     rows: dict[str, list[dict]] = {"before": [], "after": []}
     for i, (name, index) in enumerate(problems):
         for t in ("before", "after") if i % 2 == 0 else ("after", "before"):
