@@ -1,7 +1,7 @@
 """Compiled candidate search of ``CloudDistance``: the points of a cloud that may be nearer to a
 robot geometry than a given distance.
 
-``cloud_candidates`` walks the cloud's k-d tree (``wosmanip.scene.cloud_tree``), dropping every
+``cloud_survivors`` walks the cloud's k-d tree (``wosmanip.scene.cloud_tree``), dropping every
 node whose box is at least ``reach`` from the geometry's bounding-sphere centre, and keeps the
 points p with |p - c| < reach and sd_box(p) < cap, sd_box being the exact signed distance to a
 box that holds the geometry (``wosmanip.scene.sdf`` row), and, for a mesh or convex shape, with
@@ -10,7 +10,10 @@ support planes in 26 fixed directions, which hold it). Each is a lower bound of 
 distance to p (plus the sphere's radius for the first), so a point left out is at least that
 far; the DOP drops nodes as well (a box's least u·x is u·centre - |u|·half). In numpy the same
 filter took most of an exact query against a cloud. The DOP cuts the box's corners: on MBM's box
-problem as a 5 mm cloud it left 329 candidates a query on average where the box left 729.
+problem as a 5 mm cloud it left 329 candidates a query on average where the box left 729. A
+mesh's candidates then get its convex hull's plane bound (``hull_bound``) in the same pass, and
+come back sorted by their bound: one compiled call where the walk, the hull scan, the filter
+and the sort were five, with numpy between them.
 """
 # numba-stamp: scene/cloud_tree.py=3b7bac92b3a6 scene/sdf.py=b841ca01af2a
 
@@ -22,25 +25,36 @@ import numpy as np
 from ..scene.cloud_tree import cloud_bounds, cloud_nearest, cloud_stack
 from ..scene.sdf import BOX, _sd
 
-__all__ = ["cloud_candidates", "hull_bounds", "nearest_point", "nearest_points", "placed_bounds"]
+__all__ = ["cloud_survivors", "hull_bound", "nearest_point", "nearest_points", "placed_bounds"]
 
 _HEAD = 8  # cloud_tree's block header
 
 
 @numba.njit(cache=True)
-def cloud_candidates(block, cx, cy, cz, reach, row, cap, glo, ghi, dirs, offs):  # pragma: no cover
-    """(indices (m,) into the block's points in tree order, lower bounds (m,)) of the points
-    with |p - c| < reach, sd_row(p) < cap and max_k (dirs_k·p - offs_k) < cap (module
-    docstring); each bound is the larger of the last two. A node is also dropped when its box
-    is at least ``cap`` from the world box [glo, ghi] (3,) that holds the row's shape, or from
-    one of the half-spaces dirs_k·x <= offs_k (unit dirs (k, 3), world) that hold it: every
-    point of the node is then at least that far from the shape."""
+def cloud_survivors(block, cx, cy, cz, reach, row, glo, ghi, dirs, offs, normals, offsets, rot,
+                    trans, best, radius, skip):  # pragma: no cover - compiled  # fmt: skip
+    """(indices (m,) into the block's points in tree order, lower bounds (m,) of their balls'
+    distances [m]), in increasing order of the bound (stable), of the points other than
+    ``skip`` whose ball may be nearer to the geometry than ``best``: those left by the tree
+    walk below whose bound is below ``best``.
+
+    The walk keeps the points p with |p - c| < reach, sd_row(p) < cap and max_k (dirs_k·p -
+    offs_k) < cap, cap = best + radius (module docstring), the bound of each the larger of
+    the last two. A node is also dropped when its box is at least ``cap`` from the world box
+    [glo, ghi] (3,) that holds the row's shape, or from one of the half-spaces dirs_k·x <=
+    offs_k (unit dirs (k, 3), world) that hold it: every point of the node is then at least
+    that far from the shape. With hull faces (``normals`` (f, 3), ``offsets`` (f,), in the
+    geometry's frame at (rot, trans)) a point's bound is raised to max_f (n_f·p_local +
+    offset_f) as well (``hull_bound``). Each bound, minus ``radius``, bounds the ball's
+    distance from below.
+    """
     n = int(block[0])
     depth = int(block[1])
     ob = _HEAD
     op = int(block[3])
     first_leaf = (1 << depth) - 1
     reach2 = reach * reach
+    cap = best + radius
     # A point with sd < cap <= 0 lies inside the shape, inside its box: gap 0.
     gap2 = cap * cap if cap > 0.0 else 0.0
     stack = np.empty(3 * (depth + 2), dtype=np.int64)
@@ -49,6 +63,7 @@ def cloud_candidates(block, cx, cy, cz, reach, row, cap, glo, ghi, dirs, offs): 
     idx = np.empty(64, dtype=np.int64)
     val = np.empty(64)
     m = 0
+    hint = np.zeros(1, dtype=np.int64)
     while sp > 0:
         sp -= 1
         node, lo, hi = stack[3 * sp], stack[3 * sp + 1], stack[3 * sp + 2]
@@ -86,7 +101,7 @@ def cloud_candidates(block, cx, cy, cz, reach, row, cap, glo, ghi, dirs, offs): 
                 p = op + 3 * k
                 x, y, z = block[p], block[p + 1], block[p + 2]
                 ex, ey, ez = x - cx, y - cy, z - cz
-                if ex * ex + ey * ey + ez * ez >= reach2:
+                if ex * ex + ey * ey + ez * ez >= reach2 or k == skip:
                     continue
                 s = _sd(row, 0, x, y, z)
                 for f in range(dirs.shape[0]):
@@ -95,7 +110,12 @@ def cloud_candidates(block, cx, cy, cz, reach, row, cap, glo, ghi, dirs, offs): 
                     v = dirs[f, 0] * x + dirs[f, 1] * y + dirs[f, 2] * z - offs[f]
                     if v > s:
                         s = v
-                if s < cap:
+                if s >= cap:
+                    continue
+                if normals.shape[0] > 0:
+                    s = max(s, hull_bound(x, y, z, rot, trans, normals, offsets, cap, hint))
+                s -= radius
+                if s < best:
                     if m == idx.shape[0]:
                         idx = np.concatenate((idx, np.empty(m, dtype=np.int64)))
                         val = np.concatenate((val, np.empty(m)))
@@ -108,41 +128,37 @@ def cloud_candidates(block, cx, cy, cz, reach, row, cap, glo, ghi, dirs, offs): 
         stack[3 * sp], stack[3 * sp + 1], stack[3 * sp + 2] = left + 1, mid, hi
         stack[3 * sp + 3], stack[3 * sp + 4], stack[3 * sp + 5] = left, lo, mid
         sp += 2
-    return idx[:m], val[:m]
+    order = np.argsort(val[:m], kind="mergesort")
+    return idx[:m][order], val[:m][order]
 
 
 @numba.njit(cache=True)
-def hull_bounds(block, idx, rot, trans, normals, offsets, stop):  # pragma: no cover - compiled
-    """Per point block[idx] (world), max over the hull's faces of n·p_local + offset (a lower
-    bound of its distance to the hull, hence to the shape it holds), p_local = rotᵀ(p - trans);
-    the scan of a point's faces stops once the bound reaches ``stop`` (it is then dropped).
+def hull_bound(x, y, z, rot, trans, normals, offsets, stop, hint):  # pragma: no cover
+    """max over a hull's faces of n·p_local + offset for the world point p = (x, y, z), p_local
+    = rotᵀ(p - trans): a lower bound of its distance to the hull, hence to the shape it holds.
+    The scan stops once the bound reaches ``stop`` (the point is then dropped).
 
-    A dropped point's scan starts at the face that dropped the point before it: points next in
-    the tree's order lie close together, and one face often drops a run of them. Its value is
-    then that face's, also at least ``stop``; a point kept is scanned in full, as before."""
-    op = int(block[3])
-    out = np.empty(idx.shape[0])
-    hint = 0
-    for i in range(idx.shape[0]):
-        p = op + 3 * idx[i]
-        dx, dy, dz = block[p] - trans[0], block[p + 1] - trans[1], block[p + 2] - trans[2]
-        lx = rot[0, 0] * dx + rot[1, 0] * dy + rot[2, 0] * dz
-        ly = rot[0, 1] * dx + rot[1, 1] * dy + rot[2, 1] * dz
-        lz = rot[0, 2] * dx + rot[1, 2] * dy + rot[2, 2] * dz
-        v = normals[hint, 0] * lx + normals[hint, 1] * ly + normals[hint, 2] * lz + offsets[hint]
-        if v >= stop:
-            out[i] = v
-            continue
-        best = -np.inf
-        for f in range(normals.shape[0]):
-            v = normals[f, 0] * lx + normals[f, 1] * ly + normals[f, 2] * lz + offsets[f]
-            if v > best:
-                best = v
-                if best >= stop:
-                    hint = f
-                    break
-        out[i] = best
-    return out
+    A dropped point's scan starts at the face that dropped the point before it (``hint`` (1,),
+    updated): points next in the tree's order lie close together, and one face often drops a
+    run of them. Its value is then that face's, also at least ``stop``; a point kept is
+    scanned in full."""
+    dx, dy, dz = x - trans[0], y - trans[1], z - trans[2]
+    lx = rot[0, 0] * dx + rot[1, 0] * dy + rot[2, 0] * dz
+    ly = rot[0, 1] * dx + rot[1, 1] * dy + rot[2, 1] * dz
+    lz = rot[0, 2] * dx + rot[1, 2] * dy + rot[2, 2] * dz
+    h = hint[0]
+    v = normals[h, 0] * lx + normals[h, 1] * ly + normals[h, 2] * lz + offsets[h]
+    if v >= stop:
+        return v
+    best = -np.inf
+    for f in range(normals.shape[0]):
+        v = normals[f, 0] * lx + normals[f, 1] * ly + normals[f, 2] * lz + offsets[f]
+        if v > best:
+            best = v
+            if best >= stop:
+                hint[0] = f
+                break
+    return best
 
 
 @numba.njit(cache=True)

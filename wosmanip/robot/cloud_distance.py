@@ -12,7 +12,7 @@ the balls themselves, each a ``coal.Sphere(r)``, and skips the balls that cannot
    distance to shapes that hold the geometry is below best + r: the closed-form primitive
    itself (sphere, box, capsule, cylinder: ``scene.sdf``, exact) or, for a mesh or convex
    shape, the box of its local AABB and its 26-DOP (compiled,
-   ``_cloud_kernels.cloud_candidates``, on the cloud's k-d tree). A link is long: on MBM's
+   ``_cloud_kernels.cloud_survivors``, on the cloud's k-d tree). A link is long: on MBM's
    box problem as a 5 mm cloud, the nearest vertex's ball and the DOP left 329 candidates a
    query on average, where the centre's ball and the box left 926;
 2. a mesh's or convex shape's candidates get a tighter lower bound: the largest of the signed
@@ -39,13 +39,7 @@ from numpy.typing import NDArray
 from scipy.spatial import ConvexHull
 
 from ..scene.sdf import OBSTACLE_PACKERS, _inflation
-from ._cloud_kernels import (
-    cloud_candidates,
-    hull_bounds,
-    nearest_point,
-    nearest_points,
-    placed_bounds,
-)
+from ._cloud_kernels import cloud_survivors, nearest_point, nearest_points, placed_bounds
 
 __all__ = ["CloudDistance"]
 
@@ -64,6 +58,8 @@ def _dop_directions() -> NDArray[np.float64]:
 
 _DOP_DIRS = _dop_directions()
 _NO_DIRS = np.zeros((0, 3))
+#: The hull faces (normals, offsets) of a geometry without a hull: none.
+_NO_PLANES = (_NO_DIRS, np.zeros(0))
 
 
 class _Bound:
@@ -116,14 +112,6 @@ class _Bound:
         c = trans + rot @ mid
         h = np.abs(rot) @ half + inflation
         return row, c - h, c + h, *self.dop
-
-    def __call__(self, block, idx, rot, trans, stop) -> NDArray[np.float64] | None:
-        """Hull-plane lower bounds (m,) of the block's points idx at the placement (rot,
-        trans), each scan stopped at ``stop``; None without a hull."""
-        if self.planes is not None:
-            n, off = self.planes
-            return hull_bounds(block, idx, rot, trans, n, off, stop)
-        return None
 
 
 def _spread(points: NDArray[np.float64], m: int) -> NDArray[np.float64]:
@@ -209,27 +197,18 @@ class CloudDistance:
         if reach <= 0:
             return best, p1, p2
         row, glo, ghi, dirs, offs = bound.placed(geometry, rot, trans)
-        idx, lb = cloud_candidates(self.block, float(centre[0]), float(centre[1]),
-                                   float(centre[2]), reach, row, best + self.radius, glo, ghi,
-                                   dirs, offs)  # fmt: skip
-        keep = idx != i0
-        idx, lb = idx[keep], lb[keep]
-        if not len(idx):
-            return best, p1, p2
-        tight = bound(self.block, idx, rot, trans, best + self.radius)
-        if tight is not None:
-            lb = np.maximum(lb, tight)
-        lb = lb - self.radius
-        keep = lb < best
-        idx, lb = idx[keep], lb[keep]
-        for j in np.argsort(lb, kind="stable"):
-            if lb[j] >= best:
+        normals, offsets = bound.planes if bound.planes is not None else _NO_PLANES
+        idx, lb = cloud_survivors(self.block, float(centre[0]), float(centre[1]),
+                                  float(centre[2]), reach, row, glo, ghi, dirs, offs, normals,
+                                  offsets, rot, trans, best, self.radius, i0)  # fmt: skip
+        for i, low in zip(idx.tolist(), lb.tolist(), strict=True):  # increasing bounds
+            if low >= best:
                 break
             if hull is not None:
-                h = self._hull_distance(int(idx[j]), hull, tf, request, result)
+                h = self._hull_distance(i, hull, tf, request, result)
                 if h - _HULL_SLACK >= best:
                     continue  # the hull, which holds the geometry, is already that far
-            d, q1, q2 = self._measure(int(idx[j]), geometry, tf, request, result)
+            d, q1, q2 = self._measure(i, geometry, tf, request, result)
             if d < best:
                 best, p1, p2 = d, q1, q2
         return best, p1, p2
