@@ -426,7 +426,8 @@ def test_the_start_up_probe_moves_on_to_a_problem_it_can_walk_in(monkeypatch):
 
 def test_the_retreat_holds_the_grasped_object_and_verifies_with_it():
     """box 0002 backwards: from the grasp, holding Can1 (out of the world), to the start; a
-    bookshelf can that stands 10 mm inside its shelf makes its retreat invalid, reported."""
+    bookshelf can that stands 10 mm inside its shelf is lifted off it first, certified with
+    that contact allowed, and the plans start where the lift ends."""
     box = next(s for s in discover(MbmConfig(folder=MBM, scenes=("box",))) if s.index == 2)
     config = MbmConfig(folder=MBM, planners=("wos", "rrt_connect"), time_budget=20.0,
                        retreat=True)  # fmt: skip
@@ -437,8 +438,14 @@ def test_the_retreat_holds_the_grasped_object_and_verifies_with_it():
     assert rows["wos"]["verified"] and rows["wos"]["min_clearance"] > 0
     shelf = next(s for s in discover(MbmConfig(folder=MBM, scenes=("bookshelf_small",)))
                  if s.index == 1)  # fmt: skip
-    bad = run_problem(shelf, config)
-    assert not bad["valid"] and "'Can3/0' and obstacle 'shelf_bottom/0'" in bad["invalid_reason"]
+    out = run_problem(shelf, config)
+    assert out["valid"] and out["held"] == "Can3"
+    lift = out["lift"]
+    assert lift["supports"] == ["shelf_bottom/0"] and lift["verified"] and not lift["problems"]
+    assert lift["height_m"] >= 0.01 and lift["clearance_m"] >= 0.002
+    rows = {r["planner"]: r for r in out["rows"]}
+    assert rows["wos"]["certified"] and rows["wos"]["verified"]
+    assert rows["rrt_connect"]["verified"] in (True, False)  # planned from the same lifted start
 
 
 @pytest.mark.slow

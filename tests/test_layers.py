@@ -46,6 +46,8 @@ FORBIDDEN = {
     "planning": {"cli", "replay", "bench", "verify", "prepared"},
     "prepared": {"cli", "replay", "bench", "verify"},
     "verify": {"cli", "replay", "bench", "prepared"},
+    # A held object's lift off its support is a motion and its certificate (``verify``).
+    "lift": {"cli", "replay", "bench", "prepared"},
     "replay": {"cli", "bench", "planning", "goal_set", "prepared", "verify"},
     "bench": {"cli"},
     "cli": set(),

@@ -246,10 +246,14 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
     if problem.adjusted:
         base["request_adjusted"] = list(problem.adjusted)
     try:
+        lift = None
         if config.retreat:
-            problem = retreat(problem)
+            problem, lift = retreat(problem)
             robot, scene = problem.robot, problem.scene
             base["held"] = problem.robot.attached[-1].name
+            if lift is not None:
+                base["lift"] = {**lift.to_dict(), "length": float(np.linalg.norm(
+                    np.diff(lift.waypoints, axis=0), axis=1).sum())}  # fmt: skip
         exact = check_free(problem)
     except InvalidInputError as exc:
         return {**base, "valid": False, "invalid_reason": str(exc), "rows": []}
@@ -257,6 +261,9 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
     seed = config.seed + spec.index
     rows = []
     for planner in config.planners:
+        if lift is not None and not lift.ok:  # our failure, not the problem's: counted
+            rows.append({"planner": planner, **_no_lift(lift)})
+            continue
         if planner in ("wos", "tree", "ascent"):
             row = _run_wos(problem, budget, seed, variant=planner)
         elif planner == "vamp":
@@ -271,6 +278,8 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
             row = _run_rrt(problem, is_valid, budget, seed, config.edge_resolution)
         waypoints = row.pop("waypoints")
         row.update(_verify(robot, scene, waypoints, row, config.verify_resolution))
+        if lift is not None:  # every planner's path starts after the same certified lift
+            row["verified"] = bool(row["verified"] and lift.ok)
         rows.append({"planner": planner, **row})
     return {**base, "valid": True, "invalid_reason": None, "time_budget": budget, "rows": rows}
 
@@ -278,11 +287,17 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
 def retreat(problem):
     """The way back from a grasp with the object (``MbmConfig.retreat``): from the problem's
     first goal, holding the scene object nearest the gripper there (``grasped_object``, taken
-    out of the world), to the problem's start.
+    out of the world), to the problem's start; where the object rests on something at the
+    grasp (a can on a shelf board), from the end of its certified lift off it
+    (``wosmanip.lift.lift_off``, MoveIt's post-grasp retreat).
+
+    Returns:
+        (the problem from the grasp or the lift's end, the lift or None).
 
     Raises:
-        InvalidInputError: a problem without a joint goal.
+        InvalidInputError: a problem without a joint goal, or a lift that cannot be made.
     """
+    from ..lift import lift_off
     from ..planning import RobotProblem
     from ..robot.attached import grasped_object, take_from_scene
 
@@ -292,8 +307,20 @@ def retreat(problem):
     grasp = problem.goals[0]
     name = grasped_object(problem.robot, problem.scene, grasp)
     robot, scene = take_from_scene(problem.robot, problem.scene, name, grasp)
-    return RobotProblem(robot=robot, scene=scene, scene_path=problem.scene_path, start=grasp,
-                        goals=problem.start[None, :])  # fmt: skip
+    lift = lift_off(robot, scene, grasp, name)
+    start = grasp if lift is None else lift.end
+    return RobotProblem(robot=robot, scene=scene, scene_path=problem.scene_path, start=start,
+                        goals=problem.start[None, :]), lift  # fmt: skip
+
+
+def _no_lift(lift) -> dict[str, Any]:
+    """The row of a planner that could not start: the held object's lift was not certified."""
+    problems = [p for r in lift.reports for p in r.problems]
+    return {"status": "failed", "method": "none", "seconds": 0.0, "length": None,
+            "raw_length": None, "certified": False, "distance_queries": 0, "timings": None,
+            "reason": f"no certified lift off {list(lift.supports)}: {'; '.join(problems)}",
+            "verified": False, "min_clearance": None, "mid_clearance": None,
+            "verify_problems": problems}  # fmt: skip
 
 
 def _check_point_cloud(spacing: float | None, radius: float) -> None:
@@ -785,6 +812,15 @@ def format_report(doc: dict[str, Any]) -> str:
     if held:
         counts = {h: held.count(h) for h in dict.fromkeys(held)}
         lines.append("held objects: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
+    lifts = [p["lift"] for p in doc["problems"] if p.get("lift")]
+    if lifts:
+        ok = [x for x in lifts if x["verified"]]
+        heights = sorted(x["height_m"] for x in lifts)
+        lines.append(
+            f"lifted off their supports first (the object resting on them at the grasp): "
+            f"{len(lifts)}, {len(ok)} certified with the object-support contact allowed, "
+            f"{heights[0] * 1e3:.0f} to {heights[-1] * 1e3:.0f} mm; the paths start after it"
+        )
     invalid = [p for p in doc["problems"] if not p["valid"]]
     if invalid:
         lines.append(f"invalid problems (not counted): {len(invalid)}")

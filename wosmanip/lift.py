@@ -1,0 +1,221 @@
+"""Lifting a held object off what it rests on: MoveIt's post-grasp retreat.
+
+An object picked where it lies touches its support: MotionBenchMaker's bookshelf cans stand on
+their boards (bookshelf_tall's sink 1 cm into them). Held, the object is part of the robot, so
+the grasp is in collision and no plan from it is valid. MoveIt's pick pipeline first moves the
+hand along a retreat direction with the object allowed to touch its support surface
+(``Grasp.post_grasp_retreat``, ``allowed_touch_objects``); ``lift_off`` does the same: the end
+effector moves in a straight line along a world direction (up by default), its orientation
+kept, in small joint steps, until the object is ``clearance`` from every support. The leg is
+certified with one exception, the held object against its supports: ``verify_waypoints``
+checks the robot without the object against the supports, and the robot with it against the
+rest of the scene (self pairs included in both).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import InvalidInputError
+from .robot.distance import COLLISION_TOLERANCE
+
+__all__ = ["Lift", "lift_off", "object_supports"]
+
+
+@dataclass(frozen=True)
+class Lift:
+    """A certified lift of a held object off its supports (``lift_off``).
+
+    Attributes:
+        waypoints: (k + 1, n) configurations from the grasp to the lifted one [rad].
+        supports: the scene obstacles the object touched at the grasp.
+        height: how far the end effector moved along the direction [m].
+        clearance: the object's exact distance to its supports at the end [m].
+        reports: ``verify_waypoints`` of the leg for the robot without the object against
+            the supports, and for the robot with it against the rest of the scene.
+    """
+
+    waypoints: NDArray[np.float64]
+    supports: tuple[str, ...]
+    height: float
+    clearance: float
+    reports: tuple
+
+    @property
+    def ok(self) -> bool:
+        """Whether both checks of the leg passed."""
+        return all(r.ok for r in self.reports)
+
+    @property
+    def end(self) -> NDArray[np.float64]:
+        """(n,) the lifted configuration [rad]."""
+        return self.waypoints[-1]
+
+    def to_dict(self) -> dict:
+        """A JSON-ready summary (waypoints as lists)."""
+        return {"supports": list(self.supports), "height_m": self.height,
+                "clearance_m": self.clearance, "verified": self.ok,
+                "problems": [p for r in self.reports for p in r.problems],
+                "waypoints": self.waypoints.tolist()}  # fmt: skip
+
+
+def _object_geometries(robot, name: str) -> list[int]:
+    held = [a.name for a in robot.attached]
+    if name not in held:
+        raise InvalidInputError(f"robot {robot.name!r} holds no object named {name!r}; it holds "
+                                f"{held}", name="name", value=name)  # fmt: skip
+    objs = robot.collision_model.geometryObjects
+    return [i for i, g in enumerate(objs) if g.name.startswith(f"{name}/")]
+
+
+def _distances(robot, scene, q, geoms: list[int]) -> dict[str, float]:
+    """Exact signed Coal distance [m] of the held geometries at q to each scene obstacle."""
+    gdata = robot.geometry_data(q)
+    objs = robot.collision_model.geometryObjects
+    request = coal.DistanceRequest()
+    request.enable_signed_distance = True
+    out: dict[str, float] = {}
+    for i in geoms:
+        tf = coal.Transform3s(gdata.oMg[i].rotation, gdata.oMg[i].translation)
+        for o in scene.obstacles:
+            d = coal.distance(objs[i].geometry, tf, o.geometry(), o.transform(), request,
+                              coal.DistanceResult())  # fmt: skip
+            out[o.name] = min(out.get(o.name, np.inf), float(d))
+    return out
+
+
+def object_supports(robot, scene, q: ArrayLike, name: str, *,
+                    tolerance: float = COLLISION_TOLERANCE) -> tuple[str, ...]:  # fmt: skip
+    """The scene obstacles that the held object ``name`` touches at configuration q (n,)
+    [rad]: those within ``tolerance`` [m] of it by exact Coal (in contact or sunk in).
+
+    Raises:
+        InvalidInputError: the robot holds no such object.
+    """
+    dist = _distances(robot, scene, np.asarray(q, dtype=float), _object_geometries(robot, name))
+    return tuple(o for o, d in dist.items() if d <= tolerance)
+
+
+#: The world's up: the first lift direction tried by default; the second is up and back out
+#: along the gripper's approach axis at 45° (``Robot.approach_axis``, its horizontal part), for
+#: a wrist that straight up would take into the board above.
+UP = (0.0, 0.0, 1.0)
+
+
+def lift_off(robot, scene, q: ArrayLike, name: str, *,
+             directions: Sequence[ArrayLike] | None = None, clearance: float = 0.002,
+             max_height: float = 0.1, step: float = 0.002,
+             resolution: float = 0.005) -> Lift | None:  # fmt: skip
+    """Lift the held object ``name`` off what it touches at the grasp q (module docstring).
+
+    Args:
+        robot: the robot holding the object (``take_from_scene``), with an end-effector frame.
+        scene: the scene without the object.
+        q: (n,) the grasp [rad].
+        name: the held object.
+        directions: (3,) world directions the end effector may move along, tried in order
+            until a lift is certified; None: up, then up and back along the approach axis.
+        clearance: the object's distance to every support at the end [m].
+        max_height: the farthest the end effector moves [m].
+        step: the end effector's move per joint step [m].
+        resolution: ``verify_waypoints``' spacing on the leg [rad].
+
+    Returns:
+        The first certified lift, else the last one tried (``Lift.ok`` False, its reports say
+        what it hit), or None when the object touches nothing at q (no lift is needed).
+
+    Raises:
+        InvalidInputError: a robot without an end-effector frame, a zero direction, a robot that
+            holds no such object, or, in every direction, a lift that joint limits stop or that
+            leaves the object within ``clearance`` of a support after ``max_height``.
+    """
+    q = np.asarray(q, dtype=float).copy()
+    geoms = _object_geometries(robot, name)
+    touching = tuple(o for o, d in _distances(robot, scene, q, geoms).items()
+                     if d <= COLLISION_TOLERANCE)  # fmt: skip
+    if not touching:
+        return None
+    if robot.ee_frame is None or not robot.model.existFrame(robot.ee_frame):
+        raise InvalidInputError(f"robot {robot.name!r} has no end-effector frame to lift "
+                                f"{name!r} with", name="ee_frame", value=robot.ee_frame)  # fmt: skip
+    fid = robot.frame_id(robot.ee_frame)
+    if directions is None:
+        back = -(robot.forward(q).oMf[fid].rotation @ np.asarray(robot.approach_axis, float))
+        back[2] = 0.0
+        directions = [UP]
+        if np.linalg.norm(back) > 1e-6:
+            directions.append(np.asarray(UP) + back / np.linalg.norm(back))
+    lift, error = None, None
+    for direction in directions:
+        try:
+            lift = _lift_along(robot, scene, q, name, geoms, touching, direction, clearance,
+                               max_height, step, resolution)  # fmt: skip
+        except InvalidInputError as exc:
+            if error is None:
+                error = exc
+            continue
+        if lift.ok:
+            return lift
+    if lift is None:
+        raise error
+    return lift
+
+
+def _lift_along(robot, scene, q, name, geoms, touching, direction, clearance, max_height, step,
+                resolution) -> Lift:  # fmt: skip
+    from .verify import verify_waypoints
+
+    axis = np.asarray(direction, dtype=float).reshape(3)
+    if not np.all(np.isfinite(axis)) or np.linalg.norm(axis) == 0:
+        raise InvalidInputError(f"lift direction {axis.tolist()} must be a finite non-zero "
+                                "3-vector", name="direction", value=direction)  # fmt: skip
+    twist = np.concatenate([step * axis / np.linalg.norm(axis), np.zeros(3)])
+    fid = robot.frame_id(robot.ee_frame)
+    data = robot.model.createData()
+    support_scene = scene.without([o.name for o in scene.obstacles if o.name not in touching])
+    path, height = [q.copy()], 0.0
+    while True:
+        gap = min(_distances(robot, support_scene, q, geoms).values())
+        if gap >= clearance:
+            break
+        if height >= max_height - 1e-12:
+            raise InvalidInputError(
+                f"lifting {name!r} {max_height} m along {axis.tolist()} leaves it {gap:.4g} m "
+                f"from {list(touching)}; it needs {clearance} m", name="max_height",
+                value=max_height)  # fmt: skip
+        pin.computeJointJacobians(robot.model, data, robot.configuration(q))
+        pin.updateFramePlacements(robot.model, data)
+        jac = pin.getFrameJacobian(robot.model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+        q = _step(robot, q, jac[:, robot.v_index], twist, name, touching, height)
+        path.append(q.copy())
+        height += step
+    waypoints = np.array(path)
+    reports = (
+        verify_waypoints(robot.detach(name), support_scene, waypoints, resolution=resolution),
+        verify_waypoints(robot, scene.without(touching), waypoints, resolution=resolution),
+    )
+    return Lift(waypoints=waypoints, supports=touching, height=height, clearance=gap,
+                reports=reports)  # fmt: skip
+
+
+def _step(robot, q, jac, twist, name, touching, height) -> NDArray[np.float64]:
+    """q moved by the least-squares joint step of the twist, a joint that the step would take
+    past a limit held where it is and the step solved again with the others (a grasp often
+    has a wrist at its limit)."""
+    free = np.ones(len(q), dtype=bool)
+    while free.any():
+        dq = np.zeros(len(q))
+        dq[free] = np.linalg.lstsq(jac[:, free], twist, rcond=None)[0]
+        out = free & ((q + dq < robot.lower) | (q + dq > robot.upper))
+        if not out.any():
+            return q + dq
+        free &= ~out
+    raise InvalidInputError(
+        f"lifting {name!r} off {list(touching)}: every joint is at a limit after {height:.3f} m",
+        name="q", value=q)  # fmt: skip
