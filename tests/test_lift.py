@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from wosmanip.errors import InvalidInputError
-from wosmanip.lift import UP, lift_off, object_supports
+from wosmanip.lift import UP, lift_off
 from wosmanip.planning import RobotProblem, robot_in_scene
 from wosmanip.robot import ROBOTS_DIR, load_robot
-from wosmanip.robot.attached import grasped_object, take_from_scene
-from wosmanip.robot.distance import ExactDistance
+from wosmanip.robot.attached import grasped_object, object_supports, take_from_scene
+from wosmanip.robot.distance import COLLISION_TOLERANCE, ExactDistance
 from wosmanip.scene import load_motion_request, load_scene
 
 MBM = ROBOTS_DIR / "mbm" / "panda"
@@ -36,7 +36,9 @@ def sunk():
 
 def test_a_can_sunk_in_its_board_is_lifted_straight_up_until_clear_and_certified(sunk):
     robot, scene, grasp, name = sunk
-    assert object_supports(robot, scene, grasp, name) == ("shelf_bottom/0",)
+    assert object_supports(robot, scene, grasp, name, tolerance=COLLISION_TOLERANCE) == (
+        "shelf_bottom/0",
+    )
     assert ExactDistance(robot, scene).closest(grasp).distance < -0.009  # why a lift is needed
     lift = lift_off(robot, scene, grasp, name)
     assert lift.ok and lift.supports == ("shelf_bottom/0",)
@@ -51,7 +53,7 @@ def test_a_can_sunk_in_its_board_is_lifted_straight_up_until_clear_and_certified
     assert np.linalg.norm(move[:2]) < 5e-4
     assert np.linalg.norm(b.rotation - a_r) < 2e-3  # the orientation kept
     # At its end the whole robot, object included, is free in the whole scene.
-    assert object_supports(robot, scene, lift.end, name) == ()
+    assert object_supports(robot, scene, lift.end, name, tolerance=COLLISION_TOLERANCE) == ()
     assert ExactDistance(robot, scene).closest(lift.end).distance > 0
 
 
@@ -76,7 +78,7 @@ def test_a_lift_that_meets_the_board_above_is_not_certified_and_says_where():
 
 def test_an_object_that_touches_nothing_needs_no_lift():
     robot, scene, grasp, name = _grasp("box", 1)
-    assert object_supports(robot, scene, grasp, name) == ()
+    assert object_supports(robot, scene, grasp, name, tolerance=COLLISION_TOLERANCE) == ()
     assert lift_off(robot, scene, grasp, name) is None
 
 

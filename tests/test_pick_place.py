@@ -162,3 +162,20 @@ def test_the_cli_plans_the_sequence_and_bad_input_is_one_line(tmp_path, capsys, 
     assert main([*base, "--place", "0", "1"]) == 2
     err = capsys.readouterr().err.strip()
     assert "place must be 7 finite joint values" in err and len(err.splitlines()) == 1
+
+
+def test_an_object_that_rests_on_a_board_at_the_grasp_is_refused_in_one_line_naming_it():
+    """bookshelf_tall #3's Can6 stands 10 mm inside shelf_bottom: held, the carry would start
+    in collision. The refusal names the object and its support, and how to lift it."""
+    folder = ROBOTS_DIR / "mbm" / "panda" / "bookshelf_tall"
+    scene = load_scene(folder / "scene0003.yaml")
+    request = load_motion_request(folder / "request0003.yaml")
+    from wosmanip.planning import robot_in_scene
+
+    robot = robot_in_scene(load_robot("panda", start_state=request.start), scene)
+    problem = RobotProblem.from_request(request, robot, scene)
+    with pytest.raises(InvalidInputError) as err:
+        pick_place(robot, scene, problem.start, problem.goals[0], "Can6", problem.start)
+    message = str(err.value)
+    assert "\n" not in message
+    assert "'Can6' rests on ['shelf_bottom/0']" in message and "wosmanip.lift" in message

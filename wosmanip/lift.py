@@ -17,15 +17,15 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import coal
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import InvalidInputError
+from .robot.attached import held_distances, held_geometries
 from .robot.distance import COLLISION_TOLERANCE
 
-__all__ = ["Lift", "lift_off", "object_supports"]
+__all__ = ["UP", "Lift", "lift_off"]
 
 
 @dataclass(frozen=True)
@@ -65,43 +65,6 @@ class Lift:
                 "waypoints": self.waypoints.tolist()}  # fmt: skip
 
 
-def _object_geometries(robot, name: str) -> list[int]:
-    held = [a.name for a in robot.attached]
-    if name not in held:
-        raise InvalidInputError(f"robot {robot.name!r} holds no object named {name!r}; it holds "
-                                f"{held}", name="name", value=name)  # fmt: skip
-    objs = robot.collision_model.geometryObjects
-    return [i for i, g in enumerate(objs) if g.name.startswith(f"{name}/")]
-
-
-def _distances(robot, scene, q, geoms: list[int]) -> dict[str, float]:
-    """Exact signed Coal distance [m] of the held geometries at q to each scene obstacle."""
-    gdata = robot.geometry_data(q)
-    objs = robot.collision_model.geometryObjects
-    request = coal.DistanceRequest()
-    request.enable_signed_distance = True
-    out: dict[str, float] = {}
-    for i in geoms:
-        tf = coal.Transform3s(gdata.oMg[i].rotation, gdata.oMg[i].translation)
-        for o in scene.obstacles:
-            d = coal.distance(objs[i].geometry, tf, o.geometry(), o.transform(), request,
-                              coal.DistanceResult())  # fmt: skip
-            out[o.name] = min(out.get(o.name, np.inf), float(d))
-    return out
-
-
-def object_supports(robot, scene, q: ArrayLike, name: str, *,
-                    tolerance: float = COLLISION_TOLERANCE) -> tuple[str, ...]:  # fmt: skip
-    """The scene obstacles that the held object ``name`` touches at configuration q (n,)
-    [rad]: those within ``tolerance`` [m] of it by exact Coal (in contact or sunk in).
-
-    Raises:
-        InvalidInputError: the robot holds no such object.
-    """
-    dist = _distances(robot, scene, np.asarray(q, dtype=float), _object_geometries(robot, name))
-    return tuple(o for o, d in dist.items() if d <= tolerance)
-
-
 #: The world's up: the first lift direction tried by default; the second is up and back out
 #: along the gripper's approach axis at 45° (``Robot.approach_axis``, its horizontal part), for
 #: a wrist that straight up would take into the board above.
@@ -136,8 +99,8 @@ def lift_off(robot, scene, q: ArrayLike, name: str, *,
             leaves the object within ``clearance`` of a support after ``max_height``.
     """
     q = np.asarray(q, dtype=float).copy()
-    geoms = _object_geometries(robot, name)
-    touching = tuple(o for o, d in _distances(robot, scene, q, geoms).items()
+    geoms = held_geometries(robot, name)
+    touching = tuple(o for o, d in held_distances(robot, scene, q, geoms).items()
                      if d <= COLLISION_TOLERANCE)  # fmt: skip
     if not touching:
         return None
@@ -181,7 +144,7 @@ def _lift_along(robot, scene, q, name, geoms, touching, direction, clearance, ma
     support_scene = scene.without([o.name for o in scene.obstacles if o.name not in touching])
     path, height = [q.copy()], 0.0
     while True:
-        gap = min(_distances(robot, support_scene, q, geoms).values())
+        gap = min(held_distances(robot, support_scene, q, geoms).values())
         if gap >= clearance:
             break
         if height >= max_height - 1e-12:

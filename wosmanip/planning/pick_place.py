@@ -35,7 +35,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
 from ..pose import PoseGoal
-from ..robot.attached import AttachedObject, object_parts, shape_record, take_from_scene
+from ..robot.attached import (
+    AttachedObject,
+    object_parts,
+    object_supports,
+    shape_record,
+    take_from_scene,
+)
+from ..robot.distance import COLLISION_TOLERANCE
 from ..scene.scene import Obstacle, Scene
 from .problem import RobotProblem
 from .run import plan_robot
@@ -250,7 +257,8 @@ def pick_place(
 
     Raises:
         InvalidInputError: a bad start, grasp, place or retreat (with the leg's check), an
-            object the scene lacks, or what ``plan_robot`` refuses.
+            object the scene lacks, an object that rests on an obstacle at the grasp (named:
+            ``wosmanip.lift`` lifts it off), or what ``plan_robot`` refuses.
     """
     n = robot.dim
     q0, _ = _goal(start, "start", n)
@@ -287,6 +295,16 @@ def pick_place(
     held_robot, rest = take_from_scene(robot, scene, obj, at_grasp, link=link,
                                        touch_links=touch_links)  # fmt: skip
     held = held_robot.attached[-1]
+    supports = object_supports(held_robot, rest, at_grasp, obj, tolerance=COLLISION_TOLERANCE)
+    if supports:  # held, the object would start the carry inside what it stands on
+        raise InvalidInputError(
+            f"{obj!r} rests on {list(supports)} at the grasp (it touches them or sinks into "
+            "them), so the carry would start in collision; pick_place does not lift yet: lift it "
+            "with wosmanip.lift.lift_off (certified with that contact allowed) and plan the "
+            "carry from Lift.end",
+            name="grasp",
+            value=at_grasp,
+        )
     place_q, place_pose = (None, _place_goal(place, held_robot, at_grasp)) if isinstance(
         place, ObjectPose) else _goal(place, "place", n)  # fmt: skip
     carry = run("carry", RobotProblem(robot=held_robot, scene=rest, scene_path=path,

@@ -41,6 +41,9 @@ __all__ = [
     "detach",
     "gripper_links",
     "hand_link",
+    "held_distances",
+    "held_geometries",
+    "object_supports",
     "take_from_scene",
 ]
 
@@ -467,3 +470,49 @@ def grasped_object(robot: Robot, scene: Scene, q: ArrayLike, link: str | None = 
             value=name,
         )
     return name
+
+
+def held_geometries(robot: Robot, name: str) -> list[int]:
+    """Indices of the collision geometries of the held object ``name``.
+
+    Raises:
+        InvalidInputError: the robot holds no such object.
+    """
+    held = [a.name for a in robot.attached]
+    if name not in held:
+        raise InvalidInputError(f"robot {robot.name!r} holds no object named {name!r}; it holds "
+                                f"{held}", name="name", value=name)  # fmt: skip
+    objs = robot.collision_model.geometryObjects
+    return [i for i, g in enumerate(objs) if g.name.startswith(f"{name}/")]
+
+
+def held_distances(robot: Robot, scene: Scene, q, geoms: list[int]) -> dict[str, float]:
+    """Exact signed Coal distance [m] of the geometries ``geoms`` (``held_geometries``) at
+    configuration q (n,) [rad] to each scene obstacle, by name."""
+    import coal
+
+    gdata = robot.geometry_data(q)
+    objs = robot.collision_model.geometryObjects
+    request = coal.DistanceRequest()
+    request.enable_signed_distance = True
+    out: dict[str, float] = {}
+    for i in geoms:
+        tf = coal.Transform3s(gdata.oMg[i].rotation, gdata.oMg[i].translation)
+        for o in scene.obstacles:
+            d = coal.distance(objs[i].geometry, tf, o.geometry(), o.transform(), request,
+                              coal.DistanceResult())  # fmt: skip
+            out[o.name] = min(out.get(o.name, np.inf), float(d))
+    return out
+
+
+def object_supports(robot, scene, q: ArrayLike, name: str, *,
+                    tolerance: float) -> tuple[str, ...]:  # fmt: skip
+    """The scene obstacles that the held object ``name`` touches at configuration q (n,)
+    [rad]: those within ``tolerance`` [m] of it by exact Coal (in contact or sunk in; the
+    validity checks take ``robot.distance.COLLISION_TOLERANCE``).
+
+    Raises:
+        InvalidInputError: the robot holds no such object.
+    """
+    dist = held_distances(robot, scene, np.asarray(q, dtype=float), held_geometries(robot, name))
+    return tuple(o for o, d in dist.items() if d <= tolerance)
