@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -24,6 +25,9 @@ from numpy.typing import ArrayLike, NDArray
 from .errors import InvalidInputError
 from .robot.attached import held_distances, held_geometries
 from .robot.distance import COLLISION_TOLERANCE
+
+if TYPE_CHECKING:
+    from .verify import VerifyReport
 
 __all__ = ["UP", "Lift", "lift_off"]
 
@@ -45,7 +49,7 @@ class Lift:
     supports: tuple[str, ...]
     height: float
     clearance: float
-    reports: tuple
+    reports: tuple[VerifyReport, VerifyReport]
 
     @property
     def ok(self) -> bool:
