@@ -194,8 +194,9 @@ def bench_mbm_arguments(p: argparse.ArgumentParser) -> None:
         "--retreat",
         action="store_true",
         help="plan each problem back from its grasp with the object: start at the request's "
-        "goal holding the scene object nearest the gripper (taken out of the world), and plan "
-        "to the request's start",
+        "goal holding the scene object nearest the gripper (taken out of the world), lift it "
+        "off what it rests on (a certified lift, wosmanip.lift), and plan to the request's "
+        "start",
     )
     p.add_argument(
         "--point-cloud",
