@@ -445,7 +445,36 @@ def test_the_retreat_holds_the_grasped_object_and_verifies_with_it():
     assert lift["height_m"] >= 0.01 and lift["clearance_m"] >= 0.002
     rows = {r["planner"]: r for r in out["rows"]}
     assert rows["wos"]["certified"] and rows["wos"]["verified"]
-    assert rows["rrt_connect"]["verified"] in (True, False)  # planned from the same lifted start
+    assert lift["length"] > 0
+
+
+def test_a_retreat_whose_lift_is_not_certified_is_a_failed_row_not_an_invalid_problem(
+        monkeypatch):  # fmt: skip
+    """The lift is our step, so a lift the checks reject fails every planner's row (with the
+    checks' words), and the problem still counts as valid."""
+    import wosmanip.lift as lift_module
+    from wosmanip.lift import Lift
+
+    class Rejected:
+        ok = False
+        problems = ("in collision on segments [6, 7] (clearance -0.00134 m)",)
+
+    def rejected(robot, scene, q, name, **_):
+        return Lift(waypoints=np.array([q, q]), supports=("shelf_bottom/0",), height=0.002,
+                    clearance=0.0, reports=(Rejected(), Rejected()))  # fmt: skip
+
+    monkeypatch.setattr(lift_module, "lift_off", rejected)
+    shelf = next(s for s in discover(MbmConfig(folder=MBM, scenes=("bookshelf_small",)))
+                 if s.index == 1)  # fmt: skip
+    config = MbmConfig(folder=MBM, planners=("wos", "rrt_connect"), time_budget=5.0,
+                       retreat=True)  # fmt: skip
+    out = run_problem(shelf, config)
+    assert out["valid"] and not out["lift"]["verified"]
+    assert [r["planner"] for r in out["rows"]] == ["wos", "rrt_connect"]
+    for row in out["rows"]:
+        assert row["status"] == "failed" and not row["verified"]
+        assert "no certified lift off ['shelf_bottom/0']" in row["reason"]
+        assert "segments [6, 7]" in row["reason"]
 
 
 @pytest.mark.slow

@@ -86,7 +86,9 @@ def test_an_object_that_touches_nothing_needs_no_lift():
     ("kwargs", "words"),
     [({"max_height": 0.004}, ["'Can6'", "shelf_bottom/0", "needs 0.002 m"]),
      ({"directions": [(0.0, 0.0, 0.0)]}, ["lift direction [0.0, 0.0, 0.0]", "non-zero"]),
-     ({"name": "Can9"}, ["holds no object named 'Can9'", "Can6"])],
+     ({"name": "Can9"}, ["holds no object named 'Can9'", "Can6"]),
+     ({"step": 0.0}, ["step must be", "> 0"]),
+     ({"clearance": float("nan")}, ["clearance must be"])],
 )  # fmt: skip
 def test_bad_lifts_are_one_clear_error(sunk, kwargs, words):
     robot, scene, grasp, name = sunk

@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from ._validate import positive
 from .errors import InvalidInputError
 from .robot.attached import held_distances, held_geometries
 from .robot.distance import COLLISION_TOLERANCE
@@ -57,6 +58,11 @@ class Lift:
         return all(r.ok for r in self.reports)
 
     @property
+    def length(self) -> float:
+        """Joint-space length of the leg [rad]."""
+        return float(np.linalg.norm(np.diff(self.waypoints, axis=0), axis=1).sum())
+
+    @property
     def end(self) -> NDArray[np.float64]:
         """(n,) the lifted configuration [rad]."""
         return self.waypoints[-1]
@@ -64,7 +70,7 @@ class Lift:
     def to_dict(self) -> dict:
         """A JSON-ready summary (waypoints as lists)."""
         return {"supports": list(self.supports), "height_m": self.height,
-                "clearance_m": self.clearance, "verified": self.ok,
+                "clearance_m": self.clearance, "length": self.length, "verified": self.ok,
                 "problems": [p for r in self.reports for p in r.problems],
                 "waypoints": self.waypoints.tolist()}  # fmt: skip
 
@@ -98,10 +104,15 @@ def lift_off(robot, scene, q: ArrayLike, name: str, *,
         what it hit), or None when the object touches nothing at q (no lift is needed).
 
     Raises:
-        InvalidInputError: a robot without an end-effector frame, a zero direction, a robot that
+        InvalidInputError: a clearance, height, step or resolution that is not a positive
+            number, a robot without an end-effector frame, a zero direction, a robot that
             holds no such object, or, in every direction, a lift that joint limits stop or that
             leaves the object within ``clearance`` of a support after ``max_height``.
     """
+    clearance = positive(clearance, "clearance")
+    max_height = positive(max_height, "max_height")
+    step = positive(step, "step")  # 0 would never leave the support
+    resolution = positive(resolution, "resolution")
     q = np.asarray(q, dtype=float).copy()
     geoms = held_geometries(robot, name)
     touching = tuple(o for o, d in held_distances(robot, scene, q, geoms).items()

@@ -252,9 +252,9 @@ def run_problem(spec: ProblemSpec, config: MbmConfig) -> dict[str, Any]:
             robot, scene = problem.robot, problem.scene
             base["held"] = problem.robot.attached[-1].name
             if lift is not None:
-                base["lift"] = {**lift.to_dict(), "length": float(np.linalg.norm(
-                    np.diff(lift.waypoints, axis=0), axis=1).sum())}  # fmt: skip
-        exact = check_free(problem)
+                base["lift"] = lift.to_dict()
+        # A lift that is not certified fails the rows below, whatever its end collides with.
+        exact = check_free(problem) if lift is None or lift.ok else None
     except InvalidInputError as exc:
         return {**base, "valid": False, "invalid_reason": str(exc), "rows": []}
     budget = config.time_budget or request.allowed_planning_time or 60.0

@@ -486,7 +486,7 @@ def held_geometries(robot: Robot, name: str) -> list[int]:
     return [i for i, g in enumerate(objs) if g.name.startswith(f"{name}/")]
 
 
-def held_distances(robot: Robot, scene: Scene, q, geoms: list[int]) -> dict[str, float]:
+def held_distances(robot: Robot, scene: Scene, q: ArrayLike, geoms: list[int]) -> dict[str, float]:
     """Exact signed Coal distance [m] of the geometries ``geoms`` (``held_geometries``) at
     configuration q (n,) [rad] to each scene obstacle, by name."""
     import coal
@@ -505,7 +505,7 @@ def held_distances(robot: Robot, scene: Scene, q, geoms: list[int]) -> dict[str,
     return out
 
 
-def object_supports(robot, scene, q: ArrayLike, name: str, *,
+def object_supports(robot: Robot, scene: Scene, q: ArrayLike, name: str, *,
                     tolerance: float) -> tuple[str, ...]:  # fmt: skip
     """The scene obstacles that the held object ``name`` touches at configuration q (n,)
     [rad]: those within ``tolerance`` [m] of it by exact Coal (in contact or sunk in; the
