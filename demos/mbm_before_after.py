@@ -8,7 +8,10 @@ problem's seed, and ``wosmanip verify`` of the path (a success counts only when 
 certified and verified).
 
     python demos/mbm_before_after.py --before /tmp/wos-before [--limit 10] [--json out/x.json]
-        [--scenes box cage] [--point-cloud 0.005]
+        [--scenes box cage] [--point-cloud 0.005] [--robot fetch] [--time-budget 10]
+
+``--robot NAME`` plans the MotionBenchMaker subset shipped for that robot (``wosmanip bench mbm
+--robot``); ``--time-budget`` replaces each request's own budget [s].
 
 ``--point-cloud SPACING`` plans the scenes with every obstacle sampled on its surface
 (``wosmanip bench mbm --point-cloud``); the clouds are packed before the timed plan, in the
@@ -36,9 +39,11 @@ import json, sys, warnings
 from pathlib import Path
 from wosmanip.bench.mbm import MbmConfig, discover, run_problem
 warnings.simplefilter("ignore")
-folder, limit = Path(sys.argv[1]), int(sys.argv[2])
+folder, limit, robot = Path(sys.argv[1]), int(sys.argv[2]), sys.argv[4]
 cloud = None if sys.argv[3] == "none" else float(sys.argv[3])
-config = MbmConfig(folder=folder, planners=("wos",), limit=limit, point_cloud=cloud)
+budget = None if sys.argv[5] == "none" else float(sys.argv[5])
+config = MbmConfig(folder=folder, robot=robot, planners=("wos",), limit=limit,
+                   point_cloud=cloud, time_budget=budget)
 specs = {(s.scene_name, s.index): s for s in discover(config)}
 print("ready", flush=True)
 for line in sys.stdin:
@@ -52,11 +57,14 @@ for line in sys.stdin:
 """
 
 
-def _worker(tree: Path, folder: Path, limit: int, cloud: float | None) -> subprocess.Popen:
+def _worker(
+    tree: Path, folder: Path, limit: int, cloud: float | None, robot: str, budget: float | None
+) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": str(tree)}
     spacing = "none" if cloud is None else repr(cloud)
+    seconds = "none" if budget is None else repr(budget)
     proc = subprocess.Popen(
-        [sys.executable, "-c", _WORKER, str(folder), str(limit), spacing],
+        [sys.executable, "-c", _WORKER, str(folder), str(limit), spacing, robot, seconds],
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         text=True,
@@ -97,11 +105,19 @@ def main() -> None:
     parser.add_argument("--scenes", nargs="+", default=None, help="scene folders (default all)")
     parser.add_argument("--point-cloud", type=float, default=None, metavar="SPACING",
                         help="sample every obstacle on its surface this far apart [m]")  # fmt: skip
+    parser.add_argument("--robot", default="panda",
+                        help="the robot whose shipped subset is planned (default panda)")  # fmt: skip
+    parser.add_argument("--time-budget", type=float, default=None, metavar="S",
+                        help="per plan [s] (default: each request's own)")  # fmt: skip
     args = parser.parse_args()
     check_trees(parser, args)
     if args.point_cloud is not None and not args.point_cloud > 0:
         parser.error(f"--point-cloud must be a spacing > 0 [m], got {args.point_cloud}")
-    folder = (args.after / "robots" / "mbm" / "panda").resolve()
+    if args.time_budget is not None and not args.time_budget > 0:
+        parser.error(f"--time-budget must be a number of seconds > 0, got {args.time_budget}")
+    folder = (args.after / "robots" / "mbm" / args.robot).resolve()
+    if not folder.is_dir():
+        parser.error(f"--robot: no MotionBenchMaker subset {folder} for {args.robot!r}")
     names = sorted(p.name for p in folder.iterdir() if p.is_dir())
     if args.scenes is not None:
         unknown = sorted(set(args.scenes) - set(names))
@@ -110,8 +126,8 @@ def main() -> None:
         names = [n for n in names if n in args.scenes]
     problems = [(n, k) for n in names for k in range(1, args.limit + 1)
                 if (folder / n / f"scene{k:04d}.yaml").is_file()]  # fmt: skip
-    workers = {t: _worker(getattr(args, t), folder, args.limit, args.point_cloud)
-               for t in ("before", "after")}  # fmt: skip
+    workers = {t: _worker(getattr(args, t), folder, args.limit, args.point_cloud, args.robot,
+                          args.time_budget) for t in ("before", "after")}  # fmt: skip
     # The first problem once in each tree, not counted: a fresh tree compiles its kernels
     # (numba's cache) and reads its covers in its first plan, up to half a minute.
     for proc in workers.values():

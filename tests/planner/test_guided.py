@@ -327,6 +327,35 @@ def test_an_escape_chain_from_a_nearly_open_root_stops_when_its_ball_stops_growi
     assert chain(0.06, 0.5, 5).reason == "no progress in 5 steps"
 
 
+def test_an_escape_chain_that_turns_into_contact_stops_at_a_tenth_of_its_widest_ball(monkeypatch):
+    """``dive``: along x the exact clearance widens away from a wall at x = -0.01 and closes
+    on another at x = 1; the chain stops before its first node narrower than ``dive`` times
+    its widest ball so far ("closing in on contact"), and without ``dive`` runs on toward
+    the wall until rounding stops it."""
+    import wosmanip.planner.escape as esc
+
+    monkeypatch.setattr(esc, "escape_direction", lambda *a, **k: (np.array([1.0, 0.0]), 1.0))
+
+    class Corridor:
+        def clearance(self, q):
+            return float(0.9 * min(q[0] + 0.01, 1.0 - q[0]) + 1e-30)
+
+    def chain(dive):
+        return esc.escape_chain(Corridor(), lambda pts: np.zeros(len(pts)), np.array([0.0, 0.3]),
+                                np.full(2, -2.0), np.full(2, 2.0), radius0=0.009,
+                                open_radius=10.0, max_steps=400, dive=dive,
+                                guide=lambda q: np.array([1.0, 0.0]))  # fmt: skip
+
+    cut, full = chain(0.1), chain(0.0)
+    assert cut.reason == "closing in on contact"
+    widest = np.maximum.accumulate(cut.radii)
+    assert np.all(cut.radii >= 0.1 * widest) and widest[-1] > 0.3
+    # The next step would have been narrower than a tenth: the same chain, one node on.
+    np.testing.assert_array_equal(full.nodes[: len(cut.nodes)], cut.nodes)
+    assert full.radii[len(cut.nodes)] < 0.1 * widest[-1]
+    assert full.reason == "the step is below the rounding of q" and len(full.nodes) > len(cut.nodes)
+
+
 def test_a_guide_search_whose_trees_fill_up_starts_again_while_the_budget_lasts(monkeypatch):
     """``tree_restart``: a search that ends with full trees (``max_nodes``) and budget left
     starts again from the same roots with another seed, as one that timed out does; before,
@@ -360,3 +389,12 @@ def test_a_guide_search_whose_trees_fill_up_starts_again_while_the_budget_lasts(
     endless = dataclasses.replace(planner, time_budget=float("inf"))
     res = plan_guided(ENV, START, GoalBall(GOAL, 0.5), box=BOX, walk=walk, planner=endless)
     assert res.status == PlanStatus.MAX_STEPS and len(seeds) == 1
+
+
+@pytest.mark.parametrize("value", [-0.1, 1.0, float("nan")])
+def test_an_escape_dive_outside_zero_to_one_is_refused_in_one_line(value):
+    from wosmanip.planner import PlannerSettings
+
+    with pytest.raises(InvalidInputError) as err:
+        PlannerSettings(escape_dive=value)
+    assert "escape_dive must lie in [0, 1)" in str(err.value) and "\n" not in str(err.value)

@@ -170,6 +170,7 @@ def escape_chain(
     guide: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
     step_radii: float = 0.0,
     patience: int = 0,
+    dive: float = 0.0,
     deadline: float | None = None,
 ) -> EscapeChain:
     """Grow a certified chain from q0 out of near contact (module docstring).
@@ -191,6 +192,8 @@ def escape_chain(
         patience: > 0 stops a chain from a root that is nearly open (``radius0`` at least
             half ``open_radius``) once its largest radius has not grown by 1 % over this many
             steps (reason "no progress"); 0, or a root deeper in contact, never stops.
+        dive: > 0 stops a chain before a node whose radius is below this fraction of the
+            chain's largest radius so far (reason "closing in on contact"); 0 never stops.
         deadline: a ``time.monotonic()`` time [s]; no step starts after it (the chain so
             far is kept, with reason "time budget"). None: no deadline.
     """
@@ -232,6 +235,12 @@ def escape_chain(
             r_next = max(r_fast, r_exact)
         if not r_next > 0:
             reason = "the step closed a pair"
+            break
+        # Such a chain is heading into contact: its radii shrink about geometrically from
+        # there, and the rest of its steps (hundreds, to radii of 1e-17 rad) buy the tree
+        # nothing but balls too small to grow from.
+        if r_next < dive * best:
+            reason = "closing in on contact"
             break
         # A chain that closes in on contact shrinks its radii geometrically; near 1e-16 rad the
         # rounding of q + step is as large as the step, and the two balls no longer certify it.

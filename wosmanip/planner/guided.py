@@ -166,6 +166,7 @@ def plan_guided(
                                   max_steps=planner.escape_steps,
                                   step_radii=planner.escape_step_radii,
                                   patience=planner.escape_patience,
+                                  dive=planner.escape_dive,
                                   deadline=escape_deadline)  # fmt: skip
                 n_exact += ch.exact_queries
                 if len(ch.nodes) > 1:

@@ -67,6 +67,10 @@ class PlannerSettings:
             2.9 times slower. With 40 from nearly open roots, side by side at 10 s, the UR5's
             median escape took 0.098 s instead of 0.137 (median plan time ratio 0.93, 70 of
             70 both), and 62 of the Panda's 63 plans were the same.
+        escape_dive: an escape chain stops before a node whose safe radius is below this
+            fraction of the chain's largest radius so far, in [0, 1) ("guided"; 0: never). A
+            chain that turns into contact shrinks its radii about geometrically and ran on to
+            ``escape_steps`` at radii down to 1e-17 rad, balls the tree cannot grow from.
         escape_first_open: grow the escape chains of a start or goal in order (open every
             near pair, back out along the approach axis, head for the other end) only until one
             reaches ``open_radius``; False (the default) grows all of them ("guided"). True
@@ -133,6 +137,7 @@ class PlannerSettings:
     escape_steps: int = 400
     escape_step_radii: float = 1.9
     escape_patience: int = 40
+    escape_dive: float = 0.1
     escape_first_open: bool = False
     tree_restart: float = 5.0
     guide_spheres: int = 256
@@ -168,6 +173,12 @@ class PlannerSettings:
             positive(getattr(self, name), name, allow_zero=name == "exact_below")
         positive_int(self.escape_steps, "escape_steps", minimum=0)
         positive_int(self.escape_patience, "escape_patience", minimum=0)
+        if not 0.0 <= self.escape_dive < 1.0:
+            raise InvalidInputError(
+                f"escape_dive must lie in [0, 1), got {self.escape_dive!r}",
+                name="escape_dive",
+                value=self.escape_dive,
+            )
         positive(self.escape_step_radii, "escape_step_radii", allow_zero=True)
         positive(self.tree_restart, "tree_restart", allow_zero=True)
         positive_int(self.max_exact, "max_exact", minimum=0)
