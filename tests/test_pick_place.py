@@ -1,5 +1,6 @@
 """Pick and place (``wosmanip.planning.pick_place``, ``wosmanip pick-place``): three certified
-legs, the object in the world, in the hand, then at its new place, each rebuilt by verify."""
+legs, the object in the world, in the hand, then at its new place, each rebuilt by verify; and a
+lift leg between the first two where the object rests on something."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from wosmanip.cli import main
 from wosmanip.errors import InvalidInputError
 from wosmanip.plan_metadata import metadata_scene
 from wosmanip.planning import RobotProblem
-from wosmanip.planning.pick_place import LEGS, ObjectPose, pick_place
+from wosmanip.planning.pick_place import REQUIRED_LEGS, ObjectPose, pick_place
 from wosmanip.robot import ROBOTS_DIR, load_robot
 from wosmanip.scene import load_motion_request, load_scene
 from wosmanip.trajectory.core import Trajectory
@@ -54,12 +55,13 @@ def _pose(obstacle):
 def test_three_certified_legs_each_verified_from_its_path_json(done, task):
     result, folder = done
     _, _, start, grasp, place = task
-    assert result.success and result.certified and list(result.legs) == list(LEGS)
-    ends = [result.legs[leg].waypoints[[0, -1]] for leg in LEGS]
+    assert result.success and result.certified
+    assert list(result.legs) == list(REQUIRED_LEGS)  # the can rests on nothing: no lift
+    ends = [result.legs[leg].waypoints[[0, -1]] for leg in REQUIRED_LEGS]
     for (a, b), (c, d) in zip([(start, grasp), (grasp, place), (place, start)], ends, strict=True):
         np.testing.assert_allclose(c, a, atol=1e-9)
         np.testing.assert_allclose(d, b, atol=1e-9)
-    for leg in LEGS:
+    for leg in REQUIRED_LEGS:
         assert verify_path(folder / leg / "path.json").ok, leg
     summary = json.loads((folder / "pick_place.json").read_text())
     assert summary["status"] == "reached" and summary["held"]["name"] == "Can1"
@@ -68,9 +70,9 @@ def test_three_certified_legs_each_verified_from_its_path_json(done, task):
 def test_the_object_is_in_the_world_then_in_the_hand_then_at_its_place(done, task):
     _, folder = done
     _, scene, _, _, _ = task
-    docs = {leg: json.loads((folder / leg / "path.json").read_text()) for leg in LEGS}
+    docs = {leg: json.loads((folder / leg / "path.json").read_text()) for leg in REQUIRED_LEGS}
     worlds = {leg: {o.name: o for o in metadata_scene(docs[leg]["metadata"]).obstacles}
-              for leg in LEGS}  # fmt: skip
+              for leg in REQUIRED_LEGS}  # fmt: skip
     picked = next(o for o in scene.obstacles if o.name == "Can1/0")
     assert worlds["approach"]["Can1/0"] == picked
     assert "Can1/0" not in worlds["carry"] and docs["carry"]["metadata"]["attached"]
@@ -87,7 +89,7 @@ def test_the_object_is_in_the_world_then_in_the_hand_then_at_its_place(done, tas
 def test_the_sequence_is_timed_at_rest_at_the_grasp_and_the_place(done):
     result, folder = done
     traj = result.trajectory
-    legs = [result.legs[leg] for leg in LEGS]
+    legs = [result.legs[leg] for leg in REQUIRED_LEGS]
     seq = result.sequence()
     assert traj.positions.shape[1] == 7 and len(traj.waypoint_times) == len(seq)
     for k in result.junctions():
@@ -155,7 +157,7 @@ def test_the_cli_plans_the_sequence_and_bad_input_is_one_line(tmp_path, capsys, 
             "--out", str(tmp_path / "pp")]  # fmt: skip
     assert main([*base, "--place", *map(str, place), "--quiet"]) == 0
     assert "pick-place reached" in capsys.readouterr().out
-    assert {p.name for p in (tmp_path / "pp").iterdir()} >= {*LEGS, "pick_place.json"}
+    assert {p.name for p in (tmp_path / "pp").iterdir()} >= {*REQUIRED_LEGS, "pick_place.json"}
     assert main([*base, "--place", *map(str, place), "--object", "Mug"]) == 2
     err = capsys.readouterr().err.strip()
     assert "has no object 'Mug'" in err and len(err.splitlines()) == 1
@@ -164,18 +166,78 @@ def test_the_cli_plans_the_sequence_and_bad_input_is_one_line(tmp_path, capsys, 
     assert "place must be 7 finite joint values" in err and len(err.splitlines()) == 1
 
 
-def test_an_object_that_rests_on_a_board_at_the_grasp_is_refused_in_one_line_naming_it():
-    """bookshelf_tall #3's Can6 stands 10 mm inside shelf_bottom: held, the carry would start
-    in collision. The refusal names the object and its support, and how to lift it."""
+@pytest.fixture(scope="module")
+def lifted(tmp_path_factory):
+    """bookshelf_tall #3's Can6 stands 10 mm inside shelf_bottom: held, the carry would start in
+    collision. Picked and placed at the request's start, the hand then turned 0.3 rad."""
     folder = ROBOTS_DIR / "mbm" / "panda" / "bookshelf_tall"
-    scene = load_scene(folder / "scene0003.yaml")
+    path = folder / "scene0003.yaml"
+    scene = load_scene(path)
     request = load_motion_request(folder / "request0003.yaml")
-    from wosmanip.planning import robot_in_scene
+    robot = load_robot("panda", start_state=request.start)
+    problem = RobotProblem.from_request(request, robot, scene, scene_path=path)
+    away = problem.start + np.r_[0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    result = pick_place(robot, scene, problem.start, problem.goals[0], "Can6", problem.start,
+                        retreat=away, scene_path=path, overrides={"time_budget": 30},
+                        timing=TimingSettings())  # fmt: skip
+    out = tmp_path_factory.mktemp("lifted")
+    result.write(out)
+    return result, out, problem
 
-    robot = robot_in_scene(load_robot("panda", start_state=request.start), scene)
-    problem = RobotProblem.from_request(request, robot, scene)
+
+def test_an_object_on_a_board_is_lifted_off_it_before_the_carry(lifted):
+    result, _, problem = lifted
+    assert result.success and result.certified
+    assert list(result.legs) == ["approach", "lift", "carry", "retreat"]
+    up, carry = result.legs["lift"], result.legs["carry"]
+    assert up.method == "lift" and up.certified
+    np.testing.assert_allclose(up.waypoints[0], problem.goals[0], atol=1e-9)
+    np.testing.assert_array_equal(carry.waypoints[0], up.waypoints[-1])
+    robot = result.problems["lift"].robot
+    fid = robot.model.getFrameId(robot.ee_frame)
+    z = [robot.forward(q).oMf[fid].translation[2] for q in up.waypoints]
+    assert np.all(np.diff(z) > 0) and 0.002 <= z[-1] - z[0] <= 0.1  # straight up, off the board
+    contact = up.metadata["allowed_contact"]
+    assert contact == {"object": "Can6", "supports": ["shelf_bottom/0"]}
+    # The grasp and the place stay where the object is taken and let go.
+    grasp, place = result.junctions()
+    seq = result.sequence()
+    np.testing.assert_allclose(seq[grasp], problem.goals[0], atol=1e-9)
+    np.testing.assert_allclose(seq[place], carry.waypoints[-1], atol=1e-12)
+
+
+def test_verify_allows_the_lift_its_contact_and_nothing_more(lifted, tmp_path):
+    """The lift's path.json verifies; without its allowed contact the same waypoints are in
+    collision (the can inside the board) and its radii are refused; an allowed contact that
+    names no obstacle of the scene is one line."""
+    _, out, _ = lifted
+    for leg in ("approach", "lift", "carry", "retreat"):
+        assert verify_path(out / leg / "path.json").ok, leg
+    allowed = verify_path(out / "lift" / "path.json").allowed_contact
+    assert allowed == {"object": "Can6", "supports": ["shelf_bottom/0"]}
+    assert verify_path(out / "carry" / "path.json").allowed_contact is None
+    doc = json.loads((out / "lift" / "path.json").read_text())
+    bare = {**doc, "metadata": {k: v for k, v in doc["metadata"].items() if k != "allowed_contact"}}
+    (tmp_path / "bare.json").write_text(json.dumps(bare))
+    report = verify_path(tmp_path / "bare.json")
+    assert not report.collision_free and report.min_clearance < -0.005
+    assert any("stored safe radii exceed the recomputed" in p for p in report.problems)
+    contact = {"object": "Can6", "supports": ["shelf_x"]}
+    wrong = {**doc, "metadata": {**doc["metadata"], "allowed_contact": contact}}
+    (tmp_path / "wrong.json").write_text(json.dumps(wrong))
     with pytest.raises(InvalidInputError) as err:
-        pick_place(robot, scene, problem.start, problem.goals[0], "Can6", problem.start)
+        verify_path(tmp_path / "wrong.json")
     message = str(err.value)
-    assert "\n" not in message
-    assert "'Can6' rests on ['shelf_bottom/0']" in message and "wosmanip.lift" in message
+    assert "\n" not in message and "['shelf_x'] of 'Can6' are not obstacles" in message
+
+
+def test_the_lifted_sequence_is_timed_and_replayed_with_the_object_in_the_hand(lifted):
+    result, out, _ = lifted
+    seq = result.sequence()
+    assert len(result.trajectory.waypoint_times) == len(seq)
+    assert sum(len(r.waypoints) - 1 for r in result.legs.values()) == len(seq) - 1
+    assert (out / "lift" / "path.json").exists()
+    from wosmanip.replay import write_pick_place_replay
+
+    html = write_pick_place_replay(result, out / "replay.html")
+    assert html.stat().st_size > 10_000

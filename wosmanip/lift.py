@@ -24,10 +24,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validate import positive
 from .errors import InvalidInputError
-from .robot.attached import held_distances, held_geometries
+from .robot.attached import contact_split, held_distances, held_geometries
 from .robot.distance import COLLISION_TOLERANCE
 
 if TYPE_CHECKING:
+    from .planner.result import PlanResult
     from .verify import VerifyReport
 
 __all__ = ["UP", "Lift", "lift_off"]
@@ -44,6 +45,7 @@ class Lift:
         clearance: the object's exact distance to its supports at the end [m].
         reports: ``verify_waypoints`` of the leg for the robot without the object against
             the supports, and for the robot with it against the rest of the scene.
+        name: the held object.
     """
 
     waypoints: NDArray[np.float64]
@@ -51,6 +53,7 @@ class Lift:
     height: float
     clearance: float
     reports: tuple[VerifyReport, VerifyReport]
+    name: str = ""
 
     @property
     def ok(self) -> bool:
@@ -66,6 +69,67 @@ class Lift:
     def end(self) -> NDArray[np.float64]:
         """(n,) the lifted configuration [rad]."""
         return self.waypoints[-1]
+
+    def to_result(self, robot, scene, *, metadata: dict | None = None,
+                  seconds: float = 0.0) -> PlanResult:  # fmt: skip
+        """The lift as a leg of a plan (``PlanMethod.LIFT``), for a path.json that
+        ``verify_path`` checks: its waypoints, and safe radii that leave the allowed contact
+        out, at each waypoint the smaller of the exact clearances [rad] of the two collision
+        models (``contact_split``); ``metadata["allowed_contact"]`` names the object and its
+        supports, so that verify checks the same two models.
+
+        Args:
+            robot: the robot holding the object, as lifted (the scene's allowed collisions
+                applied).
+            scene: the scene without the object, with its supports.
+            metadata: what rebuilds the robot and the scene (``plan_robot``'s: robot, scene,
+                locked joints, self-collision model, attached objects); the lift's own keys
+                are added.
+            seconds: how long the lift took [s].
+        """
+        from .planner.result import PlanMethod, PlanResult
+        from .robot.attached import contact_split
+        from .robot.distance import ExactDistance
+
+        w = self.waypoints
+        k, n = len(w) - 1, w.shape[1]
+        radii = np.min([ExactDistance(r, s).clearances(w)
+                        for r, s in contact_split(robot, scene, self.name, self.supports)],
+                       axis=0)  # fmt: skip
+        box = robot.joint_box()
+        meta = {**(metadata or {}), "distance": "exact", "lower_bound": True,
+                "strategy": "lift", "attached": [a.to_dict() for a in robot.attached],
+                "self_collision": robot.self_collision(),
+                "allowed_contact": {"object": self.name, "supports": list(self.supports)},
+                "lift": {key: v for key, v in self.to_dict().items() if key != "waypoints"}}  # fmt: skip
+        if self.ok:
+            reason = (f"lifted {self.name!r} {self.height * 1e3:.0f} mm off "
+                      f"{list(self.supports)}, certified with that contact allowed")  # fmt: skip
+        else:
+            found = "; ".join(p for r in self.reports for p in r.problems)
+            reason = f"the lift off {list(self.supports)} is not certified: {found}"
+        bounds = {"lower": box.lower.tolist(), "upper": box.upper.tolist(),
+                  "reflecting": box.reflecting.tolist()}  # fmt: skip
+        timings = {"total_s": float(seconds), "walks_s": 0.0,
+                   "per_step_s": float(seconds) / max(k, 1)}  # fmt: skip
+        return PlanResult(
+            status="reached" if self.ok else "stalled",
+            reason=reason,
+            waypoints=w.copy(),
+            safe_radii=radii,
+            gradients=np.zeros((k, n)),
+            gradient_se=np.zeros((k, n)),
+            direction_se=np.zeros(k),
+            start=w[0].copy(),
+            goal=w[-1:].copy(),
+            goal_index=0,
+            timings=timings,
+            n_walks=0,
+            n_distance_queries=2 * len(w),
+            settings={"box": bounds},
+            metadata=meta,
+            method=PlanMethod.LIFT,
+        )
 
     def to_dict(self) -> dict:
         """A JSON-ready summary (waypoints as lists)."""
@@ -156,7 +220,7 @@ def _lift_along(robot, scene, q, name, geoms, touching, direction, clearance, ma
     twist = np.concatenate([step * axis / np.linalg.norm(axis), np.zeros(3)])
     fid = robot.frame_id(robot.ee_frame)
     data = robot.model.createData()
-    support_scene = scene.without([o.name for o in scene.obstacles if o.name not in touching])
+    (bare, support_scene), (_, rest) = contact_split(robot, scene, name, touching)
     path, height = [q.copy()], 0.0
     while True:
         gap = min(held_distances(robot, support_scene, q, geoms).values())
@@ -175,11 +239,11 @@ def _lift_along(robot, scene, q, name, geoms, touching, direction, clearance, ma
         height += step
     waypoints = np.array(path)
     reports = (
-        verify_waypoints(robot.detach(name), support_scene, waypoints, resolution=resolution),
-        verify_waypoints(robot, scene.without(touching), waypoints, resolution=resolution),
+        verify_waypoints(bare, support_scene, waypoints, resolution=resolution),
+        verify_waypoints(robot, rest, waypoints, resolution=resolution),
     )
     return Lift(waypoints=waypoints, supports=touching, height=height, clearance=gap,
-                reports=reports)  # fmt: skip
+                reports=reports, name=name)  # fmt: skip
 
 
 def _step(robot, q, jac, twist, name, touching, height) -> NDArray[np.float64]:

@@ -26,6 +26,9 @@ the scene's allowed collisions) and checks what the path promises:
   stored radius above the recomputed one (beyond ``RADIUS_TOLERANCE``) fails the certificate. A
   path planned with an approximate distance (the paper's "ik") claims no certificate, and the
   report says so;
+- **allowed contact**: a leg that lets a held object touch what it rests on (a lift off a shelf
+  board, ``metadata["allowed_contact"]``) is checked, as above, in two models instead of one:
+  the robot without the object against those supports, and the robot with it against the rest;
 - **goal**: a path with status "reached" ends at one of its goals, or inside its goal region
   (``metadata["goal_region"]``: a request's tolerance box); any other status is a failure named
   with its reason (a timed-out or interrupted plan does not verify).
@@ -85,6 +88,8 @@ class VerifyReport:
             (for a single configuration, its clearance).
         uncertified_reason: why ``certified`` is False, in one line (None when it holds or
             for a bare polyline).
+        allowed_contact: the one contact the path was checked without (``{"object": name,
+            "supports": [...]}``, a held object lifted off its support), or None.
     """
 
     collision_free: bool
@@ -104,6 +109,7 @@ class VerifyReport:
     problems: tuple[str, ...] = field(default_factory=tuple)
     segment_min_clearance: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     uncertified_reason: str | None = None
+    allowed_contact: dict[str, Any] | None = None
 
     @property
     def ok(self) -> bool:
@@ -125,6 +131,7 @@ class VerifyReport:
             "outside_limits": list(self.outside_limits),
             "certified": self.certified,
             "uncertified_reason": self.uncertified_reason,
+            "allowed_contact": self.allowed_contact,
             "lower_bound": self.lower_bound,
             "reaches_goal": self.reaches_goal,
             "min_clearance": self.min_clearance if np.isfinite(self.min_clearance) else None,
@@ -189,9 +196,9 @@ def verify_path(
     result = path if isinstance(path, PlanResult) else PlanResult.from_json(path)
     source_dir = None if isinstance(path, PlanResult) else Path(path).parent
     robot, scene = _robot_and_scene(result, source_dir)
-    report = verify_waypoints(
-        robot, scene, result.waypoints, resolution=resolution, tolerance=tolerance
-    )
+    models = _collision_models(result, robot, scene)
+    report = merged_report([verify_waypoints(r, s, result.waypoints, resolution=resolution,
+                                             tolerance=tolerance) for r, s in models])  # fmt: skip
     problems = list(report.problems)
     record = result.metadata.get("self_collision") if isinstance(result.metadata, dict) else None
     if isinstance(record, dict) and "pairs" in record:
@@ -208,7 +215,7 @@ def verify_path(
         problems.append(str(result.uncertified_reason))
     uncertified = result.uncertified_reason
     if result.lower_bound and len(result.safe_radii) == len(result.waypoints):
-        radius_problem = _radius_problem(result, robot, scene)
+        radius_problem = _radius_problem(result, models)
         if radius_problem is not None:
             uncertified = uncertified or radius_problem
             problems.append(radius_problem)
@@ -226,10 +233,66 @@ def verify_path(
             **report.__dict__,
             "certified": uncertified is None,
             "uncertified_reason": uncertified,
+            "allowed_contact": result.metadata.get("allowed_contact") if len(models) > 1 else None,
             "lower_bound": result.lower_bound,
             "reaches_goal": reaches,
             "problems": tuple(problems),
         }
+    )
+
+
+def _collision_models(result: PlanResult, robot, scene) -> list[tuple[Any, Any]]:
+    """The (robot, scene) pairs the path must be free in: the one, or, for a leg that lets a
+    held object touch its supports (``metadata["allowed_contact"]``: ``{"object": name,
+    "supports": [obstacle names]}``, a lift off a shelf board), the robot without the object
+    against the supports and the robot with it against the rest
+    (``wosmanip.robot.attached.contact_split``).
+
+    Raises:
+        InvalidInputError: an allowed contact that is not such a record, or that names an object
+            the robot does not hold or supports the scene lacks.
+    """
+    meta = result.metadata if isinstance(result.metadata, dict) else {}
+    contact = meta.get("allowed_contact")
+    if contact is None:
+        return [(robot, scene)]
+    from .robot.attached import contact_split
+
+    supports = contact.get("supports") if isinstance(contact, dict) else None
+    if (not isinstance(contact, dict) or not isinstance(contact.get("object"), str)
+            or not isinstance(supports, list) or not supports
+            or not all(isinstance(x, str) for x in supports)):  # fmt: skip
+        raise InvalidInputError(
+            "metadata['allowed_contact'] must be {'object': name, 'supports': [obstacle "
+            f"names]}}, got {contact!r}",
+            name="allowed_contact",
+            value=contact,
+        )
+    return list(contact_split(robot, scene, contact["object"], supports))
+
+
+def merged_report(reports: list[VerifyReport]) -> VerifyReport:
+    """One report of the same path checked in several collision models (``_collision_models``):
+    free where all are, its least clearance, every problem (each model's distinct ones)."""
+    if len(reports) == 1:
+        return reports[0]
+    worst = min(reports, key=lambda r: r.min_clearance)
+    problems = tuple(dict.fromkeys(p for r in reports for p in r.problems))
+    per_segment = np.min([r.segment_min_clearance for r in reports], axis=0)
+    return VerifyReport(
+        collision_free=all(r.collision_free for r in reports),
+        min_clearance=worst.min_clearance,
+        where=worst.where,
+        segment=worst.segment,
+        pair=worst.pair,
+        n_checked=sum(r.n_checked for r in reports),
+        resolution=worst.resolution,
+        tolerance=worst.tolerance,
+        collisions=tuple(sorted({k for r in reports for k in r.collisions})),
+        within_limits=all(r.within_limits for r in reports),
+        outside_limits=worst.outside_limits,
+        problems=problems,
+        segment_min_clearance=per_segment,
     )
 
 
@@ -271,10 +334,13 @@ def recomputed_radii(result: PlanResult, robot, scene) -> tuple[NDArray[np.float
     return np.maximum(fresh, exact), f"{what} and the exact clearance"
 
 
-def _radius_problem(result: PlanResult, robot, scene) -> str | None:
-    """One line naming the stored safe radii above the recomputed ones, or None."""
+def _radius_problem(result: PlanResult, models) -> str | None:
+    """One line naming the stored safe radii above the recomputed ones (the least over the
+    collision models, ``_collision_models``), or None."""
     stored = np.asarray(result.safe_radii, dtype=float)
-    fresh, what = recomputed_radii(result, robot, scene)
+    fresh, what = recomputed_radii(result, *models[0])
+    for robot, scene in models[1:]:  # an allowed contact's two models: free in both
+        fresh = np.minimum(fresh, recomputed_radii(result, robot, scene)[0])
     over = np.flatnonzero(~(stored <= fresh + RADIUS_TOLERANCE * np.maximum(np.abs(fresh), 1.0)))
     if not len(over):
         return None

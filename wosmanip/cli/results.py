@@ -42,6 +42,10 @@ def run_verify(args: argparse.Namespace) -> int:
         f"min clearance  {report.min_clearance:.6f} m on segment {report.segment} "
         f"between {report.pair[0]!r} and {report.pair[1]!r}"
     )
+    if report.allowed_contact is not None:
+        contact = report.allowed_contact
+        print(f"allowed        {contact['object']!r} touching {contact['supports']} (checked "
+              "without the object against them, and with it against the rest)")  # fmt: skip
     for problem in report.problems:
         print(f"problem        {problem}")
     if args.json is not None:

@@ -38,6 +38,7 @@ class PlanMethod(str, enum.Enum):
     ASCENT = "ascent"  #: gradient ascent on the WoS potential of the goal
     GUIDED_ASCENT = "guided_ascent"  #: WoS ascent through sub-goals on a certified guide
     TREE = "tree"  #: the certified ball-tree guide, where an ascent failed (a fallback)
+    LIFT = "lift"  #: a held object lifted off its support, that contact allowed (wosmanip.lift)
     NONE = "none"  #: no path
 
     def __str__(self) -> str:

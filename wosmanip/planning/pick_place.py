@@ -4,13 +4,18 @@
 
 1. **approach**: start -> grasp, the object still in the world (the grasp is a near-contact
    configuration, as MotionBenchMaker's goals are);
-2. **carry**: the object is attached where it lies at the grasp (``take_from_scene``: it leaves
-   the world and rides on the hand, ``wosmanip.robot.attached``), then grasp -> place holding
-   it, so the certificate covers the object too;
-3. **retreat**: the object is detached where the hand leaves it (it is back in the world, at
+2. **lift**, only where the object rests on something at the grasp (a can on a shelf board:
+   held, it would start the carry in collision): the object is attached, and the hand lifts it
+   straight off its supports (``wosmanip.lift.lift_off``, MoveIt's post-grasp retreat), a leg
+   certified with that one contact allowed (``metadata["allowed_contact"]``, which ``verify``
+   checks);
+3. **carry**: the object is attached where it lies at the grasp (``take_from_scene``: it leaves
+   the world and rides on the hand, ``wosmanip.robot.attached``), then grasp (or the lift's
+   end) -> place holding it, so the certificate covers the object too;
+4. **retreat**: the object is detached where the hand leaves it (it is back in the world, at
    its new pose), then place -> retreat (the start by default).
 
-Each leg is an ordinary ``plan_robot`` plan with its own certificate and path.json. Goals are
+Each leg but the lift is an ordinary ``plan_robot`` plan with its own certificate and path.json. Goals are
 joint configurations, or poses: the grasp a pose of the end-effector frame, the place a pose of
 the object (its first shape), which becomes an end-effector pose goal through the grasp's
 object-in-hand transform. ``PickPlaceResult.write`` writes one folder per leg (path.json, which
@@ -54,10 +59,12 @@ if TYPE_CHECKING:
     from ..trajectory.core import Trajectory
     from ..trajectory.timing import TimingSettings
 
-__all__ = ["LEGS", "ObjectPose", "PickPlaceResult", "pick_place"]
+__all__ = ["LEGS", "REQUIRED_LEGS", "ObjectPose", "PickPlaceResult", "pick_place"]
 
-#: The legs of a pick and place, in order.
-LEGS = ("approach", "carry", "retreat")
+#: The legs of a pick and place, in order; "lift" runs only where the object rests on something.
+LEGS = ("approach", "lift", "carry", "retreat")
+#: The legs every pick and place runs.
+REQUIRED_LEGS = ("approach", "carry", "retreat")
 
 
 @dataclass(frozen=True)
@@ -84,7 +91,8 @@ class PickPlaceResult:
     Attributes:
         status: "reached" when every leg reached its goal, else the failed leg's status.
         reason: one line: which leg ended how.
-        legs: leg name -> its plan, for the legs that ran (``LEGS`` order).
+        legs: leg name -> its plan, for the legs that ran (``LEGS`` order; "lift" only where
+            the object rested on something).
         problems: leg name -> its problem (robot, scene, start, goals).
         held: the object as carried (its shapes in the hand link's frame).
         placed: the object's shapes where the carry leaves them (world frame), or None.
@@ -102,7 +110,7 @@ class PickPlaceResult:
 
     @property
     def success(self) -> bool:
-        return self.status == "reached" and len(self.legs) == len(LEGS)
+        return self.status == "reached" and all(leg in self.legs for leg in REQUIRED_LEGS)
 
     @property
     def certified(self) -> bool:
@@ -115,12 +123,14 @@ class PickPlaceResult:
         return np.concatenate([parts[0], *[p[1:] for p in parts[1:]]])
 
     def junctions(self) -> tuple[int, ...]:
-        """Index in ``sequence()`` of the grasp and of the place waypoints."""
+        """Index in ``sequence()`` of the grasp and of the place waypoints (where the object is
+        attached and where it is let go; a lift lies between them)."""
         out, k = [], 0
         for leg in LEGS[:-1]:
             if leg in self.legs:
                 k += len(self.legs[leg].waypoints) - 1
-                out.append(k)
+                if leg != "lift":
+                    out.append(k)
         return tuple(out)
 
     def summary(self) -> dict[str, Any]:
@@ -219,6 +229,30 @@ def _placed_shapes(held: Robot, q: NDArray[np.float64]) -> tuple[Obstacle, ...]:
     return tuple(out)
 
 
+def _lift(held_robot, rest, grasp, obj, approach_meta, legs, problems, path) -> PlanResult:
+    """The lift leg off the object's supports at the grasp (``wosmanip.lift.lift_off``), as a
+    ``PlanResult`` recorded in ``legs`` and ``problems``: its path.json names the robot, the
+    held object, the scene and the allowed contact, so that ``verify`` rebuilds the same two
+    collision models. A lift that is not certified has status "stalled" (it stopped short of a
+    certified lift) and the checks' findings as its reason."""
+    import time
+
+    from ..lift import lift_off
+    from .problem import robot_in_scene
+
+    t = time.perf_counter()
+    robot = robot_in_scene(held_robot, rest)
+    lift = lift_off(robot, rest, grasp, obj)
+    keep = ("robot", "planning_joints", "locked", "group", "package_dirs", "scene")
+    meta = {k: approach_meta[k] for k in keep if k in approach_meta}
+    result = lift.to_result(robot, rest, metadata={**meta, "pick_place_leg": "lift"},
+                            seconds=time.perf_counter() - t)  # fmt: skip
+    problems["lift"] = RobotProblem(robot=held_robot, scene=rest, scene_path=path, start=grasp,
+                                    goals=lift.end[None])  # fmt: skip
+    legs["lift"] = result
+    return result
+
+
 def pick_place(
     robot: Robot,
     scene: Scene,
@@ -257,8 +291,8 @@ def pick_place(
 
     Raises:
         InvalidInputError: a bad start, grasp, place or retreat (with the leg's check), an
-            object the scene lacks, an object that rests on an obstacle at the grasp (named:
-            ``wosmanip.lift`` lifts it off), or what ``plan_robot`` refuses.
+            object the scene lacks, a lift that joint limits stop or that ``lift_off``'s
+            height leaves short (``wosmanip.lift``), or what ``plan_robot`` refuses.
     """
     n = robot.dim
     q0, _ = _goal(start, "start", n)
@@ -295,20 +329,17 @@ def pick_place(
     held_robot, rest = take_from_scene(robot, scene, obj, at_grasp, link=link,
                                        touch_links=touch_links)  # fmt: skip
     held = held_robot.attached[-1]
-    supports = object_supports(held_robot, rest, at_grasp, obj, tolerance=COLLISION_TOLERANCE)
-    if supports:  # held, the object would start the carry inside what it stands on
-        raise InvalidInputError(
-            f"{obj!r} rests on {list(supports)} at the grasp (it touches them or sinks into "
-            "them), so the carry would start in collision; pick_place does not lift yet: lift it "
-            "with wosmanip.lift.lift_off (certified with that contact allowed) and plan the "
-            "carry from Lift.end",
-            name="grasp",
-            value=at_grasp,
-        )
     place_q, place_pose = (None, _place_goal(place, held_robot, at_grasp)) if isinstance(
         place, ObjectPose) else _goal(place, "place", n)  # fmt: skip
+    carry_start = at_grasp
+    if object_supports(held_robot, rest, at_grasp, obj, tolerance=COLLISION_TOLERANCE):
+        # Held, the object would start the carry inside what it stands on: lift it off first.
+        up = _lift(held_robot, rest, at_grasp, obj, first.metadata, legs, problems, path)
+        if not up.success:
+            return stopped("lift", up, held)
+        carry_start = up.waypoints[-1]
     carry = run("carry", RobotProblem(robot=held_robot, scene=rest, scene_path=path,
-                                      start=at_grasp,
+                                      start=carry_start,
                                       goals=None if place_q is None else place_q[None]),
                 goal_pose=place_pose)  # fmt: skip
     if not carry.success:
@@ -327,7 +358,8 @@ def pick_place(
         from ..trajectory.core import Trajectory
         from ..trajectory.timing import time_result
 
-        parts = [time_result(legs[leg], problems[leg].robot, timing).trajectory for leg in LEGS]
+        parts = [time_result(legs[leg], problems[leg].robot, timing).trajectory
+                 for leg in LEGS if leg in legs]  # fmt: skip
         trajectory = Trajectory.concatenate(parts)
     return PickPlaceResult(status="reached", reason="every leg reached its goal", legs=legs,
                            problems=problems, held=held, placed=placed,

@@ -146,14 +146,14 @@ def write_pick_place_replay(result: Any, html_path: str | Path, **options: Any) 
     """
     import dataclasses
 
-    legs = [result.legs.get(leg) for leg in ("approach", "carry", "retreat")]
-    if any(r is None or not r.success for r in legs):
+    if not result.success or any(not r.success for r in result.legs.values()):
         raise InvalidInputError(
-            f"only a pick and place whose three legs reached their goals is replayed as one "
+            f"only a pick and place whose legs all reached their goals is replayed as one "
             f"({result.reason})",
             name="result",
             value=result.status,
         )
+    legs = list(result.legs.values())  # in the order they ran
     seq = result.sequence()
     grasp, place = result.junctions()
 
@@ -165,7 +165,7 @@ def write_pick_place_replay(result: Any, html_path: str | Path, **options: Any) 
         if key in ("waypoints", "safe_radii"):
             return np.concatenate(arrays)
         gap = np.zeros((1, *arrays[0].shape[1:]))  # the junction's segment
-        return np.concatenate([arrays[0], gap, arrays[1], gap, arrays[2]])
+        return np.concatenate([part for a in arrays for part in (gap, a)][1:])
 
     keys = ("waypoints", "safe_radii", "gradients", "gradient_se", "direction_se")
     whole = dataclasses.replace(legs[0], goal=legs[-1].goal, trajectory=result.trajectory,

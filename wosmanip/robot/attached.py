@@ -38,6 +38,7 @@ __all__ = [
     "ATTACHED_COLOR",
     "AttachedObject",
     "attach",
+    "contact_split",
     "detach",
     "gripper_links",
     "hand_link",
@@ -516,3 +517,30 @@ def object_supports(robot: Robot, scene: Scene, q: ArrayLike, name: str, *,
     """
     dist = held_distances(robot, scene, np.asarray(q, dtype=float), held_geometries(robot, name))
     return tuple(o for o, d in dist.items() if d <= tolerance)
+
+
+def contact_split(
+    robot: Robot, scene: Scene, name: str, supports: Sequence[str]
+) -> tuple[tuple[Robot, Scene], tuple[Robot, Scene]]:
+    """The two collision models of a motion in which the held object ``name`` may touch the
+    obstacles ``supports`` and nothing else may touch anything: the robot without the object
+    against the supports alone, and the robot with it against the rest of the scene (the self
+    pairs in both). A motion free in both is free but for that contact (MoveIt's allowed touch
+    objects of a post-grasp retreat, ``wosmanip.lift``).
+
+    Raises:
+        InvalidInputError: the robot holds no such object, or a support the scene lacks.
+    """
+    supports = tuple(supports)
+    names = [o.name for o in scene.obstacles]
+    missing = sorted(set(supports) - set(names))
+    if missing:
+        raise InvalidInputError(
+            f"the supports {missing} of {name!r} are not obstacles of scene {scene.name!r}; it "
+            f"has {names}",
+            name="supports",
+            value=missing,
+        )
+    bare = detach(robot, name)
+    alone = scene.without([n for n in names if n not in supports])
+    return (bare, alone), (robot, scene.without(supports))
