@@ -166,16 +166,24 @@ def test_the_cli_plans_the_sequence_and_bad_input_is_one_line(tmp_path, capsys, 
     assert "place must be 7 finite joint values" in err and len(err.splitlines()) == 1
 
 
+SHELF = ROBOTS_DIR / "mbm" / "panda" / "bookshelf_tall" / "scene0003.yaml"
+
+
 @pytest.fixture(scope="module")
-def lifted(tmp_path_factory):
-    """bookshelf_tall #3's Can6 stands 10 mm inside shelf_bottom: held, the carry would start in
-    collision. Picked and placed at the request's start, the hand then turned 0.3 rad."""
-    folder = ROBOTS_DIR / "mbm" / "panda" / "bookshelf_tall"
-    path = folder / "scene0003.yaml"
-    scene = load_scene(path)
-    request = load_motion_request(folder / "request0003.yaml")
+def shelf():
+    """bookshelf_tall #3: its Can6 stands 10 mm inside shelf_bottom, so held, the carry would
+    start in collision."""
+    scene = load_scene(SHELF)
+    request = load_motion_request(SHELF.parent / "request0003.yaml")
     robot = load_robot("panda", start_state=request.start)
-    problem = RobotProblem.from_request(request, robot, scene, scene_path=path)
+    return robot, scene, RobotProblem.from_request(request, robot, scene, scene_path=SHELF)
+
+
+@pytest.fixture(scope="module")
+def lifted(shelf, tmp_path_factory):
+    """Can6 picked and placed at the request's start, the hand then turned 0.3 rad."""
+    robot, scene, problem = shelf
+    path = SHELF
     away = problem.start + np.r_[0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     result = pick_place(robot, scene, problem.start, problem.goals[0], "Can6", problem.start,
                         retreat=away, scene_path=path, overrides={"time_budget": 30},
@@ -241,3 +249,72 @@ def test_the_lifted_sequence_is_timed_and_replayed_with_the_object_in_the_hand(l
 
     html = write_pick_place_replay(result, out / "replay.html")
     assert html.stat().st_size > 10_000
+
+
+def _ee_heights(result, leg):
+    robot = result.problems[leg].robot
+    fid = robot.model.getFrameId(robot.ee_frame)
+    return np.array([robot.forward(q).oMf[fid].translation.copy()
+                     for q in result.legs[leg].waypoints])  # fmt: skip
+
+
+def test_a_place_on_a_board_is_reached_by_the_lift_off_it_run_backwards(shelf, tmp_path):
+    """Placed as joints 0.05 rad beside the grasp, Can6 would again sink into shelf_bottom: the
+    carry ends at the top of the lift off the place, and the lowering runs that lift down to
+    the place itself, certified with the can-board contact allowed."""
+    robot, scene, problem = shelf
+    path = SHELF
+    place = problem.goals[0] + np.r_[0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    result = pick_place(robot, scene, problem.start, problem.goals[0], "Can6", place,
+                        scene_path=path, overrides={"time_budget": 30})  # fmt: skip
+    assert result.success and result.certified
+    assert list(result.legs) == ["approach", "lift", "carry", "lower", "retreat"]
+    low = result.legs["lower"]
+    np.testing.assert_array_equal(low.waypoints[-1], place)
+    np.testing.assert_array_equal(result.legs["carry"].waypoints[-1], low.waypoints[0])
+    z = _ee_heights(result, "lower")[:, 2]
+    assert np.all(np.diff(z) < 0)  # down onto the board
+    assert low.metadata["allowed_contact"] == {"object": "Can6", "supports": ["shelf_bottom/0"]}
+    result.write(tmp_path)
+    assert verify_path(tmp_path / "lower" / "path.json").ok
+    np.testing.assert_array_equal(result.sequence()[result.junctions()[1]], place)
+
+
+def test_a_place_pose_on_the_table_is_carried_above_it_and_lowered_straight_down(
+    task, tmp_path, monkeypatch
+):
+    """The can placed 1 mm into the table top (turned about the base as the joint place is):
+    the carry ends 2 mm clear above the place, and the hand lowers it straight down; the can is
+    let go within the pose's 1 mm of its place. A place that the largest rise cannot clear is
+    refused in one line."""
+    import coal
+
+    robot, scene, start, grasp, _ = task
+    obs = {o.name: o for o in scene.obstacles}
+    can, top = obs["Can1/0"], obs["table_top/0"]
+    request = coal.DistanceRequest()
+    gap = coal.distance(can.geometry(), can.transform(), top.geometry(), top.transform(), request,
+                        coal.DistanceResult())  # fmt: skip
+    at = pin.SE3(pin.utils.rpyToMatrix(0, 0, TURN), np.zeros(3)) * _pose(can)
+    quat = tuple(pin.Quaternion(at.rotation).coeffs())
+    target = ObjectPose(position=tuple(at.translation - [0, 0, gap + 0.001]), quaternion=quat)
+    result = pick_place(robot, scene, start, grasp, "Can1", target, scene_path=SCENE,
+                        overrides={"time_budget": 30})  # fmt: skip
+    assert result.success and result.certified
+    assert list(result.legs) == ["approach", "carry", "lower", "retreat"]
+    ee = _ee_heights(result, "lower")
+    assert np.all(np.diff(ee[:, 2]) < 0) and 0.003 <= ee[0, 2] - ee[-1, 2] <= 0.0041
+    assert np.linalg.norm(ee[-1, :2] - ee[0, :2]) < 1e-4  # straight down
+    left = next(o for o in result.placed if o.name == "Can1/0")
+    assert np.linalg.norm(np.asarray(left.position) - target.position) <= 1e-3 + 1e-9
+    result.write(tmp_path)
+    assert verify_path(tmp_path / "lower" / "path.json").ok
+    import wosmanip.planning.pick_place as module
+
+    with monkeypatch.context() as patch:  # a rise of 2 mm at most cannot clear 1 mm + 2 mm
+        patch.setattr(module, "_PLACE_MAX_RISE", 0.002)
+        with pytest.raises(InvalidInputError) as err:
+            pick_place(robot, scene, start, grasp, "Can1", target, scene_path=SCENE,
+                       overrides={"time_budget": 30})  # fmt: skip
+    message = str(err.value)
+    assert "\n" not in message and "the place puts 'Can1' into ['table_top/0']" in message

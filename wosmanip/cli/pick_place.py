@@ -58,8 +58,8 @@ def pick_place_arguments(p: argparse.ArgumentParser) -> None:
                    help="also write replay.html: the sequence, the object riding in the gripper")  # fmt: skip
     p.add_argument("--out", type=Path, default=Path("out/pick_place"),
                    help="output folder (default out/pick_place): approach/, lift/ (where the "
-                   "object rests on something), carry/ and retreat/ (a path.json each) and "
-                   "pick_place.json")  # fmt: skip
+                   "object rests on something), carry/, lower/ (where it comes to rest on "
+                   "something) and retreat/ (a path.json each) and pick_place.json")  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="print only the summary line")
 
 
@@ -124,8 +124,9 @@ def run_pick_place(args: argparse.Namespace) -> int:
     if not args.quiet:
         for leg in LEGS:
             r = result.legs.get(leg)
-            if r is None and leg == "lift" and "carry" in result.legs:
-                continue  # the object rested on nothing: no lift was needed
+            if r is None and ((leg == "lift" and "carry" in result.legs)
+                              or (leg == "lower" and "retreat" in result.legs)):  # fmt: skip
+                continue  # the object rested on nothing there: no such leg was needed
             if r is None:
                 print(f"{leg:<10} not planned")
                 continue

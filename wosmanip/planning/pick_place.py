@@ -12,10 +12,14 @@
 3. **carry**: the object is attached where it lies at the grasp (``take_from_scene``: it leaves
    the world and rides on the hand, ``wosmanip.robot.attached``), then grasp (or the lift's
    end) -> place holding it, so the certificate covers the object too;
-4. **retreat**: the object is detached where the hand leaves it (it is back in the world, at
+4. **lower**, only where the object, placed, rests on something (set down on a table): the
+   carry ends above the place instead, where the object is 2 mm clear, and the hand lowers it
+   straight down onto its supports (``wosmanip.lift.lower_onto``; for a place given as joints,
+   the lift off the place run backwards), a leg certified as the lift is;
+5. **retreat**: the object is detached where the hand leaves it (it is back in the world, at
    its new pose), then place -> retreat (the start by default).
 
-Each leg but the lift is an ordinary ``plan_robot`` plan with its own certificate and path.json. Goals are
+Each leg but the lift and the lowering is an ordinary ``plan_robot`` plan with its own certificate and path.json. Goals are
 joint configurations, or poses: the grasp a pose of the end-effector frame, the place a pose of
 the object (its first shape), which becomes an end-effector pose goal through the grasp's
 object-in-hand transform. ``PickPlaceResult.write`` writes one folder per leg (path.json, which
@@ -29,6 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,6 +44,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
+from ..lift import lift_off, lower_onto
 from ..pose import PoseGoal
 from ..robot.attached import (
     AttachedObject,
@@ -49,7 +55,7 @@ from ..robot.attached import (
 )
 from ..robot.distance import COLLISION_TOLERANCE
 from ..scene.scene import Obstacle, Scene
-from .problem import RobotProblem
+from .problem import RobotProblem, robot_in_scene
 from .run import plan_robot
 from .settings import settings_for
 
@@ -61,8 +67,9 @@ if TYPE_CHECKING:
 
 __all__ = ["LEGS", "REQUIRED_LEGS", "ObjectPose", "PickPlaceResult", "pick_place"]
 
-#: The legs of a pick and place, in order; "lift" runs only where the object rests on something.
-LEGS = ("approach", "lift", "carry", "retreat")
+#: The legs of a pick and place, in order; "lift" runs only where the object rests on something
+#: at the grasp, "lower" only where it comes to rest on something at the place.
+LEGS = ("approach", "lift", "carry", "lower", "retreat")
 #: The legs every pick and place runs.
 REQUIRED_LEGS = ("approach", "carry", "retreat")
 
@@ -92,7 +99,7 @@ class PickPlaceResult:
         status: "reached" when every leg reached its goal, else the failed leg's status.
         reason: one line: which leg ended how.
         legs: leg name -> its plan, for the legs that ran (``LEGS`` order; "lift" only where
-            the object rested on something).
+            the object rested on something at the grasp, "lower" where it does at the place).
         problems: leg name -> its problem (robot, scene, start, goals).
         held: the object as carried (its shapes in the hand link's frame).
         placed: the object's shapes where the carry leaves them (world frame), or None.
@@ -124,13 +131,15 @@ class PickPlaceResult:
 
     def junctions(self) -> tuple[int, ...]:
         """Index in ``sequence()`` of the grasp and of the place waypoints (where the object is
-        attached and where it is let go; a lift lies between them)."""
+        attached and where it is let go; a lift and a lowering lie between them)."""
         out, k = [], 0
         for leg in LEGS[:-1]:
             if leg in self.legs:
                 k += len(self.legs[leg].waypoints) - 1
-                if leg != "lift":
+                if leg == "approach":
                     out.append(k)
+        if any(leg in self.legs for leg in ("carry", "lower")):
+            out.append(k)
         return tuple(out)
 
     def summary(self) -> dict[str, Any]:
@@ -229,28 +238,85 @@ def _placed_shapes(held: Robot, q: NDArray[np.float64]) -> tuple[Obstacle, ...]:
     return tuple(out)
 
 
-def _lift(held_robot, rest, grasp, obj, approach_meta, legs, problems, path) -> PlanResult:
-    """The lift leg off the object's supports at the grasp (``wosmanip.lift.lift_off``), as a
-    ``PlanResult`` recorded in ``legs`` and ``problems``: its path.json names the robot, the
-    held object, the scene and the allowed contact, so that ``verify`` rebuilds the same two
-    collision models. A lift that is not certified has status "stalled" (it stopped short of a
-    certified lift) and the checks' findings as its reason."""
-    import time
-
-    from ..lift import lift_off
-    from .problem import robot_in_scene
-
-    t = time.perf_counter()
-    robot = robot_in_scene(held_robot, rest)
-    lift = lift_off(robot, rest, grasp, obj)
+def _contact_leg(leg, lift, seconds, robot, rest, approach_meta, legs, problems,
+                 path) -> PlanResult:  # fmt: skip
+    """A lift off the object's supports or a lowering onto them (``wosmanip.lift``) as the
+    ``PlanResult`` of leg ``leg``, recorded in ``legs`` and ``problems``: its path.json names
+    the robot, the held object, the scene and the allowed contact, so that ``verify`` rebuilds
+    the same two collision models. A leg that is not certified has status "stalled" (it
+    stopped short of a certified leg) and the checks' findings as its reason."""
     keep = ("robot", "planning_joints", "locked", "group", "package_dirs", "scene")
     meta = {k: approach_meta[k] for k in keep if k in approach_meta}
-    result = lift.to_result(robot, rest, metadata={**meta, "pick_place_leg": "lift"},
-                            seconds=time.perf_counter() - t)  # fmt: skip
-    problems["lift"] = RobotProblem(robot=held_robot, scene=rest, scene_path=path, start=grasp,
-                                    goals=lift.end[None])  # fmt: skip
-    legs["lift"] = result
+    result = lift.to_result(robot, rest, metadata={**meta, "pick_place_leg": leg},
+                            seconds=seconds)  # fmt: skip
+    problems[leg] = RobotProblem(robot=robot, scene=rest, scene_path=path,
+                                 start=lift.waypoints[0], goals=lift.end[None])  # fmt: skip
+    legs[leg] = result
     return result
+
+
+def _object_at(held: AttachedObject, place: ObjectPose, rise: float = 0.0) -> list[Obstacle]:
+    """The held object's shapes in the world with its first shape at ``place``, raised by
+    ``rise`` [m] along the world's z."""
+    first = held.shapes[0]
+    in_first = pin.SE3(first.rotation, np.asarray(first.position)).inverse()
+    quat = np.asarray(place.quaternion, dtype=float)
+    up = np.array([0.0, 0.0, rise])
+    at = pin.SE3(pin.Quaternion(quat[3], *quat[:3]).normalized().matrix(),
+                 np.asarray(place.position, dtype=float) + up)  # fmt: skip
+    out = []
+    for s in held.shapes:
+        world = at * in_first * pin.SE3(s.rotation, np.asarray(s.position))
+        turn = tuple(float(c) for c in pin.Quaternion(world.rotation).coeffs())
+        where = tuple(float(v) for v in world.translation)
+        out.append(dataclasses.replace(s, position=where, orientation=turn))
+    return out
+
+
+def _touching(shapes: Sequence[Obstacle], scene: Scene, tolerance: float) -> tuple[str, ...]:
+    """The scene obstacles within ``tolerance`` [m] of any of ``shapes``, by exact Coal."""
+    import coal
+
+    request = coal.DistanceRequest()
+    request.enable_signed_distance = True
+    near = []
+    for o in scene.obstacles:
+        d = min(float(coal.distance(s.geometry(), s.transform(), o.geometry(), o.transform(),
+                                    request, coal.DistanceResult())) for s in shapes)  # fmt: skip
+        if d <= tolerance:
+            near.append(o.name)
+    return tuple(near)
+
+
+#: How far above its supports a placed object is carried before it is lowered [m]: the lift's
+#: clearance, reached in the lift's steps.
+_PLACE_CLEARANCE, _PLACE_STEP, _PLACE_MAX_RISE = 0.002, 0.002, 0.1
+
+
+def _clear_height(held, place, rest, under) -> float:
+    """The least rise, in steps of 2 mm, that leaves the object at ``place`` 2 mm clear of the
+    obstacles it rests on there.
+
+    Raises:
+        InvalidInputError: 0.1 m above the place the object still touches them.
+    """
+    supports = rest.without([o.name for o in rest.obstacles if o.name not in under])
+    rise = 0.0
+    while _touching(_object_at(held, place, rise), supports, _PLACE_CLEARANCE):
+        rise += _PLACE_STEP
+        if rise > _PLACE_MAX_RISE + 1e-12:
+            raise InvalidInputError(
+                f"the place puts {held.name!r} into {list(under)}: {_PLACE_MAX_RISE} m above "
+                "it, it still touches them",
+                name="place",
+                value=place,
+            )
+    return rise
+
+
+def _raised(place: ObjectPose, rise: float) -> ObjectPose:
+    x, y, z = place.position
+    return dataclasses.replace(place, position=(x, y, z + rise))
 
 
 def pick_place(
@@ -329,12 +395,27 @@ def pick_place(
     held_robot, rest = take_from_scene(robot, scene, obj, at_grasp, link=link,
                                        touch_links=touch_links)  # fmt: skip
     held = held_robot.attached[-1]
-    place_q, place_pose = (None, _place_goal(place, held_robot, at_grasp)) if isinstance(
-        place, ObjectPose) else _goal(place, "place", n)  # fmt: skip
+    in_scene = robot_in_scene(held_robot, rest)
+    down, rise, down_s = None, 0.0, 0.0  # the lowering onto what it rests on at the place
+    if isinstance(place, ObjectPose):
+        under = _touching(_object_at(held, place), rest, COLLISION_TOLERANCE)
+        if under:  # carried to above the place, then lowered onto it
+            rise = _clear_height(held, place, rest, under)
+        place_q, place_pose = None, _place_goal(_raised(place, rise), held_robot, at_grasp)
+    else:
+        place_q, place_pose = _goal(place, "place", n)
+        if object_supports(held_robot, rest, place_q, obj, tolerance=COLLISION_TOLERANCE):
+            t = time.perf_counter()
+            down = lift_off(in_scene, rest, place_q, obj).reversed()
+            down_s = time.perf_counter() - t
+            place_q = down.waypoints[0]  # carried to the lift's top, lowered along it
     carry_start = at_grasp
     if object_supports(held_robot, rest, at_grasp, obj, tolerance=COLLISION_TOLERANCE):
         # Held, the object would start the carry inside what it stands on: lift it off first.
-        up = _lift(held_robot, rest, at_grasp, obj, first.metadata, legs, problems, path)
+        t = time.perf_counter()
+        lift = lift_off(in_scene, rest, at_grasp, obj)
+        up = _contact_leg("lift", lift, time.perf_counter() - t, in_scene, rest, first.metadata,
+                          legs, problems, path)  # fmt: skip
         if not up.success:
             return stopped("lift", up, held)
         carry_start = up.waypoints[-1]
@@ -344,7 +425,16 @@ def pick_place(
                 goal_pose=place_pose)  # fmt: skip
     if not carry.success:
         return stopped("carry", carry, held)
-    at_place = carry.waypoints[-1]
+    if down is None and rise > 0:
+        t = time.perf_counter()
+        down = lower_onto(in_scene, rest, carry.waypoints[-1], obj, under, rise)
+        down_s = time.perf_counter() - t
+    if down is not None:
+        low = _contact_leg("lower", down, down_s, in_scene, rest, first.metadata, legs, problems,
+                           path)  # fmt: skip
+        if not low.success:
+            return stopped("lower", low, held)
+    at_place = legs["lower" if down is not None else "carry"].waypoints[-1]
     placed = _placed_shapes(held_robot, at_place)
     world = dataclasses.replace(rest, obstacles=(*rest.obstacles, *placed))
     back = run("retreat", RobotProblem(robot=robot, scene=world, scene_path=path, start=at_place,
