@@ -97,3 +97,28 @@ def test_bad_lifts_are_one_clear_error(sunk, kwargs, words):
         lift_off(robot, scene, grasp, **kwargs)
     message = str(err.value)
     assert "\n" not in message and all(w in message for w in words), message
+
+
+def test_a_lowering_is_the_lift_run_down_onto_the_board(sunk):
+    """``lower_onto`` from the top of the lift, by the lift's height, brings the hand back to
+    its grasp pose (the can on its board again, to within the steps' Newton tolerance; the
+    redundant arm's joints need not return) and is certified with that contact allowed; bad
+    input is one line each."""
+    from wosmanip.lift import lower_onto
+
+    robot, scene, grasp, name = sunk
+    up = lift_off(robot, scene, grasp, name)
+    down = lower_onto(robot, scene, up.end, name, up.supports, up.height)
+    assert down.ok and down.lowered and len(down.waypoints) == len(up.waypoints)
+    fid = robot.model.getFrameId(robot.ee_frame)
+    back, start = (robot.forward(q).oMf[fid].copy() for q in (down.end, grasp))
+    assert np.linalg.norm(back.translation - start.translation) < 1e-6  # the 7th joint may
+    assert np.allclose(back.rotation, start.rotation, atol=1e-6)  # differ: the hand may not
+    assert object_supports(robot, scene, down.end, name, tolerance=COLLISION_TOLERANCE)
+    assert up.reversed().lowered and np.array_equal(up.reversed().end, grasp)
+    for kwargs, words in (({"height": 0.0}, "height must be"),
+                          ({"supports": ["shelf_x"]}, "['shelf_x'] of 'Can6' are not obstacles")):  # fmt: skip
+        args = {"supports": up.supports, "height": up.height, **kwargs}
+        with pytest.raises(InvalidInputError) as err:
+            lower_onto(robot, scene, up.end, name, args["supports"], args["height"])
+        assert "\n" not in str(err.value) and words in str(err.value)
