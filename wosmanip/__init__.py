@@ -46,7 +46,7 @@ from typing import Any
 
 from .errors import InvalidInputError, TimeBudgetExceeded, WosmanipError, WosmanipWarning
 
-__version__ = "0.7.8"
+__version__ = "0.7.9"
 
 #: Public name -> module that defines it (imported on first access).
 _LAZY = {
