@@ -9,7 +9,9 @@ effector moves in a straight line along a world direction (up by default), its o
 kept, in small joint steps, until the object is ``clearance`` from every support. The leg is
 certified with one exception, the held object against its supports: ``verify_waypoints``
 checks the robot without the object against the supports, and the robot with it against the
-rest of the scene (self pairs included in both).
+rest of the scene (self pairs included in both). ``lower_onto`` is the same leg the other way, a
+set distance straight down onto a support (a place on a table), and ``Lift.to_result`` makes a
+leg a path.json whose allowed contact ``verify`` checks.
 """
 
 from __future__ import annotations

@@ -197,7 +197,7 @@ def verify_path(
     source_dir = None if isinstance(path, PlanResult) else Path(path).parent
     robot, scene = _robot_and_scene(result, source_dir)
     models = _collision_models(result, robot, scene)
-    report = merged_report([verify_waypoints(r, s, result.waypoints, resolution=resolution,
+    report = _merged_report([verify_waypoints(r, s, result.waypoints, resolution=resolution,
                                              tolerance=tolerance) for r, s in models])  # fmt: skip
     problems = list(report.problems)
     record = result.metadata.get("self_collision") if isinstance(result.metadata, dict) else None
@@ -271,7 +271,7 @@ def _collision_models(result: PlanResult, robot, scene) -> list[tuple[Any, Any]]
     return list(contact_split(robot, scene, contact["object"], supports))
 
 
-def merged_report(reports: list[VerifyReport]) -> VerifyReport:
+def _merged_report(reports: list[VerifyReport]) -> VerifyReport:
     """One report of the same path checked in several collision models (``_collision_models``):
     free where all are, its least clearance, every problem (each model's distinct ones)."""
     if len(reports) == 1:

@@ -15,6 +15,7 @@ from wosmanip.planning import RobotProblem, plan_robot, settings_for
 from wosmanip.robot import ROBOTS_DIR, load_robot
 from wosmanip.robot.attached import (
     AttachedObject,
+    finger_sides,
     grasped_object,
     hand_link,
     take_from_scene,
@@ -210,4 +211,30 @@ def test_no_grasped_object_is_named_when_nothing_is_between_the_fingers(panda):
     scene = load_scene(ROBOTS_DIR / "mbm" / "panda" / "table_pick" / "scene0001.yaml")
     with pytest.raises(InvalidInputError, match="no object is between the fingers") as err:
         grasped_object(panda, scene, Q0)
-    assert "mm from them" in str(err.value) and "\n" not in str(err.value)
+    assert "mm from their sides" in str(err.value) and "\n" not in str(err.value)
+
+
+def _mbm_grasp(robot_name: str, scene_name: str, index: int):
+    folder = ROBOTS_DIR / "mbm" / robot_name / scene_name
+    scene = load_scene(folder / f"scene{index:04d}.yaml")
+    request = load_motion_request(folder / f"request{index:04d}.yaml")
+    robot = load_robot(robot_name, group=request.group_name, start_state=request.start)
+    problem = RobotProblem.from_request(request, robot, scene)
+    return problem.robot, scene, problem.goals[0]
+
+
+def test_the_robotiq_fingers_group_by_side_though_they_hang_from_different_knuckles():
+    robot, _, grasp = _mbm_grasp("ur5", "cage", 1)
+    sides = finger_sides(robot, hand_link(robot), grasp)
+    assert sorted(sides) == [("robotiq_85_left_finger_tip_link", "robotiq_85_left_finger_link"),
+                             ("robotiq_85_right_finger_tip_link",
+                              "robotiq_85_right_finger_link")]  # fmt: skip
+
+
+def test_the_object_between_the_fingers_is_held_not_the_board_nearer_one_finger():
+    """Fetch's bookshelf_thin #3: one open finger lies nearer the shelf's upright than the can
+    between both; the can is the grasped object (the upright was, by the nearest finger)."""
+    robot, scene, grasp = _mbm_grasp("fetch", "bookshelf_thin", 3)
+    assert grasped_object(robot, scene, grasp) == "Can5"
+    with pytest.raises(InvalidInputError, match="within 5 mm"):
+        grasped_object(robot, scene, grasp, within=0.005)

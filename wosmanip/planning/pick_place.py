@@ -19,8 +19,9 @@
 5. **retreat**: the object is detached where the hand leaves it (it is back in the world, at
    its new pose), then place -> retreat (the start by default).
 
-Each leg but the lift and the lowering is an ordinary ``plan_robot`` plan with its own certificate and path.json. Goals are
-joint configurations, or poses: the grasp a pose of the end-effector frame, the place a pose of
+Each leg but the lift and the lowering is an ordinary ``plan_robot`` plan with its own
+certificate and path.json (those two have theirs, with the allowed contact). Goals are joint
+configurations, or poses: the grasp a pose of the end-effector frame, the place a pose of
 the object (its first shape), which becomes an end-effector pose goal through the grasp's
 object-in-hand transform. ``PickPlaceResult.write`` writes one folder per leg (path.json, which
 ``verify`` rebuilds: the carry leg records the held object, the retreat leg the object's new
@@ -102,7 +103,8 @@ class PickPlaceResult:
             the object rested on something at the grasp, "lower" where it does at the place).
         problems: leg name -> its problem (robot, scene, start, goals).
         held: the object as carried (its shapes in the hand link's frame).
-        placed: the object's shapes where the carry leaves them (world frame), or None.
+        placed: the object's shapes where the carry (or the lowering) leaves them (world
+            frame), or None.
         trajectory: one time law of the whole sequence (at rest at the grasp and the place),
             or None when not timed or not every leg reached its goal.
     """
@@ -396,7 +398,8 @@ def pick_place(
                                        touch_links=touch_links)  # fmt: skip
     held = held_robot.attached[-1]
     in_scene = robot_in_scene(held_robot, rest)
-    down, rise, down_s = None, 0.0, 0.0  # the lowering onto what it rests on at the place
+    # The lowering onto what the object rests on at the place: the leg, or how far to lower.
+    down, rise, down_s, under = None, 0.0, 0.0, ()
     if isinstance(place, ObjectPose):
         under = _touching(_object_at(held, place), rest, COLLISION_TOLERANCE)
         if under:  # carried to above the place, then lowered onto it

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError
 from ..scene.scene import Obstacle, Scene
@@ -40,6 +40,7 @@ __all__ = [
     "attach",
     "contact_split",
     "detach",
+    "finger_sides",
     "gripper_links",
     "hand_link",
     "held_distances",
@@ -313,7 +314,7 @@ def gripper_links(robot: Robot, link: str) -> tuple[str, ...]:
     top = robot.model.getFrameId(link, pin.FrameType.BODY)
     below = []
     for name in dict.fromkeys(robot.geometry_links()):
-        fid = int(robot.model.getFrameId(name))
+        fid = int(robot.model.getFrameId(name, pin.FrameType.BODY))  # Baxter: a joint too
         while fid > 0 and fid != top:
             fid = int(frames[fid].parentFrame)
         if fid == top and name != link:
@@ -328,7 +329,8 @@ def finger_links(robot: Robot, link: str) -> tuple[str, ...]:
     below = gripper_links(robot, link)
 
     def under(a: str, b: str) -> bool:  # b lies below a
-        fid, top = int(robot.model.getFrameId(b)), int(robot.model.getFrameId(a))
+        fid = int(robot.model.getFrameId(b, pin.FrameType.BODY))
+        top = int(robot.model.getFrameId(a, pin.FrameType.BODY))
         while fid > 0 and fid != top:
             fid = int(frames[fid].parentFrame)
         return fid == top and a != b
@@ -427,22 +429,49 @@ def _posed(shape: Obstacle, tf: pin.SE3) -> Obstacle:
                                orientation=tuple(float(c) for c in quat))  # fmt: skip
 
 
-#: How far from the fingers a grasped object may be [m]: MotionBenchMaker's grasps leave 2 to
-#: 11 mm between the Panda's fingers and the can.
-GRASP_REACH = 0.02
+#: How far from each side of the gripper a grasped object may be [m]: MotionBenchMaker's grasps
+#: leave 2 to 11 mm between the Panda's fingers and the can, and 18.5 to 21.9 mm between Fetch's
+#: open fingers and the can on both sides; its UR5 cage goals that hold no cube leave 17 to
+#: 20 mm on one side and 32 to 66 mm on the other.
+GRASP_REACH = 0.025
+
+
+def finger_sides(robot: Robot, link: str, q: ArrayLike) -> tuple[tuple[str, ...], ...]:
+    """The ``finger_links`` below ``link`` grouped by the side of the gripper they are on at
+    configuration q (n,) [rad]: split at the widest gap of their origins along the direction
+    in which those spread most (the Panda's left and right finger; the Robotiq's finger and
+    finger-tip links of each side, which hang from different knuckles, so the frame tree does
+    not group them). One group for a single finger."""
+    fingers = finger_links(robot, link)
+    if len(fingers) < 2:
+        return (fingers,) if fingers else ()
+    data = robot.forward(q)
+    at = np.array([data.oMf[robot.model.getFrameId(f, pin.FrameType.BODY)].translation
+                   for f in fingers])  # fmt: skip
+    centred = at - at.mean(axis=0)
+    spread = np.linalg.svd(centred, full_matrices=False)[2][0]
+    along = centred @ spread
+    order = np.argsort(along, kind="stable")
+    cut = int(np.argmax(np.diff(along[order]))) + 1
+    sides = (order[:cut], order[cut:])
+    return tuple(tuple(fingers[i] for i in sorted(side)) for side in sides)
 
 
 def grasped_object(robot: Robot, scene: Scene, q: ArrayLike, link: str | None = None, *,
                    within: float = GRASP_REACH) -> str:  # fmt: skip
-    """The scene object nearest the fingers at configuration q (n,) [rad]: the one with the
-    smallest exact Coal distance to the ``finger_links`` of the holding link (to the link and
-    its ``gripper_links`` when it has none). The fingers, not the whole hand: the UR5's Robotiq
-    gripper reaches into MotionBenchMaker's box with its palm closer to a wall than to the can
-    its fingers hold.
+    """The scene object the fingers hold at configuration q (n,) [rad]: of the objects within
+    ``within`` of every side of the gripper (``finger_sides`` of the holding link's
+    ``finger_links``; the link and its ``gripper_links`` when it has none), the one whose
+    exact Coal distance to the farther side is least; when none is, the object nearest a
+    finger, within ``within`` of it (held against one side). Between the fingers first: a
+    finger beside a shelf board is nearer to it than to the can it holds (Fetch's gripper in
+    MotionBenchMaker's bookshelves). The fingers, not the whole hand: the UR5's Robotiq gripper
+    reaches into MotionBenchMaker's box with its palm closer to a wall than to the can its
+    fingers hold.
 
     Raises:
         InvalidInputError: an empty scene, a link the robot lacks, or no object within
-            ``within`` [m] of the fingers (the nearest named, with its distance).
+            ``within`` [m] of any finger (the nearest named, with its distance to each side).
     """
     import coal
 
@@ -451,22 +480,31 @@ def grasped_object(robot: Robot, scene: Scene, q: ArrayLike, link: str | None = 
             f"scene {scene.name!r} has no object to grasp", name="object", value=None
         )
     link = hand_link(robot) if link is None else link
-    hand = set(finger_links(robot, link)) or {link, *gripper_links(robot, link)}
+    sides = finger_sides(robot, link, q) or ((link, *gripper_links(robot, link)),)
+    side_of = {name: k for k, group in enumerate(sides) for name in group}
     gdata = robot.geometry_data(q)
-    best, name = np.inf, ""
+    near: dict[str, NDArray[np.float64]] = {}  # object -> least distance to each side [m]
     for i, g in enumerate(robot.collision_model.geometryObjects):
-        if robot.model.frames[g.parentFrame].name not in hand:
+        k = side_of.get(robot.model.frames[g.parentFrame].name)
+        if k is None:
             continue
         tf = coal.Transform3s(gdata.oMg[i].rotation, gdata.oMg[i].translation)
         for o in scene.obstacles:
             d = coal.distance(g.geometry, tf, o.geometry(), o.transform(),
                               coal.DistanceRequest(), coal.DistanceResult())  # fmt: skip
-            if d < best:
-                best, name = d, o.name.split("/", 1)[0]
-    if best > within:
+            row = near.setdefault(o.name.split("/", 1)[0], np.full(len(sides), np.inf))
+            row[k] = min(row[k], float(d))
+    between = min(near, key=lambda n: float(near[n].max()))
+    if float(near[between].max()) <= within:
+        return between
+    # Held against one side (a cube pushed onto one finger of an open Robotiq): the nearest.
+    name = min(near, key=lambda n: float(near[n].min()))
+    if float(near[name].min()) > within:
+        mm = ", ".join(f"{v * 1e3:.0f}" for v in near[name])
         raise InvalidInputError(
             f"no object is between the fingers at this configuration: the nearest, {name!r}, "
-            f"is {best * 1e3:.0f} mm from them (a grasp holds one within {within * 1e3:.0f} mm)",
+            f"is {mm} mm from {'them' if len(sides) == 1 else 'their sides'} (a grasp holds "
+            f"one within {within * 1e3:.0f} mm)",
             name="object",
             value=name,
         )
