@@ -494,6 +494,13 @@ def grasped_object(robot: Robot, scene: Scene, q: ArrayLike, link: str | None = 
                               coal.DistanceRequest(), coal.DistanceResult())  # fmt: skip
             row = near.setdefault(o.name.split("/", 1)[0], np.full(len(sides), np.inf))
             row[k] = min(row[k], float(d))
+    if not near:
+        raise InvalidInputError(
+            f"link {link!r} of robot {robot.name!r} has no collision geometry below it to hold "
+            "an object with: name the link that holds it",
+            name="link",
+            value=link,
+        )
     between = min(near, key=lambda n: float(near[n].max()))
     if float(near[between].max()) <= within:
         return between
