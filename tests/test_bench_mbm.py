@@ -477,6 +477,20 @@ def test_a_retreat_whose_lift_is_not_certified_is_a_failed_row_not_an_invalid_pr
         assert "segments [6, 7]" in row["reason"]
 
 
+def test_a_retreat_from_a_grasp_that_collides_without_the_object_is_an_invalid_problem():
+    """Fetch's bookshelf_tall #3 grasp has the head inside the upper arm: no lift can start
+    there, and the problem is invalid (as it is forward), not a failed lift of ours."""
+    folder = ROBOTS_DIR / "mbm" / "fetch"
+    spec = next(s for s in discover(MbmConfig(folder=folder, robot="fetch",
+                                              scenes=("bookshelf_tall",))) if s.index == 3)  # fmt: skip
+    out = run_problem(spec, MbmConfig(folder=folder, robot="fetch", planners=("wos",),
+                                      time_budget=5.0, retreat=True))  # fmt: skip
+    assert not out["valid"] and out["rows"] == []
+    reason = out["invalid_reason"]
+    assert reason.startswith("without the held object 'Can") and "in collision" in reason
+    assert "head_pan_link" in reason and "\n" not in reason
+
+
 @pytest.mark.slow
 def test_point_cloud_option_plans_against_the_points_and_verifies(tmp_path):
     """``--point-cloud``: the scene's obstacles become surface points (the grasped can, named

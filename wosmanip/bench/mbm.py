@@ -295,10 +295,12 @@ def retreat(problem):
         (the problem from the grasp or the lift's end, the lift or None).
 
     Raises:
-        InvalidInputError: a problem without a joint goal, or a lift that cannot be made.
+        InvalidInputError: a problem without a joint goal, a grasp in collision without the
+            object (with itself or the rest of the scene: no lift can start there), or a lift
+            that cannot be made.
     """
     from ..lift import lift_off
-    from ..planning import RobotProblem
+    from ..planning import RobotProblem, check_free
     from ..robot.attached import grasped_object, take_from_scene
 
     if not len(problem.goals):
@@ -307,6 +309,14 @@ def retreat(problem):
     grasp = problem.goals[0]
     name = grasped_object(problem.robot, problem.scene, grasp)
     robot, scene = take_from_scene(problem.robot, problem.scene, name, grasp)
+    # The request's own grasp, the object aside: a lift that fails because the arm already
+    # collides there (Fetch's bookshelf_tall #3: head and upper arm) is not our failure.
+    try:
+        check_free(RobotProblem(robot=problem.robot, scene=scene, scene_path=None,
+                                start=grasp, goals=problem.start[None, :]))  # fmt: skip
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"without the held object {name!r}: {exc}", name="goals",
+                                value=grasp.tolist()) from exc  # fmt: skip
     lift = lift_off(robot, scene, grasp, name)
     start = grasp if lift is None else lift.end
     return RobotProblem(robot=robot, scene=scene, scene_path=problem.scene_path, start=start,
