@@ -318,3 +318,32 @@ def test_a_place_pose_on_the_table_is_carried_above_it_and_lowered_straight_down
                        overrides={"time_budget": 30})  # fmt: skip
     message = str(err.value)
     assert "\n" not in message and "the place puts 'Can1' into ['table_top/0']" in message
+
+
+def test_a_place_whose_lowering_is_not_certified_stops_before_the_carry(shelf, monkeypatch):
+    """A way down onto the place that the checks reject ends the sequence at the lower leg,
+    with the checks' words, before a carry to its top is planned."""
+    import dataclasses
+
+    import wosmanip.planning.pick_place as module
+
+    class Rejected:
+        ok = False
+        problems = ("in collision on segments [2] (clearance -0.003 m)",)
+
+    real = module.lift_off
+
+    def rejecting(robot, scene, q, name, **kw):
+        lift = real(robot, scene, q, name, **kw)
+        at_place = np.allclose(q, place)
+        return dataclasses.replace(lift, reports=(Rejected(), Rejected())) if at_place else lift
+
+    robot, scene, problem = shelf
+    place = problem.goals[0] + np.r_[0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    monkeypatch.setattr(module, "lift_off", rejecting)
+    result = pick_place(robot, scene, problem.start, problem.goals[0], "Can6", place,
+                        scene_path=SHELF, overrides={"time_budget": 30})  # fmt: skip
+    assert not result.success and "carry" not in result.legs
+    assert list(result.legs) == ["approach", "lift", "lower"]
+    assert result.reason.startswith("lower: the leg onto ['shelf_bottom/0'] is not certified")
+    assert "segments [2]" in result.reason

@@ -51,6 +51,7 @@ from ..robot.attached import (
     AttachedObject,
     object_parts,
     object_supports,
+    posed,
     shape_record,
     take_from_scene,
 )
@@ -90,6 +91,12 @@ class ObjectPose:
     quaternion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
     position_tolerance: float = 1e-3
     orientation_tolerance: float = 1e-2
+
+    def transform(self) -> pin.SE3:
+        """The pose (world <- object's first shape), its quaternion normalised."""
+        quat = np.asarray(self.quaternion, dtype=float)
+        return pin.SE3(pin.Quaternion(quat[3], *quat[:3]).normalized().matrix(),
+                       np.asarray(self.position, dtype=float))  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -215,10 +222,7 @@ def _place_goal(place: ObjectPose, held: Robot, grasp: NDArray[np.float64]) -> P
     # object-in-ee: ee <- link <- shape, fixed while it is held
     in_ee = data.oMf[fid].inverse() * data.oMf[link] * pin.SE3(shape.rotation,
                                                               np.asarray(shape.position))  # fmt: skip
-    quat = np.asarray(place.quaternion, dtype=float)
-    target = pin.SE3(pin.Quaternion(quat[3], *quat[:3]).normalized().matrix(),
-                     np.asarray(place.position, dtype=float))  # fmt: skip
-    ee = target * in_ee.inverse()
+    ee = place.transform() * in_ee.inverse()
     return PoseGoal(position=tuple(ee.translation),
                     quaternion=tuple(pin.Quaternion(ee.rotation).coeffs()), frame=frame,
                     position_tolerance=place.position_tolerance,
@@ -231,12 +235,8 @@ def _placed_shapes(held: Robot, q: NDArray[np.float64]) -> tuple[Obstacle, ...]:
     link = held.forward(q).oMf[held.model.getFrameId(obj.link, pin.FrameType.BODY)]
     out = []
     for k, s in enumerate(obj.shapes):
-        world = link * pin.SE3(s.rotation, np.asarray(s.position))
-        quat = pin.Quaternion(world.rotation).coeffs()
         name = obj.from_scene[k] if k < len(obj.from_scene) else f"{obj.name}/{k}"
-        out.append(dataclasses.replace(s, name=name,
-                                       position=tuple(float(v) for v in world.translation),
-                                       orientation=tuple(float(c) for c in quat)))  # fmt: skip
+        out.append(dataclasses.replace(posed(s, link), name=name))
     return tuple(out)
 
 
@@ -262,17 +262,9 @@ def _object_at(held: AttachedObject, place: ObjectPose, rise: float = 0.0) -> li
     ``rise`` [m] along the world's z."""
     first = held.shapes[0]
     in_first = pin.SE3(first.rotation, np.asarray(first.position)).inverse()
-    quat = np.asarray(place.quaternion, dtype=float)
-    up = np.array([0.0, 0.0, rise])
-    at = pin.SE3(pin.Quaternion(quat[3], *quat[:3]).normalized().matrix(),
-                 np.asarray(place.position, dtype=float) + up)  # fmt: skip
-    out = []
-    for s in held.shapes:
-        world = at * in_first * pin.SE3(s.rotation, np.asarray(s.position))
-        turn = tuple(float(c) for c in pin.Quaternion(world.rotation).coeffs())
-        where = tuple(float(v) for v in world.translation)
-        out.append(dataclasses.replace(s, position=where, orientation=turn))
-    return out
+    at = place.transform()
+    at.translation = at.translation + np.array([0.0, 0.0, rise])
+    return [posed(s, at * in_first) for s in held.shapes]
 
 
 def _touching(shapes: Sequence[Obstacle], scene: Scene, tolerance: float) -> tuple[str, ...]:
@@ -422,6 +414,10 @@ def pick_place(
         if not up.success:
             return stopped("lift", up, held)
         carry_start = up.waypoints[-1]
+    if down is not None and not down.ok:  # no certified way down onto the place: no carry
+        low = _contact_leg("lower", down, down_s, in_scene, rest, first.metadata, legs, problems,
+                           path)  # fmt: skip
+        return stopped("lower", low, held)
     carry = run("carry", RobotProblem(robot=held_robot, scene=rest, scene_path=path,
                                       start=carry_start,
                                       goals=None if place_q is None else place_q[None]),

@@ -46,6 +46,7 @@ __all__ = [
     "held_distances",
     "held_geometries",
     "object_supports",
+    "posed",
     "take_from_scene",
 ]
 
@@ -378,7 +379,7 @@ def take_from_scene(robot: Robot, scene: Scene, name: str, q: ArrayLike, *,
     fid = link_frame(robot, link)
     touch = gripper_links(robot, link) if touch_links is None else tuple(touch_links)
     to_link = robot.forward(q).oMf[fid].inverse()
-    shapes = [_posed(o, to_link) for o in scene.obstacles if o.name in parts]
+    shapes = [posed(o, to_link) for o in scene.obstacles if o.name in parts]
     obj = AttachedObject(name=name, link=link, shapes=tuple(shapes), touch_links=touch,
                          from_scene=parts)  # fmt: skip
     return robot.attach(obj), scene.without(parts)
@@ -415,13 +416,13 @@ def resolve_attached(robot: Robot, entries: Sequence[Any], q: ArrayLike) -> list
             fid = link_frame(robot, e.link, f"attached object {e.name!r}: ")
             data = robot.forward(q) if data is None else data
             to_link = data.oMf[fid].inverse()
-            shapes = tuple(_posed(s, to_link * world_frame) for s in shapes)
+            shapes = tuple(posed(s, to_link * world_frame) for s in shapes)
         out.append(AttachedObject(name=e.name, link=e.link, shapes=shapes,
                                   touch_links=tuple(e.touch_links)))  # fmt: skip
     return out
 
 
-def _posed(shape: Obstacle, tf: pin.SE3) -> Obstacle:
+def posed(shape: Obstacle, tf: pin.SE3) -> Obstacle:
     """``shape`` moved by ``tf`` (its pose composed on the left)."""
     local = tf * pin.SE3(shape.rotation, np.asarray(shape.position))
     quat = pin.Quaternion(local.rotation).coeffs()  # x, y, z, w
